@@ -1,0 +1,54 @@
+# libstrata: the SDK that plugins link (messages, stage API, pose buffer).
+add_library(strata_sdk SHARED src/pose_buffer.cpp)
+add_library(strata::sdk ALIAS strata_sdk)
+set_target_properties(strata_sdk PROPERTIES OUTPUT_NAME strata EXPORT_NAME sdk
+                                            VERSION ${PROJECT_VERSION} SOVERSION 0)
+target_include_directories(strata_sdk PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(strata_sdk PUBLIC nlohmann_json::nlohmann_json Eigen3::Eigen spdlog::spdlog)
+target_compile_features(strata_sdk PUBLIC cxx_std_17)
+
+# The runtime: plugin loading, pipeline files, executor. Internal (not installed as API).
+set(pipeline_schema_header ${CMAKE_CURRENT_BINARY_DIR}/generated/pipeline_schema.h)
+add_custom_command(
+  OUTPUT ${pipeline_schema_header}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${pipeline_schema_header}
+          -DINPUTS=${PROJECT_SOURCE_DIR}/schemas/pipeline.schema.json
+          -P ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
+  DEPENDS ${PROJECT_SOURCE_DIR}/schemas/pipeline.schema.json
+          ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
+  VERBATIM)
+file(GLOB runtime_sources CONFIGURE_DEPENDS src/*.cpp)
+list(REMOVE_ITEM runtime_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/pose_buffer.cpp)
+add_library(strata_runtime STATIC ${runtime_sources} ${pipeline_schema_header})
+target_include_directories(strata_runtime PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(strata_runtime PUBLIC strata_sdk yaml-cpp valijson Boost::filesystem
+                                            ${CMAKE_DL_LIBS} Threads::Threads)
+target_compile_definitions(strata_runtime PUBLIC BOOST_DLL_USE_STD_FS
+  STRATA_VERSION="${PROJECT_VERSION}" STRATA_PLUGIN_SUBDIR="${STRATA_PLUGIN_SUBDIR}")
+
+file(GLOB cli_sources CONFIGURE_DEPENDS cli/*.cpp)
+add_executable(strata ${cli_sources})
+target_link_libraries(strata PRIVATE strata_runtime CLI11::CLI11)
+
+# Install: the binary, the SDK library and headers, and a CMake package so that
+# out-of-tree plugins build with find_package(strata CONFIG) and strata_add_plugin().
+install(TARGETS strata RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS strata_sdk EXPORT strataTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/strata DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/strata)
+install(EXPORT strataTargets NAMESPACE strata:: DESTINATION ${cmake_dir})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/strataConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/strataConfig.cmake INSTALL_DESTINATION ${cmake_dir}
+  PATH_VARS STRATA_PLUGIN_SUBDIR)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/strataConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/strataConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/strataConfigVersion.cmake
+              ${PROJECT_SOURCE_DIR}/cmake/StrataPlugin.cmake
+              ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
+        DESTINATION ${cmake_dir})

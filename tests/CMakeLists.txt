@@ -1,0 +1,17 @@
+# Framework tests. Test-only plugins land outside the default search path:
+# tests point STRATA_PLUGIN_PATH at them explicitly.
+set(STRATA_TEST_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/plugins)
+set(STRATA_BROKEN_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/plugins_broken)
+add_subdirectory(plugins)
+add_subdirectory(plugins_broken)
+
+file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(framework_tests ${test_sources})
+target_link_libraries(framework_tests PRIVATE strata_runtime GTest::gtest_main GTest::gmock)
+target_compile_definitions(framework_tests PRIVATE
+  STRATA_TEST_PLUGIN_DIR="${STRATA_TEST_PLUGIN_DIR}"
+  STRATA_BROKEN_PLUGIN_DIR="${STRATA_BROKEN_PLUGIN_DIR}"
+  STRATA_BINARY="$<TARGET_FILE:strata>"
+  STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(framework_tests strata test_plugins)
+gtest_discover_tests(framework_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
