@@ -1,0 +1,2 @@
+# Test plugins: see helper
+add_custom_target(test_plugins)
