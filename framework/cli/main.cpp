@@ -1,1 +1,335 @@
-int main() { return 0; }
+// strata: the command line (DESIGN.md, "Command line").
+//
+//   strata run PIPELINE [--set k=v]... [--out DIR] [--threads N] [--trace FILE]
+//   strata validate PIPELINE [--set k=v]...
+//   strata plugins [describe TYPE]
+//   strata graph PIPELINE [--set k=v]...
+//
+// Exit codes: 0 ok, 1 runtime failure, 2 bad input (file, flag, pipeline).
+// Errors go to stderr with one clear line first; results go to stdout.
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "executor.h"
+#include "pipeline.h"
+#include "plugin_registry.h"
+
+namespace {
+
+using strata::runtime::PipelineError;
+using strata::runtime::PluginRegistry;
+
+constexpr int kExitOk = 0;
+constexpr int kExitRuntime = 1;
+constexpr int kExitInput = 2;
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void onSigint(int) {
+  if (g_stop.exchange(true)) {
+    // Second Ctrl-C: the user wants out now.
+    std::signal(SIGINT, SIG_DFL);
+    std::raise(SIGINT);
+  }
+}
+
+void setupLogging(const std::string& level) {
+  auto logger = spdlog::stderr_color_mt("strata");
+  logger->set_pattern("%^%l%$ [%n] %v");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(spdlog::level::from_str(level));
+}
+
+// Prints every diagnostic: the first is the headline.
+int reportPipelineError(const PipelineError& e) {
+  const auto& diags = e.diagnostics();
+  if (diags.empty()) {
+    std::fprintf(stderr, "strata: %s\n", e.what());
+    return kExitInput;
+  }
+  for (const auto& d : diags) std::fprintf(stderr, "%s\n", d.str().c_str());
+  if (diags.size() > 1) std::fprintf(stderr, "%zu errors\n", diags.size());
+  return kExitInput;
+}
+
+PluginRegistry loadRegistry(bool warn_refused) {
+  PluginRegistry registry;
+  registry.loadDirectories(PluginRegistry::defaultSearchPath());
+  if (warn_refused) {
+    for (const auto& r : registry.refused()) {
+      spdlog::warn("plugin {} refused: {}", r.file.string(), r.reason);
+    }
+  }
+  return registry;
+}
+
+struct PipelineArgs {
+  std::string file;
+  std::vector<std::string> sets;
+};
+
+void addPipelineArgs(CLI::App* cmd, PipelineArgs& args) {
+  cmd->add_option("PIPELINE", args.file, "pipeline YAML file")->required();
+  cmd->add_option("--set", args.sets,
+                  "override a param (stage.param=value) or swap a stage type (stage.type=TYPE); "
+                  "repeatable")
+      ->type_name("K=V")
+      ->allow_extra_args(false);
+}
+
+strata::runtime::ResolvedPipeline loadAndResolve(const PipelineArgs& args,
+                                                 const PluginRegistry& registry) {
+  std::vector<strata::runtime::Override> overrides;
+  std::vector<strata::runtime::Diagnostic> bad;
+  for (const auto& s : args.sets) {
+    try {
+      overrides.push_back(strata::runtime::parseOverride(s));
+    } catch (const PipelineError& e) {
+      for (const auto& d : e.diagnostics()) bad.push_back(d);
+    }
+  }
+  if (!bad.empty()) throw PipelineError(bad);
+  auto doc = strata::runtime::loadPipelineFile(args.file, overrides);
+  return strata::runtime::resolvePipeline(std::move(doc), registry);
+}
+
+std::string jsonType(const nlohmann::json& p) {
+  if (!p.contains("type")) return p.contains("enum") ? "enum" : "any";
+  const auto& t = p["type"];
+  std::string out;
+  if (t.is_array()) {
+    for (const auto& x : t) out += (out.empty() ? "" : "|") + x.get<std::string>();
+  } else {
+    out = t.get<std::string>();
+  }
+  if (out == "array" && p.contains("items") && p["items"].contains("type") &&
+      p["items"]["type"].is_string()) {
+    out += "<" + p["items"]["type"].get<std::string>() + ">";
+  }
+  return out;
+}
+
+std::string constraints(const nlohmann::json& p) {
+  std::string out;
+  auto add = [&](const std::string& s) { out += (out.empty() ? "" : ", ") + s; };
+  if (p.contains("minimum")) add(">= " + p["minimum"].dump());
+  if (p.contains("exclusiveMinimum")) add("> " + p["exclusiveMinimum"].dump());
+  if (p.contains("maximum")) add("<= " + p["maximum"].dump());
+  if (p.contains("exclusiveMaximum")) add("< " + p["exclusiveMaximum"].dump());
+  if (p.contains("enum")) {
+    std::string e;
+    for (const auto& v : p["enum"]) e += (e.empty() ? "" : "|") + v.dump();
+    add("one of " + e);
+  }
+  if (p.contains("minItems")) add("min items " + p["minItems"].dump());
+  if (p.contains("maxItems")) add("max items " + p["maxItems"].dump());
+  return out;
+}
+
+void printPorts(const char* label, const std::vector<strata::PortSpec>& ports, bool inputs) {
+  for (const auto& p : ports) {
+    std::printf("    %-6s %-14s %-16s%s%s\n", label, p.name.c_str(), p.type.c_str(),
+                inputs && !p.required ? " (optional)" : "",
+                p.description.empty() ? "" : ("  " + p.description).c_str());
+  }
+}
+
+int cmdPlugins(bool verbose_paths) {
+  PluginRegistry registry = loadRegistry(false);
+  std::printf("search path:\n");
+  for (const auto& d : PluginRegistry::defaultSearchPath()) std::printf("  %s\n", d.c_str());
+  std::printf("\n");
+  std::string last_file;
+  for (const auto& name : registry.types()) {
+    const auto* t = registry.find(name);
+    const std::string file = t->file.empty() ? "(built in)" : t->file.string();
+    if (file != last_file) {
+      std::printf("plugin %s %s  %s\n", t->plugin_name.c_str(), t->plugin_version.c_str(),
+                  file.c_str());
+      last_file = file;
+    }
+    std::printf("  %-28s %s\n", name.c_str(), t->spec.summary.c_str());
+    printPorts("in", t->spec.inputs, true);
+    printPorts("out", t->spec.outputs, false);
+  }
+  if (registry.types().empty()) std::printf("no stage types found\n");
+  for (const auto& r : registry.refused()) {
+    std::printf("refused %s: %s\n", r.file.c_str(), r.reason.c_str());
+  }
+  return kExitOk;
+}
+
+int cmdDescribe(const std::string& type) {
+  PluginRegistry registry = loadRegistry(true);
+  const auto* t = registry.find(type);
+  if (t == nullptr) {
+    std::string hint;
+    for (const auto& c : registry.closest(type)) hint += (hint.empty() ? "" : ", ") + c;
+    std::fprintf(stderr, "strata: error: unknown stage type '%s'%s\n", type.c_str(),
+                 hint.empty() ? "" : (" (did you mean " + hint + "?)").c_str());
+    return kExitInput;
+  }
+  std::printf("%s  %s\n", t->spec.type.c_str(), t->spec.summary.c_str());
+  std::printf("  plugin %s %s  %s\n", t->plugin_name.c_str(), t->plugin_version.c_str(),
+              t->file.empty() ? "(built in)" : t->file.c_str());
+  std::printf("inputs:\n");
+  if (t->spec.inputs.empty()) std::printf("  (none: a source)\n");
+  for (const auto& p : t->spec.inputs) {
+    std::printf("  %-14s %-16s %s%s\n", p.name.c_str(), p.type.c_str(),
+                p.required ? "required" : "optional",
+                p.description.empty() ? "" : ("  " + p.description).c_str());
+  }
+  std::printf("outputs:\n");
+  if (t->spec.outputs.empty()) std::printf("  (none)\n");
+  for (const auto& p : t->spec.outputs) {
+    std::printf("  %-14s %-16s %s\n", p.name.c_str(), p.type.c_str(), p.description.c_str());
+  }
+  std::printf("params:\n");
+  const auto& schema = t->schema->json();
+  if (!schema.contains("properties") || schema["properties"].empty()) {
+    std::printf("  (none)\n");
+    return kExitOk;
+  }
+  std::set<std::string> required;
+  if (schema.contains("required")) {
+    for (const auto& r : schema["required"]) required.insert(r.get<std::string>());
+  }
+  std::printf("  %-22s %-16s %-18s %s\n", "name", "type", "default", "description");
+  for (const auto& [key, p] : schema["properties"].items()) {
+    std::string def = p.contains("default") ? p["default"].dump()
+                                            : (required.count(key) ? "(required)" : "(none)");
+    std::string desc = p.value("description", "");
+    const std::string c = constraints(p);
+    if (!c.empty()) desc += (desc.empty() ? "[" : " [") + c + "]";
+    std::printf("  %-22s %-16s %-18s %s\n", key.c_str(), jsonType(p).c_str(), def.c_str(),
+                desc.c_str());
+  }
+  return kExitOk;
+}
+
+int cmdValidate(const PipelineArgs& args) {
+  PluginRegistry registry = loadRegistry(true);
+  const auto resolved = loadAndResolve(args, registry);
+  std::printf("%s: ok (%zu stages, %zu wires)\n", args.file.c_str(), resolved.doc.stages.size(),
+              resolved.edges.size());
+  return kExitOk;
+}
+
+int cmdGraph(const PipelineArgs& args) {
+  PluginRegistry registry = loadRegistry(true);
+  const auto resolved = loadAndResolve(args, registry);
+  std::fputs(strata::runtime::toDot(resolved).c_str(), stdout);
+  return kExitOk;
+}
+
+struct RunArgs {
+  PipelineArgs pipeline;
+  std::string out_dir;
+  std::string trace_file;
+  int threads = 1;
+  bool progress = false;
+  bool no_progress = false;
+  bool quiet = false;
+};
+
+int cmdRun(const RunArgs& args) {
+  PluginRegistry registry = loadRegistry(true);
+  const auto resolved = loadAndResolve(args.pipeline, registry);
+  strata::runtime::RunOptions options;
+  options.threads = args.threads;
+  options.out_dir = args.out_dir;
+  options.trace_file = args.trace_file;
+  options.progress = args.progress || (!args.no_progress && isatty(STDERR_FILENO));
+  options.stop = &g_stop;
+  if (!args.out_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(args.out_dir, ec);
+    if (ec) {
+      std::fprintf(stderr, "strata: error: cannot create --out directory %s: %s\n",
+                   args.out_dir.c_str(), ec.message().c_str());
+      return kExitInput;
+    }
+  }
+  std::signal(SIGINT, onSigint);
+  const auto result = strata::runtime::runPipeline(resolved, options);
+  std::signal(SIGINT, SIG_DFL);
+  if (!args.quiet) std::fputs(strata::runtime::formatSummary(result).c_str(), stderr);
+  if (result.exit_code != 0) {
+    std::fprintf(stderr, "strata: error: %s\n", result.error.c_str());
+    return result.exit_code;
+  }
+  if (result.partial) spdlog::warn("stopped early: outputs are partial");
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Strata: plugin-based perception pipelines for mobile robots"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("strata ") + STRATA_VERSION);
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+
+  RunArgs run_args;
+  auto* run = app.add_subcommand("run", "run a pipeline");
+  addPipelineArgs(run, run_args.pipeline);
+  run->add_option("--out", run_args.out_dir, "directory under which relative output paths land");
+  run->add_option("--threads", run_args.threads,
+                  "worker threads; stages are pipelined, outputs are the same as with 1")
+      ->check(CLI::Range(1, 256));
+  run->add_option("--trace", run_args.trace_file, "write a Chrome trace-event JSON (Perfetto)");
+  run->add_flag("--progress", run_args.progress, "show progress even when stderr is no terminal");
+  run->add_flag("--no-progress", run_args.no_progress, "never show progress");
+  run->add_flag("-q,--quiet", run_args.quiet, "no run summary");
+
+  PipelineArgs validate_args;
+  auto* validate = app.add_subcommand("validate", "check a pipeline without running it");
+  addPipelineArgs(validate, validate_args);
+
+  PipelineArgs graph_args;
+  auto* graph = app.add_subcommand("graph", "print the pipeline wiring as Graphviz DOT");
+  addPipelineArgs(graph, graph_args);
+
+  auto* plugins = app.add_subcommand("plugins", "list stage types and their ports");
+  std::string describe_type;
+  auto* describe = plugins->add_subcommand("describe", "ports and params of one stage type");
+  describe->add_option("TYPE", describe_type, "stage type, e.g. map.grid2d")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitInput;
+  }
+  try {
+    setupLogging(log_level);
+    if (*run) return cmdRun(run_args);
+    if (*validate) return cmdValidate(validate_args);
+    if (*graph) return cmdGraph(graph_args);
+    if (*describe) return cmdDescribe(describe_type);
+    if (*plugins) return cmdPlugins(false);
+  } catch (const PipelineError& e) {
+    return reportPipelineError(e);
+  } catch (const strata::InputError& e) {
+    std::fprintf(stderr, "strata: error: %s\n", e.what());
+    return kExitInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "strata: error: %s\n", e.what());
+    return kExitRuntime;
+  }
+  return kExitOk;
+}
