@@ -15,6 +15,7 @@ endif()
 
 option(STRATA_BUILD_TESTS "Build the GoogleTest suite and the test plugins" ON)
 option(STRATA_BUILD_BENCH "Build the benchmarks" ON)
+option(STRATA_BUILD_PLUGINS "Build the plugin families under plugins/" ON)
 option(STRATA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
@@ -51,13 +52,18 @@ find_package(Threads REQUIRED)
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(StrataPlugin)
 
-add_subdirectory(framework)
-add_subdirectory(plugins)
-
 if(STRATA_BUILD_TESTS)
+  # Before the subdirectories: plugin families build their own tests too.
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
+endif()
+
+add_subdirectory(framework)
+if(STRATA_BUILD_PLUGINS)
+  add_subdirectory(plugins)
+endif()
+if(STRATA_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(STRATA_BUILD_BENCH)
