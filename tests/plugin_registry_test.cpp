@@ -149,6 +149,19 @@ TEST(PluginRegistry, RefusesLibraryWithoutDescriptor) {
   EXPECT_THAT(x->reason, HasSubstr("no strata_plugin_descriptor symbol (not a Strata plugin)"));
 }
 
+TEST(PluginRegistry, InspectsStrippedLibrariesToo) {
+  // `strip` removes .symtab; the check must read the dynamic symbol table.
+  const fs::path dir = kBrokenDir / "stripped";
+  if (!fs::exists(dir)) GTEST_SKIP() << "no strip tool at build time";
+  PluginRegistry r;
+  EXPECT_TRUE(r.loadLibrary(dir / "zz_ok_plugin.so"));
+  EXPECT_NE(r.find("broken_dir.ok"), nullptr);
+  EXPECT_FALSE(r.loadLibrary(dir / "no_descriptor_plugin.so"));
+  const RefusedLibrary* x = refusal(r, "no_descriptor_plugin.so");
+  ASSERT_NE(x, nullptr);
+  EXPECT_THAT(x->reason, HasSubstr("no strata_plugin_descriptor symbol"));
+}
+
 TEST(PluginRegistry, RefusesFileThatIsNotALibrary) {
   PluginRegistry r;
   EXPECT_FALSE(r.loadLibrary(kBrokenDir / "not_a_library.so"));

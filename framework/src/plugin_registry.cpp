@@ -1,21 +1,28 @@
 #include "plugin_registry.h"
 
+#include <elf.h>
+
 #include <algorithm>
+#include <boost/dll/runtime_symbol_info.hpp>
+#include <boost/dll/shared_library.hpp>
 #include <cctype>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <ios>
+#include <nlohmann/json.hpp>
 #include <numeric>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
-
-// Boost 1.74's library_info.hpp uses std::vector without including it.
-#include <boost/dll/library_info.hpp>
-#include <boost/dll/runtime_symbol_info.hpp>
-#include <boost/dll/shared_library.hpp>
-#include <nlohmann/json.hpp>
 #include <vector>
+
+// clang-format off
+// Boost 1.74's library_info.hpp uses std::vector without including it.
+#include <vector>
+#include <boost/dll/library_info.hpp>
+// clang-format on
 
 namespace strata::runtime {
 
@@ -23,19 +30,27 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// "family.name": lower-case identifiers joined by exactly one dot. Kept strict
-// so type names are unambiguous in pipeline files and error messages.
+#if defined(__x86_64__)
+constexpr int EM_HOST = EM_X86_64;
+#elif defined(__aarch64__)
+constexpr int EM_HOST = EM_AARCH64;
+#else
+#error "plugin inspection supports x86_64 and aarch64 only"
+#endif
+
+// "family.name", the pattern the pipeline schema allows for `type`:
+// ^[a-z][a-z0-9_]*\.[a-z0-9_]+$. A type that no pipeline file could name is
+// a plugin bug, better reported at load time than as an unusable type.
 bool validTypeName(const std::string& type) {
   const auto dot = type.find('.');
-  if (dot == std::string::npos || type.find('.', dot + 1) != std::string::npos) return false;
-  auto ident = [](const std::string& s) {
-    if (s.empty() || !(std::islower(static_cast<unsigned char>(s[0])))) return false;
-    return std::all_of(s.begin(), s.end(), [](char c) {
-      const auto u = static_cast<unsigned char>(c);
-      return std::islower(u) || std::isdigit(u) || c == '_';
-    });
-  };
-  return ident(type.substr(0, dot)) && ident(type.substr(dot + 1));
+  if (dot == std::string::npos || dot == 0 || dot + 1 == type.size()) return false;
+  if (!std::islower(static_cast<unsigned char>(type[0]))) return false;
+  for (std::size_t i = 0; i < type.size(); ++i) {
+    const auto c = static_cast<unsigned char>(type[i]);
+    if (i == dot) continue;
+    if (!(std::islower(c) || std::isdigit(c) || c == '_')) return false;
+  }
+  return true;
 }
 
 std::string describeOrigin(const fs::path& file) {
@@ -45,34 +60,89 @@ std::string describeOrigin(const fs::path& file) {
 constexpr const char* kDescriptorSymbol = "strata_plugin_descriptor";
 constexpr const char* kAbiSectionPrefix = "strata_abi_";
 
+// Whether the ELF file exports `name` as a defined, default-visibility symbol
+// of its dynamic symbol table, the table dlsym() searches. Throws
+// std::runtime_error on a malformed file.
+//
+// Not library_info::symbols(): in Boost 1.74 it reads .symtab (gone after
+// `strip`) and resolves names against the last string table in the file, which
+// is usually .shstrtab, so its answer depends on leftover memory.
+bool exportsSymbol(const fs::path& file, const std::string& name) {
+  std::ifstream in(file, std::ios::binary);
+  in.seekg(0, std::ios::end);
+  const auto size = static_cast<std::uint64_t>(in.tellg());
+  auto read = [&](std::uint64_t offset, void* out, std::uint64_t n) {
+    if (offset > size || n > size - offset) throw std::runtime_error("truncated ELF file");
+    in.seekg(static_cast<std::streamoff>(offset));
+    in.read(static_cast<char*>(out), static_cast<std::streamsize>(n));
+    if (!in) throw std::runtime_error("unreadable ELF file");
+  };
+  Elf64_Ehdr eh{};
+  read(0, &eh, sizeof eh);
+  if (std::memcmp(eh.e_ident, ELFMAG, SELFMAG) != 0) throw std::runtime_error("not an ELF file");
+  if (eh.e_ident[EI_CLASS] != ELFCLASS64 || eh.e_machine != EM_HOST) {
+    throw std::runtime_error("ELF file for another architecture");
+  }
+  if (eh.e_type != ET_DYN) throw std::runtime_error("ELF file is not a shared object");
+  if (eh.e_shentsize != sizeof(Elf64_Shdr)) throw std::runtime_error("malformed ELF section table");
+  std::vector<Elf64_Shdr> sh(eh.e_shnum);
+  read(eh.e_shoff, sh.data(), sh.size() * sizeof(Elf64_Shdr));
+  for (const auto& sec : sh) {
+    if (sec.sh_type != SHT_DYNSYM) continue;
+    if (sec.sh_link >= sh.size()) throw std::runtime_error("malformed ELF symbol table");
+    const Elf64_Shdr& strtab = sh[sec.sh_link];
+    std::vector<char> names(strtab.sh_size);
+    read(strtab.sh_offset, names.data(), names.size());
+    std::vector<Elf64_Sym> syms(sec.sh_size / sizeof(Elf64_Sym));
+    read(sec.sh_offset, syms.data(), syms.size() * sizeof(Elf64_Sym));
+    for (const auto& sym : syms) {
+      const auto bind = ELF64_ST_BIND(sym.st_info);
+      if (sym.st_shndx == SHN_UNDEF || (bind != STB_GLOBAL && bind != STB_WEAK) ||
+          ELF64_ST_VISIBILITY(sym.st_other) != STV_DEFAULT || sym.st_name >= names.size()) {
+        continue;
+      }
+      const char* begin = names.data() + sym.st_name;
+      const char* end =
+          static_cast<const char*>(std::memchr(begin, '\0', names.size() - sym.st_name));
+      if (end != nullptr && name.compare(0, std::string::npos, begin, end - begin) == 0)
+        return true;
+    }
+  }
+  return false;
+}
+
 // Reads the file's ELF headers without loading it, and returns why it must not
 // be loaded, or "" if it may. Nothing of the library runs here: a plugin built
 // for another ABI could crash in its static constructors, so the ABI marker
 // section is checked on disk first.
 std::string inspect(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) {
+    return std::string("not a shared library: ") +
+           (fs::exists(file, ec) ? "not a regular file" : "no such file");
+  }
   std::vector<std::string> sections;
-  std::vector<std::string> symbols;
+  bool has_descriptor = false;
   try {
     boost::dll::library_info info(file);
     sections = info.sections();
-    symbols = info.symbols();
+    has_descriptor = exportsSymbol(file, kDescriptorSymbol);
+  } catch (const std::ios_base::failure&) {
+    // library_info reads with stream exceptions on: a short read means the
+    // headers point past the end of the file.
+    return "not a shared library: unreadable or truncated file";
   } catch (const std::exception& e) {
     return std::string("not a shared library: ") + e.what();
   }
 
-  std::vector<std::string> markers;
-  bool has_symtab = false;
-  for (const auto& s : sections) {
-    if (s.rfind(kAbiSectionPrefix, 0) == 0)
-      markers.push_back(s.substr(std::strlen(kAbiSectionPrefix)));
-    if (s == ".symtab") has_symtab = true;
-  }
-  // library_info lists symbols from .symtab only, which `strip` removes. A
-  // stripped library cannot be checked for the descriptor on disk; the ABI
-  // marker (a section, which survives stripping) is then the pre-load guard and
-  // the descriptor is looked up after loading.
-  if (has_symtab && std::find(symbols.begin(), symbols.end(), kDescriptorSymbol) == symbols.end()) {
+  if (!has_descriptor) {
     return std::string("no ") + kDescriptorSymbol + " symbol (not a Strata plugin)";
+  }
+  std::vector<std::string> markers;
+  for (const auto& s : sections) {
+    if (s.rfind(kAbiSectionPrefix, 0) == 0) {
+      markers.push_back(s.substr(std::strlen(kAbiSectionPrefix)));
+    }
   }
   if (markers.empty()) {
     return std::string("no ") + kAbiSectionPrefix +
@@ -218,7 +288,7 @@ std::string PluginRegistry::addDescriptor(const StrataPluginDescriptor& d,
     const std::string& type = t.spec.type;
     if (!validTypeName(type)) {
       return "stage type \"" + type +
-             "\" is not a valid type name (expected family.name, lower case)";
+             "\" is not a valid type name (expected family.name: lower case, digits, _)";
     }
     if (!seen.insert(type).second) {
       return "stage type \"" + type + "\" is declared twice in " + describeOrigin(file);

@@ -26,3 +26,20 @@ strata_add_plugin(zz_ok_plugin SOURCES ok.cpp
   OUTPUT_DIRECTORY ${STRATA_BROKEN_PLUGIN_DIR} NO_INSTALL)
 
 add_dependencies(test_plugins wrong_abi_plugin no_descriptor_plugin not_a_library zz_ok_plugin)
+
+# Stripped copies (as distribution packages ship them: no .symtab), in a subdirectory so that
+# loading the directory above does not see them: the loader must still find the descriptor
+# of a good plugin and still refuse a library without one.
+if(CMAKE_STRIP)
+  set(stripped_dir ${STRATA_BROKEN_PLUGIN_DIR}/stripped)
+  add_custom_command(OUTPUT ${stripped_dir}/zz_ok_plugin.so ${stripped_dir}/no_descriptor_plugin.so
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${stripped_dir}
+    COMMAND ${CMAKE_STRIP} $<TARGET_FILE:zz_ok_plugin> -o ${stripped_dir}/zz_ok_plugin.so
+    COMMAND ${CMAKE_STRIP} $<TARGET_FILE:no_descriptor_plugin>
+            -o ${stripped_dir}/no_descriptor_plugin.so
+    DEPENDS zz_ok_plugin no_descriptor_plugin
+    VERBATIM)
+  add_custom_target(stripped_plugins
+    DEPENDS ${stripped_dir}/zz_ok_plugin.so ${stripped_dir}/no_descriptor_plugin.so)
+  add_dependencies(test_plugins stripped_plugins)
+endif()
