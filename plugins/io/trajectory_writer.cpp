@@ -1,0 +1,64 @@
+#include "trajectory_writer.h"
+
+#include <spdlog/spdlog.h>
+
+#include <system_error>
+
+#include "atomic_file.h"
+#include "tum_format.h"
+
+namespace strata::io {
+
+void TrajectoryWriter::configure(StageContext& ctx) {
+  ctx_ = &ctx;
+  pose_in_ = ctx.input<msg::Pose2D>("pose");
+  odom_in_ = ctx.input<msg::Odometry>("odom");
+  if (pose_in_.connected() == odom_in_.connected()) {
+    throw InputError(std::string(ctx.type()) + " needs exactly one of its inputs 'pose' and " +
+                     "'odom' wired; " + (pose_in_.connected() ? "both are" : "neither is"));
+  }
+  path_ = ctx.outputPath(ctx.params().get<std::string>("path"));
+  const std::filesystem::path dir = path_.parent_path();
+  if (!dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) {
+      throw InputError("param 'path': cannot create directory '" + dir.string() + "' for '" +
+                       path_.string() + "': " + ec.message());
+    }
+  }
+  if (std::filesystem::is_directory(path_)) {
+    throw InputError("param 'path': '" + path_.string() + "' is a directory");
+  }
+}
+
+void TrajectoryWriter::process(const Input& input) {
+  if (const Ptr<msg::Pose2D> p = input.get(pose_in_)) {
+    poses_.emplace_back(p->header.stamp, p->pose);
+  } else if (const Ptr<msg::Odometry> o = input.get(odom_in_)) {
+    poses_.emplace_back(o->header.stamp, o->pose);
+  }
+}
+
+std::string TrajectoryWriter::render(const std::vector<std::pair<Time, Pose2d>>& poses,
+                                     bool partial) {
+  std::string out;
+  out.reserve(poses.size() * 96 + 32);
+  if (partial) out += "# partial: run ended early\n";
+  for (const auto& [stamp, pose] : poses) {
+    out += formatTumLine(stamp, pose);
+    out += '\n';
+  }
+  return out;
+}
+
+void TrajectoryWriter::finish() {
+  if (ctx_ == nullptr) return;
+  const bool partial = ctx_->partial();
+  writeFileAtomically(path_, render(poses_, partial));
+  ctx_->counter("poses").add(static_cast<std::int64_t>(poses_.size()));
+  ctx_->log().info("wrote {} poses to {}{}", poses_.size(), path_.string(),
+                   partial ? " (partial)" : "");
+}
+
+}  // namespace strata::io
