@@ -29,8 +29,7 @@ void CarmenDriver::configure(StageContext& ctx) {
   } else if (laser == "auto") {
     stream_ = Stream::kAuto;
   } else {
-    throw InputError("param 'laser': '" + laser +
-                     "' is not one of front, rear, robotlaser1, auto");
+    throw InputError("param 'laser': '" + laser + "' is not one of front, rear, robotlaser1, auto");
   }
   odom_from_laser_ = p.get<bool>("odom_from_laser", false);
   frame_id_ = p.get<std::string>("frame_id", "base_laser");
@@ -62,8 +61,8 @@ void CarmenDriver::configure(StageContext& ctx) {
     }
     ++warnings_logged_;
   };
-  reader_ = std::make_unique<CarmenReader>(ctx.inputPath(p.get<std::string>("path")),
-                                           std::move(options));
+  reader_ =
+      std::make_unique<CarmenReader>(ctx.inputPath(p.get<std::string>("path")), std::move(options));
 }
 
 bool CarmenDriver::produce() {
@@ -80,10 +79,7 @@ bool CarmenDriver::isSelectedLaser(CarmenKind kind) {
   if (kind == CarmenKind::kOdom) return false;
   if (!chosen_) {
     chosen_ = kind;  // "auto": the first laser kind in the file decides
-    ctx_->log().info("laser: auto picked the {} stream",
-                     kind == CarmenKind::kFrontLaser  ? "FLASER"
-                     : kind == CarmenKind::kRearLaser ? "RLASER"
-                                                      : "ROBOTLASER1");
+    ctx_->log().info("laser: auto picked the {} stream", carmenKindName(kind));
   }
   return kind == *chosen_;
 }
@@ -184,8 +180,8 @@ void CarmenDriver::finish() {
                      reader_->malformed());
   }
   if (backwards_ > 0) {
-    ctx_->log().warn("{}: {} stamps went backwards (kept in file order)",
-                     reader_->path().string(), backwards_);
+    ctx_->log().warn("{}: {} stamps went backwards (kept in file order)", reader_->path().string(),
+                     backwards_);
   }
   if (scans_ == 0) {
     ctx_->log().warn("{}: no scans of the chosen laser stream", reader_->path().string());

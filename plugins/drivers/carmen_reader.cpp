@@ -45,20 +45,6 @@ bool parseCount(std::string_view s, std::size_t& out) {
   return r.ec == std::errc() && r.ptr == s.data() + s.size() && out <= kMaxCount;
 }
 
-const char* kindName(CarmenKind k) {
-  switch (k) {
-    case CarmenKind::kOdom:
-      return "ODOM";
-    case CarmenKind::kFrontLaser:
-      return "FLASER";
-    case CarmenKind::kRearLaser:
-      return "RLASER";
-    case CarmenKind::kRobotLaser1:
-      return "ROBOTLASER1";
-  }
-  return "?";
-}
-
 // Reads the fields of one line in order, remembering the first problem. Field numbers in
 // messages are 1-based and count the message name as field 1, as `awk '{print $N}'` does.
 class FieldCursor {
@@ -109,6 +95,20 @@ class FieldCursor {
 constexpr std::size_t kTrailer = 3;  // ipc_timestamp ipc_hostname logger_timestamp
 
 }  // namespace
+
+const char* carmenKindName(CarmenKind k) {
+  switch (k) {
+    case CarmenKind::kOdom:
+      return "ODOM";
+    case CarmenKind::kFrontLaser:
+      return "FLASER";
+    case CarmenKind::kRearLaser:
+      return "RLASER";
+    case CarmenKind::kRobotLaser1:
+      return "ROBOTLASER1";
+  }
+  return "?";
+}
 
 CarmenLaserConfig guessFlaserGeometry(std::size_t n) {
   CarmenLaserConfig c;
@@ -190,8 +190,7 @@ CarmenReader::CarmenReader(const std::filesystem::path& path, Options options)
   {
     std::ifstream probe(path_, std::ios::binary);
     if (!probe) {
-      throw InputError("cannot open CARMEN log '" + path_.string() + "': " +
-                       std::strerror(errno));
+      throw InputError("cannot open CARMEN log '" + path_.string() + "': " + std::strerror(errno));
     }
     unsigned char magic[2] = {0, 0};
     probe.read(reinterpret_cast<char*>(magic), 2);
@@ -199,8 +198,8 @@ CarmenReader::CarmenReader(const std::filesystem::path& path, Options options)
   }
   gzFile gz = gzopen(path_.c_str(), "rb");
   if (gz == nullptr) {
-    throw InputError("cannot open CARMEN log '" + path_.string() + "': " +
-                     std::strerror(errno ? errno : ENOMEM));
+    throw InputError("cannot open CARMEN log '" + path_.string() +
+                     "': " + std::strerror(errno ? errno : ENOMEM));
   }
   gzbuffer(gz, 256 * 1024);  // fewer, larger reads; logs are read front to back once
   gz_ = gz;
@@ -281,9 +280,8 @@ bool CarmenReader::next(CarmenRecord& record) {
   return false;
 }
 
-bool CarmenReader::parse(CarmenKind kind, const std::vector<std::string_view>& f,
-                         CarmenRecord& r) {
-  const char* name = kindName(kind);
+bool CarmenReader::parse(CarmenKind kind, const std::vector<std::string_view>& f, CarmenRecord& r) {
+  const char* name = carmenKindName(kind);
   const std::size_t n_fields = f.size();
   auto tooFew = [&](std::size_t need) {
     reportMalformed(std::string("too few fields: ") + name + " needs at least " +
@@ -351,8 +349,8 @@ bool CarmenReader::parse(CarmenKind kind, const std::vector<std::string_view>& f
     // position is off the line or holds something else, and the totals below disagree.
     if (kConfig + 1 + n + 1 + kTail > n_fields) {
       reportMalformed(std::string(name) + " declares " + std::to_string(n) +
-                      " ranges but the line holds at most " +
-                      std::to_string(n_fields - kFixed) + " range and remission values");
+                      " ranges but the line holds at most " + std::to_string(n_fields - kFixed) +
+                      " range and remission values");
       return false;
     }
     r.ranges.reserve(n);

@@ -85,6 +85,9 @@ struct CarmenRecord {
 // stretched). Maximum range 80 m: SICK "no return" readings (81.83, 81.91) lie above it.
 CarmenLaserConfig guessFlaserGeometry(std::size_t num_readings);
 
+// The message name of a kind: "ODOM", "FLASER", "RLASER", "ROBOTLASER1".
+const char* carmenKindName(CarmenKind kind);
+
 // Parses a CARMEN decimal timestamp into nanoseconds (see the contract above); nullopt if
 // the text is not a number.
 std::optional<Time> parseCarmenStamp(std::string_view text);

@@ -1,6 +1,7 @@
 // The "drivers" plugin: stages that bring recorded sensor data into a pipeline.
-#include "carmen_driver.h"
 #include "strata/plugin.h"
+
+#include "carmen_driver.h"
 #include "strata_drivers_schemas.h"
 
 namespace strata::drivers {

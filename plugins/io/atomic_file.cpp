@@ -31,8 +31,8 @@ AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec) {
-      throw RuntimeError("cannot create directory '" + dir.string() + "' for '" +
-                         target_.string() + "': " + ec.message());
+      throw RuntimeError("cannot create directory '" + dir.string() + "' for '" + target_.string() +
+                         "': " + ec.message());
     }
   }
   // Retry on the (unlikely) name clash with a leftover of an earlier process of the same pid.

@@ -1,5 +1,6 @@
 // The "io" plugin: stages that write pipeline results to files.
 #include "strata/plugin.h"
+
 #include "strata_io_schemas.h"
 #include "trajectory_writer.h"
 

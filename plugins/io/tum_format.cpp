@@ -26,8 +26,8 @@ std::array<double, 4> tumQuaternion(double yaw) {
 std::string formatTumLine(Time stamp, const Pose2d& pose) {
   const std::array<double, 4> q = tumQuaternion(pose.theta);
   char buf[160];
-  std::snprintf(buf, sizeof buf, " %.6f %.6f %.6f %.9f %.9f %.9f %.9f", pose.x, pose.y, 0.0,
-                q[0], q[1], q[2], q[3]);
+  std::snprintf(buf, sizeof buf, " %.6f %.6f %.6f %.9f %.9f %.9f %.9f", pose.x, pose.y, 0.0, q[0],
+                q[1], q[2], q[3]);
   return formatTumStamp(stamp) + buf;
 }
 

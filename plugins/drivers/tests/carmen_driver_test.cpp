@@ -1,14 +1,14 @@
 // Tests of the driver.carmen stage through a fake StageContext (no runtime, no plugin loader).
+#include "carmen_driver.h"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
-#include "carmen_driver.h"
 #include "fake_stage_context.h"
 
 namespace strata::drivers {
@@ -143,8 +143,8 @@ TEST(CarmenDriver, RobotLaser1GeometryAndRangeMaxComeFromTheLine) {
       "ROBOTLASER1 0 -2.0 4.0 0.02 30.0 0.01 1 3 1.0 2.0 30.0 3 10 20 30 "
       "1.1 2.2 0.3 1.0 2.0 0.25 0.5 -0.1 0.4 0.2 0.0 1.0 h 1.0\n");
   {
-    auto ctx = makeContext({{"path", p.string()}, {"laser", "robotlaser1"},
-                            {"odom_from_laser", true}});
+    auto ctx =
+        makeContext({{"path", p.string()}, {"laser", "robotlaser1"}, {"odom_from_laser", true}});
     CarmenDriver driver;
     runToEnd(driver, *ctx);
     const auto scans = ctx->messages<msg::LaserScan>("scan");

@@ -35,9 +35,8 @@ const fs::path kVariants = STRATA_CARMEN_VARIANTS_DIR;
 class TempFile {
  public:
   explicit TempFile(const std::string& contents, const std::string& suffix = ".clf") {
-    path_ = fs::temp_directory_path() /
-            ("carmen_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++) +
-             suffix);
+    path_ = fs::temp_directory_path() / ("carmen_test_" + std::to_string(::getpid()) + "_" +
+                                         std::to_string(counter_++) + suffix);
     std::ofstream(path_, std::ios::binary) << contents;
   }
   ~TempFile() {
@@ -215,7 +214,7 @@ TEST(CarmenReader, GzipAndPlainGiveTheSameRecords) {
   const std::string text =
       "ODOM 1 2 0.5 0.1 0.2 0 10.25 h 10.25\n"
       "FLASER 2 1.5 2.5 1 2 0.5 1 2 0.5 10.5 h 10.5\r\n"  // CRLF line ending
-      "ODOM 3 4 0.5 0 0 0 11 h 11";                          // no final newline
+      "ODOM 3 4 0.5 0 0 0 11 h 11";                       // no final newline
   TempFile plain(text);
   const fs::path gz_path = plain.path().string() + ".gz";
   gzFile gz = gzopen(gz_path.c_str(), "wb");
@@ -247,17 +246,17 @@ TEST(CarmenReader, GzipAndPlainGiveTheSameRecords) {
 }
 
 const char* kMalformedLog =
-    "# CARMEN log with bad lines\n"                              // 1
-    "PARAM robot_frontlaser_offset 0.0 nohost 0\n"               // 2
-    "ODOM 1 2 3 0 0 0 100.5 host 100.5\n"                        // 3 good
-    "ODOM 1 2 3 0 0 0 100.5\n"                                   // 4 too few fields
-    "FLASER 3 1.0 2.0 0 0 0 0 0 0 101.0 host 101.0\n"            // 5 count disagrees
-    "FLASER 2 1.0 abc 0 0 0 0 0 0 102.0 host 102.0\n"            // 6 non-numeric
-    "SYNC tag\n"                                                 // 7
-    "FLASER 2 1.0 2.0 0 0 0 0 0 0 103.0 host 103.0\n"            // 8 good
-    "NEFF 12\n"                                                  // 9 unknown kind
-    "FLASER 2 1.0 2.0 0 0 0 0 0 0 10x4.0 host 104.0\n"           // 10 bad stamp
-    "RLASER 1 7.0 0 0 0 0 0 0 105.0 host 105.0\n";               // 11 good
+    "# CARMEN log with bad lines\n"                     // 1
+    "PARAM robot_frontlaser_offset 0.0 nohost 0\n"      // 2
+    "ODOM 1 2 3 0 0 0 100.5 host 100.5\n"               // 3 good
+    "ODOM 1 2 3 0 0 0 100.5\n"                          // 4 too few fields
+    "FLASER 3 1.0 2.0 0 0 0 0 0 0 101.0 host 101.0\n"   // 5 count disagrees
+    "FLASER 2 1.0 abc 0 0 0 0 0 0 102.0 host 102.0\n"   // 6 non-numeric
+    "SYNC tag\n"                                        // 7
+    "FLASER 2 1.0 2.0 0 0 0 0 0 0 103.0 host 103.0\n"   // 8 good
+    "NEFF 12\n"                                         // 9 unknown kind
+    "FLASER 2 1.0 2.0 0 0 0 0 0 0 10x4.0 host 104.0\n"  // 10 bad stamp
+    "RLASER 1 7.0 0 0 0 0 0 0 105.0 host 105.0\n";      // 11 good
 
 TEST(CarmenReader, MalformedLinesAreWarnedWithLineNumbersAndSkipped) {
   TempFile file(kMalformedLog);

@@ -67,9 +67,8 @@ TEST(AtomicFile, FilePermissionsFollowTheUmaskNotMkstemp) {
   writeFileAtomically(target, "x");
   ::umask(old);
   const auto perms = fs::status(target).permissions();
-  EXPECT_EQ(perms & fs::perms::all,
-            fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read |
-                fs::perms::others_read);
+  EXPECT_EQ(perms & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write |
+                                        fs::perms::group_read | fs::perms::others_read);
 }
 
 TEST(AtomicFile, UnusableLocationsThrowRuntimeErrorNamingThePath) {
