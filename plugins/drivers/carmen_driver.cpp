@@ -183,6 +183,12 @@ void CarmenDriver::finish() {
     ctx_->log().warn("{}: {} stamps went backwards (kept in file order)", reader_->path().string(),
                      backwards_);
   }
+  if (odoms_ == 0 && odom_out_.connected()) {
+    // MIT CSAIL, for one, has only FLASER lines; their odometry poses are still usable.
+    ctx_->log().warn(
+        "{}: no ODOM lines, so no odometry was emitted{}", reader_->path().string(),
+        odom_from_laser_ ? "" : "; odom_from_laser: true takes it from the laser lines");
+  }
   if (scans_ == 0) {
     ctx_->log().warn("{}: no scans of the chosen laser stream", reader_->path().string());
   }

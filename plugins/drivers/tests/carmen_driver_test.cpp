@@ -127,6 +127,8 @@ TEST(CarmenDriver, LaserChoiceAutoAndRear) {
     EXPECT_EQ(ctx->count("scan"), 1988u);
     EXPECT_EQ(ctx->count("odom"), 0u);
     EXPECT_NE(ctx->logText().find("auto picked the FLASER stream"), std::string::npos);
+    EXPECT_NE(ctx->logText().find("no ODOM lines, so no odometry was emitted; odom_from_laser"),
+              std::string::npos);
   }
   {
     auto ctx = makeContext({{"path", kMitClf.string()}, {"laser", "rear"}});
