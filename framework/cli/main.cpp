@@ -5,7 +5,8 @@
 //   strata plugins [describe TYPE]
 //   strata graph PIPELINE [--set k=v]...
 //
-// Exit codes: 0 ok, 1 runtime failure, 2 bad input (file, flag, pipeline).
+// Exit codes: 0 ok, 1 runtime failure, 2 bad input (file, flag, pipeline),
+// 130 interrupted by SIGINT (every stage still finished; outputs marked partial).
 // Errors go to stderr with one clear line first; results go to stdout.
 #include <unistd.h>
 
@@ -34,6 +35,7 @@ using strata::runtime::PluginRegistry;
 constexpr int kExitOk = 0;
 constexpr int kExitRuntime = 1;
 constexpr int kExitInput = 2;
+constexpr int kExitInterrupted = 130;  // 128 + SIGINT
 
 std::atomic<bool> g_stop{false};
 
@@ -270,7 +272,12 @@ int cmdRun(const RunArgs& args) {
     std::fprintf(stderr, "strata: error: %s\n", result.error.c_str());
     return result.exit_code;
   }
-  if (result.partial) spdlog::warn("stopped early: outputs are partial");
+  if (g_stop.load()) {
+    // The shell's convention for a run ended by Ctrl-C, so that sweeps can tell
+    // an interrupted run from a complete one.
+    std::fprintf(stderr, "strata: interrupted: every stage finished, outputs are partial\n");
+    return kExitInterrupted;
+  }
   return kExitOk;
 }
 
