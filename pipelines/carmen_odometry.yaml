@@ -10,7 +10,8 @@ description: CARMEN log -> odometry trajectory (TUM)
 stages:
   - id: log
     type: driver.carmen
-    params: {path: ../shared/data/mit-csail/mit-csail.clf, laser: front}
+    # MIT CSAIL has no ODOM lines: its odometry is the pose inside each FLASER line.
+    params: {path: ../shared/data/mit-csail/mit-csail.clf, laser: front, odom_from_laser: true}
   - id: odometry
     type: io.trajectory_writer
     in: {odom: log.odom}

@@ -6,7 +6,7 @@ version: 1
 stages:
   - id: log
     type: driver.carmen
-    params: {path: ../shared/data/mit-csail/mit-csail.clf}
+    params: {path: ../shared/data/mit-csail/mit-csail.clf, odom_from_laser: true}
   - id: shift
     type: hello.pose_offset
     in: {odom: log.odom}
