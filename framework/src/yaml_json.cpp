@@ -1,0 +1,249 @@
+#include "yaml_json.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cctype>
+#include <cerrno>
+#include <cstdlib>
+#include <limits>
+#include <regex>
+
+namespace strata::runtime {
+namespace {
+
+const std::string kTagStr = "tag:yaml.org,2002:str";
+const std::string kTagInt = "tag:yaml.org,2002:int";
+const std::string kTagFloat = "tag:yaml.org,2002:float";
+const std::string kTagBool = "tag:yaml.org,2002:bool";
+const std::string kTagNull = "tag:yaml.org,2002:null";
+
+// yaml-cpp marks are 0-based and -1 when unknown.
+YamlMark toMark(const YAML::Mark& m) {
+  if (m.line < 0 || m.column < 0) return {};
+  return {m.line + 1, m.column + 1};
+}
+
+std::string escapePointerToken(const std::string& token) {
+  std::string out;
+  for (char c : token) {
+    if (c == '~') {
+      out += "~0";
+    } else if (c == '/') {
+      out += "~1";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+bool isNull(const std::string& s) {
+  return s.empty() || s == "~" || s == "null" || s == "Null" || s == "NULL";
+}
+
+bool isTrue(const std::string& s) { return s == "true" || s == "True" || s == "TRUE"; }
+bool isFalse(const std::string& s) { return s == "false" || s == "False" || s == "FALSE"; }
+
+// An integer in `digits` (no sign) of `base`, with `negative` applied; beyond
+// 64 bits it becomes a double rather than wrapping around.
+nlohmann::json makeInteger(const std::string& digits, int base, bool negative) {
+  errno = 0;
+  const unsigned long long magnitude = std::strtoull(digits.c_str(), nullptr, base);
+  const bool overflow = errno == ERANGE;
+  constexpr auto kMaxSigned =
+      static_cast<unsigned long long>(std::numeric_limits<long long>::max());
+  if (!overflow) {
+    if (!negative && magnitude <= kMaxSigned) return static_cast<long long>(magnitude);
+    if (!negative) return magnitude;  // fits unsigned 64 bits
+    if (magnitude <= kMaxSigned + 1) {
+      return magnitude == kMaxSigned + 1 ? std::numeric_limits<long long>::min()
+                                         : -static_cast<long long>(magnitude);
+    }
+  }
+  // Too large for any 64-bit integer: keep the magnitude approximately.
+  double d = 0;
+  for (char c : digits) {
+    const int v =
+        std::isdigit(static_cast<unsigned char>(c)) ? c - '0' : (std::tolower(c) - 'a' + 10);
+    d = d * base + v;
+  }
+  return negative ? -d : d;
+}
+
+// The core schema's integer and float forms; nullptr-like (discarded) when `s`
+// is neither.
+bool coreNumber(const std::string& s, nlohmann::json& out) {
+  static const std::regex kDecimal("[-+]?[0-9]+");
+  static const std::regex kOctal("0o[0-7]+");
+  static const std::regex kHex("0x[0-9a-fA-F]+");
+  static const std::regex kFloat("[-+]?(\\.[0-9]+|[0-9]+(\\.[0-9]*)?)([eE][-+]?[0-9]+)?");
+  static const std::regex kInf("[-+]?\\.(inf|Inf|INF)");
+  static const std::regex kNan("\\.(nan|NaN|NAN)");
+  if (std::regex_match(s, kDecimal)) {
+    const bool negative = s[0] == '-';
+    const std::string digits = (s[0] == '-' || s[0] == '+') ? s.substr(1) : s;
+    out = makeInteger(digits, 10, negative);
+    return true;
+  }
+  if (std::regex_match(s, kOctal)) {
+    out = makeInteger(s.substr(2), 8, false);
+    return true;
+  }
+  if (std::regex_match(s, kHex)) {
+    out = makeInteger(s.substr(2), 16, false);
+    return true;
+  }
+  if (std::regex_match(s, kFloat)) {
+    out = std::strtod(s.c_str(), nullptr);
+    return true;
+  }
+  if (std::regex_match(s, kInf)) {
+    const double inf = std::numeric_limits<double>::infinity();
+    out = s[0] == '-' ? -inf : inf;
+    return true;
+  }
+  if (std::regex_match(s, kNan)) {
+    out = std::numeric_limits<double>::quiet_NaN();
+    return true;
+  }
+  return false;
+}
+
+class Converter {
+ public:
+  explicit Converter(YamlJson& out) : out_(out) {}
+
+  nlohmann::json convert(const YAML::Node& node, const std::string& pointer, YamlMark fallback) {
+    YamlMark mark = toMark(node.Mark());
+    // An empty value (`key:` and nothing) is marked where the next token
+    // starts, often the next line; its key is the better place.
+    if (node.IsNull() && fallback.line != 0) mark = fallback;
+    if (mark.line == 0) mark = fallback;
+    out_.value_at[pointer] = mark;
+
+    switch (node.Type()) {
+      case YAML::NodeType::Undefined:
+      case YAML::NodeType::Null:
+        return nullptr;
+      case YAML::NodeType::Scalar:
+        return scalar(node, mark);
+      case YAML::NodeType::Sequence: {
+        nlohmann::json array = nlohmann::json::array();
+        std::size_t i = 0;
+        for (const auto& item : node) {
+          array.push_back(convert(item, pointer + "/" + std::to_string(i), mark));
+          ++i;
+        }
+        return array;
+      }
+      case YAML::NodeType::Map: {
+        nlohmann::json object = nlohmann::json::object();
+        for (const auto& member : node) {
+          const YAML::Node& key = member.first;
+          const YamlMark key_mark = toMark(key.Mark());
+          if (!key.IsScalar()) {
+            out_.problems.push_back({key_mark, "map keys must be plain text, not a list or map"});
+            continue;
+          }
+          const std::string name = key.Scalar();
+          const std::string child = pointer + "/" + escapePointerToken(name);
+          if (object.contains(name)) {
+            const YamlMark first = out_.key_at[child];
+            out_.problems.push_back({key_mark, "duplicate key \"" + name + "\" (first at line " +
+                                                   std::to_string(first.line) + ")"});
+            continue;
+          }
+          out_.key_at[child] = key_mark;
+          object[name] = convert(member.second, child, key_mark);
+        }
+        return object;
+      }
+    }
+    return nullptr;
+  }
+
+ private:
+  nlohmann::json scalar(const YAML::Node& node, YamlMark mark) {
+    const std::string& text = node.Scalar();
+    const std::string& tag = node.Tag();
+    if (tag == "!" || tag == kTagStr) return text;
+    if (tag == kTagNull) return nullptr;
+    if (tag == kTagBool) {
+      if (isTrue(text)) return true;
+      if (isFalse(text)) return false;
+      out_.problems.push_back({mark, "\"" + text + "\" is tagged !!bool but is not true or false"});
+      return text;
+    }
+    nlohmann::json number;
+    if (tag == kTagInt || tag == kTagFloat) {
+      if (coreNumber(text, number)) {
+        if (tag == kTagFloat) return number.get<double>();
+        if (number.is_number_integer()) return number;
+      }
+      out_.problems.push_back(
+          {mark, "\"" + text + "\" is tagged !!" + tag.substr(18) + " but is not one"});
+      return text;
+    }
+    // Plain ("?"), or a tag of the application's own: resolve by content.
+    return yamlScalar(text, true);
+  }
+
+  YamlJson& out_;
+};
+
+}  // namespace
+
+YamlSyntaxError::YamlSyntaxError(YamlMark where, const std::string& message)
+    : std::runtime_error(std::to_string(where.line) + ":" + std::to_string(where.column) + ": " +
+                         message),
+      where(where),
+      message(message) {}
+
+nlohmann::json yamlScalar(const std::string& text, bool plain) {
+  if (!plain) return text;
+  if (isNull(text)) return nullptr;
+  if (isTrue(text)) return true;
+  if (isFalse(text)) return false;
+  nlohmann::json number;
+  if (coreNumber(text, number)) return number;
+  return text;
+}
+
+std::string jsonPointer(const std::vector<std::string>& path) {
+  std::string out;
+  for (const auto& token : path) out += "/" + escapePointerToken(token);
+  return out;
+}
+
+YamlMark YamlJson::locate(const std::vector<std::string>& path) const {
+  for (std::size_t n = path.size() + 1; n-- > 0;) {
+    const std::string pointer =
+        jsonPointer(std::vector<std::string>(path.begin(), path.begin() + n));
+    if (auto it = key_at.find(pointer); it != key_at.end() && it->second.line != 0) {
+      return it->second;
+    }
+    if (auto it = value_at.find(pointer); it != value_at.end() && it->second.line != 0) {
+      return it->second;
+    }
+  }
+  return {};
+}
+
+YamlJson parseYaml(const std::string& text) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw YamlSyntaxError(toMark(e.mark), e.msg);
+  } catch (const YAML::Exception& e) {
+    throw YamlSyntaxError(toMark(e.mark), e.msg);
+  }
+  YamlJson out;
+  // A file of only comments or whitespace loads as a null document.
+  out.empty = !root.IsDefined() || root.IsNull();
+  Converter converter(out);
+  out.value = converter.convert(root, "", YamlMark{1, 1});
+  return out;
+}
+
+}  // namespace strata::runtime
