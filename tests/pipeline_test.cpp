@@ -425,6 +425,27 @@ TEST(PipelineErrors, MissingStages) {
   EXPECT_EQ(d[0].message, "missing required key \"stages\"");
 }
 
+TEST(PipelineErrors, EmptyStageList) {
+  const auto d = loadErrors("pipeline: demo\nstages: []\n");
+  ASSERT_THAT(d, SizeIs(1));
+  EXPECT_EQ(d[0].where.line, 2);
+  EXPECT_EQ(d[0].message, "stages: must have at least 1 item, got array []");
+}
+
+TEST(PipelineErrors, NotAMap) {
+  const auto d = loadErrors("- just\n- a list\n");
+  ASSERT_THAT(d, SizeIs(1));
+  EXPECT_EQ(d[0].where.line, 1);
+  EXPECT_EQ(d[0].message, "expected object, got array [\"just\", \"a list\"]");
+}
+
+TEST(PipelineErrors, SecondYamlDocument) {
+  const auto d = loadErrors(std::string(kPipeline) + "---\npipeline: other\n");
+  ASSERT_THAT(d, SizeIs(1));
+  EXPECT_EQ(d[0].where.line, 18);
+  EXPECT_EQ(d[0].message, "a second YAML document (after ---) is not allowed here");
+}
+
 // ------------------------------------------------------------ resolve errors
 
 TEST(PipelineErrors, UnknownStageTypeSuggestsClosest) {

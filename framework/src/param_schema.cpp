@@ -254,20 +254,23 @@ std::string readable(const std::string& description, const json* schema, const j
     const char* prefix;
     const char* key;
     const char* text;
-    const char* unit;
+    const char* unit;  // plural
+    const char* one;   // singular
   };
   static const Count kCounts[] = {
-      {"Array should contain no fewer than", "minItems", "must have at least ", " items"},
-      {"Array should contain no more than", "maxItems", "must have at most ", " items"},
-      {"String should be no fewer than", "minLength", "must be at least ", " characters long"},
-      {"String should be no more than", "maxLength", "must be at most ", " characters long"},
-      {"Object should have no fewer than", "minProperties", "must have at least ", " keys"},
-      {"Object should have no more than", "maxProperties", "must have at most ", " keys"},
+      {"Array should contain no fewer than", "minItems", "must have at least ", " items", " item"},
+      {"Array should contain no more than", "maxItems", "must have at most ", " items", " item"},
+      {"String should be no fewer than", "minLength", "must be at least ", " characters long",
+       " character long"},
+      {"String should be no more than", "maxLength", "must be at most ", " characters long",
+       " character long"},
+      {"Object should have no fewer than", "minProperties", "must have at least ", " keys", " key"},
+      {"Object should have no more than", "maxProperties", "must have at most ", " keys", " key"},
   };
   for (const auto& c : kCounts) {
     if (startsWith(description, c.prefix)) {
       const std::string limit = number(c.key);
-      if (!limit.empty()) return c.text + limit + c.unit + ", got " + got;
+      if (!limit.empty()) return c.text + limit + (limit == "1" ? c.one : c.unit) + ", got " + got;
     }
   }
   std::string text = description;

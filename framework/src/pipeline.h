@@ -53,7 +53,8 @@ struct StageDecl {
   SourceLocation where;                              // the stage's list item
   SourceLocation type_where;
   std::map<std::string, SourceLocation> in_where;      // per input port
-  std::map<std::string, SourceLocation> params_where;  // per param key (top level)
+  // Per param key; nested keys as "filter.max", list items as "quantiles.1".
+  std::map<std::string, SourceLocation> params_where;
   SourceLocation params_block_where;                   // the params map (or the stage)
 };
 

@@ -230,19 +230,25 @@ YamlMark YamlJson::locate(const std::vector<std::string>& path) const {
 }
 
 YamlJson parseYaml(const std::string& text) {
-  YAML::Node root;
+  std::vector<YAML::Node> documents;
   try {
-    root = YAML::Load(text);
+    documents = YAML::LoadAll(text);
   } catch (const YAML::ParserException& e) {
     throw YamlSyntaxError(toMark(e.mark), e.msg);
   } catch (const YAML::Exception& e) {
     throw YamlSyntaxError(toMark(e.mark), e.msg);
   }
   YamlJson out;
-  // A file of only comments or whitespace loads as a null document.
+  const YAML::Node root = documents.empty() ? YAML::Node() : documents.front();
+  // A file of only comments or whitespace has no document, or a null one.
   out.empty = !root.IsDefined() || root.IsNull();
   Converter converter(out);
   out.value = converter.convert(root, "", YamlMark{1, 1});
+  // A second document would be ignored silently by a plain load.
+  if (documents.size() > 1) {
+    out.problems.push_back(
+        {toMark(documents[1].Mark()), "a second YAML document (after ---) is not allowed here"});
+  }
   return out;
 }
 
