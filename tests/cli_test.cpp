@@ -175,6 +175,17 @@ TEST_F(CliTest, SetWithWrongTypeIsRejectedBySchema) {
   EXPECT_FALSE(fs::exists(dir_ / "chain.txt"));
 }
 
+TEST_F(CliTest, SetTypeSwapsTheStageAlgorithm) {
+  const auto p = write("chain.yaml", kChain);
+  const auto r = strata({"run", p.string(), "--set", "scale.type=test.swap_xy", "--out", "o"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Message 1: x = 1, y = 7919 % 101 / 10 = 4.1; swapped and doubled.
+  EXPECT_NE(readFile(dir_ / "o" / "chain.txt").find("10000000 base_link 8.200000 2.000000"),
+            std::string::npos)
+      << readFile(dir_ / "o" / "chain.txt");
+  EXPECT_NE(r.err.find("test.swap_xy"), std::string::npos) << r.err;  // in the run summary
+}
+
 TEST_F(CliTest, ThreadsTwoGivesTheSameOutputAsDefault) {
   const auto p = write("chain.yaml", kChain);
   ASSERT_EQ(strata({"run", p.string(), "--out", "one"}).exit_code, 0);

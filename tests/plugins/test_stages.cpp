@@ -5,6 +5,8 @@
 // every output line, and each has a knob to make it fail or slow on demand:
 //   test.source              Odometry source; x = i, y = ((i * 7919) % 101) / 10
 //   test.scale               x, y -> x * factor + offset, y * factor + offset
+//   test.swap_xy             x, y -> y * factor + offset, x * factor + offset (an
+//                            alternative to test.scale with its params, for type swaps)
 //   test.merge               re-emits inputs a and b, child_frame_id "a" / "b"
 //   test.sink                writes what it received to a text file in finish()
 //   test.pose_source         Pose2D source
@@ -239,6 +241,40 @@ class PoseSourceStage : public strata::Source {
   OutputPort<Pose2D> out_;
 };
 
+// Same ports and params as test.scale, another algorithm: the target of
+// `--set stage.type=test.swap_xy` in the type-swap tests.
+class SwapXyStage : public strata::Stage {
+ public:
+  static StageSpec spec() {
+    StageSpec s;
+    s.type = "test.swap_xy";
+    s.summary = "Swaps x and y of Odometry messages, then scales and offsets them";
+    s.inputs = {{"odom", Odometry::kTypeName, true, "poses to transform"}};
+    s.outputs = {{"odom", Odometry::kTypeName, true, "y * factor + offset, x * factor + offset"}};
+    s.params_schema = strata_schemas::test_scale;
+    return s;
+  }
+  void configure(StageContext& ctx) override {
+    factor_ = ctx.params().get<double>("factor");
+    offset_ = ctx.params().get<double>("offset");
+    in_ = ctx.input<Odometry>("odom");
+    out_ = ctx.output<Odometry>("odom");
+  }
+  void process(const Input& input) override {
+    const auto m = input.get(in_);
+    if (!m) return;
+    auto out = std::make_shared<Odometry>(*m);
+    out->pose.x = m->pose.y * factor_ + offset_;
+    out->pose.y = m->pose.x * factor_ + offset_;
+    out_.emit(std::move(out));
+  }
+
+ private:
+  double factor_ = 1.0, offset_ = 0.0;
+  InputPort<Odometry> in_;
+  OutputPort<Odometry> out_;
+};
+
 class ThrowingConfigureStage : public strata::Stage {
  public:
   static StageSpec spec() {
@@ -256,4 +292,4 @@ class ThrowingConfigureStage : public strata::Stage {
 
 STRATA_PLUGIN("test", "0.1.0", strata_test::SourceStage, strata_test::ScaleStage,
               strata_test::MergeStage, strata_test::SinkStage, strata_test::PoseSourceStage,
-              strata_test::ThrowingConfigureStage)
+              strata_test::ThrowingConfigureStage, strata_test::SwapXyStage)
