@@ -93,6 +93,13 @@ struct StereoCalibration {
   Eigen::Isometry3d laser_to_camera = Eigen::Isometry3d::Identity();
 };
 
+// One camera image taken at header.stamp (sensor_msgs/Image; compressed
+// images are decoded by the driver). header.frame_id names the camera.
+struct CameraImage : Message {
+  STRATA_MESSAGE("CameraImage")
+  Image image;
+};
+
 // A rectified stereo pair taken at header.stamp.
 struct StereoFrame : Message {
   STRATA_MESSAGE("StereoFrame")
