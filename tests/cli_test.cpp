@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -276,6 +278,31 @@ stages:
   for (char c : text) n += c == '\n';
   EXPECT_GT(n, 10u);
   EXPECT_LT(n, 100000u);
+}
+
+// strata info plays a log through its driver: the counts are what the
+// driver tests assert (plugins/drivers/tests).
+TEST_F(CliTest, InfoSummarisesACarmenLog) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  const auto r = strata({"info", STRATA_DATA_DIR "/mit-csail/mit-csail.clf", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["driver"], "driver.carmen");
+  EXPECT_EQ(j["played"]["scan"]["messages"], 1988);
+  EXPECT_EQ(j["played"]["scan"]["beams_max"], 361);
+  EXPECT_EQ(j["played"]["odom"]["messages"], 0);  // MIT CSAIL has no ODOM lines
+  EXPECT_NEAR(j["played"]["scan"]["duration"].get<double>(), 424.0, 0.5);
+  const auto with_odom = strata({"info", STRATA_DATA_DIR "/mit-csail/mit-csail.clf", "--json",
+                                 "--set", "odom_from_laser=true"});
+  ASSERT_EQ(with_odom.exit_code, 0) << with_odom.err;
+  EXPECT_EQ(nlohmann::json::parse(with_odom.out)["played"]["odom"]["messages"], 1988);
+}
+
+TEST_F(CliTest, InfoOnAMissingFileIsExitTwo) {
+  const auto r = strata({"info", (dir_ / "nope.bag").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.errLines(), 1) << r.err;
+  EXPECT_NE(r.firstErrLine().find("nope.bag"), std::string::npos) << r.err;
 }
 
 }  // namespace

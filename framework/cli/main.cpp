@@ -4,6 +4,7 @@
 //   strata validate PIPELINE [--set k=v]...
 //   strata plugins [describe TYPE]
 //   strata graph PIPELINE [--set k=v]...
+//   strata info FILE [--driver TYPE] [--set param=value]... [--json]
 //
 // Exit codes: 0 ok, 1 runtime failure, 2 bad input (file, flag, pipeline),
 // 130 interrupted by SIGINT (every stage still finished; outputs marked partial).
@@ -24,6 +25,7 @@
 #include <spdlog/spdlog.h>
 
 #include "executor.h"
+#include "info.h"
 #include "pipeline.h"
 #include "plugin_registry.h"
 
@@ -316,6 +318,16 @@ int main(int argc, char** argv) {
   auto* describe = plugins->add_subcommand("describe", "ports and params of one stage type");
   describe->add_option("TYPE", describe_type, "stage type, e.g. map.grid2d")->required();
 
+  strata::cli::InfoArgs info_args;
+  auto* info = app.add_subcommand("info", "summarise a log, bag or dataset folder, like rosbag info");
+  info->add_option("FILE", info_args.file, "CARMEN log, ROS bag, dataset or stereo sequence folder")
+      ->required();
+  info->add_option("--driver", info_args.driver, "driver stage type (default: from the file)");
+  info->add_option("--set", info_args.sets, "a driver param, e.g. --set scan_topic=/base_scan")
+      ->type_name("K=V")
+      ->allow_extra_args(false);
+  info->add_flag("--json", info_args.json, "print the summary as JSON");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -328,6 +340,14 @@ int main(int argc, char** argv) {
     if (*validate) return cmdValidate(validate_args);
     if (*graph) return cmdGraph(graph_args);
     if (*describe) return cmdDescribe(describe_type);
+    if (*info) {
+      // The driver's own info lines repeat what info prints; keep its warnings.
+      if (log_level == "info") spdlog::set_level(spdlog::level::warn);
+      info_args.progress = isatty(STDERR_FILENO);
+      info_args.stop = &g_stop;
+      std::signal(SIGINT, onSigint);
+      return strata::cli::runInfo(info_args, loadRegistry(true));
+    }
     if (*plugins) return cmdPlugins(false);
   } catch (const PipelineError& e) {
     return reportPipelineError(e);

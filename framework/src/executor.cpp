@@ -282,6 +282,9 @@ bool Run::instantiate() {
     in_connected[e.to_stage][e.to_port] = true;
     out_connected[e.from_stage][e.from_port] = true;
   }
+  if (options_.observe) {
+    for (auto& ports : out_connected) ports.assign(ports.size(), true);
+  }
   for (std::size_t i = 0; i < n; ++i) {
     Instance& s = *stages_[i];
     s.root = s.upstream.empty();
@@ -408,6 +411,7 @@ bool Run::openOne() {
   SourceItem item = std::move(best->buffered.front());
   best->buffered.pop_front();
   best->emitted++;
+  if (options_.observe) options_.observe(best->index, item.port, item.message);
   std::lock_guard<std::mutex> lock(mutex_);
   const std::int64_t e = opened_;
   for (const Target& t : best->fanout[item.port]) {
@@ -688,6 +692,13 @@ RunResult Run::execute() {
     st.emitted = s->emitted;
     st.busy_seconds = s->busy_seconds;
     if (s->context) st.counters = s->context->counterValues();
+    if (s->source != nullptr && configured) {
+      try {
+        st.summary = s->source->summary();
+      } catch (const std::exception& e) {
+        spdlog::warn("stage '{}': summary() failed: {}", st.id, e.what());
+      }
+    }
     result.stages.push_back(std::move(st));
   }
   if (tracing_) writeTrace();

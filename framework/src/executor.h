@@ -23,11 +23,15 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "pipeline.h"
+#include "strata/message.h"
 
 namespace strata::runtime {
 
@@ -38,6 +42,10 @@ struct RunOptions {
   bool progress = false;                // progress line on stderr
   std::atomic<bool>* stop = nullptr;    // set to request a clean stop
   std::size_t max_events_in_flight = 256;
+  // Called on the calling thread for every message a source emits, before it
+  // is delivered (strata info). With observe set, every output port counts as
+  // connected, so sources emit everything they can.
+  std::function<void(int stage, int port, const MessagePtr& message)> observe;
 };
 
 struct StageStats {
@@ -47,6 +55,7 @@ struct StageStats {
   std::int64_t emitted = 0;
   double busy_seconds = 0.0;  // time inside configure/process/finish
   std::map<std::string, std::int64_t> counters;
+  nlohmann::json summary;  // Source::summary() after configure; null for other stages
 };
 
 struct RunResult {

@@ -211,8 +211,8 @@ class Source : public Stage {
   // Fraction of the input consumed, in [0, 1]; negative if unknown. Drives the
   // progress display of long runs.
   virtual double progress() const { return -1.0; }
-  // What the source knows about its whole input once configured, for
-  // `strata info`: e.g. {"format": "ROS bag 2.0", "topics": [{"name": "/scan",
+  // What the source knows about its whole input, for `strata info`; the
+  // runtime asks after finish(), so gather it in configure() or while playing: e.g. {"format": "ROS bag 2.0", "topics": [{"name": "/scan",
   // "type": "sensor_msgs/LaserScan", "messages": 13631}], "start": 1.0e9, ...}.
   // Keys are free-form; scalars and arrays of flat objects print best. Null:
   // nothing beyond what playing the input shows.
