@@ -8,6 +8,7 @@ add_subdirectory(plugins_broken)
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(framework_tests ${test_sources})
 target_link_libraries(framework_tests PRIVATE strata_runtime GTest::gtest_main GTest::gmock)
+target_include_directories(framework_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(framework_tests PRIVATE
   STRATA_TEST_PLUGIN_DIR="${STRATA_TEST_PLUGIN_DIR}"
   STRATA_BROKEN_PLUGIN_DIR="${STRATA_BROKEN_PLUGIN_DIR}"

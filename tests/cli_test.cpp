@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "test_support.h"
+
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -35,29 +37,13 @@ struct CliResult {
   }
 };
 
-std::string readFile(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using strata::testing::readFile;
 
 class CliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("strata_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  void SetUp() override { dir_ = tmp_.path(); }
 
-  fs::path write(const std::string& name, const std::string& text) {
-    const fs::path p = dir_ / name;
-    std::ofstream(p) << text;
-    return p;
-  }
+  fs::path write(const std::string& name, const std::string& text) { return tmp_.write(name, text); }
 
   // Runs `strata args...` with the test plugins on STRATA_PLUGIN_PATH. With
   // sigint_after_ms >= 0, sends SIGINT that long after the start.
@@ -93,6 +79,7 @@ class CliTest : public ::testing::Test {
     return r;
   }
 
+  strata::testing::TempDir tmp_{"strata_cli"};
   fs::path dir_;
 };
 

@@ -16,6 +16,7 @@
 
 #include "pipeline.h"
 #include "plugin_registry.h"
+#include "test_support.h"
 
 namespace strata::runtime {
 namespace {
@@ -31,30 +32,15 @@ const PluginRegistry& registry() {
   return *r;
 }
 
-std::string readFile(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using strata::testing::readFile;
 
 std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  for (std::string l; std::getline(in, l);) out.push_back(l);
-  return out;
+  return strata::testing::splitLines(text);
 }
 
 class ExecutorTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("strata_executor_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  void SetUp() override { dir_ = tmp_.path(); }
 
   RunResult run(const std::string& yaml, int threads, const fs::path& out,
                 const std::vector<Override>& overrides = {}, std::atomic<bool>* stop = nullptr,
@@ -70,6 +56,7 @@ class ExecutorTest : public ::testing::Test {
     return runPipeline(resolved, options);
   }
 
+  strata::testing::TempDir tmp_{"strata_executor"};
   fs::path dir_;
 };
 
