@@ -1,0 +1,139 @@
+#include "grid2d_mapper.h"
+
+#include <spdlog/spdlog.h>
+
+#include <stdexcept>
+#include <vector>
+
+#include "laser_scan_inserter_2d.h"
+
+namespace strata::mapping {
+namespace {
+
+// How far behind the last inserted scan poses are kept (see the header).
+constexpr Time kPoseHistory = 10 * kNanosPerSecond;
+
+}  // namespace
+
+void Grid2DMapper::configure(StageContext& ctx) {
+  ctx_ = &ctx;
+  scan_in_ = ctx.input<msg::LaserScan>("scan");
+  pose_in_ = ctx.input<msg::Pose2D>("pose");
+  map_out_ = ctx.output<msg::OccupancyGrid2D>("map");
+  const Params& p = ctx.params();
+
+  LogOddsGrid2D::Options options;
+  options.resolution = p.get<double>("resolution", 0.05);
+  options.l_occ = p.get<float>("l_occ", 0.85f);
+  options.l_free = p.get<float>("l_free", -0.4f);
+  options.l_min = p.get<float>("l_min", -2.0f);
+  options.l_max = p.get<float>("l_max", 3.5f);
+  // The schema bounds each value; what it cannot say is how they relate.
+  if (options.l_free <= options.l_min) {
+    throw InputError("param 'l_free' (" + std::to_string(options.l_free) +
+                     ") must be above 'l_min' (" + std::to_string(options.l_min) +
+                     "), or one miss would saturate a cell");
+  }
+  if (options.l_occ >= options.l_max) {
+    throw InputError("param 'l_occ' (" + std::to_string(options.l_occ) +
+                     ") must be below 'l_max' (" + std::to_string(options.l_max) +
+                     "), or one hit would saturate a cell");
+  }
+  try {
+    grid_ = std::make_unique<LogOddsGrid2D>(options);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("map.grid2d params: ") + e.what());
+  }
+
+  const auto lp = p.get<std::vector<double>>("laser_pose", {0.0, 0.0, 0.0});
+  if (lp.size() != 3) {
+    throw InputError("param 'laser_pose' must be [x, y, theta], got " + std::to_string(lp.size()) +
+                     " numbers");
+  }
+  laser_pose_ = {lp[0], lp[1], normalizeAngle(lp[2])};
+  max_free_range_ = p.get<double>("max_free_range", 30.0);
+  publish_every_ = p.get<int>("publish_every", 0);
+
+  scans_inserted_ = &ctx.counter("scans_inserted");
+  scans_too_old_ = &ctx.counter("scans_too_old");
+  poses_out_of_order_ = &ctx.counter("poses_out_of_order");
+  beams_invalid_ = &ctx.counter("beams_invalid");
+  beams_max_range_ = &ctx.counter("beams_max_range");
+  ctx.counter("scans_without_pose");
+}
+
+void Grid2DMapper::process(const Input& input) {
+  if (const Ptr<msg::Pose2D> pose = input.get(pose_in_)) {
+    if (!poses_.add(pose->header.stamp, pose->pose)) {
+      poses_out_of_order_->add();
+      return;
+    }
+    if (!pose->header.frame_id.empty()) map_frame_ = pose->header.frame_id;
+    drain();
+  } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
+    pending_.push_back(scan);
+    drain();
+  }
+}
+
+void Grid2DMapper::drain() {
+  while (!pending_.empty()) {
+    const msg::LaserScan& scan = *pending_.front();
+    const PoseBuffer::Lookup l = poses_.lookup(scan.header.stamp);
+    if (l.status == PoseBuffer::Status::kNotYet) return;
+    if (l.status == PoseBuffer::Status::kTooOld) {
+      if (scans_too_old_->value() == 0) {
+        ctx_->log().warn(
+            "scan at {:.6f} s is older than every pose held (oldest {:.6f} s): skipped",
+            toSeconds(scan.header.stamp), toSeconds(poses_.oldest()));
+      }
+      scans_too_old_->add();
+    } else {
+      insert(scan, l.pose);
+    }
+    pending_.pop_front();
+  }
+}
+
+void Grid2DMapper::insert(const msg::LaserScan& scan, const Pose2d& robot) {
+  const ScanInsertStats stats = insertScan(scan, robot * laser_pose_, max_free_range_, grid_.get());
+  beams_invalid_->add(static_cast<std::int64_t>(stats.invalid));
+  beams_max_range_->add(static_cast<std::int64_t>(stats.max_range));
+  scans_inserted_->add();
+  ++inserted_;
+  last_stamp_ = scan.header.stamp;
+  poses_.trimBefore(last_stamp_ - kPoseHistory);
+  if (publish_every_ > 0 && inserted_ % publish_every_ == 0) publish();
+}
+
+void Grid2DMapper::publish() {
+  std::shared_ptr<msg::OccupancyGrid2D> m = grid_->toMessage();
+  m->header.stamp = last_stamp_;
+  m->header.frame_id = map_frame_;
+  map_out_.emit(std::move(m));
+}
+
+void Grid2DMapper::finish() {
+  if (ctx_ == nullptr) return;
+  if (!pending_.empty()) {
+    ctx_->counter("scans_without_pose").add(static_cast<std::int64_t>(pending_.size()));
+    ctx_->log().warn("{} scan(s) after the last pose ({}) were not inserted", pending_.size(),
+                     poses_.empty() ? std::string("no pose arrived")
+                                    : fmt::format("{:.6f} s", toSeconds(poses_.newest())));
+    pending_.clear();
+  }
+  if (scans_too_old_->value() > 0) {
+    ctx_->log().warn("{} scan(s) older than every pose were skipped", scans_too_old_->value());
+  }
+  if (inserted_ == 0) {
+    ctx_->log().warn("no scan was inserted (no pose covers any scan's stamp): no map emitted");
+    return;
+  }
+  publish();
+  const CellIndex lo = grid_->knownMin(), hi = grid_->knownMax();
+  ctx_->log().info("map of {} x {} cells ({:.2f} x {:.2f} m) from {} scans", hi.x - lo.x + 1,
+                   hi.y - lo.y + 1, (hi.x - lo.x + 1) * grid_->resolution(),
+                   (hi.y - lo.y + 1) * grid_->resolution(), inserted_);
+}
+
+}  // namespace strata::mapping
