@@ -1,0 +1,351 @@
+// Tests of the driver.dataset stage through a fake StageContext: a hand-written dataset folder
+// (scan.clf with ODOM, ROBOTLASER1 and FLASER lines, stereo/, calibration.yaml, trajectory.txt)
+// played in merged stamp order.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "dataset_driver.h"
+#include "fake_stage_context.h"
+#include "stereo_fixtures.h"
+#include "tum_trajectory.h"
+
+namespace strata::drivers {
+namespace {
+
+namespace fs = std::filesystem;
+using strata::testing::FakeStageContext;
+using strata::testing::syntheticImage;
+using strata::testing::TempDir;
+using strata::testing::writeCalibration;
+using strata::testing::writeSequence;
+using strata::testing::writeText;
+
+std::string odomLine(double x, const std::string& stamp) {
+  std::ostringstream s;
+  s << "ODOM " << x << " 0.0 0.0 0.2 0.0 0.0 " << stamp << " host " << stamp;
+  return s.str();
+}
+
+// Five beams from -90 deg, 45 deg apart, 50 m maximum range; the robot at (robot_x, 0, 0).
+std::string robotLaserLine(double robot_x, const std::string& stamp) {
+  std::ostringstream s;
+  s << "ROBOTLASER1 0 -1.5708 3.1416 0.7854 50.0 0.01 0 5 1.0 1.1 1.2 1.3 1.4 0 0.0 0.0 0.0 "
+    << robot_x << " 0.0 0.0 0.3 0.1 0.0 0.0 0.0 " << stamp << " host " << stamp;
+  return s.str();
+}
+
+std::string flaserLine(const std::string& stamp) {
+  return "FLASER 3 2.0 2.5 3.0 0 0 0 0 0 0 " + stamp + " host " + stamp;
+}
+
+// The log in file order. Note the ODOM at 100.2 written before the scan at 100.15: the
+// driver must still emit the scan first.
+std::string defaultLog() {
+  return "# hand-written test log\n"
+         "PARAM robot_length 0.5\n" +
+         odomLine(0.0, "100.000") + "\n" + robotLaserLine(0.01, "100.050") + "\n" +
+         flaserLine("100.050") + "\n" + odomLine(0.1, "100.100") + "\n" + odomLine(0.2, "100.200") +
+         "\n" + robotLaserLine(0.15, "100.150") + "\n" + robotLaserLine(0.25, "100.250") + "\n" +
+         odomLine(0.3, "100.300") + "\n";
+}
+
+const double kYaw = 0.5;
+
+std::string trajectory() {
+  std::ostringstream s;
+  s.precision(17);
+  s << "# t x y z qx qy qz qw\n";
+  for (int i = 0; i < 4; ++i) {
+    s << "100." << i << " " << 0.1 * i << " 0.5 0 0 0 " << std::sin(kYaw / 2) << " "
+      << std::cos(kYaw / 2) << "\n";
+  }
+  return s.str();
+}
+
+// scan.clf, calibration.yaml and trajectory.txt at the root, stereo/ with 3 frames at
+// 100.03, 100.13, 100.23.
+void writeDataset(const fs::path& root, const std::string& log = defaultLog(), bool stereo = true,
+                  bool truth = true) {
+  writeText(root / "scan.clf", log);
+  writeCalibration(root / "calibration.yaml", {{4, "  fx: 40"}}, 16, 12);
+  if (stereo) writeSequence(root / "stereo", 3, 16, 12, {"100.03", "100.13", "100.23"}, false);
+  if (truth) writeText(root / "trajectory.txt", trajectory());
+}
+
+struct Ports {
+  bool odom = true, scan = true, stereo = true, truth = true;
+};
+
+std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params, Ports ports = {}) {
+  auto ctx = std::make_unique<FakeStageContext>(std::move(params));
+  ctx->declareOutput("scan", msg::LaserScan::kTypeName, ports.scan);
+  ctx->declareOutput("odom", msg::Odometry::kTypeName, ports.odom);
+  ctx->declareOutput("stereo", msg::StereoFrame::kTypeName, ports.stereo);
+  ctx->declareOutput("truth", msg::Pose2D::kTypeName, ports.truth);
+  return ctx;
+}
+
+// Plays to the end; each produce() must emit exactly one message until it returns false.
+std::unique_ptr<FakeStageContext> play(nlohmann::json params, Ports ports = {},
+                                       DatasetDriver* keep = nullptr) {
+  auto ctx = makeContext(std::move(params), ports);
+  DatasetDriver local;
+  DatasetDriver& driver = keep ? *keep : local;
+  driver.configure(*ctx);
+  std::size_t before = 0;
+  while (driver.produce()) {
+    EXPECT_EQ(ctx->emitted.size(), before + 1) << "one message per produce()";
+    before = ctx->emitted.size();
+  }
+  EXPECT_EQ(ctx->emitted.size(), before) << "the last produce() emits nothing";
+  driver.finish();
+  return ctx;
+}
+
+std::string configureError(nlohmann::json params) {
+  auto ctx = makeContext(std::move(params));
+  DatasetDriver driver;
+  try {
+    driver.configure(*ctx);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+Time ns(double seconds) { return fromSeconds(seconds); }
+
+TEST(DatasetSchema, IsDraft7WithDefaultsAndNoExtraKeys) {
+  std::ifstream in(fs::path(STRATA_DRIVERS_SCHEMA_DIR) / "driver.dataset.json");
+  const nlohmann::json s = nlohmann::json::parse(in);
+  EXPECT_EQ(s["$schema"], "http://json-schema.org/draft-07/schema#");
+  EXPECT_EQ(s["additionalProperties"], false);
+  EXPECT_EQ(s["required"], nlohmann::json::array({"path"}));
+  EXPECT_EQ(s["properties"]["laser"]["default"], "auto");
+  EXPECT_EQ(s["properties"]["laser"]["enum"],
+            nlohmann::json::array({"auto", "front", "robotlaser1"}));
+  EXPECT_EQ(s["properties"]["stereo"]["default"], true);
+  EXPECT_EQ(s["properties"]["stereo_stride"]["default"], 1);
+  EXPECT_EQ(s["properties"]["strict"]["default"], false);
+}
+
+TEST(DatasetDriver, MergesAllPortsInStampOrderEachMessageOnce) {
+  TempDir dir("dataset");
+  writeDataset(dir.path());
+  DatasetDriver driver;
+  auto ctx = play({{"path", dir.path().string()}}, {}, &driver);
+
+  // Equal stamps leave in the order odom, scan, stereo, truth.
+  const std::vector<std::pair<std::string, Time>> expected = {
+      {"odom", ns(100.0)}, {"truth", ns(100.0)}, {"stereo", ns(100.03)}, {"scan", ns(100.05)},
+      {"odom", ns(100.1)}, {"truth", ns(100.1)}, {"stereo", ns(100.13)}, {"scan", ns(100.15)},
+      {"odom", ns(100.2)}, {"truth", ns(100.2)}, {"stereo", ns(100.23)}, {"scan", ns(100.25)},
+      {"odom", ns(100.3)}, {"truth", ns(100.3)},
+  };
+  std::vector<std::pair<std::string, Time>> got;
+  for (const auto& e : ctx->emitted) got.emplace_back(e.port, e.message->header.stamp);
+  EXPECT_EQ(got, expected);
+  EXPECT_EQ(ctx->count("odom"), 4u);
+  EXPECT_EQ(ctx->count("scan"), 3u);
+  EXPECT_EQ(ctx->count("stereo"), 3u);
+  EXPECT_EQ(ctx->count("truth"), 4u);
+  EXPECT_EQ(ctx->counterValue("scans"), 3);
+  EXPECT_EQ(ctx->counterValue("odometry"), 4);
+  EXPECT_EQ(ctx->counterValue("stereo_frames"), 3);
+  EXPECT_EQ(ctx->counterValue("truth_poses"), 4);
+  EXPECT_EQ(ctx->counterValue("stamps_backwards"), 0);
+  EXPECT_DOUBLE_EQ(driver.progress(), 1.0);
+
+  // Message contents: auto chose ROBOTLASER1 (the log has some) and took its geometry.
+  const auto scans = ctx->messages<msg::LaserScan>("scan");
+  EXPECT_EQ(scans[0]->header.frame_id, "base_laser");
+  ASSERT_EQ(scans[0]->ranges.size(), 5u);
+  EXPECT_FLOAT_EQ(scans[0]->ranges[4], 1.4f);
+  EXPECT_FLOAT_EQ(scans[0]->angle_min, -1.5708f);
+  EXPECT_FLOAT_EQ(scans[0]->angle_increment, 0.7854f);
+  EXPECT_FLOAT_EQ(scans[0]->range_max, 50.f);
+
+  const auto odom = ctx->messages<msg::Odometry>("odom");
+  EXPECT_EQ(odom[2]->header.frame_id, "odom");
+  EXPECT_EQ(odom[2]->child_frame_id, "base_link");
+  EXPECT_DOUBLE_EQ(odom[2]->pose.x, 0.2);
+  EXPECT_DOUBLE_EQ(odom[2]->vx, 0.2);
+
+  const auto stereo = ctx->messages<msg::StereoFrame>("stereo");
+  EXPECT_EQ(stereo[1]->header.frame_id, "camera");
+  EXPECT_EQ(stereo[1]->left.encoding, "mono8");
+  EXPECT_EQ(stereo[1]->left.width, 16u);
+  EXPECT_EQ(stereo[1]->left.data[5], syntheticImage(16, 12, 1, 0).at<std::uint8_t>(0, 5));
+  EXPECT_DOUBLE_EQ(stereo[1]->calibration.left.fx, 40.0);  // the dataset root's calibration
+
+  const auto truth = ctx->messages<msg::Pose2D>("truth");
+  EXPECT_EQ(truth[3]->header.frame_id, "map");
+  EXPECT_EQ(truth[3]->child_frame_id, "base_link");
+  EXPECT_NEAR(truth[3]->pose.x, 0.3, 1e-12);
+  EXPECT_NEAR(truth[3]->pose.y, 0.5, 1e-12);
+  EXPECT_NEAR(truth[3]->pose.theta, kYaw, 1e-9);
+
+  const nlohmann::json s = driver.summary();
+  EXPECT_EQ(s["format"], "dataset folder");
+  EXPECT_EQ(s["laser"]["laser_stream"], "ROBOTLASER1");
+  EXPECT_EQ(s["laser"]["scans"], 3);
+  EXPECT_EQ(s["laser"]["odometry"], 4);
+  EXPECT_EQ(s["laser"]["FLASER_lines"], 1);
+  EXPECT_EQ(s["laser"]["odometry_from"], "ODOM lines");
+  EXPECT_EQ(s["stereo"]["frames"], 3);
+  EXPECT_EQ(s["stereo"]["size"], "16x12");
+  EXPECT_EQ(s["truth"]["poses"], 4);
+  ASSERT_EQ(s["streams"].size(), 4u);
+  EXPECT_EQ(s["streams"][1]["port"], "scan");
+  EXPECT_EQ(s["streams"][1]["messages"], 3);
+}
+
+TEST(DatasetDriver, FrontLaserAndOdometryFromLaserLines) {
+  TempDir dir("dataset");
+  writeDataset(dir.path());
+  auto ctx = play({{"path", dir.path().string()}, {"laser", "front"}});
+  const auto scans = ctx->messages<msg::LaserScan>("scan");
+  ASSERT_EQ(scans.size(), 1u);
+  EXPECT_EQ(scans[0]->header.stamp, ns(100.05));
+  EXPECT_EQ(scans[0]->ranges.size(), 3u);
+  EXPECT_EQ(ctx->count("odom"), 4u);
+
+  // A log without ODOM lines (as MIT CSAIL's): odometry from the laser lines' robot poses.
+  TempDir dir2("dataset");
+  writeDataset(dir2.path(), robotLaserLine(1.0, "5.0") + "\n" + robotLaserLine(2.0, "6.0") + "\n",
+               false, false);
+  auto ctx2 = play({{"path", dir2.path().string()}});
+  std::vector<std::string> order;
+  for (const auto& e : ctx2->emitted) order.push_back(e.port);
+  EXPECT_EQ(order, (std::vector<std::string>{"odom", "scan", "odom", "scan"}));
+  const auto odom = ctx2->messages<msg::Odometry>("odom");
+  EXPECT_DOUBLE_EQ(odom[1]->pose.x, 2.0);
+  EXPECT_DOUBLE_EQ(odom[1]->vx, 0.3);
+  EXPECT_EQ(odom[1]->header.stamp, ns(6.0));
+}
+
+TEST(DatasetDriver, StereoSkippedAbsentOrStrided) {
+  TempDir dir("dataset");
+  writeDataset(dir.path());
+  auto off = play({{"path", dir.path().string()}, {"stereo", false}});
+  EXPECT_EQ(off->count("stereo"), 0u);
+  EXPECT_EQ(off->emitted.size(), 11u);
+  EXPECT_NE(off->logText().find("stereo: false"), std::string::npos);
+
+  auto strided = play({{"path", dir.path().string()}, {"stereo_stride", 2}});
+  const auto frames = strided->messages<msg::StereoFrame>("stereo");
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0]->header.stamp, ns(100.03));
+  EXPECT_EQ(frames[1]->header.stamp, ns(100.23));
+
+  TempDir none("dataset");
+  writeDataset(none.path(), defaultLog(), /*stereo=*/false);
+  auto silent = play({{"path", none.path().string()}});
+  EXPECT_EQ(silent->count("stereo"), 0u);
+  EXPECT_EQ(silent->emitted.size(), 11u);
+  const std::string log = silent->logText();
+  const std::string line = "has no stereo/ folder, so the stereo port stays silent";
+  ASSERT_NE(log.find(line), std::string::npos) << log;
+  EXPECT_EQ(log.find(line), log.rfind(line)) << "logged once";
+}
+
+TEST(DatasetDriver, UnwiredPortsAreReadPastNotEmitted) {
+  TempDir dir("dataset");
+  writeDataset(dir.path());
+  Ports only_scan;
+  only_scan.odom = only_scan.stereo = only_scan.truth = false;
+  auto ctx = play({{"path", dir.path().string()}}, only_scan);
+  ASSERT_EQ(ctx->emitted.size(), 3u);
+  EXPECT_EQ(ctx->count("scan"), 3u);
+  EXPECT_EQ(ctx->messages<msg::LaserScan>("scan")[1]->header.stamp, ns(100.15));
+}
+
+TEST(DatasetDriver, MalformedLinesWarnOrFailWithStrict) {
+  TempDir dir("dataset");
+  writeDataset(dir.path(), defaultLog() + "ODOM 1 2\n");
+  auto ctx = play({{"path", dir.path().string()}});
+  EXPECT_EQ(ctx->count("odom"), 4u);
+  EXPECT_EQ(ctx->counterValue("malformed_lines"), 1);
+  EXPECT_NE(ctx->logText().find((dir / "scan.clf").string() + ":11: too few fields"),
+            std::string::npos)
+      << ctx->logText();
+
+  const std::string e = configureError({{"path", dir.path().string()}, {"strict", true}});
+  EXPECT_EQ(e.rfind((dir / "scan.clf").string() + ":11: too few fields", 0), 0u) << e;
+}
+
+TEST(DatasetDriver, BackwardsLaserStampsAreKeptInFileOrderAndCounted) {
+  TempDir dir("dataset");
+  writeDataset(dir.path(),
+               odomLine(0, "10.0") + "\n" + odomLine(0, "9.5") + "\n" + odomLine(0, "11.0") + "\n",
+               false, false);
+  auto ctx = play({{"path", dir.path().string()}});
+  const auto odom = ctx->messages<msg::Odometry>("odom");
+  ASSERT_EQ(odom.size(), 3u);
+  EXPECT_EQ(odom[1]->header.stamp, ns(9.5));
+  EXPECT_EQ(ctx->counterValue("stamps_backwards"), 1);
+}
+
+TEST(DatasetErrors, MissingLaserFileBagNotWiredAndBadParts) {
+  TempDir dir("dataset");
+  EXPECT_EQ(configureError({{"path", dir.path().string()}}),
+            "dataset folder '" + dir.path().string() +
+                "' has neither scan.clf (CARMEN log) nor scan.bag (ROS1 bag): one of them must "
+                "hold the laser scans and odometry");
+  EXPECT_EQ(configureError({{"path", (dir / "nope").string()}}),
+            "dataset folder '" + (dir / "nope").string() + "' does not exist");
+
+  writeText(dir / "scan.bag", "#ROSBAG V2.0\n");
+  EXPECT_NE(configureError({{"path", dir.path().string()}})
+                .find("scan.bag datasets need driver.rosbag support (not yet wired)"),
+            std::string::npos);
+
+  // stereo/ present but no calibration anywhere.
+  TempDir d2("dataset");
+  writeDataset(d2.path());
+  fs::remove(d2 / "calibration.yaml");
+  EXPECT_NE(
+      configureError({{"path", d2.path().string()}}).find("no calibration for stereo sequence"),
+      std::string::npos);
+
+  // A broken stereo/ is reported as driver.stereo_sequence would.
+  TempDir d3("dataset");
+  writeDataset(d3.path());
+  fs::remove(d3 / "stereo" / "000001_left.png");
+  EXPECT_NE(
+      configureError({{"path", d3.path().string()}})
+          .find("frame 1 is missing its image '" + (d3 / "stereo" / "000001_left.png").string()),
+      std::string::npos);
+
+  // A bad trajectory line names file and line.
+  TempDir d4("dataset");
+  writeDataset(d4.path());
+  writeText(d4 / "trajectory.txt", "# header\n100.0 0 0 0 0 0 0 1\n100.1 0 0 0 0 0 1\n");
+  EXPECT_EQ(
+      configureError({{"path", d4.path().string()}}),
+      (d4 / "trajectory.txt").string() + ":3: expected 8 fields 't x y z qx qy qz qw', got 7");
+}
+
+TEST(TumTrajectory, ParsesStampsPosesAndRejectsBackwards) {
+  TempDir dir("tum");
+  const fs::path file = dir / "t.txt";
+  writeText(file, "\n# comment\n1.5 1 2 3 0 0 0 2\n1.6\t1 2 3 0 0 1 0\n");
+  const auto poses = loadTumTrajectory(file);
+  ASSERT_EQ(poses.size(), 2u);
+  EXPECT_EQ(poses[0].stamp, 1'500'000'000);
+  EXPECT_EQ(poses[0].line, 3u);
+  EXPECT_NEAR(poses[0].planar().theta, 0.0, 1e-12);  // quaternion normalised
+  EXPECT_NEAR(std::fabs(poses[1].planar().theta), M_PI, 1e-12);
+  writeText(file, "2.0 0 0 0 0 0 0 1\n1.0 0 0 0 0 0 0 1\n");
+  try {
+    loadTumTrajectory(file);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(file.string() + ":2: stamp goes backwards", 0), 0u);
+  }
+}
+
+}  // namespace
+}  // namespace strata::drivers
