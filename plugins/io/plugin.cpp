@@ -1,6 +1,7 @@
 // The "io" plugin: stages that write pipeline results to files.
 #include "strata/plugin.h"
 
+#include "map_writer.h"
 #include "strata_io_schemas.h"
 #include "trajectory_writer.h"
 
@@ -18,6 +19,19 @@ StageSpec TrajectoryWriter::spec() {
   return s;
 }
 
+StageSpec MapWriter::spec() {
+  StageSpec s;
+  s.type = "io.map_writer";
+  s.summary = "Writes an occupancy grid as a map_server map (PGM + YAML) and a PNG render";
+  s.inputs = {
+      {"map", msg::OccupancyGrid2D::kTypeName, true, "the map to write (the last one received)"},
+      {"laser", msg::OccupancyGrid2D::kTypeName, false,
+       "laser-only map: obstacles of `map` not in it are green in the PNG"},
+  };
+  s.params_schema = strata_schemas::io_map_writer;
+  return s;
+}
+
 }  // namespace strata::io
 
-STRATA_PLUGIN("io", "0.1.0", strata::io::TrajectoryWriter)
+STRATA_PLUGIN("io", "0.1.0", strata::io::TrajectoryWriter, strata::io::MapWriter)

@@ -1,0 +1,69 @@
+// io.map_writer: writes an occupancy grid as a ROS map_server map (trinary PGM + YAML) and a
+// PNG render in the colours of the map figures of Lin et al. (JISE 2012).
+//
+// Contract
+// - Inputs: `map` (OccupancyGrid2D, required): the map to write; `laser` (OccupancyGrid2D,
+//   optional): the laser-only map of the same run, used by the PNG render to tell stereo-only
+//   obstacles apart. Only the last message of each is kept; finish() writes them, once.
+// - Param `path` (required) is a prefix through ctx.outputPath(): finish() writes PATH.pgm,
+//   PATH.png, then PATH.yaml (last, so that a YAML always names an image that exists), each
+//   atomically (AtomicFile). Parent directories are made in configure(), where an unusable
+//   location is an InputError.
+// - PGM: binary P5, 8 bit, width x height of the grid, image row 0 = the grid's top row (largest
+//   y), as map_server reads it. Trinary: 0 (occupied) where P > occupied_thresh, 254 (free) where
+//   P < free_thresh, 205 (unknown) elsewhere and for kUnknown cells. map_server (negate 0) reads
+//   p = (255 - v) / 255 back, which gives 1, 0.004 and 0.196: the same classes with the same
+//   thresholds.
+// - YAML: image (the PGM's file name, relative to the YAML), mode trinary, resolution,
+//   origin [x, y, yaw] (the grid's lower-left corner), negate 0, occupied_thresh, free_thresh.
+//   A PGM has no place for "partial" that map_server keeps, so when ctx.partial() the YAML's
+//   first line is "# partial: the run ended early" and the log says so.
+// - PNG (param `png`, default true), 8-bit BGR, same orientation as the PGM: the paper's
+//   obstacle rule P > 0.5 in white (255, 255, 255), other observed cells dark (40, 40, 40),
+//   unknown grey (128, 128, 128); with `laser` wired, an obstacle of `map` whose world position is
+//   no obstacle in `laser` (or outside it) is green (0, 255, 0): an obstacle only stereo saw.
+// - Params occupied_thresh (0.65) and free_thresh (0.196), map_server's defaults; configure()
+//   rejects free_thresh >= occupied_thresh.
+// - No map received: nothing is written and a warning says so. A map with a rotated origin
+//   (theta != 0) is written with that yaw in the YAML.
+// - Counter "maps_written": 1 after a write.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "strata/messages.h"
+#include "strata/stage.h"
+
+namespace strata::io {
+
+class MapWriter : public Stage {
+ public:
+  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static StageSpec spec();
+
+  void configure(StageContext& ctx) override;
+  void process(const Input& input) override;
+  void finish() override;
+
+  // File contents (exposed for tests). renderPgm: header and pixels; renderYaml: the YAML text
+  // naming `image`; renderPng: the encoded PNG (laser may be null).
+  static std::string renderPgm(const msg::OccupancyGrid2D& map, double occupied_thresh,
+                               double free_thresh);
+  static std::string renderYaml(const msg::OccupancyGrid2D& map, const std::string& image,
+                                double occupied_thresh, double free_thresh, bool partial);
+  static std::string renderPng(const msg::OccupancyGrid2D& map, const msg::OccupancyGrid2D* laser);
+
+ private:
+  StageContext* ctx_ = nullptr;
+  InputPort<msg::OccupancyGrid2D> map_in_;
+  InputPort<msg::OccupancyGrid2D> laser_in_;
+  std::filesystem::path prefix_;
+  double occupied_thresh_ = 0.65;
+  double free_thresh_ = 0.196;
+  bool png_ = true;
+  Ptr<msg::OccupancyGrid2D> map_;
+  Ptr<msg::OccupancyGrid2D> laser_;
+};
+
+}  // namespace strata::io
