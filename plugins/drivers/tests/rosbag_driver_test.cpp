@@ -1,0 +1,360 @@
+// Tests of the driver.rosbag stage through a fake StageContext: the Intel bag end to end
+// (counts, stamps against the relations file, geometry, summary) and the checks on topics,
+// types, md5sums and malformed messages, on synthetic bags.
+#include "rosbag_driver.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <string>
+
+#include "fake_stage_context.h"
+#include "rosbag_test_bag.h"
+
+namespace strata::drivers {
+namespace {
+
+namespace fs = std::filesystem;
+using strata::testing::FakeStageContext;
+using testbag::BagWriter;
+
+const fs::path kIntelBag = STRATA_INTEL_BAG;
+const fs::path kIntelRelations = STRATA_INTEL_RELATIONS;
+
+#define SKIP_WITHOUT(path) \
+  if (!fs::exists(path)) GTEST_SKIP() << "data not found: " << (path)
+
+std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params, bool scan = true,
+                                              bool odom = true, bool image = true,
+                                              bool tf = false) {
+  // The runtime fills schema defaults in; so does this helper, to test what users get.
+  nlohmann::json full = {{"scan_topic", "/scan"},   {"odom_topic", "/odom"},
+                         {"tf_topic", "/tf"},       {"odom_from_tf", "auto"},
+                         {"odom_frame", "odom"},    {"base_frame", "base_link"},
+                         {"image_topics", nlohmann::json::array()}, {"strict", false}};
+  full.update(params);
+  auto ctx = std::make_unique<FakeStageContext>(std::move(full));
+  ctx->declareOutput("scan", msg::LaserScan::kTypeName, scan);
+  ctx->declareOutput("odom", msg::Odometry::kTypeName, odom);
+  ctx->declareOutput("image", msg::CameraImage::kTypeName, image);
+  ctx->declareOutput("tf", msg::Transform::kTypeName, tf);
+  return ctx;
+}
+
+void runToEnd(RosbagDriver& driver, FakeStageContext& ctx) {
+  driver.configure(ctx);
+  while (driver.produce()) {
+  }
+  driver.finish();
+}
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no InputError)";
+}
+
+TEST(RosbagDriverSchema, IsDraft7WithDefaultsAndNoExtraKeys) {
+  std::ifstream in(STRATA_ROSBAG_SCHEMA);
+  const nlohmann::json schema = nlohmann::json::parse(in);
+  EXPECT_EQ(schema["$schema"], "http://json-schema.org/draft-07/schema#");
+  EXPECT_EQ(schema["additionalProperties"], false);
+  EXPECT_EQ(schema["required"], nlohmann::json::array({"path"}));
+  const auto& p = schema["properties"];
+  EXPECT_EQ(p["scan_topic"]["default"], "/scan");
+  EXPECT_EQ(p["odom_topic"]["default"], "/odom");
+  EXPECT_EQ(p["tf_topic"]["default"], "/tf");
+  EXPECT_EQ(p["odom_from_tf"]["default"], "auto");
+  EXPECT_EQ(p["odom_from_tf"]["enum"], nlohmann::json::array({"auto", true, false}));
+  EXPECT_EQ(p["odom_frame"]["default"], "odom");
+  EXPECT_EQ(p["base_frame"]["default"], "base_link");
+  EXPECT_EQ(p["image_topics"]["default"], nlohmann::json::array());
+  EXPECT_EQ(p["strict"]["default"], false);
+}
+
+TEST(RosbagDriver, IntelScansOdometryAndTheirStamps) {
+  SKIP_WITHOUT(kIntelBag);
+  auto ctx = makeContext({{"path", kIntelBag.string()}});
+  RosbagDriver driver;
+  driver.configure(*ctx);
+  EXPECT_DOUBLE_EQ(driver.progress(), 0.0);
+  while (driver.produce()) {
+  }
+  driver.finish();
+  EXPECT_DOUBLE_EQ(driver.progress(), 1.0);
+
+  const auto scans = ctx->messages<msg::LaserScan>("scan");
+  const auto odom = ctx->messages<msg::Odometry>("odom");
+  ASSERT_EQ(scans.size(), 13631u);
+  ASSERT_EQ(odom.size(), 26915u);
+  EXPECT_EQ(ctx->counterValue("scans"), 13631);
+  EXPECT_EQ(ctx->counterValue("odometry"), 26915);
+  EXPECT_EQ(ctx->counterValue("malformed_messages"), 0);
+  EXPECT_EQ(ctx->counterValue("bag_warnings"), 0);
+
+  // Geometry: 180 beams over -90..+89 deg, frame from the header.
+  for (const auto& s : scans) ASSERT_EQ(s->ranges.size(), 180u);
+  EXPECT_EQ(scans[0]->header.frame_id, "laser");
+  EXPECT_NEAR(scans[0]->angle_min, -M_PI / 2, 1e-6);
+  EXPECT_NEAR(scans[0]->angle_increment, M_PI / 180, 1e-6);
+  EXPECT_EQ(odom[0]->header.frame_id, "odom");
+  EXPECT_EQ(odom[0]->child_frame_id, "base_link");
+
+  // Bag order kept: the data README counts 631 scan stamps that go backwards.
+  std::size_t scan_backwards = 0;
+  for (std::size_t i = 1; i < scans.size(); ++i) {
+    scan_backwards += scans[i]->header.stamp < scans[i - 1]->header.stamp ? 1 : 0;
+  }
+  EXPECT_EQ(scan_backwards, 631u);
+  EXPECT_GE(ctx->counterValue("stamps_backwards"), 631);
+
+  // Every timestamp of the relations file is a scan's header stamp, to 1 ms.
+  std::vector<Time> stamps;
+  for (const auto& s : scans) stamps.push_back(s->header.stamp);
+  std::sort(stamps.begin(), stamps.end());
+  std::ifstream rel(kIntelRelations);
+  ASSERT_TRUE(rel) << kIntelRelations;
+  std::string line;
+  std::size_t checked = 0, relations = 0;
+  while (std::getline(rel, line)) {
+    std::istringstream in(line);
+    double t1 = 0, t2 = 0;
+    if (!(in >> t1 >> t2)) continue;
+    ++relations;
+    for (const double t : {t1, t2}) {
+      const Time ns = fromSeconds(t);
+      const auto it = std::lower_bound(stamps.begin(), stamps.end(), ns);
+      Time best = std::numeric_limits<Time>::max();
+      if (it != stamps.end()) best = std::min(best, *it - ns);
+      if (it != stamps.begin()) best = std::min(best, ns - *std::prev(it));
+      ASSERT_LE(best, 1'000'000) << "relation stamp " << std::fixed << t << " matches no scan";
+      ++checked;
+    }
+  }
+  EXPECT_EQ(relations, 2984u);
+  EXPECT_EQ(checked, 2 * 2984u);
+}
+
+TEST(RosbagDriver, IntelScanPortAloneCountsItsBackwardsStamps) {
+  SKIP_WITHOUT(kIntelBag);
+  auto ctx = makeContext({{"path", kIntelBag.string()}}, true, false, false);
+  RosbagDriver driver;
+  runToEnd(driver, *ctx);
+  EXPECT_EQ(ctx->count("scan"), 13631u);
+  EXPECT_EQ(ctx->count("odom"), 0u);
+  EXPECT_EQ(ctx->counterValue("stamps_backwards"), 631);
+  EXPECT_NE(ctx->logText().find("631 header stamps went backwards"), std::string::npos);
+}
+
+TEST(RosbagDriver, IntelSummaryComesFromTheIndex) {
+  SKIP_WITHOUT(kIntelBag);
+  auto ctx = makeContext({{"path", kIntelBag.string()}});
+  RosbagDriver driver;
+  EXPECT_TRUE(driver.summary().is_null());
+  driver.configure(*ctx);
+  const nlohmann::json s = driver.summary();
+  EXPECT_EQ(s["format"], "ROS bag 2.0");
+  EXPECT_EQ(s["compression"], "bz2");
+  EXPECT_EQ(s["chunks"], 45);
+  EXPECT_EQ(s["indexed"], true);
+  ASSERT_EQ(s["topics"].size(), 4u);
+  EXPECT_EQ(s["topics"][0]["name"], "/odom");
+  EXPECT_EQ(s["topics"][0]["type"], "nav_msgs/Odometry");
+  EXPECT_EQ(s["topics"][0]["messages"], 26915);
+  EXPECT_EQ(s["topics"][1]["name"], "/scan");
+  EXPECT_EQ(s["topics"][1]["type"], "sensor_msgs/LaserScan");
+  EXPECT_EQ(s["topics"][1]["messages"], 13631);
+  EXPECT_LT(s["topics"][1]["first"].get<double>(), s["topics"][1]["last"].get<double>());
+  EXPECT_NEAR(s["duration"].get<double>(), s["end"].get<double>() - s["start"].get<double>(), 1e-6);
+  EXPECT_GT(s["duration"].get<double>(), 2600.0);
+  EXPECT_EQ(ctx->count("scan"), 0u);  // summarising played nothing
+}
+
+TEST(RosbagDriver, IntelOdometryFromTf) {
+  SKIP_WITHOUT(kIntelBag);
+  auto ctx = makeContext({{"path", kIntelBag.string()}, {"odom_from_tf", true}}, false, true,
+                         false);
+  RosbagDriver driver;
+  runToEnd(driver, *ctx);
+  const auto odom = ctx->messages<msg::Odometry>("odom");
+  // Intel's /tf carries one odom -> base_link transform per /odom message.
+  ASSERT_EQ(odom.size(), 26915u);
+  EXPECT_EQ(odom[0]->header.frame_id, "odom");
+  EXPECT_EQ(odom[0]->child_frame_id, "base_link");
+}
+
+BagWriter syntheticBag(bool with_odom = true, const std::string& scan_md5 = kRosLaserScan.md5sum,
+                       const std::string& scan_type = kRosLaserScan.name) {
+  BagWriter w("bz2");
+  const auto scan = w.connection("/scan", scan_type, scan_md5);
+  const auto tf = w.connection("/tf", kRosTfMessage.name, kRosTfMessage.md5sum);
+  std::uint32_t odom = 0;
+  if (with_odom) odom = w.connection("/odom", kRosOdometry.name, kRosOdometry.md5sum);
+  for (std::uint32_t i = 0; i < 6; ++i) {
+    const Time t = 100 * kNanosPerSecond + i * 50'000'000LL;
+    w.message(scan, t, testbag::laserScan(i, t, {1.f, 2.f, 3.f}));
+    w.message(tf, t, testbag::tfMessage(t, "/odom", "/base_link", 0.1 * i, 0.0, 0.05 * i));
+    if (with_odom) w.message(odom, t, testbag::odometry(i, t, 0.1 * i, 0.0, 0.05 * i));
+    if (i == 2) w.closeChunk();
+  }
+  return w;
+}
+
+TEST(RosbagDriver, OdomFromTfAutoWhenTheBagHasNoOdomTopic) {
+  BagWriter w = syntheticBag(false);
+  const fs::path path = testbag::writeTemp(w.write(), "tfodom");
+  auto ctx = makeContext({{"path", path.string()}}, true, true, false, true);
+  RosbagDriver driver;
+  runToEnd(driver, *ctx);
+  const auto odom = ctx->messages<msg::Odometry>("odom");
+  ASSERT_EQ(odom.size(), 6u);
+  EXPECT_NEAR(odom[4]->pose.x, 0.4, 1e-12);
+  EXPECT_NEAR(odom[4]->pose.theta, 0.2, 1e-12);
+  EXPECT_EQ(odom[4]->header.stamp, 100 * kNanosPerSecond + 4 * 50'000'000LL);
+  EXPECT_EQ(ctx->count("tf"), 6u);
+  const auto tf = ctx->messages<msg::Transform>("tf");
+  EXPECT_EQ(tf[1]->header.frame_id, "/odom");
+  EXPECT_EQ(tf[1]->child_frame_id, "/base_link");
+  EXPECT_NEAR(tf[1]->transform.translation().x(), 0.1, 1e-12);
+  EXPECT_NE(ctx->logText().find("no topic /odom"), std::string::npos) << ctx->logText();
+
+  // odom_from_tf: false keeps the odom port silent.
+  auto off = makeContext({{"path", path.string()}, {"odom_from_tf", false}});
+  RosbagDriver d2;
+  runToEnd(d2, *off);
+  EXPECT_EQ(off->count("odom"), 0u);
+  EXPECT_EQ(off->count("scan"), 6u);
+  fs::remove(path);
+}
+
+TEST(RosbagDriver, WrongMd5OrTypeIsAnInputErrorNamingTheTopic) {
+  BagWriter w = syntheticBag(true, "0123456789abcdef0123456789abcdef");
+  const fs::path path = testbag::writeTemp(w.write(), "md5");
+  auto ctx = makeContext({{"path", path.string()}});
+  RosbagDriver driver;
+  const std::string e = errorOf([&] { driver.configure(*ctx); });
+  EXPECT_NE(e.find("topic '/scan'"), std::string::npos) << e;
+  EXPECT_NE(e.find("expected sensor_msgs/LaserScan (md5sum 90c7ef2dc6895d81024acba2ac42f369)"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("the bag has sensor_msgs/LaserScan (md5sum 0123456789abcdef0123456789abcdef)"),
+            std::string::npos)
+      << e;
+
+  BagWriter wt = syntheticBag(true, kRosOdometry.md5sum, kRosOdometry.name);
+  const fs::path path2 = testbag::writeTemp(wt.write(), "type");
+  auto ctx2 = makeContext({{"path", path2.string()}});
+  RosbagDriver d2;
+  const std::string e2 = errorOf([&] { d2.configure(*ctx2); });
+  EXPECT_NE(e2.find("topic '/scan'"), std::string::npos) << e2;
+  EXPECT_NE(e2.find("the bag has nav_msgs/Odometry"), std::string::npos) << e2;
+  fs::remove(path);
+  fs::remove(path2);
+}
+
+TEST(RosbagDriver, ConfiguredTopicMissingListsTheBagsTopics) {
+  BagWriter w = syntheticBag();
+  const fs::path path = testbag::writeTemp(w.write(), "missing");
+  auto ctx = makeContext({{"path", path.string()}, {"scan_topic", "/base_scan"}});
+  RosbagDriver driver;
+  const std::string e = errorOf([&] { driver.configure(*ctx); });
+  EXPECT_NE(e.find("'/base_scan' is not in the bag"), std::string::npos) << e;
+  EXPECT_NE(e.find("/odom, /scan, /tf"), std::string::npos) << e;
+  auto images = makeContext({{"path", path.string()}, {"image_topics", {"/camera/image"}}});
+  RosbagDriver d2;
+  EXPECT_NE(errorOf([&] { d2.configure(*images); }).find("'/camera/image' is not in the bag"),
+            std::string::npos);
+  // Topics switched off with "" are simply not played.
+  auto none = makeContext({{"path", path.string()}, {"scan_topic", ""}});
+  RosbagDriver d3;
+  runToEnd(d3, *none);
+  EXPECT_EQ(none->count("scan"), 0u);
+  EXPECT_EQ(none->count("odom"), 6u);
+  fs::remove(path);
+}
+
+TEST(RosbagDriver, ShortLaserScanIsAnErrorNamingTopicAndIndex) {
+  BagWriter w("lz4");
+  const auto scan = w.connection("/scan", kRosLaserScan.name, kRosLaserScan.md5sum);
+  for (std::uint32_t i = 0; i < 4; ++i) {
+    std::string payload = testbag::laserScan(i, (i + 1) * kNanosPerSecond, {1.f, 2.f});
+    if (i == 2) payload.resize(payload.size() - 7);
+    w.message(scan, (i + 1) * kNanosPerSecond, payload);
+  }
+  const fs::path path = testbag::writeTemp(w.write(), "short");
+  auto ctx = makeContext({{"path", path.string()}});
+  RosbagDriver driver;
+  runToEnd(driver, *ctx);
+  EXPECT_EQ(ctx->count("scan"), 3u);
+  EXPECT_EQ(ctx->counterValue("malformed_messages"), 1);
+  EXPECT_NE(ctx->logText().find(path.string() + ": topic /scan message #2"), std::string::npos)
+      << ctx->logText();
+  EXPECT_NE(ctx->logText().find("payload too short"), std::string::npos) << ctx->logText();
+
+  auto strict = makeContext({{"path", path.string()}, {"strict", true}});
+  RosbagDriver d2;
+  const std::string e = errorOf([&] { runToEnd(d2, *strict); });
+  EXPECT_NE(e.find("topic /scan message #2"), std::string::npos) << e;
+  EXPECT_EQ(strict->count("scan"), 2u);
+  fs::remove(path);
+}
+
+TEST(RosbagDriver, ImagesRawAndCompressedOnTheImagePort) {
+  BagWriter w("none");
+  const auto raw = w.connection("/cam/raw", kRosImage.name, kRosImage.md5sum);
+  const auto png = w.connection("/cam/png", kRosCompressedImage.name, kRosCompressedImage.md5sum);
+  cv::Mat grey(3, 5, CV_8UC1, cv::Scalar(77));
+  std::vector<std::uint8_t> encoded;
+  ASSERT_TRUE(cv::imencode(".png", grey, encoded));
+  w.message(raw, kNanosPerSecond, testbag::image(kNanosPerSecond, 4, 2, "mono8", 1, "left"));
+  w.message(png, 2 * kNanosPerSecond,
+            testbag::compressedImage(2 * kNanosPerSecond, "png",
+                                     std::string(encoded.begin(), encoded.end()), "right"));
+  const fs::path path = testbag::writeTemp(w.write(), "images");
+  auto ctx = makeContext({{"path", path.string()}, {"image_topics", {"/cam/raw", "/cam/png"}}});
+  RosbagDriver driver;
+  runToEnd(driver, *ctx);
+  const auto images = ctx->messages<msg::CameraImage>("image");
+  ASSERT_EQ(images.size(), 2u);
+  EXPECT_EQ(images[0]->header.frame_id, "left");
+  EXPECT_EQ(images[0]->image.encoding, "mono8");
+  EXPECT_EQ(images[0]->image.width, 4u);
+  EXPECT_EQ(images[1]->header.frame_id, "right");
+  EXPECT_EQ(images[1]->image.width, 5u);
+  EXPECT_EQ(images[1]->image.data[7], 77);
+  // Default scan and odom topics absent: silent, not an error.
+  EXPECT_EQ(ctx->count("scan"), 0u);
+  fs::remove(path);
+}
+
+TEST(RosbagDriver, TruncatedBagPlaysWhatItHasAndWarns) {
+  BagWriter w = syntheticBag();
+  const std::string bag = w.write();
+  const std::uint64_t cut = w.chunks()[1].data_pos + 10;  // inside the second (bz2) chunk
+  const fs::path path = testbag::writeTemp(bag.substr(0, cut), "trunc");
+  auto ctx = makeContext({{"path", path.string()}});
+  RosbagDriver driver;
+  runToEnd(driver, *ctx);
+  EXPECT_EQ(ctx->count("scan"), 3u);  // the first chunk's
+  EXPECT_EQ(ctx->count("odom"), 3u);
+  EXPECT_NE(ctx->logText().find(path.string() + ": the file is cut at byte " + std::to_string(cut)),
+            std::string::npos)
+      << ctx->logText();
+  EXPECT_GE(ctx->counterValue("bag_warnings"), 1);
+  const nlohmann::json s = driver.summary();
+  EXPECT_EQ(s["indexed"], false);
+  EXPECT_EQ(s["truncated_at"], cut);
+  fs::remove(path);
+}
+
+}  // namespace
+}  // namespace strata::drivers
