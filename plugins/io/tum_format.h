@@ -10,15 +10,42 @@
 //   angle first wrapped to [-pi, pi) so that qw >= 0: (0, 0, sin(yaw/2), cos(yaw/2)).
 // - formatTumLine() prints a planar pose as a TUM line (z = 0) without the newline:
 //   position with 6 decimals (micrometres), quaternion with 9.
+// - parseStampSeconds() reads a stamp in seconds ("1134864645.90321", "-0.5", "1e3") into ns:
+//   plain decimals exactly from their digits (rounded half away from zero at the 10th decimal),
+//   anything else through strtod; nullopt for text that is not a finite number.
+// - readTumTrajectory() parses TUM text: blank lines and '#' comments are skipped, fields are
+//   separated by spaces or tabs, every other line must hold exactly 8 finite numbers whose
+//   quaternion has a non-zero norm (it is normalised). Stamps may come in any order (they are
+//   kept in file order). A bad line is an InputError "NAME:LINE: reason"; loadTumTrajectory()
+//   reads a file (a missing or unreadable one is an InputError naming it).
 #pragma once
 
+#include <Eigen/Geometry>
 #include <array>
+#include <cstddef>
+#include <filesystem>
+#include <istream>
+#include <optional>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "strata/geometry.h"
 #include "strata/message.h"
 
 namespace strata::io {
+
+struct TumPose {
+  Time stamp = 0;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+  std::size_t line = 0;  // 1-based line in the file, for messages
+};
+
+std::optional<Time> parseStampSeconds(std::string_view text);
+
+std::vector<TumPose> readTumTrajectory(std::istream& in, const std::string& name);
+std::vector<TumPose> loadTumTrajectory(const std::filesystem::path& path);
 
 std::string formatTumStamp(Time stamp);
 

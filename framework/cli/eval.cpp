@@ -1,0 +1,178 @@
+// strata eval: ground-truth comparisons. The metric code lives in tools/eval (a plain library,
+// tested on its own); this file is the command line: operands, dispatch on file kinds, output.
+#include "eval.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "strata/error.h"
+#include "trajectory_eval.h"
+
+namespace strata::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr double kDeg = 180.0 / M_PI;
+
+const char* kindName(EvalFileKind k) {
+  switch (k) {
+    case EvalFileKind::kRelations:
+      return "relations";
+    case EvalFileKind::kTrajectory:
+      return "trajectory";
+    case EvalFileKind::kMap:
+      return "map";
+    case EvalFileKind::kUnknown:
+      break;
+  }
+  return "unknown";
+}
+
+void requireFile(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw InputError("no such file: '" + path + "'");
+}
+
+int evalRelations(const std::string& est_path, const std::string& gt_path, const EvalArgs& args) {
+  const auto estimate = eval::loadTrajectory(est_path);
+  const auto relations = eval::loadRelations(gt_path);
+  if (relations.empty()) throw InputError("'" + gt_path + "' holds no relations");
+  const auto r = eval::evaluateRelations(estimate, relations, fromSeconds(args.stamp_tolerance));
+  if (r.matched == 0) {
+    throw InputError("no relation of '" + gt_path + "' matches two poses of '" + est_path +
+                     "' within " + std::to_string(args.stamp_tolerance) +
+                     " s (are the stamps the scans' own?)");
+  }
+  if (args.json) {
+    const json out = {
+        {"metric", "relations"},           {"estimate", est_path},
+        {"ground_truth", gt_path},         {"poses", estimate.size()},
+        {"relations", r.relations},        {"n", r.matched},
+        {"unmatched", r.unmatched},        {"stamp_tolerance_s", args.stamp_tolerance},
+        {"trans_mean_m", r.trans_mean},    {"trans_std_m", r.trans_std},
+        {"trans_max_m", r.trans_max},      {"rot_mean_deg", r.rot_mean * kDeg},
+        {"rot_std_deg", r.rot_std * kDeg}, {"rot_max_deg", r.rot_max * kDeg}};
+    std::printf("%s\n", out.dump().c_str());
+    return 0;
+  }
+  std::printf("relations metric (Kuemmerle et al. 2009)\n");
+  std::printf("  estimate       %s (%zu poses)\n", est_path.c_str(), estimate.size());
+  std::printf("  ground truth   %s (%zu relations)\n", gt_path.c_str(), r.relations);
+  std::printf("  N              %zu matched, %zu unmatched (stamps within %g s)\n", r.matched,
+              r.unmatched, args.stamp_tolerance);
+  std::printf("  %-14s %12s %12s %12s\n", "error", "mean", "std", "max");
+  std::printf("  %-14s %10.4f m %10.4f m %10.4f m\n", "translational", r.trans_mean, r.trans_std,
+              r.trans_max);
+  std::printf("  %-14s %8.4f deg %8.4f deg %8.4f deg\n", "rotational", r.rot_mean * kDeg,
+              r.rot_std * kDeg, r.rot_max * kDeg);
+  return 0;
+}
+
+int evalAte(const std::string& est_path, const std::string& gt_path, const EvalArgs& args) {
+  const auto estimate = eval::loadTrajectory(est_path);
+  const auto truth = eval::loadTrajectory(gt_path);
+  const auto r = eval::evaluateAte(estimate, truth, fromSeconds(args.max_dt));
+  const Eigen::Isometry3d& t = r.alignment.transform;
+  const double yaw = std::atan2(t.linear()(1, 0), t.linear()(0, 0));
+  if (args.json) {
+    const json out = {{"metric", "ate"},
+                      {"estimate", est_path},
+                      {"ground_truth", gt_path},
+                      {"estimate_poses", r.estimate_poses},
+                      {"ground_truth_poses", r.ground_truth_poses},
+                      {"pairs", r.pairs},
+                      {"max_dt_s", args.max_dt},
+                      {"alignment", r.alignment.planar ? "SE(2)" : "SE(3)"},
+                      {"rmse_m", r.rmse},
+                      {"mean_m", r.mean},
+                      {"median_m", r.median},
+                      {"max_m", r.max}};
+    std::printf("%s\n", out.dump().c_str());
+    return 0;
+  }
+  std::printf("absolute trajectory error (aligned, %s; Horn 1987 / Umeyama 1991)\n",
+              r.alignment.planar ? "SE(2)" : "SE(3)");
+  std::printf("  estimate       %s (%zu poses)\n", est_path.c_str(), r.estimate_poses);
+  std::printf("  ground truth   %s (%zu poses)\n", gt_path.c_str(), r.ground_truth_poses);
+  std::printf("  pairs          %zu (stamps within %g s)\n", r.pairs, args.max_dt);
+  std::printf("  alignment      t = (%.4f, %.4f, %.4f) m, yaw %.4f deg\n", t.translation().x(),
+              t.translation().y(), t.translation().z(), yaw * kDeg);
+  std::printf("  %-14s %10s %10s %10s %10s\n", "error", "rmse", "mean", "median", "max");
+  std::printf("  %-14s %8.4f m %8.4f m %8.4f m %8.4f m\n", "position", r.rmse, r.mean, r.median,
+              r.max);
+  return 0;
+}
+
+int evalTrajectory(const std::string& est, const std::string& gt, const EvalArgs& args) {
+  requireFile(est);
+  requireFile(gt);
+  if (evalFileKind(est) == EvalFileKind::kRelations) {
+    throw InputError("'" + est + "' is a relations file: give the estimated trajectory first, " +
+                     "the ground truth second (strata eval traj EST GT)");
+  }
+  if (evalFileKind(gt) == EvalFileKind::kRelations) return evalRelations(est, gt, args);
+  return evalAte(est, gt, args);
+}
+
+[[noreturn]] void mapNotYet() {
+  throw InputError(
+      "map evaluation (strata eval MAP GROUND_TRUTH: detection rate, false-obstacle rate, IoU) "
+      "is not implemented yet (issue #6); `strata eval traj EST GT` scores trajectories");
+}
+
+}  // namespace
+
+EvalFileKind evalFileKind(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".relations") return EvalFileKind::kRelations;
+  if (ext == ".tum" || ext == ".txt") return EvalFileKind::kTrajectory;
+  if (ext == ".pgm" || ext == ".yaml" || ext == ".yml") return EvalFileKind::kMap;
+  return EvalFileKind::kUnknown;
+}
+
+CLI::App* addEvalCommand(CLI::App& app, EvalArgs& args) {
+  auto* cmd = app.add_subcommand(
+      "eval",
+      "score a result against ground truth: `eval traj EST GT` (trajectories; GT a TUM "
+      "file or a .relations file), `eval A B` picks the kind from the file names");
+  cmd->add_option("OPERANDS", args.operands, "[traj|map] RESULT GROUND_TRUTH")
+      ->required()
+      ->expected(2, 3);
+  cmd->add_option("--max-dt", args.max_dt,
+                  "ATE: largest stamp difference of an estimate/ground-truth pair, seconds")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--stamp-tolerance", args.stamp_tolerance,
+                  "relations: largest difference between a relation stamp and a pose stamp, s")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--json", args.json, "print one JSON object instead of the table");
+  return cmd;
+}
+
+int runEval(const EvalArgs& args) {
+  const auto& ops = args.operands;
+  if (ops.size() == 3) {
+    if (ops[0] == "traj") return evalTrajectory(ops[1], ops[2], args);
+    if (ops[0] == "map") mapNotYet();
+    throw InputError("unknown evaluation kind '" + ops[0] + "' (expected traj or map)");
+  }
+  if (ops.size() != 2) throw InputError("strata eval needs a result and a ground truth");
+  if (ops[0] == "traj" || ops[0] == "map") {
+    throw InputError("strata eval " + ops[0] + " needs a result and a ground truth file");
+  }
+  const EvalFileKind a = evalFileKind(ops[0]), b = evalFileKind(ops[1]);
+  if (a == EvalFileKind::kMap || b == EvalFileKind::kMap) mapNotYet();
+  if (a == EvalFileKind::kTrajectory &&
+      (b == EvalFileKind::kTrajectory || b == EvalFileKind::kRelations)) {
+    return evalTrajectory(ops[0], ops[1], args);
+  }
+  throw InputError("cannot tell what to compare: '" + ops[0] + "' looks like " + kindName(a) +
+                   ", '" + ops[1] + "' like " + kindName(b) +
+                   "; expected a trajectory (.tum, .txt) and a trajectory or .relations file, or "
+                   "say `strata eval traj EST GT`");
+}
+
+}  // namespace strata::cli

@@ -1,0 +1,37 @@
+// `strata eval A B`: scores a result against ground truth (see eval.cpp).
+//
+//   strata eval traj EST GT [--max-dt S] [--stamp-tolerance S] [--json]
+//   strata eval EST GT ...          the same, the kind told from the file names
+//   strata eval map MAP GT          (not yet: issue #6)
+//
+// EST is a TUM trajectory. GT is a `.relations` file (Kümmerle et al. 2009 relations metric) or
+// another TUM trajectory (absolute trajectory error after rigid alignment). Results go to stdout
+// as a table, or with --json as one JSON object (so sweeps can be tabulated).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+namespace strata::cli {
+
+struct EvalArgs {
+  // [KIND] A B: KIND is "traj" or "map"; without it the kind comes from A's and B's names.
+  std::vector<std::string> operands;
+  double max_dt = 0.02;            // s, ATE: largest stamp difference of a pair
+  double stamp_tolerance = 0.001;  // s, relations: largest stamp difference of a match
+  bool json = false;
+};
+
+// What a file holds, by its name: ".relations", a TUM trajectory (".tum", ".txt"), a map
+// (".pgm", ".yaml", ".yml"), or unknown.
+enum class EvalFileKind { kRelations, kTrajectory, kMap, kUnknown };
+EvalFileKind evalFileKind(const std::string& path);
+
+// Declares the `eval` subcommand on `app`, bound to `args`.
+CLI::App* addEvalCommand(CLI::App& app, EvalArgs& args);
+
+// Runs it and returns the exit code (InputError for bad operands propagates: exit 2).
+int runEval(const EvalArgs& args);
+
+}  // namespace strata::cli

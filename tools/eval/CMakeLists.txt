@@ -1,0 +1,25 @@
+# strata_eval: the metrics behind `strata eval` (trajectory: relations metric, ATE). A plain
+# library: the CLI links it, the tests use it directly. The TUM reader is plugins/io's, compiled
+# in here from source so that the CLI does not depend on the plugins being built.
+add_library(strata_eval STATIC trajectory_eval.cpp ${PROJECT_SOURCE_DIR}/plugins/io/tum_format.cpp)
+target_include_directories(strata_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                              ${PROJECT_SOURCE_DIR}/plugins/io)
+target_link_libraries(strata_eval PUBLIC strata::sdk)
+
+if(STRATA_BUILD_TESTS)
+  add_executable(eval_tests tests/trajectory_eval_test.cpp tests/eval_cli_test.cpp)
+  target_link_libraries(eval_tests PRIVATE strata_eval GTest::gtest_main)
+  set(data_dir ${PROJECT_SOURCE_DIR}/../shared/data)
+  target_compile_definitions(eval_tests PRIVATE
+    STRATA_BINARY="$<TARGET_FILE:strata>"
+    STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    STRATA_MIT_CSAIL_RELATIONS="${data_dir}/mit-csail/mit-csail.relations"
+    STRATA_MIT_CSAIL_CLF="${data_dir}/mit-csail/mit-csail.clf"
+    STRATA_HAVE_PLUGINS=$<BOOL:${STRATA_BUILD_PLUGINS}>)
+  # The CLI test runs `strata run` (drivers, io plugins) and `strata eval`.
+  add_dependencies(eval_tests strata)
+  if(STRATA_BUILD_PLUGINS)
+    add_dependencies(eval_tests strata_drivers strata_io)
+  endif()
+  gtest_discover_tests(eval_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()

@@ -1,0 +1,162 @@
+// `strata eval` as a user runs it: dispatch on file kinds, JSON output, exit codes, and the
+// relations metric of MIT CSAIL's odometry from `strata run pipelines/carmen_odometry.yaml`.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+class EvalCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("strata_eval_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  // Runs `cd cwd && strata args` through the shell (args already quoted where needed).
+  Result strata(const std::string& args, const fs::path& cwd) {
+    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
+    const std::string cmd = "cd '" + cwd.string() + "' && '" + STRATA_BINARY + "' " + args + " >'" +
+                            out.string() + "' 2>'" + err.string() + "'";
+    const int status = std::system(cmd.c_str());
+    Result r;
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = read(out);
+    r.err = read(err);
+    return r;
+  }
+  static std::string read(const fs::path& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  fs::path write(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name) << text;
+    return dir_ / name;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(EvalCli, AteOfAShiftedCopyIsZeroAndTheKindComesFromTheNames) {
+  std::string gt, est;
+  for (int i = 0; i < 50; ++i) {
+    const double x = 0.1 * i, y = 0.02 * i * i;
+    char line[128];
+    std::snprintf(line, sizeof line, "%d.5 %.9f %.9f 0 0 0 0 1\n", 100 + i, x, y);
+    gt += line;
+    std::snprintf(line, sizeof line, "%d.505 %.9f %.9f 0 0 0 0 1\n", 100 + i, x + 3.0, y - 1.0);
+    est += line;
+  }
+  write("gt.tum", gt);
+  write("est.txt", est);
+  for (const std::string& cmd : {"eval traj est.txt gt.tum --json", "eval est.txt gt.tum --json"}) {
+    const Result r = strata(cmd, dir_);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["metric"], "ate");
+    EXPECT_EQ(j["pairs"], 50);
+    EXPECT_EQ(j["alignment"], "SE(2)");
+    EXPECT_LT(j["rmse_m"].get<double>(), 1e-6);
+  }
+  // Pairs need stamps within --max-dt: 5 ms off fails at 1 ms.
+  const Result tight = strata("eval traj est.txt gt.tum --max-dt 0.001", dir_);
+  EXPECT_EQ(tight.exit_code, 2);
+  EXPECT_NE(tight.err.find("at least 2 are needed"), std::string::npos) << tight.err;
+  const Result table = strata("eval traj est.txt gt.tum", dir_);
+  EXPECT_EQ(table.exit_code, 0);
+  EXPECT_NE(table.out.find("absolute trajectory error"), std::string::npos) << table.out;
+}
+
+TEST_F(EvalCli, BadOperandsAreInputErrors) {
+  write("a.tum", "1 0 0 0 0 0 0 1\n");
+  write("m.pgm", "P5\n1 1\n255\n");
+  const Result map = strata("eval m.pgm m.pgm", dir_);
+  EXPECT_EQ(map.exit_code, 2);
+  EXPECT_NE(map.err.find("not implemented yet"), std::string::npos) << map.err;
+  EXPECT_EQ(strata("eval map m.pgm m.pgm", dir_).exit_code, 2);
+  const Result unknown = strata("eval a.tum b.foo", dir_);
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.err.find("cannot tell what to compare"), std::string::npos) << unknown.err;
+  const Result missing = strata("eval traj a.tum nothere.relations", dir_);
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("no such file"), std::string::npos) << missing.err;
+  EXPECT_EQ(strata("eval traj a.tum", dir_).exit_code, 2);
+  write("bad.tum", "1 2 3\n");
+  const Result bad = strata("eval traj bad.tum a.tum", dir_);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("bad.tum:1: expected 8 fields"), std::string::npos) << bad.err;
+}
+
+TEST_F(EvalCli, RelationsWithUnmatchedStamps) {
+  write("est.tum",
+        "10.0 0 0 0 0 0 0 1\n"
+        "11.0 1 0 0 0 0 0 1\n"
+        "12.0 2.5 0 0 0 0 0 1\n");
+  // True: 1 m per second; the third stamp of the last relation matches no pose.
+  write("gt.relations",
+        "10.0 11.0 1 0 0 0 0 0\n"
+        "11.0005 12.0 1 0 0 0 0 0\n"
+        "11.0 12.5 1 0 0 0 0 0\n");
+  const Result r = strata("eval est.tum gt.relations --json", dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["metric"], "relations");
+  EXPECT_EQ(j["relations"], 3);
+  EXPECT_EQ(j["n"], 2);
+  EXPECT_EQ(j["unmatched"], 1);
+  EXPECT_NEAR(j["trans_mean_m"].get<double>(), 0.25, 1e-9);  // errors 0 and 0.5
+  EXPECT_NEAR(j["trans_std_m"].get<double>(), 0.25, 1e-9);
+  EXPECT_NEAR(j["rot_mean_deg"].get<double>(), 0.0, 1e-9);
+}
+
+TEST_F(EvalCli, MitCsailOdometryOnTheRelations) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "plugins not built";
+  if (!fs::exists(STRATA_MIT_CSAIL_CLF) || !fs::exists(STRATA_MIT_CSAIL_RELATIONS)) {
+    GTEST_SKIP() << "MIT CSAIL data not found next to the repository";
+  }
+  // The default pipeline, run as the README says, from the repository root.
+  const Result run =
+      strata("run pipelines/carmen_odometry.yaml -q --no-progress --out '" + dir_.string() + "'",
+             STRATA_SOURCE_DIR);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const fs::path traj = dir_ / "odometry.tum";
+  ASSERT_TRUE(fs::exists(traj));
+  const Result r = strata(
+      "eval traj '" + traj.string() + "' '" + std::string(STRATA_MIT_CSAIL_RELATIONS) + "' --json",
+      dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["relations"], 1172);
+  EXPECT_EQ(j["n"], 1172);  // every relation stamp is a scan stamp, so every one matches
+  EXPECT_EQ(j["unmatched"], 0);
+  EXPECT_GT(j["trans_mean_m"].get<double>(), 0.0);  // odometry drifts; no published figure
+  std::cout << "MIT CSAIL odometry, relations metric: " << j.dump() << "\n";
+  const Result table = strata(
+      "eval '" + traj.string() + "' '" + std::string(STRATA_MIT_CSAIL_RELATIONS) + "'", dir_);
+  EXPECT_EQ(table.exit_code, 0);
+  std::cout << table.out;
+}
+
+}  // namespace
