@@ -1,24 +1,41 @@
-# The "drivers" plugin: stages that play recorded sensor data (driver.carmen).
+# The "drivers" plugin: stages that play recorded sensor data (driver.carmen,
+# driver.stereo_sequence, driver.dataset).
 find_package(ZLIB REQUIRED)
+# Only the modules the stereo readers need: decoding PNGs and converting colour to grey.
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 
 # The reader and the stage are plain classes in a static library, so the unit tests use them
 # without the plugin loader; the plugin adds only its descriptor and embedded schema.
-add_library(strata_drivers_core STATIC carmen_reader.cpp carmen_driver.cpp)
+add_library(strata_drivers_core STATIC carmen_reader.cpp carmen_driver.cpp
+  calibration.cpp stereo_sequence.cpp stereo_sequence_driver.cpp
+  laser_odom_source.cpp tum_trajectory.cpp dataset_driver.cpp)
 set_target_properties(strata_drivers_core PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(strata_drivers_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(strata_drivers_core PUBLIC strata::sdk ZLIB::ZLIB)
+target_link_libraries(strata_drivers_core PUBLIC strata::sdk ZLIB::ZLIB yaml-cpp
+  opencv_core opencv_imgcodecs opencv_imgproc)
+# driver.rosbag: bz2 and lz4 chunks (ROS writes LZ4 frames), png/jpeg CompressedImage.
+find_package(BZip2 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+target_sources(strata_drivers_core PRIVATE rosbag_reader.cpp rosbag_decode.cpp rosbag_driver.cpp)
+target_link_libraries(strata_drivers_core PRIVATE BZip2::BZip2 PkgConfig::LZ4
+  opencv_core opencv_imgcodecs)
 
 strata_add_plugin(strata_drivers
   SOURCES plugin.cpp
-  SCHEMAS schemas/driver.carmen.json
+  SCHEMAS schemas/driver.carmen.json schemas/driver.stereo_sequence.json
+          schemas/driver.dataset.json
+          schemas/driver.rosbag.json
   LIBRARIES strata_drivers_core)
 
 if(STRATA_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   enable_testing()
-  add_executable(drivers_tests tests/carmen_reader_test.cpp tests/carmen_driver_test.cpp)
+  add_executable(drivers_tests tests/carmen_reader_test.cpp tests/carmen_driver_test.cpp
+    tests/calibration_test.cpp tests/stereo_sequence_test.cpp tests/dataset_test.cpp)
+  target_sources(drivers_tests PRIVATE tests/rosbag_reader_test.cpp tests/rosbag_driver_test.cpp)
   target_include_directories(drivers_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   target_link_libraries(drivers_tests PRIVATE strata_drivers_core GTest::gtest_main)
   # Real logs live outside the repository (see ../shared/data/README.md).
@@ -27,6 +44,13 @@ if(STRATA_BUILD_TESTS)
     STRATA_MIT_CSAIL_CLF="${data_dir}/mit-csail/mit-csail.clf"
     STRATA_MIT_CSAIL_RELATIONS="${data_dir}/mit-csail/mit-csail.relations"
     STRATA_CARMEN_VARIANTS_DIR="${data_dir}/carmen-variants"
+    STRATA_MIDDLEBURY_DIR="${data_dir}/middlebury"
+    STRATA_DRIVERS_SCHEMA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/schemas"
     STRATA_DRIVERS_SCHEMA="${CMAKE_CURRENT_SOURCE_DIR}/schemas/driver.carmen.json")
+  target_compile_definitions(drivers_tests PRIVATE
+    STRATA_INTEL_BAG="${data_dir}/intel/intel.bag"
+    STRATA_INTEL_RELATIONS="${data_dir}/intel/intel.relations"
+    STRATA_ROSBAG_SCHEMA="${CMAKE_CURRENT_SOURCE_DIR}/schemas/driver.rosbag.json")
+  target_link_libraries(drivers_tests PRIVATE BZip2::BZip2 PkgConfig::LZ4)
   gtest_discover_tests(drivers_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 endif()

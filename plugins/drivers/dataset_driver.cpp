@@ -71,9 +71,14 @@ void DatasetDriver::configure(StageContext& ctx) {
     };
     laser_ = openCarmenLaserOdom(clf, options);
   } else {
-    throw InputError("dataset folder '" + folder_.string() +
-                     "': scan.bag datasets need driver.rosbag support (not yet wired); "
-                     "convert the bag to scan.clf or play it with a bag driver");
+    LaserOdomOptions options;
+    options.strict = p.get<bool>("strict", false);
+    options.warn = [this](const std::string& text) {
+      malformed_counter_->add();
+      if (warnings_logged_ < kMaxLoggedWarnings) ctx_->log().warn("{}", text);
+      ++warnings_logged_;
+    };
+    laser_ = openRosbagLaserOdom(bag, options);
   }
 
   // Stereo.
@@ -238,8 +243,10 @@ nlohmann::json DatasetDriver::summary() const {
                                 laser_->total(LaserOdomSource::Port::kScan), stereo_frames_.size(),
                                 truth_.size()};
   for (int s = 0; s < kStreams; ++s) {
-    streams.push_back(
-        {{"port", kStreamNames[s]}, {"type", kStreamTypes[s]}, {"messages", totals[s]}});
+    const nlohmann::json n = totals[s] == LaserOdomSource::kUnknownTotal
+                                 ? nlohmann::json("unknown")
+                                 : nlohmann::json(totals[s]);
+    streams.push_back({{"port", kStreamNames[s]}, {"type", kStreamTypes[s]}, {"messages", n}});
   }
   j["streams"] = streams;
   return j;
@@ -255,7 +262,7 @@ void DatasetDriver::finish() {
     ctx_->log().warn("{}: {} stamps went backwards (kept in file order)", folder_.string(),
                      backwards_);
   }
-  if (laser_->total(LaserOdomSource::Port::kScan) == 0) {
+  if (emitted_[kScan] == 0 && connected_[kScan]) {
     ctx_->log().warn("{}: no scans of the chosen laser stream", laser_->path().string());
   }
 }

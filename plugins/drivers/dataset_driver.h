@@ -4,9 +4,9 @@
 // Contract
 // - configure() opens params.path, which must be a folder. Laser and odometry come from
 //   scan.clf (a CARMEN log, read by CarmenLaserOdom: laser "auto" = ROBOTLASER1 if the log has
-//   any, else FLASER; `strict` as in driver.carmen) or scan.bag (a ROS1 bag; not wired yet:
-//   an InputError says so). With both present scan.clf is used and a warning logged; with
-//   neither, an InputError names the folder and the files expected.
+//   any, else FLASER; `strict` as in driver.carmen) or scan.bag (a ROS1 bag read by
+//   RosbagLaserOdom: /scan and /odom). With both present scan.clf is used and a warning
+//   logged; with neither, an InputError names the folder and the files expected.
 // - stereo/ (optional) is a stereo sequence folder played with StereoSequence; its calibration
 //   is stereo/calibration.yaml, else the dataset's calibration.yaml (loadCalibration), and
 //   every frame stereo_stride-th frame from 0 is played. Without stereo/, or with

@@ -4,6 +4,8 @@
 #include <optional>
 
 #include "carmen_reader.h"
+#include "rosbag_decode.h"
+#include "rosbag_reader.h"
 #include "strata/error.h"
 #include "strata/messages.h"
 
@@ -173,7 +175,121 @@ class CarmenLaserOdom : public LaserOdomSource {
   std::optional<Item> pending_;  // the odometry of a laser line, handed out after its scan
 };
 
+// A ROS1 bag read with RosbagReader: sensor_msgs/LaserScan on /scan, nav_msgs/Odometry on
+// /odom, decoded with rosbag_decode.h, stamped with their header stamps, in bag order.
+class RosbagLaserOdom : public LaserOdomSource {
+ public:
+  RosbagLaserOdom(const std::filesystem::path& path, const LaserOdomOptions& options)
+      : strict_(options.strict), warn_(options.warn) {
+    RosbagReader::Options o;
+    o.strict = options.strict;
+    o.warn = options.warn;
+    reader_ = std::make_unique<RosbagReader>(path, std::move(o));
+    const struct {
+      const char* topic;
+      RosMessageType type;
+      Port port;
+    } wanted[] = {{kScanTopic, kRosLaserScan, Port::kScan},
+                  {kOdomTopic, kRosOdometry, Port::kOdom}};
+    routes_.assign(reader_->connections().size(), -1);
+    for (const auto& w : wanted) {
+      for (const RosbagConnection* c : reader_->connectionsOf(w.topic)) {
+        if (c->type != w.type.name || c->md5sum != w.type.md5sum) {
+          throw InputError(path.string() + ": topic '" + w.topic + "': expected " + w.type.name +
+                           " (md5sum " + w.type.md5sum + "), the bag has " +
+                           (c->type.empty() ? "no type" : c->type) + " (md5sum " +
+                           (c->md5sum.empty() ? "none" : c->md5sum) + ")");
+        }
+        routes_[c->index] = static_cast<int>(w.port);
+        // A count of zero means the index does not know (a bag rebuilt by scanning).
+        std::size_t& total = totals_[static_cast<int>(w.port)];
+        total = c->messages == 0 || total == kUnknownTotal ? kUnknownTotal : total + c->messages;
+      }
+    }
+  }
+
+  bool next(Item& item) override {
+    RosbagMessageView m;
+    while (reader_->next(m)) {
+      const std::size_t conn = m.connection->index;
+      if (conn >= routes_.size() || routes_[conn] < 0) continue;
+      const Port port = static_cast<Port>(routes_[conn]);
+      const std::size_t k = seen_[routes_[conn]]++;
+      try {
+        if (port == Port::kScan) {
+          auto scan = std::make_shared<msg::LaserScan>();
+          decodeLaserScan(m.data, m.size, *scan);
+          item = {port, std::move(scan), k};
+        } else {
+          auto odom = std::make_shared<msg::Odometry>();
+          decodeOdometry(m.data, m.size, *odom);
+          item = {port, std::move(odom), k};
+        }
+        return true;
+      } catch (const RosDecodeError& e) {
+        const std::string text = path().string() + ": topic " + m.connection->topic + " message #" +
+                                 std::to_string(k) + " (chunk at offset " +
+                                 std::to_string(m.chunk_offset) + "): " + e.what();
+        if (strict_) throw InputError(text);
+        ++malformed_;
+        if (warn_) warn_(text);
+      }
+    }
+    return false;
+  }
+
+  std::size_t total(Port port) const override { return totals_[static_cast<int>(port)]; }
+  double progress() const override {
+    // As for CARMEN logs: once every scan and odometry message is out, what remains (tf,
+    // images) is nothing this source plays.
+    if (seen_[0] >= totals_[0] && seen_[1] >= totals_[1]) return 1.0;
+    return reader_->progress();
+  }
+  const std::filesystem::path& path() const override { return reader_->path(); }
+
+  nlohmann::json summary() const override {
+    auto count = [](std::size_t n) -> nlohmann::json {
+      return n == kUnknownTotal ? nlohmann::json("unknown") : nlohmann::json(n);
+    };
+    nlohmann::json j = {{"file", path().string()},
+                        {"format", "ROS bag 2.0"},
+                        {"compression", reader_->compression()},
+                        {"scan_topic", kScanTopic},
+                        {"odom_topic", kOdomTopic},
+                        {"scans", count(totals_[0])},
+                        {"odometry", count(totals_[1])}};
+    if (reader_->start() != 0 || reader_->end() != 0) {
+      j["start"] = toSeconds(reader_->start());
+      j["end"] = toSeconds(reader_->end());
+    }
+    return j;
+  }
+
+  std::string report() const override {
+    return path().string() + ": " + std::to_string(seen_[0]) + " " + kScanTopic + " and " +
+           std::to_string(seen_[1]) + " " + kOdomTopic + " messages read" +
+           (malformed_ > 0 ? ", " + std::to_string(malformed_) + " malformed skipped" : "");
+  }
+
+ private:
+  static constexpr const char* kScanTopic = "/scan";
+  static constexpr const char* kOdomTopic = "/odom";
+
+  std::unique_ptr<RosbagReader> reader_;
+  bool strict_ = false;
+  std::function<void(const std::string&)> warn_;
+  std::vector<int> routes_;  // by connection index: the Port, or -1
+  std::size_t totals_[2] = {0, 0};
+  std::size_t seen_[2] = {0, 0};
+  std::size_t malformed_ = 0;
+};
+
 }  // namespace
+
+std::unique_ptr<LaserOdomSource> openRosbagLaserOdom(const std::filesystem::path& path,
+                                                     const LaserOdomOptions& options) {
+  return std::make_unique<RosbagLaserOdom>(path, options);
+}
 
 std::unique_ptr<LaserOdomSource> openCarmenLaserOdom(const std::filesystem::path& path,
                                                      const LaserOdomOptions& options) {

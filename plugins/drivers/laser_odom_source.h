@@ -7,7 +7,8 @@
 // Contract of every implementation
 // - Opening reads the whole file's index (or makes one pass over it) so that total() is known
 //   before the first next(): the dataset driver uses the totals to decide when a port has
-//   nothing more coming, without reading the whole file ahead.
+//   nothing more coming, without reading the whole file ahead. kUnknownTotal (a bag without
+//   usable index counts) makes it read ahead until the port's next message or the end.
 // - next() hands out messages in file order, each tagged with its port; each port's messages
 //   are exactly total(port) of them. Stamps are the file's; nothing is reordered (a log whose
 //   stamps jitter backwards is played in file order, as driver.carmen does).
@@ -23,6 +24,13 @@
 // - Malformed lines are found by the first pass, at open: with `strict` the first one is an
 //   InputError then; otherwise each is reported once through `warn` and skipped (playing
 //   skips the same lines silently).
+//
+// RosbagLaserOdom (openRosbagLaserOdom): a ROS1 bag read with RosbagReader (driver.rosbag's
+// reader and decoders): sensor_msgs/LaserScan on /scan, nav_msgs/Odometry on /odom, stamped
+// with their header stamps, frames as written; `laser` does not apply. A topic of another
+// type (or md5sum) is an InputError; a missing topic leaves its port silent. A message that
+// does not decode is warned about and skipped (InputError with `strict`), as is damaged bag
+// data.
 #pragma once
 
 #include <cstddef>
@@ -45,6 +53,8 @@ class LaserOdomSource {
     std::size_t line = 0;  // where in the file it came from (line, or message index), for logs
   };
 
+  static constexpr std::size_t kUnknownTotal = static_cast<std::size_t>(-1);
+
   virtual ~LaserOdomSource() = default;
   virtual bool next(Item& item) = 0;
   virtual std::size_t total(Port port) const = 0;
@@ -64,6 +74,8 @@ struct LaserOdomOptions {
 };
 
 std::unique_ptr<LaserOdomSource> openCarmenLaserOdom(const std::filesystem::path& path,
+                                                     const LaserOdomOptions& options);
+std::unique_ptr<LaserOdomSource> openRosbagLaserOdom(const std::filesystem::path& path,
                                                      const LaserOdomOptions& options);
 
 }  // namespace strata::drivers

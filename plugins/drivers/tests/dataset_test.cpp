@@ -297,9 +297,9 @@ TEST(DatasetErrors, MissingLaserFileBagNotWiredAndBadParts) {
   EXPECT_EQ(configureError({{"path", (dir / "nope").string()}}),
             "dataset folder '" + (dir / "nope").string() + "' does not exist");
 
-  writeText(dir / "scan.bag", "#ROSBAG V2.0\n");
-  EXPECT_NE(configureError({{"path", dir.path().string()}})
-                .find("scan.bag datasets need driver.rosbag support (not yet wired)"),
+  // A scan.bag that is no bag: the bag reader's error, naming the file.
+  writeText(dir / "scan.bag", "not a bag\n");
+  EXPECT_NE(configureError({{"path", dir.path().string()}}).find((dir / "scan.bag").string()),
             std::string::npos);
 
   // stereo/ present but no calibration anywhere.
@@ -326,6 +326,39 @@ TEST(DatasetErrors, MissingLaserFileBagNotWiredAndBadParts) {
   EXPECT_EQ(
       configureError({{"path", d4.path().string()}}),
       (d4 / "trajectory.txt").string() + ":3: expected 8 fields 't x y z qx qy qz qw', got 7");
+}
+
+TEST(DatasetDriver, IntelBagAsScanBag) {
+  const fs::path intel = STRATA_INTEL_BAG;
+  if (!fs::exists(intel)) GTEST_SKIP() << "data not found: " << intel;
+  TempDir dir("dataset");
+  fs::create_symlink(intel, dir / "scan.bag");
+  DatasetDriver driver;
+  auto ctx = play({{"path", dir.path().string()}}, {}, &driver);
+  // The counts of ../shared/data/README.md, every message once.
+  EXPECT_EQ(ctx->count("scan"), 13631u);
+  EXPECT_EQ(ctx->count("odom"), 26915u);
+  EXPECT_EQ(ctx->count("stereo"), 0u);
+  EXPECT_EQ(ctx->count("truth"), 0u);
+  EXPECT_EQ(ctx->counterValue("malformed_lines"), 0);
+  // Ports merge by stamp: when a message leaves, every other port's next message is no
+  // earlier, so a change of port never steps back in time. Within a port, Intel's scan stamps
+  // jitter back against bag order; those are kept in bag order, as driver.rosbag keeps them.
+  std::size_t back_across_ports = 0;
+  for (std::size_t i = 1; i < ctx->emitted.size(); ++i) {
+    const auto& prev = ctx->emitted[i - 1];
+    const auto& cur = ctx->emitted[i];
+    if (cur.port != prev.port && cur.message->header.stamp < prev.message->header.stamp) {
+      ++back_across_ports;
+    }
+  }
+  EXPECT_EQ(back_across_ports, 0u);
+  EXPECT_GE(ctx->counterValue("stamps_backwards"), 631);
+  const nlohmann::json s = driver.summary();
+  EXPECT_EQ(s["laser"]["format"], "ROS bag 2.0");
+  EXPECT_EQ(s["laser"]["scans"], 13631);
+  EXPECT_EQ(s["laser"]["odometry"], 26915);
+  EXPECT_DOUBLE_EQ(driver.progress(), 1.0);
 }
 
 TEST(TumTrajectory, ParsesStampsPosesAndRejectsBackwards) {
