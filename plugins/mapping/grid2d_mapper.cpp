@@ -51,7 +51,7 @@ void Grid2DMapper::configure(StageContext& ctx) {
                      " numbers");
   }
   laser_pose_ = {lp[0], lp[1], normalizeAngle(lp[2])};
-  max_free_range_ = p.get<double>("max_free_range", 30.0);
+  max_free_range_ = p.get<double>("max_free_range", 5.0);
   publish_every_ = p.get<int>("publish_every", 0);
 
   scans_inserted_ = &ctx.counter("scans_inserted");

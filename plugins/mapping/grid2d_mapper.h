@@ -18,6 +18,8 @@
 //   pose * laser_pose. Beams are inserted by insertScan() (laser_scan_inserter_2d.h): hits l_occ,
 //   cells along the beam l_free, each cell updated once per scan with hits winning, invalid beams
 //   ignored, max-range misses clearing up to `max_free_range` and marking nothing occupied.
+//   Its default, 5 m, is short on purpose: on MIT CSAIL (about 12 no-return beams per scan)
+//   clearing 30 m along no-returns wipes out walls seen through doors and glass.
 // - Params (schemas/map.grid2d.json): resolution, l_occ, l_free, l_min, l_max, max_free_range,
 //   laser_pose, publish_every. configure() rejects what the schema cannot express (l_min >=
 //   l_max ...) with an InputError naming the param.
@@ -66,7 +68,7 @@ class Grid2DMapper : public Stage {
 
   std::unique_ptr<LogOddsGrid2D> grid_;
   Pose2d laser_pose_;
-  double max_free_range_ = 30.0;
+  double max_free_range_ = 5.0;
   int publish_every_ = 0;
 
   PoseBuffer poses_;

@@ -55,6 +55,7 @@ TEST(Grid2DMapperSchema, DefaultsMatchTheGridOptions) {
   EXPECT_FLOAT_EQ(p["l_min"]["default"].get<float>(), o.l_min);
   EXPECT_FLOAT_EQ(p["l_max"]["default"].get<float>(), o.l_max);
   EXPECT_EQ(p["publish_every"]["default"], 0);
+  EXPECT_EQ(p["max_free_range"]["default"], 5.0);
   EXPECT_EQ(p["laser_pose"]["default"], nlohmann::json::array({0.0, 0.0, 0.0}));
 }
 
