@@ -5,3 +5,14 @@ foreach(src IN LISTS bench_sources)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE strata_runtime benchmark::benchmark)
 endforeach()
+# rosbag_bench reads the Intel bag through the drivers family's reader (data outside the repo,
+# see ../shared/data/README.md); without the plugins it is left out of the default build.
+if(TARGET rosbag_bench)
+  if(TARGET strata_drivers_core)
+    target_link_libraries(rosbag_bench PRIVATE strata_drivers_core)
+    target_compile_definitions(rosbag_bench PRIVATE
+      STRATA_INTEL_BAG="${PROJECT_SOURCE_DIR}/../shared/data/intel/intel.bag")
+  else()
+    set_target_properties(rosbag_bench PROPERTIES EXCLUDE_FROM_ALL ON)
+  endif()
+endif()

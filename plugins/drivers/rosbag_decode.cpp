@@ -9,7 +9,8 @@ namespace strata::drivers {
 namespace {
 
 // The decoders copy little-endian wire data straight into host floats and integers.
-static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "ROS1 decoding assumes a little-endian host");
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
+              "ROS1 decoding assumes a little-endian host");
 
 // Reads fields off a serialized message, checking each against the bytes that are left.
 class Cursor {
@@ -39,9 +40,10 @@ class Cursor {
   std::uint32_t count(const char* field, std::size_t element_size) {
     const std::uint32_t n = u32(field);
     if (static_cast<std::uint64_t>(n) * element_size > left()) {
-      throw RosDecodeError("field '" + std::string(field) + "' claims " + std::to_string(n) +
-                           " elements (" + std::to_string(std::uint64_t{n} * element_size) +
-                           " bytes) but only " + std::to_string(left()) + " bytes are left at byte " +
+      throw RosDecodeError("payload too short: field '" + std::string(field) + "' claims " +
+                           std::to_string(n) + " elements (" +
+                           std::to_string(std::uint64_t{n} * element_size) + " bytes) but only " +
+                           std::to_string(left()) + " bytes are left at byte " +
                            std::to_string(offset()) + " of " + std::to_string(total()));
     }
     return n;

@@ -22,13 +22,12 @@
 //   colour -> bgr8 with any alpha dropped, 16-bit grey -> mono16).
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "strata/messages.h"
 

@@ -85,8 +85,8 @@ void RosbagDriver::configure(StageContext& ctx) {
     odom_from_tf_ = mode.get<bool>();
     if (odom_from_tf_ && !tf_present) {
       throw InputError("param 'odom_from_tf' is true but tf_topic '" + tf_topic +
-                       "' is not in the bag " + reader_->path().string() + " (topics: " +
-                       joined(reader_->topics()) + ")");
+                       "' is not in the bag " + reader_->path().string() +
+                       " (topics: " + joined(reader_->topics()) + ")");
     }
   } else {
     odom_from_tf_ = !odom_in_bag && tf_present;
@@ -132,8 +132,8 @@ bool RosbagDriver::route(const std::string& param, const std::string& topic,
     if (match == nullptr) {
       std::string expected;
       for (const auto& t : accepted) {
-        expected += std::string(expected.empty() ? "" : " or ") + t.name + " (md5sum " +
-                    t.md5sum + ")";
+        expected +=
+            std::string(expected.empty() ? "" : " or ") + t.name + " (md5sum " + t.md5sum + ")";
       }
       throw InputError(reader_->path().string() + ": topic '" + topic + "' (param '" + param +
                        "'): expected " + expected + ", the bag has " +
@@ -165,8 +165,7 @@ void RosbagDriver::checkOrder(Order& order, Time stamp, const std::string& topic
     backwards_counter_->add();
     if (backwards_ <= kMaxLoggedBackwards) {
       ctx_->log().warn("{}: {} stamp on {} goes back {:.6f} s; kept in bag order",
-                       reader_->path().string(), order.port, topic,
-                       toSeconds(*order.last - stamp));
+                       reader_->path().string(), order.port, topic, toSeconds(*order.last - stamp));
     }
   }
   order.last = stamp;
@@ -176,8 +175,7 @@ void RosbagDriver::malformed(const RosbagMessageView& m, const Route& r,
                              const std::string& reason) {
   const std::string text = reader_->path().string() + ": topic " + m.connection->topic +
                            " message #" + std::to_string(topic_counts_[r.topic]) +
-                           " (chunk at offset " + std::to_string(m.chunk_offset) +
-                           "): " + reason;
+                           " (chunk at offset " + std::to_string(m.chunk_offset) + "): " + reason;
   if (strict_) throw InputError(text);
   ++malformed_;
   malformed_counter_->add();

@@ -95,14 +95,15 @@ Inflated inflateBz2(const std::uint8_t* in, std::size_t n, std::size_t declared,
     return r;
   }
   s.next_in = const_cast<char*>(reinterpret_cast<const char*>(in));
-  s.avail_in = static_cast<unsigned>(std::min<std::size_t>(n, std::numeric_limits<unsigned>::max()));
+  s.avail_in =
+      static_cast<unsigned>(std::min<std::size_t>(n, std::numeric_limits<unsigned>::max()));
   for (;;) {
     if (r.produced == out.size() && !grow(out, limit)) {
       r.error = bz2ErrorName(BZ_OUTBUFF_FULL);
       break;
     }
-    const std::size_t room = std::min<std::size_t>(out.size() - r.produced,
-                                                   std::numeric_limits<unsigned>::max());
+    const std::size_t room =
+        std::min<std::size_t>(out.size() - r.produced, std::numeric_limits<unsigned>::max());
     s.next_out = reinterpret_cast<char*>(out.data() + r.produced);
     s.avail_out = static_cast<unsigned>(room);
     const unsigned in_before = s.avail_in;
@@ -162,7 +163,8 @@ Inflated inflateLz4(const std::uint8_t* in, std::size_t n, std::size_t declared,
     }
   }
   LZ4F_freeDecompressionContext(dctx);
-  if (r.error.empty() && r.produced > declared) r.error = "more data than the chunk's declared size";
+  if (r.error.empty() && r.produced > declared)
+    r.error = "more data than the chunk's declared size";
   return r;
 }
 
@@ -407,8 +409,9 @@ bool RosbagReader::readIndexSection() {
   if (index_pos_ == 0) {
     why = "the bag header has no index position (the recorder did not close the bag)";
   } else if (index_pos_ < records_pos_ || index_pos_ >= file_size_) {
-    why = "its index position " + std::to_string(index_pos_) + " lies beyond the end of the file (" +
-          std::to_string(file_size_) + " bytes): the bag is truncated";
+    why = "its index position " + std::to_string(index_pos_) +
+          " lies beyond the end of the file (" + std::to_string(file_size_) +
+          " bytes): the bag is truncated";
   }
   std::vector<std::uint8_t> buf, data;
   Fields f;
@@ -417,7 +420,8 @@ bool RosbagReader::readIndexSection() {
     const Record r = readRecordAt(fd_, pos, file_size_, buf, f);
     if (r.status == Record::kEnd) break;
     if (r.status != Record::kOk) {
-      why = "its index section is damaged at offset " + std::to_string(pos) + " (" + r.problem + ")";
+      why =
+          "its index section is damaged at offset " + std::to_string(pos) + " (" + r.problem + ")";
       break;
     }
     data.resize(r.data_len);
@@ -465,7 +469,8 @@ bool RosbagReader::readIndexSection() {
   }
   if (!why.empty()) {
     const std::string text = path_.string() + ": " + why + " (the file has " +
-                             std::to_string(file_size_) + " bytes); playing it by scanning its chunks";
+                             std::to_string(file_size_) +
+                             " bytes); playing it by scanning its chunks";
     // A bag that was never closed is not damaged, only unindexed; anything else is damage.
     if (index_pos_ == 0) {
       if (options_.warn) options_.warn(text);
@@ -494,8 +499,7 @@ bool RosbagReader::readIndexSection() {
 }
 
 void RosbagReader::addConnection(std::uint32_t id, const std::string& topic,
-                                 const std::uint8_t* data, std::size_t size,
-                                 std::uint64_t offset) {
+                                 const std::uint8_t* data, std::size_t size, std::uint64_t offset) {
   if (by_id_.count(id) != 0) return;
   Fields f;
   RosbagConnection c;
@@ -707,9 +711,9 @@ void RosbagReader::findConnectionsInChunks() {
 }
 
 bool RosbagReader::loadChunk(Chunk& c, bool report) {
-  const std::string lost =
-      c.messages >= 0 ? "its " + std::to_string(c.messages) + " messages are lost"
-                      : "its messages are lost";
+  const std::string lost = c.messages >= 0
+                               ? "its " + std::to_string(c.messages) + " messages are lost"
+                               : "its messages are lost";
   if (!c.header_ok) {
     if (report) {
       ++damaged_chunks_;

@@ -69,13 +69,13 @@ struct RecordFields;
 
 // One connection of a bag: a topic published with one message type by one publisher.
 struct RosbagConnection {
-  std::uint32_t id = 0;     // the bag's connection id
-  std::size_t index = 0;    // position in RosbagReader::connections()
+  std::uint32_t id = 0;   // the bag's connection id
+  std::size_t index = 0;  // position in RosbagReader::connections()
   std::string topic;
-  std::string type;         // "sensor_msgs/LaserScan"
-  std::string md5sum;       // of the message definition, as the publisher computed it
+  std::string type;    // "sensor_msgs/LaserScan"
+  std::string md5sum;  // of the message definition, as the publisher computed it
   std::string message_definition;
-  std::string callerid;     // may be empty
+  std::string callerid;  // may be empty
   bool latching = false;
   // From the index: the number of messages and the record times of the first and last
   // (receipt times, what `rosbag info` shows; not header stamps). Zero when unknown.
@@ -90,7 +90,7 @@ struct RosbagMessageView {
   Time time = 0;                       // record (receipt) time, ns
   const std::uint8_t* data = nullptr;  // the serialized message
   std::size_t size = 0;
-  std::uint64_t chunk_offset = 0;      // file offset of the chunk record holding it
+  std::uint64_t chunk_offset = 0;  // file offset of the chunk record holding it
 };
 
 class RosbagReader {
@@ -139,21 +139,21 @@ class RosbagReader {
 
  private:
   struct Chunk {
-    std::uint64_t pos = 0;         // offset of the chunk record
-    std::string compression;       // empty until its header was read
-    std::uint64_t size = 0;        // uncompressed size, from its header
-    std::uint64_t data_pos = 0;    // offset of the compressed data
-    std::uint64_t data_len = 0;    // bytes of compressed data present in the file
-    std::uint64_t end = 0;         // offset just after the record (= next record)
+    std::uint64_t pos = 0;       // offset of the chunk record
+    std::string compression;     // empty until its header was read
+    std::uint64_t size = 0;      // uncompressed size, from its header
+    std::uint64_t data_pos = 0;  // offset of the compressed data
+    std::uint64_t data_len = 0;  // bytes of compressed data present in the file
+    std::uint64_t end = 0;       // offset just after the record (= next record)
     bool header_ok = false;
-    bool cut = false;              // the file ends inside this chunk's data
-    std::int64_t messages = -1;    // from its chunk info; -1 unknown
+    bool cut = false;            // the file ends inside this chunk's data
+    std::int64_t messages = -1;  // from its chunk info; -1 unknown
     Time start_time = 0, end_time = 0;
     std::vector<std::pair<std::uint32_t, std::uint32_t>> counts;  // (conn, count)
   };
   void readBagHeader();
-  bool readIndexSection();    // false if the index is missing or damaged
-  void scanRecords();         // the fallback: rebuild chunks and counts from the records
+  bool readIndexSection();  // false if the index is missing or damaged
+  void scanRecords();       // the fallback: rebuild chunks and counts from the records
   void readChunkHeader(Chunk& chunk);
   void readFirstLastTimes();
   void findConnectionsInChunks();
@@ -186,11 +186,11 @@ class RosbagReader {
 
   // Playback state.
   std::size_t next_chunk_ = 0;
-  std::size_t current_ = 0;  // the chunk being played
+  std::size_t current_ = 0;                              // the chunk being played
   std::unique_ptr<rosbag_detail::RecordFields> fields_;  // reused by next()
   bool chunk_loaded_ = false;
   bool finished_ = false;
-  std::size_t cursor_ = 0;       // next record inside chunk_data_
+  std::size_t cursor_ = 0;  // next record inside chunk_data_
   std::size_t chunk_messages_ = 0;
   std::vector<std::uint8_t> compressed_;  // reused across chunks
   std::vector<std::uint8_t> chunk_data_;  // reused across chunks

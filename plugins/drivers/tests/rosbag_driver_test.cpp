@@ -34,10 +34,14 @@ std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params, bool scan =
                                               bool odom = true, bool image = true,
                                               bool tf = false) {
   // The runtime fills schema defaults in; so does this helper, to test what users get.
-  nlohmann::json full = {{"scan_topic", "/scan"},   {"odom_topic", "/odom"},
-                         {"tf_topic", "/tf"},       {"odom_from_tf", "auto"},
-                         {"odom_frame", "odom"},    {"base_frame", "base_link"},
-                         {"image_topics", nlohmann::json::array()}, {"strict", false}};
+  nlohmann::json full = {{"scan_topic", "/scan"},
+                         {"odom_topic", "/odom"},
+                         {"tf_topic", "/tf"},
+                         {"odom_from_tf", "auto"},
+                         {"odom_frame", "odom"},
+                         {"base_frame", "base_link"},
+                         {"image_topics", nlohmann::json::array()},
+                         {"strict", false}};
   full.update(params);
   auto ctx = std::make_unique<FakeStageContext>(std::move(full));
   ctx->declareOutput("scan", msg::LaserScan::kTypeName, scan);
@@ -101,11 +105,13 @@ TEST(RosbagDriver, IntelScansOdometryAndTheirStamps) {
   EXPECT_EQ(ctx->counterValue("malformed_messages"), 0);
   EXPECT_EQ(ctx->counterValue("bag_warnings"), 0);
 
-  // Geometry: 180 beams over -90..+89 deg, frame from the header.
+  // Geometry: 180 beams over -90..+90 deg (the bag's conversion spreads them over 179 gaps),
+  // frame from the header.
   for (const auto& s : scans) ASSERT_EQ(s->ranges.size(), 180u);
   EXPECT_EQ(scans[0]->header.frame_id, "laser");
   EXPECT_NEAR(scans[0]->angle_min, -M_PI / 2, 1e-6);
-  EXPECT_NEAR(scans[0]->angle_increment, M_PI / 180, 1e-6);
+  EXPECT_NEAR(scans[0]->angleMax(), M_PI / 2, 1e-5);
+  EXPECT_NEAR(scans[0]->angle_increment, M_PI / 179, 1e-6);
   EXPECT_EQ(odom[0]->header.frame_id, "odom");
   EXPECT_EQ(odom[0]->child_frame_id, "base_link");
 
@@ -181,8 +187,8 @@ TEST(RosbagDriver, IntelSummaryComesFromTheIndex) {
 
 TEST(RosbagDriver, IntelOdometryFromTf) {
   SKIP_WITHOUT(kIntelBag);
-  auto ctx = makeContext({{"path", kIntelBag.string()}, {"odom_from_tf", true}}, false, true,
-                         false);
+  auto ctx =
+      makeContext({{"path", kIntelBag.string()}, {"odom_from_tf", true}}, false, true, false);
   RosbagDriver driver;
   runToEnd(driver, *ctx);
   const auto odom = ctx->messages<msg::Odometry>("odom");
@@ -225,7 +231,9 @@ TEST(RosbagDriver, OdomFromTfAutoWhenTheBagHasNoOdomTopic) {
   EXPECT_EQ(tf[1]->header.frame_id, "/odom");
   EXPECT_EQ(tf[1]->child_frame_id, "/base_link");
   EXPECT_NEAR(tf[1]->transform.translation().x(), 0.1, 1e-12);
-  EXPECT_NE(ctx->logText().find("no topic /odom"), std::string::npos) << ctx->logText();
+  EXPECT_NE(ctx->logText().find("odom: from the odom -> base_link transforms on /tf"),
+            std::string::npos)
+      << ctx->logText();
 
   // odom_from_tf: false keeps the odom port silent.
   auto off = makeContext({{"path", path.string()}, {"odom_from_tf", false}});

@@ -112,7 +112,7 @@ TEST(RosbagReader, IntelIndexGivesTheSummaryWithoutPlaying) {
   EXPECT_LE(scan.last, reader.end());
   EXPECT_EQ(scan.first / kNanosPerSecond, 976052857);
   EXPECT_NEAR(toSeconds(reader.end() - reader.start()), 2691.0, 5.0);  // about 45 minutes
-  EXPECT_DOUBLE_EQ(reader.progress(), 0.0);  // nothing decompressed yet
+  EXPECT_DOUBLE_EQ(reader.progress(), 0.0);                            // nothing decompressed yet
 }
 
 TEST(RosbagReader, IntelPlaysEveryMessageInBagOrder) {
@@ -142,8 +142,8 @@ TEST(RosbagReader, IntelPlaysEveryMessageInBagOrder) {
   EXPECT_EQ(scans_decoded, 13631u);
   EXPECT_EQ(reader.damagedChunks(), 0u);
   EXPECT_DOUBLE_EQ(reader.progress(), 1.0);
-  EXPECT_EQ(reader.messagesRead(), counts["/scan"] + counts["/odom"] + counts["/tf"] +
-                                       counts["/tf_static"]);
+  EXPECT_EQ(reader.messagesRead(),
+            counts["/scan"] + counts["/odom"] + counts["/tf"] + counts["/tf_static"]);
   (void)record_time_backwards;
 }
 
@@ -237,8 +237,8 @@ TEST(RosbagReader, CutInsideAChunkNamesTheChunkAndTheCount) {
   EXPECT_TRUE(anyContains(p.warnings, "inside the chunk at offset " + std::to_string(second.pos),
                           "2 complete messages"))
       << joinedWarnings(p.warnings);
-  EXPECT_TRUE(anyContains(p.warnings, path.string() + ": the file is cut at byte " +
-                                          std::to_string(cut)))
+  EXPECT_TRUE(
+      anyContains(p.warnings, path.string() + ": the file is cut at byte " + std::to_string(cut)))
       << joinedWarnings(p.warnings);
   fs::remove(path);
 }
@@ -462,7 +462,8 @@ TEST(RosDecode, ImagesRawAndCompressed) {
   cv::Mat colour(4, 4, CV_8UC3, cv::Scalar(10, 20, 30));
   std::vector<std::uint8_t> jpg;
   ASSERT_TRUE(cv::imencode(".jpg", colour, jpg));
-  const auto jmsg = bytesOf(testbag::compressedImage(7, "jpeg", std::string(jpg.begin(), jpg.end())));
+  const auto jmsg =
+      bytesOf(testbag::compressedImage(7, "jpeg", std::string(jpg.begin(), jpg.end())));
   decodeCompressedImage(jmsg.data(), jmsg.size(), img);
   EXPECT_EQ(img.image.encoding, "bgr8");
   EXPECT_NEAR(img.image.data[0], 10, 3);

@@ -102,14 +102,14 @@ class BagWriter {
     std::uint32_t conn;
     Time time;
     std::string payload;
-    std::size_t chunk;             // index of its chunk
+    std::size_t chunk;                // index of its chunk
     std::uint64_t start_in_file = 0;  // for uncompressed chunks: offset of its record
     std::uint64_t end_in_file = 0;    // for uncompressed chunks: offset just past its record
   };
   struct ChunkInfo {
-    std::uint64_t pos = 0;       // chunk record offset
-    std::uint64_t data_pos = 0;  // compressed data offset
-    std::uint64_t end = 0;       // just past the chunk record
+    std::uint64_t pos = 0;          // chunk record offset
+    std::uint64_t data_pos = 0;     // compressed data offset
+    std::uint64_t end = 0;          // just past the chunk record
     std::uint64_t after_index = 0;  // just past its index data records
   };
 
@@ -142,7 +142,8 @@ class BagWriter {
     for (std::size_t c = 0; c <= chunk_; ++c) {
       std::string inner;
       std::map<std::uint32_t, std::vector<std::pair<Time, std::uint32_t>>> index;
-      std::vector<std::tuple<std::size_t, std::size_t, std::size_t>> spans_in;  // message, start, end
+      std::vector<std::tuple<std::size_t, std::size_t, std::size_t>>
+          spans_in;  // message, start, end
       Span span{0, 0, {}};
       bool any = false;
       for (std::size_t m = 0; m < messages_.size(); ++m) {
@@ -192,11 +193,11 @@ class BagWriter {
     for (std::size_t k = 0; k < chunks_.size(); ++k) {
       Bytes d;
       for (const auto& [conn, n] : spans[k].counts) d.u32(conn).u32(n);
-      out += record(fieldOp(0x06) + fieldU32("ver", 1) + fieldU64("chunk_pos", chunks_[k].pos) +
-                        fieldTime("start_time", spans[k].start) +
-                        fieldTime("end_time", spans[k].end) +
-                        fieldU32("count", static_cast<std::uint32_t>(spans[k].counts.size())),
-                    d.str());
+      out +=
+          record(fieldOp(0x06) + fieldU32("ver", 1) + fieldU64("chunk_pos", chunks_[k].pos) +
+                     fieldTime("start_time", spans[k].start) + fieldTime("end_time", spans[k].end) +
+                     fieldU32("count", static_cast<std::uint32_t>(spans[k].counts.size())),
+                 d.str());
     }
     const std::string h = bagHeader(index_pos, static_cast<std::uint32_t>(conns_.size()),
                                     static_cast<std::uint32_t>(chunks_.size()));
@@ -235,7 +236,10 @@ class BagWriter {
 inline std::string laserScan(std::uint32_t seq, Time stamp, const std::vector<float>& ranges,
                              const std::string& frame = "laser") {
   Bytes b;
-  b.header(seq, stamp, frame).f32(-1.5f).f32(1.5f).f32(ranges.size() > 1 ? 3.0f / (ranges.size() - 1) : 0.f);
+  b.header(seq, stamp, frame)
+      .f32(-1.5f)
+      .f32(1.5f)
+      .f32(ranges.size() > 1 ? 3.0f / (ranges.size() - 1) : 0.f);
   b.f32(0.001f).f32(0.1f).f32(0.05f).f32(30.f);
   b.u32(static_cast<std::uint32_t>(ranges.size()));
   for (float r : ranges) b.f32(r);
@@ -271,15 +275,16 @@ inline std::string image(Time stamp, std::uint32_t w, std::uint32_t h, const std
   return b.str();
 }
 inline std::string compressedImage(Time stamp, const std::string& format,
-                                   const std::string& encoded, const std::string& frame = "camera") {
+                                   const std::string& encoded,
+                                   const std::string& frame = "camera") {
   return Bytes().header(0, stamp, frame).str(format).str(encoded).str();
 }
 
 inline std::filesystem::path writeTemp(const std::string& bytes, const std::string& tag) {
   static int n = 0;
-  const auto p = std::filesystem::temp_directory_path() /
-                 ("rosbag_" + tag + "_" + std::to_string(getpid()) + "_" + std::to_string(n++) +
-                  ".bag");
+  const auto p =
+      std::filesystem::temp_directory_path() /
+      ("rosbag_" + tag + "_" + std::to_string(getpid()) + "_" + std::to_string(n++) + ".bag");
   std::ofstream(p, std::ios::binary) << bytes;
   return p;
 }
