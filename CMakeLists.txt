@@ -63,6 +63,8 @@ add_subdirectory(framework)
 if(STRATA_BUILD_PLUGINS)
   add_subdirectory(plugins)
 endif()
+# After plugins: the simulator's tests read its logs back with the drivers' CARMEN reader.
+add_subdirectory(tools)
 if(STRATA_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -1,0 +1,35 @@
+# strata_sim: the simulator behind `strata sim` (scene files -> dataset folders).
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+
+set(scene_schema_header ${CMAKE_CURRENT_BINARY_DIR}/generated/scene_schema.h)
+add_custom_command(
+  OUTPUT ${scene_schema_header}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${scene_schema_header}
+          -DINPUTS=${PROJECT_SOURCE_DIR}/schemas/scene.schema.json
+          -P ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
+  DEPENDS ${PROJECT_SOURCE_DIR}/schemas/scene.schema.json
+          ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
+  VERBATIM)
+
+add_library(strata_sim STATIC scene.cpp path.cpp laser.cpp render.cpp writer.cpp
+                              ${scene_schema_header})
+target_include_directories(strata_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                      PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(strata_sim PUBLIC strata_runtime opencv_core opencv_imgcodecs
+                                        Threads::Threads)
+target_include_directories(strata_sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+
+if(STRATA_BUILD_TESTS)
+  find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc calib3d)
+  add_executable(sim_tests tests/sim_test.cpp)
+  target_link_libraries(sim_tests PRIVATE strata_sim opencv_calib3d opencv_imgproc
+                                          GTest::gtest_main)
+  if(TARGET strata_drivers_core)
+    target_link_libraries(sim_tests PRIVATE strata_drivers_core)
+    target_compile_definitions(sim_tests PRIVATE STRATA_HAVE_CARMEN_READER=1)
+  endif()
+  target_compile_definitions(sim_tests PRIVATE
+    STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    STRATA_BINARY="$<TARGET_FILE:strata>")
+  gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()

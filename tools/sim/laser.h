@@ -1,0 +1,38 @@
+// The simulated 2D laser scanner: exact ray casting in the laser plane.
+//
+// Contract
+// - The laser sits at the robot's origin, `height` above the floor, beams in the robot's x-y
+//   plane. Beam i points at startAngle() + i * step in the robot frame (counter-clockwise,
+//   REP 103), i = 0 .. beams() - 1.
+// - A beam hits a box whose z range contains the laser height (min.z <= h <= max.z); its true
+//   range is the exact distance to the first box face it crosses (2D slab intersection,
+//   Kay and Kajiya, "Ray tracing complex scenes", SIGGRAPH 1986). A beam that hits nothing
+//   within max_range reads max_range (a max-range miss, as real scanners report).
+// - Noise: a hit reads true + N(0, range_sigma^2), clamped to [0, max_range); misses stay
+//   exactly max_range. With range_sigma 0 the readings are the analytic distances.
+#pragma once
+
+#include <vector>
+
+#include "path.h"
+#include "scene.h"
+
+namespace strata::sim {
+
+class LaserSim {
+ public:
+  explicit LaserSim(const Scene& scene);
+  // True range of one ray from (x, y) along `angle` (world frame): max_range on a miss.
+  double cast(double x, double y, double angle) const;
+  // All beams from `pose` (true pose of the robot); `noise` may be null for exact ranges.
+  std::vector<float> scan(const Pose2d& pose, Gaussian* noise) const;
+
+ private:
+  struct Rect {
+    double x0, y0, x1, y1;
+  };
+  std::vector<Rect> rects_;
+  LaserConfig laser_;
+};
+
+}  // namespace strata::sim

@@ -1,0 +1,122 @@
+// Scene files of the simulator: parsing, validation and the in-memory scene.
+//
+// Contract
+// - loadScene(file) / parseScene(text, name) read one YAML document, check it against
+//   schemas/scene.schema.json (embedded at build time), fill in the schema's defaults, and then
+//   check what a schema cannot say:
+//   - every box has min < max on each axis ("box 'wall_s': min.z 2.5 is not below max.z 0.1");
+//   - box names are unique;
+//   - consecutive waypoints differ;
+//   - the path does not collide: every path segment stays farther than robot.radius from the
+//     footprint of every box lower than robot.height (table tops above the robot do not count);
+//   - ground_truth.z_min < ground_truth.z_max.
+// - Every problem is a strata::InputError with ONE line "FILE:LINE:COL: what", LINE:COL being
+//   where the offending key or value was written; a box is named by its `name`. When a file
+//   has several problems, the first in file order is reported and the count of the others is
+//   appended ("(and 2 more problems)").
+// - Units in the Scene are SI (metres, radians, seconds); the file's *_deg keys are converted.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace strata::sim {
+
+struct Texture {
+  enum class Kind { kNoise, kPlain };
+  Kind kind = Kind::kPlain;
+  double scale = 0.04;    // texel size of the coarsest octave, metres
+  double contrast = 0.8;  // peak-to-peak amplitude, fraction of 255
+  double shade = 128.0;   // mean grey level
+};
+
+struct Box {
+  std::string name;
+  Eigen::Vector3d min, max;
+  Texture texture;
+  int line = 0;  // where the box was written, for messages
+};
+
+struct LaserConfig {
+  double height = 0.2;  // laser plane above the floor, m
+  double fov = 0.0;     // rad
+  double step = 0.0;    // rad between beams
+  double max_range = 50.0;
+  double range_sigma = 0.01;
+  double rate_hz = 10.0;
+  // Beams: the first at -fov/2, then one per step while within fov/2 (+1e-9 slack).
+  int beams() const;
+  double startAngle() const { return -0.5 * fov; }
+};
+
+struct CameraConfig {
+  double above_laser = 0.23;
+  double baseline = 0.12;
+  double hfov = 0.0;  // rad
+  int width = 640, height = 480;
+  double rate_hz = 4.0;
+  double pitch = 0.0;  // rad, positive looks down
+  double noise_sigma = 1.0;
+  // Pinhole intrinsics of the rectified left camera: square pixels, principal point at the
+  // image centre ((w-1)/2, (h-1)/2: pixel centres at integer coordinates).
+  double fx() const;
+  double cx() const { return 0.5 * (width - 1); }
+  double cy() const { return 0.5 * (height - 1); }
+};
+
+struct OdometryNoise {
+  double trans_sigma = 0.02;  // m after 1 m driven
+  double rot_sigma = 0.0;     // rad after 1 rad turned
+  double drift = 0.0;         // rad after 1 m driven
+};
+
+struct PathConfig {
+  std::vector<Eigen::Vector2d> waypoints;
+  double speed = 0.3;      // m/s
+  double turn_rate = 0.5;  // rad/s
+};
+
+struct Surface {
+  bool present = false;
+  double height = 0.0;
+  Texture texture;
+};
+
+struct GroundTruthConfig {
+  double resolution = 0.05;
+  double z_min = 0.05, z_max = 1.2;
+};
+
+struct Scene {
+  std::string name;
+  std::string file;  // where it was read from (for messages)
+  std::uint64_t seed = 0;
+  std::vector<Box> boxes;
+  Surface floor;    // always present, at z = 0
+  Surface ceiling;  // optional
+  double robot_radius = 0.2;
+  double robot_height = 0.5;
+  LaserConfig laser;
+  CameraConfig camera;
+  OdometryNoise odometry;
+  PathConfig path;
+  GroundTruthConfig ground_truth;
+  std::string text;  // the file's text, copied into the dataset for provenance
+
+  // x-y bounds of all boxes: (min x, min y, max x, max y).
+  std::array<double, 4> bounds() const;
+};
+
+Scene loadScene(const std::filesystem::path& file);
+Scene parseScene(const std::string& text, const std::string& name);
+
+// Boxes entirely above the laser plane (table tops, seats) that no camera frame of the path
+// ever has in view within `max_distance` metres: one line each, "box 'x' ...". The scene is
+// not refused for this (the camera may be meant to miss it), but the CLI warns.
+std::vector<std::string> unseenBoxes(const Scene& scene, double max_distance = 5.0);
+
+}  // namespace strata::sim

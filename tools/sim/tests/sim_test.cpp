@@ -1,0 +1,518 @@
+// Tests of the simulator: laser ranges against hand-computed distances, stereo images that
+// OpenCV's block matcher reads correctly, determinism, scene-file errors, ground truth, and
+// the CARMEN log read back with the drivers' reader.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <string>
+
+#include "laser.h"
+#include "path.h"
+#include "render.h"
+#include "scene.h"
+#include "strata/error.h"
+#include "writer.h"
+
+#ifdef STRATA_HAVE_CARMEN_READER
+#include "carmen_reader.h"
+#endif
+
+namespace strata::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kPaperRoom = std::string(STRATA_SOURCE_DIR) + "/scenes/paper_room.yaml";
+
+// A small room: robot at the origin region, one wall, one leg, one table top.
+std::string smallScene(const std::string& extra_boxes = "", const std::string& robot_extra = "") {
+  return "scene: small\n"
+         "seed: 3\n"
+         "boxes:\n"
+         "  - {name: wall, min: [5.0, -10.0, 0.0], max: [5.1, 10.0, 2.0]}\n"
+         "  - {name: leg, min: [2.0, 1.0, 0.0], max: [2.05, 1.05, 0.7]}\n"
+         "  - {name: top, min: [1.0, -3.0, 0.7], max: [3.0, -2.0, 0.74]}\n" +
+         extra_boxes +
+         "robot:\n"
+         "  laser: {height: 0.2, fov_deg: 270, step_deg: 0.5, max_range: 50.0, range_sigma: 0.0}\n"
+         "  camera: {width: 160, height: 120, rate_hz: 1}\n" +
+         robot_extra + "  path: {waypoints: [[0.0, 0.0], [3.5, 0.0]], speed: 0.5}\n";
+}
+
+fs::path tempDir(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("strata_sim_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+std::string readFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string errorOf(const std::string& text) {
+  try {
+    parseScene(text, "scene.yaml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Laser
+
+TEST(Laser, ZeroNoiseRangesEqualAnalyticDistances) {
+  const Scene scene = parseScene(smallScene(), "small.yaml");
+  const LaserSim laser(scene);
+  // Straight ahead: the wall's near face at x = 5.
+  EXPECT_NEAR(laser.cast(0, 0, 0.0), 5.0, 1e-3);
+  // At the leg's near face x = 2, through its middle y = 1.025: 2 / cos(a).
+  const double a_leg = std::atan2(1.025, 2.0);
+  EXPECT_NEAR(laser.cast(0, 0, a_leg), std::hypot(2.0, 1.025), 1e-3);
+  // 60 deg right: passes under the table top (0.70 m) and reaches the wall at 5 / cos 60 = 10.
+  EXPECT_NEAR(laser.cast(0, 0, -M_PI / 3), 10.0, 1e-3);
+  // Backwards: nothing there, a max-range reading.
+  EXPECT_EQ(laser.cast(0, 0, M_PI), 50.0);
+  // From another place: towards the leg's lower face y = 1 from (2.025, 0).
+  EXPECT_NEAR(laser.cast(2.025, 0, M_PI / 2), 1.0, 1e-3);
+
+  // The whole scan at a rotated pose: beam i at theta - 135 deg + i * 0.5 deg.
+  const Pose2d pose{0.5, -0.5, 0.3};
+  Gaussian g(1);
+  const auto ranges = laser.scan(pose, &g);
+  ASSERT_EQ(ranges.size(), 541u);
+  for (int i = 0; i < 541; ++i) {
+    const double a = pose.theta - 135.0 * M_PI / 180 + i * 0.5 * M_PI / 180;
+    // The wall alone, analytically, where the beam points at it and not at the leg.
+    const double c = std::cos(a);
+    if (c > 0.2) {
+      const double r_wall = (5.0 - pose.x) / c;
+      const double y_hit = pose.y + r_wall * std::sin(a);
+      const double to_leg = std::atan2(1.025 - pose.y, 2.0 - pose.x);
+      if (std::abs(y_hit) < 10 && std::abs(normalizeAngle(a - to_leg)) > 0.1) {
+        EXPECT_NEAR(ranges[i], r_wall, 1e-3) << "beam " << i;
+      }
+    } else if (c < -0.2) {
+      EXPECT_EQ(ranges[i], 50.0f) << "beam " << i;
+    }
+  }
+}
+
+TEST(Laser, NoiseHasTheGivenSigma) {
+  Scene scene = parseScene(smallScene(), "small.yaml");
+  scene.laser.range_sigma = 0.01;
+  const LaserSim laser(scene);
+  Gaussian g(5);
+  double sum = 0, sum2 = 0;
+  const int n = 200;
+  for (int k = 0; k < n; ++k) {
+    const auto r = laser.scan({0, 0, 0}, &g);
+    const double e = r[270] - 5.0;  // beam 270 points straight ahead
+    sum += e;
+    sum2 += e * e;
+  }
+  EXPECT_NEAR(sum / n, 0.0, 0.003);
+  EXPECT_NEAR(std::sqrt(sum2 / n), 0.01, 0.002);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Stereo
+
+// Fraction of textured pixels with a block-matching disparity that is within 1 px of the truth.
+double bmAgreement(const Scene& scene, const Pose2d& pose, int* counted) {
+  const Renderer renderer(scene);
+  cv::Mat left, right, depth, mask;
+  Gaussian nl(11), nr(12);
+  renderer.render(cameraPose(scene, pose, false), &nl, left, &depth, &mask);
+  renderer.render(cameraPose(scene, pose, true), &nr, right, nullptr, nullptr);
+  const cv::Mat truth = renderer.disparity(depth);
+  auto bm = cv::StereoBM::create(128, 15);
+  cv::Mat disp16;
+  bm->compute(left, right, disp16);
+  int total = 0, good = 0;
+  for (int v = 0; v < disp16.rows; ++v) {
+    for (int u = 0; u < disp16.cols; ++u) {
+      const short d = disp16.at<short>(v, u);
+      if (d < 0 || mask.at<std::uint8_t>(v, u) == 0) continue;  // BM gave no value
+      ++total;
+      good += std::abs(d / 16.0 - truth.at<float>(v, u)) <= 1.0;
+    }
+  }
+  *counted = total;
+  return total > 0 ? static_cast<double>(good) / total : 0.0;
+}
+
+TEST(Stereo, BlockMatchingAgreesWithTrueDisparity) {
+  const Scene scene = loadScene(kPaperRoom);
+  const Trajectory traj(scene.path);
+  // Views along the loop: a table ahead on the left, a corner turn, the far wall.
+  for (double t : {4.0, 12.0, 23.0, 45.0, 70.0}) {
+    const Pose2d pose = traj.at(t);
+    int counted = 0;
+    const double agree = bmAgreement(scene, pose, &counted);
+    std::printf(
+        "StereoBM(128, 15) at t = %.0f s (%.2f, %.2f, %.0f deg): %.1f %% of %d pixels "
+        "within 1 px\n",
+        t, pose.x, pose.y, pose.theta * 180 / M_PI, 100 * agree, counted);
+    RecordProperty("agreement_t" + std::to_string(static_cast<int>(t)),
+                   std::to_string(100 * agree));
+    EXPECT_GT(counted, 640 * 480 / 4) << "BM found too few disparities at t = " << t;
+    EXPECT_GE(agree, 0.80) << "at t = " << t;
+  }
+}
+
+TEST(Stereo, DepthIsExactOnAKnownWall) {
+  // Camera at (0, 0), facing the wall at x = 5: depth along the optical axis is 5 everywhere
+  // on the wall, and disparity fx * b / 5.
+  Scene scene = parseScene(smallScene(), "small.yaml");
+  const Renderer renderer(scene);
+  cv::Mat grey, depth;
+  renderer.render(cameraPose(scene, {0, 0, 0}, false), nullptr, grey, &depth, nullptr);
+  const float z = depth.at<float>(60, 80);  // the centre pixel looks straight at the wall
+  EXPECT_NEAR(z, 5.0, 1e-5);
+  const cv::Mat d = renderer.disparity(depth);
+  EXPECT_NEAR(d.at<float>(60, 80), scene.camera.fx() * 0.12 / 5.0, 1e-4);
+}
+
+TEST(Stereo, CalibrationMatchesTheCameraPose) {
+  Scene scene = parseScene(smallScene(), "small.yaml");
+  scene.camera.pitch = 10 * M_PI / 180;
+  const Eigen::Isometry3d t = laserToCamera(scene.camera);
+  // The optical axis points forward and 10 deg down; x points to the robot's right.
+  const Eigen::Vector3d z = t.linear().col(2), x = t.linear().col(0);
+  EXPECT_NEAR(z.x(), std::cos(10 * M_PI / 180), 1e-12);
+  EXPECT_NEAR(z.z(), -std::sin(10 * M_PI / 180), 1e-12);
+  EXPECT_NEAR(x.y(), -1.0, 1e-12);
+  EXPECT_NEAR(t.linear().determinant(), 1.0, 1e-12);
+  // The right camera is baseline along the left's x: to the robot's right (-y).
+  const auto l = cameraPose(scene, {1, 2, 0}, false), r = cameraPose(scene, {1, 2, 0}, true);
+  EXPECT_NEAR((r.translation() - l.translation()).y(), -0.12, 1e-12);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scene files
+
+TEST(SceneFile, PaperRoomLoadsAndEveryTableIsSeen) {
+  const Scene scene = loadScene(kPaperRoom);
+  EXPECT_EQ(scene.name, "paper-room");
+  EXPECT_EQ(scene.seed, 7u);
+  EXPECT_EQ(scene.laser.beams(), 541);
+  const auto b = scene.bounds();
+  EXPECT_DOUBLE_EQ(b[2] - b[0], 8.4);
+  EXPECT_DOUBLE_EQ(b[3] - b[1], 8.4);
+  int tops = 0;
+  for (const Box& box : scene.boxes) {
+    if (box.name.find("_top") != std::string::npos) {
+      ++tops;
+      EXPECT_GT(box.min.z(), scene.laser.height) << box.name;
+    }
+    if (box.name.find("_leg") != std::string::npos) {
+      EXPECT_LE(box.min.z(), scene.laser.height) << box.name;
+      EXPECT_GE(box.max.z(), scene.laser.height) << box.name;
+    }
+  }
+  EXPECT_EQ(tops, 4);
+  const auto unseen = unseenBoxes(scene, 4.0);
+  for (const auto& u : unseen) ADD_FAILURE() << u;
+}
+
+TEST(SceneFile, UnknownKeyNamesTheKeyAndLine) {
+  const std::string e = errorOf(smallScene("", "  speeed: 3\n"));
+  EXPECT_NE(e.find("scene.yaml:10:"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown key \"speeed\""), std::string::npos) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos) << "one line: " << e;
+}
+
+TEST(SceneFile, InvertedBoxNamesTheBoxAndLine) {
+  const std::string e =
+      errorOf(smallScene("  - {name: upside, min: [4.0, 4.0, 1.0], max: [4.5, 4.5, 0.5]}\n"));
+  EXPECT_NE(e.find("scene.yaml:7:"), std::string::npos) << e;
+  EXPECT_NE(e.find("box 'upside' is inverted"), std::string::npos) << e;
+  EXPECT_NE(e.find("min.z 1"), std::string::npos) << e;
+}
+
+TEST(SceneFile, NegativeRateNamesTheKeyAndLine) {
+  std::string text = smallScene();
+  text.replace(text.find("rate_hz: 1"), 10, "rate_hz: -2");
+  const std::string e = errorOf(text);
+  EXPECT_NE(e.find("scene.yaml:9:"), std::string::npos) << e;
+  EXPECT_NE(e.find("robot.camera.rate_hz: must be > 0"), std::string::npos) << e;
+}
+
+TEST(SceneFile, CollidingPathNamesTheBox) {
+  // A crate on the path at x = 3: the robot (radius 0.2) must stop short of it.
+  const std::string e =
+      errorOf(smallScene("  - {name: crate, min: [3.0, -0.3, 0.0], max: [3.4, 0.3, 0.4]}\n"));
+  EXPECT_NE(e.find("scene.yaml:11:"), std::string::npos) << e;
+  EXPECT_NE(e.find("runs into box 'crate' (line 7)"), std::string::npos) << e;
+  // Passing closer than the radius counts; a table top above the robot does not.
+  EXPECT_NE(errorOf(smallScene("  - {name: near, min: [1.0, 0.15, 0.0], max: [1.1, 0.5, 0.4]}\n"))
+                .find("box 'near'"),
+            std::string::npos);
+  EXPECT_EQ(errorOf(smallScene("  - {name: high, min: [1.0, -0.5, 0.7], max: [2.0, 0.5, 0.74]}\n")),
+            "");
+}
+
+TEST(SceneFile, OtherMistakes) {
+  EXPECT_NE(errorOf("scene: x\nboxes: []\nrobot: {path: {waypoints: [[0, 0], [1, 0]]}}\n")
+                .find("scene.yaml:2:1: boxes: must have at least 1 item"),
+            std::string::npos);
+  EXPECT_NE(errorOf("scene: [\n").find("YAML syntax error"), std::string::npos);
+  EXPECT_NE(
+      errorOf(smallScene("  - {name: wall, min: [0, 0, 0], max: [1, 1, 1]}\n")).find("used twice"),
+      std::string::npos);
+  EXPECT_THROW(loadScene("/nonexistent/scene.yaml"), InputError);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Path and odometry
+
+TEST(Path, DrivesStraightAndTurnsInPlace) {
+  PathConfig p;
+  p.waypoints = {{0, 0}, {3, 0}, {3, 3}};
+  p.speed = 0.5;
+  p.turn_rate = M_PI / 6;  // 30 deg/s
+  const Trajectory t(p);
+  EXPECT_NEAR(t.duration(), 6.0 + 3.0 + 6.0, 1e-9);
+  EXPECT_NEAR(t.at(2.0).x, 1.0, 1e-12);
+  EXPECT_NEAR(t.at(7.5).theta, M_PI / 4, 1e-12);  // half way through the 90 deg turn
+  EXPECT_NEAR(t.at(7.5).x, 3.0, 1e-12);
+  EXPECT_NEAR(t.at(15.0).y, 3.0, 1e-12);
+  EXPECT_EQ(t.sampleTimes(10).size(), 151u);
+}
+
+TEST(Path, OdometryErrorGrowsAsStated) {
+  // Over many 1 m straight runs, the distance error has std trans_sigma.
+  OdometryNoise noise;
+  noise.trans_sigma = 0.05;
+  double sum2 = 0;
+  const int runs = 400;
+  for (int r = 0; r < runs; ++r) {
+    OdometryModel m(noise, {0, 0, 0}, 100 + r);
+    for (int k = 1; k <= 20; ++k) m.step({k * 0.05, 0, 0});
+    sum2 += (m.pose().x - 1.0) * (m.pose().x - 1.0);
+  }
+  EXPECT_NEAR(std::sqrt(sum2 / runs), 0.05, 0.006);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The dataset folder
+
+class Dataset : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scene_ = new Scene(loadScene(kPaperRoom));
+    scene_->camera.rate_hz = 0.1;  // a few frames are enough here
+    dir_ = new fs::path(tempDir("dataset"));
+    summary_ = writeDataset(*scene_, *dir_);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+    delete scene_;
+  }
+  static Scene* scene_;
+  static fs::path* dir_;
+  static WriteSummary summary_;
+};
+Scene* Dataset::scene_ = nullptr;
+fs::path* Dataset::dir_ = nullptr;
+WriteSummary Dataset::summary_;
+
+TEST_F(Dataset, HasEveryFile) {
+  for (const char* f : {"scan.clf", "calibration.yaml", "trajectory.txt", "ground_truth.pgm",
+                        "ground_truth.yaml", "stereo/times.txt", "stereo/000000_left.png",
+                        "stereo/000000_right.png", "stereo/disparity/000000.png", "scene.yaml"}) {
+    EXPECT_TRUE(fs::is_regular_file(*dir_ / f)) << f;
+  }
+  EXPECT_EQ(summary_.frames, 10u);  // 94.3 s at 0.1 Hz: t = 0, 10, ..., 90
+  EXPECT_EQ(summary_.scans, 944u);
+  const cv::Mat disp =
+      cv::imread((*dir_ / "stereo/disparity/000000.png").string(), cv::IMREAD_UNCHANGED);
+  EXPECT_EQ(disp.type(), CV_16UC1);
+  const std::string cal = readFile(*dir_ / "calibration.yaml");
+  EXPECT_NE(cal.find("fx: 554.256258422"), std::string::npos) << cal;
+  EXPECT_NE(cal.find("rotation: [0, 0, 1,\n             -1, 0, 0,\n             0, -1, 0]"),
+            std::string::npos)
+      << cal;
+  EXPECT_NE(cal.find("translation: [0, 0, 0.23]"), std::string::npos) << cal;
+  EXPECT_NE(cal.find("laser_height: 0.2"), std::string::npos) << cal;
+}
+
+TEST_F(Dataset, GroundTruthIsAMapServerMap) {
+  const std::string pgm = readFile(*dir_ / "ground_truth.pgm");
+  // Header: P5, a comment, width height, maxval.
+  std::istringstream in(pgm);
+  std::string magic, comment;
+  int w = 0, h = 0, maxval = 0;
+  in >> magic;
+  in.get();
+  std::getline(in, comment);
+  in >> w >> h >> maxval;
+  in.get();
+  ASSERT_EQ(magic, "P5");
+  EXPECT_EQ(comment[0], '#');
+  EXPECT_EQ(w, 168);
+  EXPECT_EQ(h, 168);
+  EXPECT_EQ(maxval, 255);
+  const std::size_t data = static_cast<std::size_t>(in.tellg());
+  ASSERT_EQ(pgm.size(), data + 168 * 168);
+  // Cell of world point (x, y): row 0 of the image is the top (largest y).
+  auto cell = [&](double x, double y) {
+    const int col = static_cast<int>(x / 0.05), row = 167 - static_cast<int>(y / 0.05);
+    return static_cast<unsigned char>(pgm[data + row * 168 + col]);
+  };
+  EXPECT_EQ(cell(2.3, 2.2), 0);    // under table 1's top
+  EXPECT_EQ(cell(6.2, 2.0), 0);    // under table 2's top
+  EXPECT_EQ(cell(4.2, 4.2), 254);  // the open middle of the room
+  EXPECT_EQ(cell(0.05, 4.0), 0);   // the west wall
+  EXPECT_EQ(cell(4.0, 8.35), 0);   // the north wall: near the top of the image
+  EXPECT_EQ(cell(4.0, 0.5), 254);
+  const std::string yaml = readFile(*dir_ / "ground_truth.yaml");
+  for (const char* k :
+       {"image: ground_truth.pgm", "resolution: 0.05", "origin: [0, 0, 0.0]", "negate: 0",
+        "occupied_thresh: 0.65", "free_thresh: 0.196", "mode: trinary"}) {
+    EXPECT_NE(yaml.find(k), std::string::npos) << k << " in\n" << yaml;
+  }
+}
+
+TEST_F(Dataset, SameSeedSameBytes) {
+  const fs::path again = tempDir("again");
+  writeDataset(*scene_, again);
+  std::size_t files = 0;
+  for (const auto& e : fs::recursive_directory_iterator(*dir_)) {
+    if (!e.is_regular_file()) continue;
+    const fs::path rel = fs::relative(e.path(), *dir_);
+    ASSERT_TRUE(fs::exists(again / rel)) << rel;
+    EXPECT_TRUE(readFile(e.path()) == readFile(again / rel)) << rel << " differs";
+    ++files;
+  }
+  EXPECT_EQ(files, 8 + 3 * 10u);  // 7 files, times.txt, 10 frames of 3 images
+  // Another seed: other noise.
+  Scene other = *scene_;
+  other.seed = 8;
+  writeDataset(other, again);
+  EXPECT_NE(readFile(*dir_ / "scan.clf"), readFile(again / "scan.clf"));
+  EXPECT_NE(readFile(*dir_ / "stereo/000003_left.png"), readFile(again / "stereo/000003_left.png"));
+  fs::remove_all(again);
+}
+
+TEST_F(Dataset, RefusesToOverwriteOtherFolders) {
+  const fs::path mine = tempDir("mine");
+  fs::create_directories(mine);
+  { std::ofstream(mine / "thesis.tex") << "important"; }
+  Scene tiny = parseScene(smallScene(), "small.yaml");
+  EXPECT_THROW(writeDataset(tiny, mine), InputError);
+  EXPECT_TRUE(fs::exists(mine / "thesis.tex"));
+  WriteOptions force;
+  force.force = true;
+  writeDataset(tiny, mine, force);
+  EXPECT_FALSE(fs::exists(mine / "thesis.tex"));
+  writeDataset(tiny, mine);  // a previous sim output may be replaced without --force
+  EXPECT_TRUE(fs::exists(mine / "scan.clf"));
+  // Nothing temporary is left next to it.
+  for (const auto& e : fs::directory_iterator(mine.parent_path())) {
+    EXPECT_EQ(e.path().filename().string().find("." + mine.filename().string() + ".tmp"),
+              std::string::npos);
+  }
+  fs::remove_all(mine);
+}
+
+TEST_F(Dataset, TimesAreExactNanoseconds) {
+  EXPECT_EQ(formatStamp(1000000000100000000), "1000000000.100000000");
+  const std::string times = readFile(*dir_ / "stereo/times.txt");
+  EXPECT_EQ(times.substr(0, 42), "1000000000.000000000\n1000000010.000000000\n");
+}
+
+#ifdef STRATA_HAVE_CARMEN_READER
+TEST_F(Dataset, ScanLogParsesWithTheCarmenReader) {
+  drivers::CarmenReader::Options strict;
+  strict.strict = true;
+  drivers::CarmenReader reader(*dir_ / "scan.clf", strict);
+  drivers::CarmenRecord r;
+  std::map<drivers::CarmenKind, int> count;
+  Time last_scan = 0;
+  int scans = 0;
+  const Trajectory traj(scene_->path);
+  double max_odom_error = 0;
+  while (reader.next(r)) {
+    ++count[r.kind];
+    if (r.kind != drivers::CarmenKind::kRobotLaser1) continue;
+    ASSERT_TRUE(r.has_config);
+    EXPECT_NEAR(r.config.fov, 270 * M_PI / 180, 1e-8);
+    EXPECT_NEAR(r.config.angular_resolution, 0.5 * M_PI / 180, 1e-8);
+    EXPECT_NEAR(r.config.start_angle, -135 * M_PI / 180, 1e-8);
+    EXPECT_EQ(r.config.max_range, 50.0);
+    EXPECT_EQ(r.ranges.size(), 541u);
+    if (scans > 0) {
+      EXPECT_EQ(r.stamp - last_scan, 100000000);
+    }
+    last_scan = r.stamp;
+    const Pose2d truth = traj.at(scans * 0.1);
+    max_odom_error =
+        std::max(max_odom_error, std::hypot(r.robot_pose.x - truth.x, r.robot_pose.y - truth.y));
+    ++scans;
+  }
+  EXPECT_EQ(reader.malformed(), 0u);
+  EXPECT_EQ(reader.unknownTotal(), 0u);
+  EXPECT_EQ(count[drivers::CarmenKind::kOdom], 944);
+  EXPECT_EQ(count[drivers::CarmenKind::kRobotLaser1], 944);
+  EXPECT_EQ(last_scan, Time{1000000000} * 1000000000 + Time{94300000000});
+  // Noisy odometry drifts, but stays within a metre over one loop.
+  EXPECT_GT(max_odom_error, 0.01);
+  EXPECT_LT(max_odom_error, 1.0);
+}
+#endif
+
+// ---------------------------------------------------------------------------------------------
+// The command
+
+int runCommand(const std::string& cmd, std::string* err) {
+  const fs::path log = tempDir("stderr");
+  const int rc = std::system((cmd + " 2>" + log.string()).c_str());
+  *err = readFile(log);
+  fs::remove(log);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+TEST(Command, BadSceneExitsTwoWithOneLine) {
+  const fs::path dir = tempDir("cmd");
+  fs::create_directories(dir);
+  {
+    std::ofstream(dir / "bad.yaml")
+        << smallScene("  - {name: upside, min: [4.0, 4.0, 1.0], max: [4.5, 4.5, 0.5]}\n");
+  }
+  std::string err;
+  EXPECT_EQ(runCommand(std::string(STRATA_BINARY) + " sim " + (dir / "bad.yaml").string() + " " +
+                           (dir / "out").string(),
+                       &err),
+            2);
+  EXPECT_NE(err.find("bad.yaml:7:"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+
+  { std::ofstream(dir / "good.yaml") << smallScene(); }
+  EXPECT_EQ(runCommand(std::string(STRATA_BINARY) + " sim " + (dir / "good.yaml").string() + " " +
+                           (dir / "out").string() + " --seed 9",
+                       &err),
+            0)
+      << err;
+  EXPECT_NE(err.find("71 scans, 8 stereo frames"), std::string::npos) << err;  // 7 s of driving
+  EXPECT_NE(readFile(dir / "out/.strata-sim").find("seed: 9"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace strata::sim

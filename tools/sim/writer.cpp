@@ -1,0 +1,370 @@
+#include "writer.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <thread>
+
+#include "laser.h"
+#include "path.h"
+#include "render.h"
+#include "strata/error.h"
+
+namespace strata::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kMarker = ".strata-sim";
+// Random streams (mixSeed's second argument).
+constexpr std::uint64_t kLaserStream = 1, kOdomStream = 2, kPixelStream = 1000;
+// zlib level 3: close to level 9 in size on these images at a third of the time.
+const std::vector<int> kPngParams = {cv::IMWRITE_PNG_COMPRESSION, 3};
+
+std::int64_t sampleNs(std::size_t k, double rate_hz) {
+  return std::llround(static_cast<double>(k) * 1e9 / rate_hz);
+}
+
+class TextFile {
+ public:
+  explicit TextFile(const fs::path& path) : path_(path), f_(std::fopen(path.c_str(), "wb")) {
+    if (f_ == nullptr) throw RuntimeError("cannot write " + path.string());
+  }
+  ~TextFile() {
+    if (f_ != nullptr) std::fclose(f_);
+  }
+  std::FILE* get() { return f_; }
+  void close() {
+    const bool bad = std::ferror(f_) != 0;
+    const int rc = std::fclose(f_);
+    f_ = nullptr;
+    if (bad || rc != 0) throw RuntimeError("error writing " + path_.string());
+  }
+
+ private:
+  fs::path path_;
+  std::FILE* f_;
+};
+
+void writeImage(const fs::path& path, const cv::Mat& image) {
+  if (!cv::imwrite(path.string(), image, kPngParams)) {
+    throw RuntimeError("cannot write " + path.string());
+  }
+}
+
+std::string frameName(std::size_t k) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%06zu", k);
+  return buf;
+}
+
+// Whether `dir` may be replaced: missing, empty, or made by us before.
+void checkOutDir(const fs::path& dir, bool force) {
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return;
+  if (!fs::is_directory(dir, ec)) {
+    throw InputError("output " + dir.string() + " exists and is not a folder");
+  }
+  if (force || fs::is_empty(dir, ec) || fs::exists(dir / kMarker, ec)) return;
+  throw InputError("output folder " + dir.string() +
+                   " is not empty and was not written by strata sim; use --force to replace it");
+}
+
+void writeScanLog(const Scene& scene, const Trajectory& traj, const fs::path& dir,
+                  std::size_t& scans) {
+  const LaserSim laser(scene);
+  Gaussian range_noise(mixSeed(scene.seed, kLaserStream));
+  const auto times = traj.sampleTimes(scene.laser.rate_hz);
+  OdometryModel odom(scene.odometry, traj.at(0.0), mixSeed(scene.seed, kOdomStream));
+  const LaserConfig& lc = scene.laser;
+  const int n = lc.beams();
+
+  TextFile clf(dir / "scan.clf");
+  TextFile tum(dir / "trajectory.txt");
+  std::FILE* f = clf.get();
+  std::fprintf(f, "# CARMEN log written by strata sim: scene %s, seed %" PRIu64 "\n",
+               scene.name.c_str(), scene.seed);
+  std::fprintf(f, "# ODOM x y theta tv rv accel ipc_timestamp ipc_hostname logger_timestamp\n");
+  std::fprintf(f,
+               "# ROBOTLASER1 laser_type start_angle field_of_view angular_resolution "
+               "maximum_range accuracy remission_mode num_readings [range_readings] "
+               "num_remissions laser_pose_x laser_pose_y laser_pose_theta robot_pose_x "
+               "robot_pose_y robot_pose_theta laser_tv laser_rv forward_safety_dist "
+               "side_safty_dist turn_axis ipc_timestamp ipc_hostname logger_timestamp\n");
+  std::fprintf(tum.get(), "# true pose of base_link in the world: t x y z qx qy qz qw\n");
+
+  Pose2d prev_odom = odom.pose();
+  const double dt = 1.0 / lc.rate_hz;
+  std::string line;
+  line.reserve(static_cast<std::size_t>(n) * 8 + 256);
+  char buf[128];
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    const Pose2d truth = traj.at(times[k]);
+    const Pose2d o = k == 0 ? odom.pose() : odom.step(truth);
+    // Velocities as the odometry saw them over the last step.
+    const Pose2d rel = prev_odom.inverse() * o;
+    const double tv = k == 0 ? 0.0 : std::hypot(rel.x, rel.y) / dt;
+    const double rv = k == 0 ? 0.0 : rel.theta / dt;
+    prev_odom = o;
+    const std::int64_t rel_ns = sampleNs(k, lc.rate_hz);
+    const std::string stamp = formatStamp(kEpochSeconds * 1000000000 + rel_ns);
+    const std::string logger = formatStamp(rel_ns);
+
+    std::fprintf(f, "ODOM %.6f %.6f %.6f %.6f %.6f 0 %s sim %s\n", o.x, o.y, o.theta, tv, rv,
+                 stamp.c_str(), logger.c_str());
+    const std::vector<float> ranges = laser.scan(truth, &range_noise);
+    std::snprintf(buf, sizeof buf, "ROBOTLASER1 0 %.9f %.9f %.9f %.3f %.3f 0 %d", lc.startAngle(),
+                  lc.step * (n - 1), lc.step, lc.max_range, lc.range_sigma, n);
+    line = buf;
+    for (float r : ranges) {
+      std::snprintf(buf, sizeof buf, " %.4f", r);
+      line += buf;
+    }
+    std::snprintf(buf, sizeof buf, " 0 %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f 0 0 0 ", o.x, o.y,
+                  o.theta, o.x, o.y, o.theta, tv, rv);
+    line += buf;
+    line += stamp + " sim " + logger + "\n";
+    std::fputs(line.c_str(), f);
+
+    std::fprintf(tum.get(), "%s %.6f %.6f 0 0 0 %.9f %.9f\n", stamp.c_str(), truth.x, truth.y,
+                 std::sin(0.5 * truth.theta), std::cos(0.5 * truth.theta));
+  }
+  clf.close();
+  tum.close();
+  scans = times.size();
+}
+
+void writeGroundTruth(const Scene& scene, const fs::path& dir) {
+  const GroundTruthGrid g = groundTruth(scene);
+  std::string pgm = "P5\n# strata sim ground truth: scene " + scene.name + "\n" +
+                    std::to_string(g.width) + " " + std::to_string(g.height) + "\n255\n";
+  const std::size_t header = pgm.size();
+  pgm.resize(header + static_cast<std::size_t>(g.width) * g.height);
+  for (int row = 0; row < g.height; ++row) {
+    // map_server reads the first image row as the top of the map (largest y).
+    const int r = g.height - 1 - row;
+    for (int col = 0; col < g.width; ++col) {
+      pgm[header + static_cast<std::size_t>(row) * g.width + col] =
+          static_cast<char>(g.at(col, r) ? 0 : 254);
+    }
+  }
+  {
+    std::ofstream out(dir / "ground_truth.pgm", std::ios::binary);
+    out.write(pgm.data(), static_cast<std::streamsize>(pgm.size()));
+    if (!out) throw RuntimeError("error writing " + (dir / "ground_truth.pgm").string());
+  }
+  TextFile yaml(dir / "ground_truth.yaml");
+  std::fprintf(yaml.get(),
+               "# true occupancy of scene %s: boxes overlapping heights %.9g..%.9g m\n"
+               "image: ground_truth.pgm\nresolution: %.9g\norigin: [%.9g, %.9g, 0.0]\n"
+               "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n",
+               scene.name.c_str(), scene.ground_truth.z_min, scene.ground_truth.z_max, g.resolution,
+               g.origin_x, g.origin_y);
+  yaml.close();
+}
+
+void writeCalibration(const Scene& scene, const fs::path& path) {
+  const CameraConfig& c = scene.camera;
+  const Eigen::Isometry3d t = laserToCamera(c);
+  const Eigen::Matrix3d r = t.linear();
+  auto num = [](double v) {
+    if (std::abs(v) < 1e-15) v = 0.0;  // no "-0" in the file
+    char b[32];
+    std::snprintf(b, sizeof b, "%.12g", v);
+    return std::string(b);
+  };
+  TextFile f(path);
+  std::fprintf(f.get(),
+               "# stereo calibration of scene %s (strata sim); see docs/formats.md\n"
+               "camera:\n  width: %d\n  height: %d\n  fx: %s\n  fy: %s\n  cx: %s\n  cy: %s\n"
+               "  baseline: %s\n"
+               "laser_to_camera:\n  rotation: [%s, %s, %s,\n             %s, %s, %s,\n"
+               "             %s, %s, %s]\n  translation: [%s, %s, %s]\n"
+               "laser_height: %s\n",
+               scene.name.c_str(), c.width, c.height, num(c.fx()).c_str(), num(c.fx()).c_str(),
+               num(c.cx()).c_str(), num(c.cy()).c_str(), num(c.baseline).c_str(),
+               num(r(0, 0)).c_str(), num(r(0, 1)).c_str(), num(r(0, 2)).c_str(),
+               num(r(1, 0)).c_str(), num(r(1, 1)).c_str(), num(r(1, 2)).c_str(),
+               num(r(2, 0)).c_str(), num(r(2, 1)).c_str(), num(r(2, 2)).c_str(),
+               num(t.translation().x()).c_str(), num(t.translation().y()).c_str(),
+               num(t.translation().z()).c_str(), num(scene.laser.height).c_str());
+  f.close();
+}
+
+void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir,
+                 const WriteOptions& options, std::size_t& frames) {
+  const fs::path stereo = dir / "stereo";
+  fs::create_directories(stereo / "disparity");
+  const auto times = traj.sampleTimes(scene.camera.rate_hz);
+  {
+    TextFile t(stereo / "times.txt");
+    for (std::size_t k = 0; k < times.size(); ++k) {
+      const std::int64_t ns = kEpochSeconds * 1000000000 + sampleNs(k, scene.camera.rate_hz);
+      std::fprintf(t.get(), "%s\n", formatStamp(ns).c_str());
+    }
+    t.close();
+  }
+
+  const Renderer renderer(scene);
+  std::atomic<std::size_t> next{0}, done{0};
+  std::mutex mutex;
+  std::exception_ptr error;
+  auto work = [&] {
+    cv::Mat left, right, depth, disp16(scene.camera.height, scene.camera.width, CV_16UC1);
+    for (;;) {
+      const std::size_t k = next.fetch_add(1);
+      if (k >= times.size()) return;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (error) return;
+      }
+      try {
+        const Pose2d pose = traj.at(times[k]);
+        // One noise stream per image, so a frame does not depend on the others.
+        Gaussian noise_l(mixSeed(scene.seed, kPixelStream + 2 * k));
+        Gaussian noise_r(mixSeed(scene.seed, kPixelStream + 2 * k + 1));
+        renderer.render(cameraPose(scene, pose, false), &noise_l, left, &depth, nullptr);
+        renderer.render(cameraPose(scene, pose, true), &noise_r, right, nullptr, nullptr);
+        const cv::Mat disp = renderer.disparity(depth);
+        for (int v = 0; v < disp.rows; ++v) {
+          const float* d = disp.ptr<float>(v);
+          std::uint16_t* o = disp16.ptr<std::uint16_t>(v);
+          for (int u = 0; u < disp.cols; ++u) {
+            const long q = std::lround(static_cast<double>(d[u]) * 256.0);
+            o[u] = q > 0 && q <= 65535 ? static_cast<std::uint16_t>(q) : 0;
+          }
+        }
+        const std::string name = frameName(k);
+        writeImage(stereo / (name + "_left.png"), left);
+        writeImage(stereo / (name + "_right.png"), right);
+        writeImage(stereo / "disparity" / (name + ".png"), disp16);
+        const std::size_t d = ++done;
+        if (options.progress) {
+          std::lock_guard<std::mutex> lock(mutex);
+          options.progress("frames", d, times.size());
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!error) error = std::current_exception();
+        return;
+      }
+    }
+  };
+  int threads =
+      options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::clamp(threads, 1, 64);
+  std::vector<std::thread> pool;
+  for (int i = 1; i < threads; ++i) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  frames = times.size();
+}
+
+std::uintmax_t folderBytes(const fs::path& dir) {
+  std::uintmax_t total = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) total += e.file_size();
+  }
+  return total;
+}
+
+}  // namespace
+
+std::string formatStamp(std::int64_t ns) {
+  char buf[40];
+  const char* sign = ns < 0 ? "-" : "";
+  const std::uint64_t a = ns < 0 ? static_cast<std::uint64_t>(-(ns + 1)) + 1 : ns;
+  std::snprintf(buf, sizeof buf, "%s%" PRIu64 ".%09" PRIu64, sign, a / 1000000000u,
+                a % 1000000000u);
+  return buf;
+}
+
+GroundTruthGrid groundTruth(const Scene& scene) {
+  GroundTruthGrid g;
+  const auto b = scene.bounds();
+  const double res = scene.ground_truth.resolution;
+  g.resolution = res;
+  g.origin_x = b[0];
+  g.origin_y = b[1];
+  // Cells: the 1e-9 slack keeps 8.4 / 0.05 at 168 cells, not 169, despite rounding.
+  g.width = std::max(1, static_cast<int>(std::ceil((b[2] - b[0]) / res - 1e-9)));
+  g.height = std::max(1, static_cast<int>(std::ceil((b[3] - b[1]) / res - 1e-9)));
+  g.occupied.assign(static_cast<std::size_t>(g.width) * g.height, false);
+  for (const Box& box : scene.boxes) {
+    // The height band is open: a box that only touches z_min or z_max does not count.
+    if (!(box.min.z() < scene.ground_truth.z_max && box.max.z() > scene.ground_truth.z_min)) {
+      continue;
+    }
+    // Cells whose open footprint overlaps the box's: [c * res, (c + 1) * res) x ...
+    const int c0 = std::max(0, static_cast<int>(std::floor((box.min.x() - b[0]) / res + 1e-9)));
+    const int c1 =
+        std::min(g.width - 1, static_cast<int>(std::ceil((box.max.x() - b[0]) / res - 1e-9)) - 1);
+    const int r0 = std::max(0, static_cast<int>(std::floor((box.min.y() - b[1]) / res + 1e-9)));
+    const int r1 =
+        std::min(g.height - 1, static_cast<int>(std::ceil((box.max.y() - b[1]) / res - 1e-9)) - 1);
+    for (int r = r0; r <= r1; ++r) {
+      for (int c = c0; c <= c1; ++c) g.occupied[static_cast<std::size_t>(r) * g.width + c] = true;
+    }
+  }
+  return g;
+}
+
+WriteSummary writeDataset(const Scene& scene, const fs::path& out_dir,
+                          const WriteOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const fs::path out = out_dir.has_filename() ? out_dir : out_dir.parent_path();
+  checkOutDir(out, options.force);
+  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  if (ec) throw InputError("cannot create " + parent.string() + ": " + ec.message());
+  const std::string stem = out.filename().string();
+  const fs::path tmp = parent / ("." + stem + ".tmp-" + std::to_string(::getpid()));
+  const fs::path old = parent / ("." + stem + ".old-" + std::to_string(::getpid()));
+  fs::remove_all(tmp, ec);
+  fs::create_directories(tmp, ec);
+  if (ec) throw InputError("cannot create " + tmp.string() + ": " + ec.message());
+
+  WriteSummary summary;
+  try {
+    const Trajectory traj(scene.path);
+    summary.duration = traj.duration();
+    if (options.progress) options.progress("scans", 0, 1);
+    writeScanLog(scene, traj, tmp, summary.scans);
+    writeGroundTruth(scene, tmp);
+    writeCalibration(scene, tmp / "calibration.yaml");
+    writeStereo(scene, traj, tmp, options, summary.frames);
+    {
+      TextFile f(tmp / "scene.yaml");
+      std::fputs(scene.text.c_str(), f.get());
+      f.close();
+      TextFile m(tmp / kMarker);
+      std::fprintf(m.get(), "strata sim\nscene: %s\nseed: %" PRIu64 "\n", scene.name.c_str(),
+                   scene.seed);
+      m.close();
+    }
+    summary.bytes = folderBytes(tmp);
+    // Replace the old folder: move it aside, move the new one in, then delete the old one.
+    const bool had_old = fs::exists(out);
+    if (had_old) fs::rename(out, old);
+    fs::rename(tmp, out);
+    if (had_old) fs::remove_all(old, ec);
+  } catch (...) {
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace strata::sim

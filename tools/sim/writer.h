@@ -1,0 +1,75 @@
+// Renders a scene into a dataset folder (docs/formats.md, "Dataset folder").
+//
+// Contract
+// - writeDataset(scene, out_dir) writes, for the scene's path sampled at the laser and camera
+//   rates (Trajectory::sampleTimes), every file of the dataset folder:
+//     scan.clf          CARMEN log: per laser sample an ODOM line (noisy odometry) and a
+//                       ROBOTLASER1 line (ranges, the laser geometry, laser and robot poses in
+//                       the odometry frame). Readable by driver.carmen / CarmenReader.
+//     stereo/           NNNNNN_left.png, NNNNNN_right.png (8-bit grey), times.txt, and the true
+//                       left disparity as disparity/NNNNNN.png (16-bit, pixels x 256, 0 where
+//                       there is no surface or the disparity is 256 px or more).
+//     calibration.yaml  intrinsics, baseline, laser_to_camera, laser_height.
+//     trajectory.txt    true pose of base_link in the world at every laser sample (TUM).
+//     ground_truth.pgm  map_server trinary map over the boxes' x-y bounds: a cell is occupied
+//     ground_truth.yaml (0) when a box overlaps the cell's footprint and the height band
+//                       (z_min, z_max), else free (254); PGM row 0 is the largest y.
+//     scene.yaml        the scene file as read, for provenance.
+//     .strata-sim       marks the folder as strata sim output (scene name and seed).
+// - Time: stamp of sample k at rate f is kEpochSeconds + k / f, rounded to the nanosecond and
+//   written with nine decimals, so readers that convert decimal text exactly (CarmenReader,
+//   the stereo sequence reader) get the same integer nanoseconds on every stream.
+// - Determinism: every random stream is seeded from scene.seed (laser noise, odometry noise,
+//   and one stream per camera image), frames are independent of the thread that renders them,
+//   and no file holds a wall-clock time: the same scene and seed give byte-identical files.
+// - Atomicity: everything is written into a temporary sibling folder, which then replaces
+//   out_dir by rename; a failure leaves out_dir as it was. An out_dir that exists, is not
+//   empty and is not a previous strata sim output is refused (InputError) unless `force`.
+// - Frames render on `threads` worker threads (0: one per core).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "scene.h"
+
+namespace strata::sim {
+
+constexpr std::int64_t kEpochSeconds = 1000000000;  // 2001-09-09: a plausible IPC clock
+
+struct WriteOptions {
+  bool force = false;
+  int threads = 0;
+  // Called as work advances (from worker threads, one call at a time).
+  std::function<void(const std::string& phase, std::size_t done, std::size_t total)> progress;
+};
+
+struct WriteSummary {
+  std::size_t scans = 0;
+  std::size_t frames = 0;
+  std::uintmax_t bytes = 0;  // total size of the files written
+  double seconds = 0.0;      // wall time
+  double duration = 0.0;     // simulated seconds
+};
+
+WriteSummary writeDataset(const Scene& scene, const std::filesystem::path& out_dir,
+                          const WriteOptions& options = {});
+
+// Parts of writeDataset, for tests.
+// The ground-truth grid: row-major, row 0 = lowest y, true = occupied; origin = lower-left.
+struct GroundTruthGrid {
+  int width = 0, height = 0;
+  double resolution = 0.05;
+  double origin_x = 0.0, origin_y = 0.0;
+  std::vector<bool> occupied;
+  bool at(int col, int row) const { return occupied[static_cast<std::size_t>(row) * width + col]; }
+};
+GroundTruthGrid groundTruth(const Scene& scene);
+
+// Integer nanoseconds as seconds with nine decimals ("1000000000.100000000").
+std::string formatStamp(std::int64_t ns);
+
+}  // namespace strata::sim
