@@ -52,10 +52,12 @@ StageSpec StereoSequenceDriver::spec() {
 StageSpec DatasetDriver::spec() {
   StageSpec s;
   s.type = "driver.dataset";
-  s.summary = "Plays a dataset folder: scans, odometry, stereo frames and true poses in stamp order";
+  s.summary =
+      "Plays a dataset folder: scans, odometry, stereo frames and true poses in stamp order";
   s.outputs = {
-      {"scan", msg::LaserScan::kTypeName, true, "laser scans from scan.clf (param laser)"},
-      {"odom", msg::Odometry::kTypeName, true, "wheel odometry from scan.clf"},
+      {"scan", msg::LaserScan::kTypeName, true,
+       "laser scans from scan.clf (param laser) or scan.bag (/scan)"},
+      {"odom", msg::Odometry::kTypeName, true, "wheel odometry from scan.clf or scan.bag (/odom)"},
       {"stereo", msg::StereoFrame::kTypeName, true,
        "stereo/ frames (mono8) with calibration.yaml; silent without stereo/"},
       {"truth", msg::Pose2D::kTypeName, true,
