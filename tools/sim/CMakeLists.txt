@@ -25,8 +25,11 @@ if(STRATA_BUILD_TESTS)
   target_link_libraries(sim_tests PRIVATE strata_sim opencv_calib3d opencv_imgproc
                                           GTest::gtest_main)
   if(TARGET strata_drivers_core)
+    # The CARMEN reader and driver.dataset read the simulated dataset back (fake context from
+    # the drivers' tests).
     target_link_libraries(sim_tests PRIVATE strata_drivers_core)
-    target_compile_definitions(sim_tests PRIVATE STRATA_HAVE_CARMEN_READER=1)
+    target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
+    target_compile_definitions(sim_tests PRIVATE STRATA_HAVE_DRIVERS=1)
   endif()
   target_compile_definitions(sim_tests PRIVATE
     STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -322,7 +322,9 @@ GroundTruthGrid groundTruth(const Scene& scene) {
 WriteSummary writeDataset(const Scene& scene, const fs::path& out_dir,
                           const WriteOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  const fs::path out = out_dir.has_filename() ? out_dir : out_dir.parent_path();
+  // Absolute and normalised, so that "out/", "." and "a/../b" name the folder itself.
+  fs::path out = fs::absolute(out_dir).lexically_normal();
+  if (!out.has_filename()) out = out.parent_path();
   checkOutDir(out, options.force);
   const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
   std::error_code ec;

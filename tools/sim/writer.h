@@ -15,7 +15,8 @@
 //     ground_truth.yaml (0) when a box overlaps the cell's footprint and the height band
 //                       (z_min, z_max), else free (254); PGM row 0 is the largest y.
 //     scene.yaml        the scene file as read, for provenance.
-//     .strata-sim       marks the folder as strata sim output (scene name and seed).
+//     .strata-sim       marks the folder as strata sim output (scene name and the seed used,
+//                       which differs from scene.yaml's after `--seed`).
 // - Time: stamp of sample k at rate f is kEpochSeconds + k / f, rounded to the nanosecond and
 //   written with nine decimals, so readers that convert decimal text exactly (CarmenReader,
 //   the stereo sequence reader) get the same integer nanoseconds on every stream.

@@ -21,8 +21,11 @@
 #include "strata/error.h"
 #include "writer.h"
 
-#ifdef STRATA_HAVE_CARMEN_READER
+#ifdef STRATA_HAVE_DRIVERS
 #include "carmen_reader.h"
+#include "dataset_driver.h"
+#include "fake_stage_context.h"
+#include "strata/messages.h"
 #endif
 
 namespace strata::sim {
@@ -39,7 +42,7 @@ std::string smallScene(const std::string& extra_boxes = "", const std::string& r
          "boxes:\n"
          "  - {name: wall, min: [5.0, -10.0, 0.0], max: [5.1, 10.0, 2.0]}\n"
          "  - {name: leg, min: [2.0, 1.0, 0.0], max: [2.05, 1.05, 0.7]}\n"
-         "  - {name: top, min: [1.0, -3.0, 0.7], max: [3.0, -2.0, 0.74]}\n" +
+         "  - {name: top, min: [1.0, -2.0, 0.7], max: [3.0, -1.0, 0.74]}\n" +
          extra_boxes +
          "robot:\n"
          "  laser: {height: 0.2, fov_deg: 270, step_deg: 0.5, max_range: 50.0, range_sigma: 0.0}\n"
@@ -228,6 +231,17 @@ TEST(SceneFile, PaperRoomLoadsAndEveryTableIsSeen) {
   for (const auto& u : unseen) ADD_FAILURE() << u;
 }
 
+TEST(SceneFile, ATableTheCameraNeverSeesIsReported) {
+  // Behind the robot's start, and the robot only drives away from it.
+  const Scene scene = parseScene(
+      smallScene("  - {name: behind, min: [-3.0, -0.5, 0.7], max: [-2.0, 0.5, 0.74]}\n"), "s.yaml");
+  const auto unseen = unseenBoxes(scene);
+  ASSERT_EQ(unseen.size(), 1u);
+  EXPECT_NE(unseen[0].find("box 'behind' (line 7)"), std::string::npos) << unseen[0];
+  // The table top ahead-right of the path is seen.
+  EXPECT_EQ(unseenBoxes(parseScene(smallScene(), "s.yaml")).size(), 0u);
+}
+
 TEST(SceneFile, UnknownKeyNamesTheKeyAndLine) {
   const std::string e = errorOf(smallScene("", "  speeed: 3\n"));
   EXPECT_NE(e.find("scene.yaml:10:"), std::string::npos) << e;
@@ -389,8 +403,11 @@ TEST_F(Dataset, GroundTruthIsAMapServerMap) {
 }
 
 TEST_F(Dataset, SameSeedSameBytes) {
+  // The first run rendered on one thread per core; this one on a single thread.
   const fs::path again = tempDir("again");
-  writeDataset(*scene_, again);
+  WriteOptions one_thread;
+  one_thread.threads = 1;
+  writeDataset(*scene_, again, one_thread);
   std::size_t files = 0;
   for (const auto& e : fs::recursive_directory_iterator(*dir_)) {
     if (!e.is_regular_file()) continue;
@@ -436,7 +453,7 @@ TEST_F(Dataset, TimesAreExactNanoseconds) {
   EXPECT_EQ(times.substr(0, 42), "1000000000.000000000\n1000000010.000000000\n");
 }
 
-#ifdef STRATA_HAVE_CARMEN_READER
+#ifdef STRATA_HAVE_DRIVERS
 TEST_F(Dataset, ScanLogParsesWithTheCarmenReader) {
   drivers::CarmenReader::Options strict;
   strict.strict = true;
@@ -473,6 +490,59 @@ TEST_F(Dataset, ScanLogParsesWithTheCarmenReader) {
   // Noisy odometry drifts, but stays within a metre over one loop.
   EXPECT_GT(max_odom_error, 0.01);
   EXPECT_LT(max_odom_error, 1.0);
+}
+
+TEST_F(Dataset, DriverDatasetReadsItBack) {
+  testing::FakeStageContext ctx({{"path", dir_->string()},
+                                 {"laser", "auto"},
+                                 {"stereo", true},
+                                 {"stereo_stride", 1},
+                                 {"strict", true}});
+  ctx.declareOutput("scan", msg::LaserScan::kTypeName);
+  ctx.declareOutput("odom", msg::Odometry::kTypeName);
+  ctx.declareOutput("stereo", msg::StereoFrame::kTypeName);
+  ctx.declareOutput("truth", msg::Pose2D::kTypeName);
+  drivers::DatasetDriver driver;
+  driver.configure(ctx);
+  while (driver.produce()) {
+  }
+  driver.finish();
+  EXPECT_EQ(ctx.logText().find("[warning]"), std::string::npos) << ctx.logText();
+  EXPECT_EQ(ctx.count("scan"), 944u);
+  EXPECT_EQ(ctx.count("odom"), 944u);
+  EXPECT_EQ(ctx.count("truth"), 944u);
+  ASSERT_EQ(ctx.count("stereo"), 10u);
+
+  const auto scans = ctx.messages<msg::LaserScan>("scan");
+  EXPECT_NEAR(scans[0]->angle_min, -135 * M_PI / 180, 1e-6);
+  EXPECT_NEAR(scans[0]->angle_increment, 0.5 * M_PI / 180, 1e-6);
+  EXPECT_NEAR(scans[0]->angleMax(), 135 * M_PI / 180, 1e-5);
+  EXPECT_EQ(scans[0]->range_max, 50.f);
+  EXPECT_EQ(scans[0]->header.stamp, Time{1000000000} * 1000000000);
+
+  const auto frames = ctx.messages<msg::StereoFrame>("stereo");
+  const auto& f = *frames[3];
+  EXPECT_EQ(f.header.stamp, Time{1000000030} * 1000000000);
+  EXPECT_EQ(f.left.width, 640u);
+  EXPECT_EQ(f.left.height, 480u);
+  EXPECT_NEAR(f.calibration.left.fx, scene_->camera.fx(), 1e-6);
+  EXPECT_NEAR(f.calibration.baseline, 0.12, 1e-12);
+  const Eigen::Isometry3d expected = laserToCamera(scene_->camera);
+  EXPECT_TRUE(f.calibration.laser_to_camera.isApprox(expected, 1e-9));
+  // The images are the rendered ones, pixel for pixel.
+  const cv::Mat png = cv::imread((*dir_ / "stereo/000003_left.png").string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_EQ(f.left.data.size(), png.total());
+  EXPECT_TRUE(std::equal(f.left.data.begin(), f.left.data.end(), png.data));
+
+  // The true poses are the trajectory's.
+  const auto truth = ctx.messages<msg::Pose2D>("truth");
+  const Trajectory traj(scene_->path);
+  for (std::size_t k : {0u, 300u, 943u}) {
+    const Pose2d p = traj.at(k * 0.1);
+    EXPECT_NEAR(truth[k]->pose.x, p.x, 1e-5) << k;
+    EXPECT_NEAR(truth[k]->pose.y, p.y, 1e-5) << k;
+    EXPECT_NEAR(normalizeAngle(truth[k]->pose.theta - p.theta), 0.0, 1e-6) << k;
+  }
 }
 #endif
 
