@@ -96,7 +96,8 @@ struct RosbagMessageView {
 class RosbagReader {
  public:
   struct Options {
-    // Turn every warning about damaged data into an InputError.
+    // Turn every warning about damaged data into an InputError. (A bag that was never closed,
+    // index_pos = 0, is unindexed rather than damaged: still only a warning.)
     bool strict = false;
     std::function<void(const std::string&)> warn;  // gets "FILE: ... offset N ..."
   };
