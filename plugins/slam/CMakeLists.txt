@@ -1,0 +1,39 @@
+# The "slam" plugin: laser scan matchers that turn scans and odometry into a pose per scan
+# (slam.icp, slam.correlative).
+#
+# The matchers, the local map and the stage logic are a plain static library, so the unit tests
+# and the benchmark use them without the plugin loader; the plugin adds only its descriptor and
+# the embedded schemas.
+add_library(strata_slam_core STATIC scan_points.cpp likelihood_field_2d.cpp point_grid_2d.cpp
+  local_map_2d.cpp correlative_matcher.cpp icp_matcher.cpp scan_matching_stage.cpp)
+set_target_properties(strata_slam_core PROPERTIES POSITION_INDEPENDENT_CODE ON
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(strata_slam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(strata_slam_core PUBLIC strata::sdk)
+
+strata_add_plugin(strata_slam
+  SOURCES plugin.cpp
+  SCHEMAS schemas/slam.icp.json schemas/slam.correlative.json
+  LIBRARIES strata_slam_core)
+
+if(STRATA_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  enable_testing()
+  add_executable(slam_tests tests/scan_points_test.cpp tests/likelihood_field_2d_test.cpp
+    tests/matcher_test.cpp tests/scan_matching_stage_test.cpp tests/real_log_test.cpp)
+  # The fake StageContext is shared with the drivers tests; the real logs are read through the
+  # drivers' readers.
+  target_include_directories(slam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests
+                             ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
+  target_link_libraries(slam_tests PRIVATE strata_slam_core strata_drivers_core
+                        GTest::gtest_main)
+  set(data_dir ${PROJECT_SOURCE_DIR}/../shared/data)
+  target_compile_definitions(slam_tests PRIVATE
+    STRATA_MIT_CSAIL_CLF="${data_dir}/mit-csail/mit-csail.clf"
+    STRATA_MIT_CSAIL_RELATIONS="${data_dir}/mit-csail/mit-csail.relations"
+    STRATA_INTEL_BAG="${data_dir}/intel/intel.bag"
+    STRATA_INTEL_RELATIONS="${data_dir}/intel/intel.relations"
+    STRATA_SLAM_SCHEMA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/schemas")
+  gtest_discover_tests(slam_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()

@@ -1,0 +1,215 @@
+#include "correlative_matcher.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+namespace strata::slam {
+
+namespace {
+
+struct Block {
+  float bound;
+  int angle;   // index into the angle list
+  int u0, v0;  // first fine offset of the block, in cells
+};
+
+// Smallest |offset| over [lo, hi].
+int nearestToZero(int lo, int hi) {
+  if (lo <= 0 && hi >= 0) return 0;
+  return lo > 0 ? lo : -hi;
+}
+
+// Gauss-Newton cost of a pose: data term plus the motion prior.
+double refineCost(const Points2d& points, const Pose2d& pose, const MotionPrior& prior,
+                  const LikelihoodField2D& field) {
+  double cost = 0.0;
+  for (const auto& p : points) {
+    const double r = 1.0 - field.interpolate(pose * p, nullptr);
+    cost += r * r;
+  }
+  const double dx = pose.x - prior.prediction.x, dy = pose.y - prior.prediction.y;
+  const double dt = normalizeAngle(pose.theta - prior.prediction.theta);
+  return cost + (dx * dx + dy * dy) / (prior.sigma_xy * prior.sigma_xy) +
+         dt * dt / (prior.sigma_theta * prior.sigma_theta);
+}
+
+}  // namespace
+
+MatchResult CorrelativeMatcher::match(const Points2d& points, const MotionPrior& prior,
+                                      const LikelihoodField2D& field) const {
+  MatchResult result;
+  result.pose = prior.prediction;
+  if (points.empty() || field.empty()) {
+    result.failure = "empty scan or map";
+    return result;
+  }
+  const double res = field.resolution();
+  const int k = field.coarseFactor();
+  const int n = static_cast<int>(points.size());
+  const double inv_n = 1.0 / n;
+
+  // 1. Angles. The step moves a point at the 90th-percentile range by one cell: the few
+  // farthest points may move a little more, which the refinement absorbs, and the search does
+  // not slow to a crawl for one distant return.
+  std::vector<double> ranges(points.size());
+  for (int i = 0; i < n; ++i) ranges[i] = points[i].norm();
+  const auto q90 = ranges.begin() + (n * 9) / 10;
+  std::nth_element(ranges.begin(), q90, ranges.end());
+  double step = options_.angular_step;
+  if (step <= 0.0) {
+    const double d = std::max(*q90, 2.0 * res);
+    step = std::acos(1.0 - res * res / (2.0 * d * d));
+  }
+  // Candidates farther than window_sigmas standard deviations of the motion prior could only
+  // win against a score that is (nearly) zero everywhere: the prior bounds the window too.
+  const double angular_window =
+      std::min(options_.angular_window, options_.window_sigmas * prior.sigma_theta);
+  const double linear_window =
+      std::min(options_.linear_window, options_.window_sigmas * prior.sigma_xy);
+  const int n_half = static_cast<int>(std::ceil(angular_window / step));
+  const int n_angles = 2 * n_half + 1;
+  const int w = static_cast<int>(std::ceil(linear_window / res));
+  const double inv_2sxy = 0.5 / (prior.sigma_xy * prior.sigma_xy);
+  const double inv_2st = 0.5 / (prior.sigma_theta * prior.sigma_theta);
+
+  std::vector<int> cells(static_cast<std::size_t>(n_angles) * n * 2);
+  for (int a = 0; a < n_angles; ++a) {
+    const double theta = prior.prediction.theta + (a - n_half) * step;
+    const double c = std::cos(theta), s = std::sin(theta);
+    int* out = &cells[static_cast<std::size_t>(a) * n * 2];
+    for (int i = 0; i < n; ++i) {
+      const double x = prior.prediction.x + c * points[i].x() - s * points[i].y();
+      const double y = prior.prediction.y + s * points[i].x() + c * points[i].y();
+      out[2 * i] = field.cellX(x);
+      out[2 * i + 1] = field.cellY(y);
+    }
+  }
+
+  // 2. Coarse bounds of every block.
+  std::vector<Block> blocks;
+  const int blocks_per_axis = (2 * w + 1 + k - 1) / k;
+  blocks.reserve(static_cast<std::size_t>(n_angles) * blocks_per_axis * blocks_per_axis);
+  for (int a = 0; a < n_angles; ++a) {
+    const int* c = &cells[static_cast<std::size_t>(a) * n * 2];
+    const double angle_cost = (a - n_half) * step * (a - n_half) * step * inv_2st;
+    for (int bv = 0; bv < blocks_per_axis; ++bv) {
+      const int v0 = -w + bv * k;
+      const int dv = nearestToZero(v0, std::min(w, v0 + k - 1));
+      for (int bu = 0; bu < blocks_per_axis; ++bu) {
+        const int u0 = -w + bu * k;
+        const int du = nearestToZero(u0, std::min(w, u0 + k - 1));
+        float sum = 0.f;
+        for (int i = 0; i < n; ++i) sum += field.pooled(c[2 * i] + u0, c[2 * i + 1] + v0);
+        const double prior_max = std::exp(-(du * du + dv * dv) * res * res * inv_2sxy - angle_cost);
+        blocks.push_back({static_cast<float>(sum * inv_n * prior_max), a, u0, v0});
+      }
+    }
+  }
+  std::sort(blocks.begin(), blocks.end(),
+            [](const Block& l, const Block& r) { return l.bound > r.bound; });
+
+  // 3. Branch and bound over the blocks.
+  double best = -1.0, best_likelihood = 0.0;
+  int best_a = n_half, best_u = 0, best_v = 0;
+  for (const Block& b : blocks) {
+    if (b.bound <= best) break;
+    const int* c = &cells[static_cast<std::size_t>(b.angle) * n * 2];
+    const double angle_cost = (b.angle - n_half) * step * (b.angle - n_half) * step * inv_2st;
+    for (int v = b.v0; v < std::min(w + 1, b.v0 + k); ++v) {
+      for (int u = b.u0; u < std::min(w + 1, b.u0 + k); ++u) {
+        float sum = 0.f;
+        for (int i = 0; i < n; ++i) sum += field.at(c[2 * i] + u, c[2 * i + 1] + v);
+        const double likelihood = sum * inv_n;
+        const double score =
+            likelihood * std::exp(-(u * u + v * v) * res * res * inv_2sxy - angle_cost);
+        if (score > best) {
+          best = score;
+          best_likelihood = likelihood;
+          best_a = b.angle;
+          best_u = u;
+          best_v = v;
+        }
+      }
+    }
+  }
+  Pose2d pose{prior.prediction.x + best_u * res, prior.prediction.y + best_v * res,
+              normalizeAngle(prior.prediction.theta + (best_a - n_half) * step)};
+  result.score = best_likelihood;
+  if (std::getenv("CSM_DEBUG"))
+    std::fprintf(
+        stderr,
+        "csm: n=%d angles=%d w=%d step=%g best=%g lik=%g discrete=(%g %g %g) pred=(%g %g %g)\n", n,
+        n_angles, w, step, best, best_likelihood, pose.x, pose.y, pose.theta, prior.prediction.x,
+        prior.prediction.y, prior.prediction.theta);
+  if (best_likelihood < options_.min_score) {
+    result.failure = "score below min_score";
+    return result;
+  }
+
+  // 4. Gauss-Newton refinement.
+  Eigen::Matrix3d information = Eigen::Matrix3d::Identity();
+  if (options_.refine) {
+    const Pose2d start = pose;
+    double cost = refineCost(points, pose, prior, field);
+    for (int it = 0; it < options_.refine_iterations; ++it) {
+      ++result.iterations;
+      Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d g = Eigen::Vector3d::Zero();
+      const double c = std::cos(pose.theta), s = std::sin(pose.theta);
+      for (const auto& p : points) {
+        Eigen::Vector2d grad;
+        const double r = 1.0 - field.interpolate(pose * p, &grad);
+        // d(R p)/dtheta = (-s px - c py, c px - s py); residual derivative is -grad . d(...)
+        const Eigen::Vector3d j(
+            -grad.x(), -grad.y(),
+            -(grad.x() * (-s * p.x() - c * p.y()) + grad.y() * (c * p.x() - s * p.y())));
+        h += j * j.transpose();
+        g += j * r;
+      }
+      const Eigen::Vector3d wp(1.0 / (prior.sigma_xy * prior.sigma_xy),
+                               1.0 / (prior.sigma_xy * prior.sigma_xy),
+                               1.0 / (prior.sigma_theta * prior.sigma_theta));
+      h += wp.asDiagonal();
+      g += Eigen::Vector3d(wp[0] * (pose.x - prior.prediction.x),
+                           wp[1] * (pose.y - prior.prediction.y),
+                           wp[2] * normalizeAngle(pose.theta - prior.prediction.theta));
+      information = h;
+      const Eigen::Vector3d delta = -h.ldlt().solve(g);
+      bool improved = false;
+      double scale = 1.0;
+      for (int tries = 0; tries < 3 && !improved; ++tries, scale *= 0.5) {
+        const Pose2d candidate{pose.x + scale * delta[0], pose.y + scale * delta[1],
+                               normalizeAngle(pose.theta + scale * delta[2])};
+        const double candidate_cost = refineCost(points, candidate, prior, field);
+        if (candidate_cost < cost) {
+          pose = candidate;
+          cost = candidate_cost;
+          improved = true;
+        }
+      }
+      if (!improved || (scale * delta.head<2>().norm() < 1e-4 && std::abs(scale * delta[2]) < 1e-5))
+        break;
+    }
+    // The refinement only polishes the discrete optimum: a pose that slid out of the
+    // neighbourhood of the search's optimum is not trusted.
+    if (std::hypot(pose.x - start.x, pose.y - start.y) > 2.0 * res ||
+        std::abs(normalizeAngle(pose.theta - start.theta)) > std::max(2.0 * step, 0.02)) {
+      pose = start;
+    }
+    const double variance = std::max(cost, 1e-6) / std::max(1, n - 3);
+    result.covariance = covarianceFrom(Eigen::Matrix3d(information / variance));
+  }
+  if (std::getenv("CSM_DEBUG"))
+    std::fprintf(stderr, "csm: refined=(%g %g %g) iters=%d\n", pose.x, pose.y, pose.theta,
+                 result.iterations);
+  result.pose = pose;
+  result.ok = true;
+  return result;
+}
+
+}  // namespace strata::slam

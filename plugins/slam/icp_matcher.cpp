@@ -1,0 +1,96 @@
+#include "icp_matcher.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+namespace strata::slam {
+
+MatchResult IcpMatcher::match(const Points2d& points, const MotionPrior& prior,
+                              const PointGrid2D& grid, const Points2d& map_normals) const {
+  MatchResult result;
+  result.pose = prior.prediction;
+  if (points.empty() || grid.empty()) {
+    result.failure = "empty scan or map";
+    return result;
+  }
+  const auto& map = grid.points();
+  const double inv_d2 = 1.0 / (options_.huber_delta * options_.huber_delta);
+  const Eigen::Vector3d wp(1.0 / (prior.sigma_xy * prior.sigma_xy),
+                           1.0 / (prior.sigma_xy * prior.sigma_xy),
+                           1.0 / (prior.sigma_theta * prior.sigma_theta));
+  Pose2d pose = prior.prediction;
+  double gate = options_.max_correspondence_distance;
+  Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
+  for (int it = 0; it < options_.max_iterations; ++it) {
+    ++result.iterations;
+    h.setZero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    const double c = std::cos(pose.theta), s = std::sin(pose.theta);
+    int pairs = 0;
+    for (const auto& p : points) {
+      const Eigen::Vector2d tp = pose * p;
+      const int q = grid.nearest(tp, gate);
+      if (q < 0) continue;
+      const Eigen::Vector2d& nq = map_normals[q];
+      const double r = nq.dot(tp - map[q]);
+      const double w =
+          std::abs(r) <= options_.huber_delta ? 1.0 : options_.huber_delta / std::abs(r);
+      const Eigen::Vector3d j(nq.x(), nq.y(),
+                              nq.x() * (-s * p.x() - c * p.y()) + nq.y() * (c * p.x() - s * p.y()));
+      h += (w * inv_d2) * j * j.transpose();
+      g += (w * inv_d2 * r) * j;
+      ++pairs;
+    }
+    if (pairs < 3) {
+      result.failure = "no correspondences";
+      return result;
+    }
+    h += wp.asDiagonal();
+    g += Eigen::Vector3d(wp[0] * (pose.x - prior.prediction.x),
+                         wp[1] * (pose.y - prior.prediction.y),
+                         wp[2] * normalizeAngle(pose.theta - prior.prediction.theta));
+    const Eigen::Vector3d delta = -h.ldlt().solve(g);
+    if (std::getenv("ICP_DEBUG"))
+      std::fprintf(stderr, "icp it %d gate %.3f pairs %d/%zu delta %g %g %g\n", it, gate, pairs,
+                   points.size(), delta[0], delta[1], delta[2]);
+    pose = {pose.x + delta[0], pose.y + delta[1], normalizeAngle(pose.theta + delta[2])};
+    const bool small = delta.head<2>().norm() < options_.translation_epsilon &&
+                       std::abs(delta[2]) < options_.rotation_epsilon;
+    const bool gate_final = gate <= options_.min_correspondence_distance;
+    if (small && gate_final) break;
+    gate = std::max(options_.min_correspondence_distance, gate * options_.gate_shrink);
+  }
+
+  // Acceptance under the final gate.
+  int inliers = 0;
+  double sum_r2 = 0.0;
+  for (const auto& p : points) {
+    const Eigen::Vector2d tp = pose * p;
+    const int q = grid.nearest(tp, options_.min_correspondence_distance);
+    if (q < 0) continue;
+    const double r = map_normals[q].dot(tp - map[q]);
+    if (std::abs(r) <= options_.inlier_distance) {
+      ++inliers;
+      sum_r2 += r * r;
+    }
+  }
+  result.score = static_cast<double>(inliers) / static_cast<double>(points.size());
+  if (std::getenv("ICP_DEBUG"))
+    std::fprintf(stderr, "icp inliers %d/%zu map %zu\n", inliers, points.size(), map.size());
+  if (result.score < options_.min_inlier_fraction) {
+    result.failure = "inlier fraction below min_inlier_fraction";
+    return result;
+  }
+  // h is in units of huber_delta^-2; rescale to the inliers' residual variance.
+  const double variance = std::max(sum_r2 / std::max(1, inliers - 3), 1e-8);
+  result.covariance =
+      covarianceFrom(Eigen::Matrix3d(h * (options_.huber_delta * options_.huber_delta / variance)));
+  result.pose = pose;
+  result.ok = true;
+  return result;
+}
+
+}  // namespace strata::slam

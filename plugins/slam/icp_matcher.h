@@ -1,0 +1,61 @@
+// IcpMatcher: point-to-line iterative closest point, scan to local map, in 2D.
+//
+// Point-to-line ICP after Censi, "An ICP variant using a point-to-line metric", ICRA 2008,
+// and Chen and Medioni, "Object modelling by registration of multiple range images", 1992:
+// minimising the distance of each scan point to the tangent line of its nearest map point,
+// instead of to the point itself, converges in a few iterations and does not depend on the
+// map's points lying exactly where the scan's beams hit.
+//
+// Steps of match():
+//   1. Start from the odometry prediction.
+//   2. Each iteration: move the scan's points by the current pose; for each, find the nearest
+//      map point within the correspondence gate (PointGrid2D lookup). The gate starts at
+//      max_correspondence_distance and shrinks geometrically (factor gate_shrink) to
+//      min_correspondence_distance, so early iterations can pull in a poor prediction and
+//      late ones ignore points that have no counterpart in the map (outlier policy 1).
+//   3. Residual r_i = n_q . (T p_i - q), n_q the map point's normal (from a line fit to its
+//      scan neighbours). Huber weights (threshold huber_delta) bound the pull of points that
+//      still fit badly (outlier policy 2).
+//   4. One Gauss-Newton step on sum_i w_i r_i^2 / huber_delta^2 plus the motion prior
+//      (x - x^)^2 / sigma_xy^2 + (theta - theta^)^2 / sigma_theta^2, linearised in
+//      (dx, dy, dtheta); solve the 3x3 normal equations.
+//   5. Converged when the step is below translation_epsilon and rotation_epsilon, or after
+//      max_iterations (which counts as converged too: the pose is whatever was reached).
+//   6. Accept only if at least min_inlier_fraction of the scan's points end within
+//      inlier_distance of their line under the final gate; otherwise ok = false (the stage
+//      falls back to the prediction). The inverse information matrix, scaled by the inliers'
+//      residual variance, is the covariance.
+#pragma once
+
+#include "point_grid_2d.h"
+#include "scan_matcher_2d.h"
+
+namespace strata::slam {
+
+struct IcpOptions {
+  int max_iterations = 30;
+  double max_correspondence_distance = 0.5;   // metres, first iteration's gate
+  double min_correspondence_distance = 0.15;  // metres, the gate it shrinks to
+  double gate_shrink = 0.7;
+  double huber_delta = 0.03;      // metres
+  double inlier_distance = 0.05;  // metres
+  double min_inlier_fraction = 0.3;
+  double translation_epsilon = 1e-4;  // metres
+  double rotation_epsilon = 1e-4;     // radians
+};
+
+class IcpMatcher {
+ public:
+  explicit IcpMatcher(IcpOptions options = {}) : options_(options) {}
+
+  // points: the scan's points in the base frame; map_normals: one per map point of `grid`.
+  MatchResult match(const Points2d& points, const MotionPrior& prior, const PointGrid2D& grid,
+                    const Points2d& map_normals) const;
+
+  const IcpOptions& options() const { return options_; }
+
+ private:
+  IcpOptions options_;
+};
+
+}  // namespace strata::slam

@@ -1,0 +1,208 @@
+#include "scan_matching_stage.h"
+
+#include <spdlog/logger.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace strata::slam {
+
+namespace {
+
+void readPair(const Params& p, const std::string& key, double out[2]) {
+  if (!p.has(key)) return;
+  const auto v = p.get<std::vector<double>>(key);
+  if (v.size() != 2) throw InputError("param '" + key + "': expected [base, per unit]");
+  out[0] = v[0];
+  out[1] = v[1];
+}
+
+}  // namespace
+
+ScanMatchingOptions scanMatchingOptions(const Params& p) {
+  ScanMatchingOptions o;
+  if (p.has("laser_pose")) {
+    const auto v = p.get<std::vector<double>>("laser_pose");
+    if (v.size() != 3) throw InputError("param 'laser_pose': expected [x, y, theta]");
+    o.scan.laser_pose = {v[0], v[1], v[2]};
+  }
+  o.scan.min_range = p.get<double>("min_range", o.scan.min_range);
+  o.scan.max_range = p.get<double>("max_range", o.scan.max_range);
+  if (o.scan.min_range >= o.scan.max_range) {
+    throw InputError("param 'min_range' must be below 'max_range'");
+  }
+  o.voxel_size = p.get<double>("voxel_size", o.voxel_size);
+  o.min_points = p.get<int>("min_points", o.min_points);
+  readPair(p, "motion_sigma_xy", o.motion_sigma_xy);
+  readPair(p, "motion_sigma_theta", o.motion_sigma_theta);
+  if (o.motion_sigma_xy[0] <= 0.0 || o.motion_sigma_theta[0] <= 0.0) {
+    throw InputError("params 'motion_sigma_xy' and 'motion_sigma_theta': the base must be > 0");
+  }
+  o.map.max_keyframes = p.get<int>("map_keyframes", o.map.max_keyframes);
+  o.map.keyframe_distance = p.get<double>("keyframe_distance", o.map.keyframe_distance);
+  o.map.keyframe_angle = p.get<double>("keyframe_angle", o.map.keyframe_angle);
+  o.max_pending_scans = p.get<int>("max_pending_scans", o.max_pending_scans);
+  return o;
+}
+
+CorrelativeOptions correlativeOptions(const Params& p) {
+  CorrelativeOptions o;
+  o.linear_window = p.get<double>("linear_window", o.linear_window);
+  o.angular_window = p.get<double>("angular_window", o.angular_window);
+  o.angular_step = p.get<double>("angular_step", o.angular_step);
+  o.window_sigmas = p.get<double>("window_sigmas", o.window_sigmas);
+  o.refine = p.get<bool>("refine", o.refine);
+  o.refine_iterations = p.get<int>("refine_iterations", o.refine_iterations);
+  o.min_score = p.get<double>("min_score", o.min_score);
+  return o;
+}
+
+IcpOptions icpOptions(const Params& p) {
+  IcpOptions o;
+  o.max_iterations = p.get<int>("max_iterations", o.max_iterations);
+  o.max_correspondence_distance =
+      p.get<double>("max_correspondence_distance", o.max_correspondence_distance);
+  o.min_correspondence_distance =
+      p.get<double>("min_correspondence_distance", o.min_correspondence_distance);
+  o.gate_shrink = p.get<double>("gate_shrink", o.gate_shrink);
+  o.huber_delta = p.get<double>("huber_delta", o.huber_delta);
+  o.inlier_distance = p.get<double>("inlier_distance", o.inlier_distance);
+  o.min_inlier_fraction = p.get<double>("min_inlier_fraction", o.min_inlier_fraction);
+  if (o.min_correspondence_distance > o.max_correspondence_distance) {
+    throw InputError(
+        "param 'min_correspondence_distance' must not exceed 'max_correspondence_distance'");
+  }
+  return o;
+}
+
+void ScanMatchingStage::configure(StageContext& ctx) {
+  ctx_ = &ctx;
+  options_ = scanMatchingOptions(ctx.params());
+  configureMatcher(ctx.params(), options_.map);
+  map_ = std::make_unique<LocalMap2D>(options_.map);
+  scan_in_ = ctx.input<msg::LaserScan>("scan");
+  odom_in_ = ctx.input<msg::Odometry>("odom");
+  pose_out_ = ctx.output<msg::Pose2D>("pose");
+  scans_ = &ctx.counter("scans");
+  too_few_ = &ctx.counter("scans_too_few_points");
+  rejected_ = &ctx.counter("matches_rejected");
+  clamped_ = &ctx.counter("scans_odometry_clamped");
+  keyframes_ = &ctx.counter("keyframes");
+  odom_out_of_order_ = &ctx.counter("odom_out_of_order");
+}
+
+void ScanMatchingStage::process(const Input& input) {
+  if (auto odom = input.get(odom_in_)) {
+    if (!odom_.add(odom->header.stamp, odom->pose)) odom_out_of_order_->add();
+    drain(false);
+  } else if (auto scan = input.get(scan_in_)) {
+    pending_.push_back(std::move(scan));
+    drain(false);
+  }
+}
+
+void ScanMatchingStage::finish() { drain(true); }
+
+void ScanMatchingStage::drain(bool force) {
+  while (!pending_.empty()) {
+    const Ptr<msg::LaserScan> scan = pending_.front();
+    const Time stamp = scan->header.stamp;
+    const bool overflow = static_cast<int>(pending_.size()) > options_.max_pending_scans;
+    if (odom_.empty()) {
+      if (!force && !overflow) return;
+      // No odometry at all: the motion model predicts no motion.
+      clamped_->add();
+      processScan(*scan, last_odom_.value_or(Pose2d{}));
+    } else if (stamp > odom_.newest()) {
+      if (!force && !overflow) return;
+      clamped_->add();
+      processScan(*scan, *odom_.at(odom_.newest()));
+    } else if (stamp < odom_.oldest()) {
+      clamped_->add();
+      processScan(*scan, *odom_.at(odom_.oldest()));
+    } else {
+      processScan(*scan, *odom_.at(stamp));
+    }
+    pending_.pop_front();
+  }
+  // Keep a few seconds of odometry behind the scans: Intel's stamps jitter back by up to 0.6 s.
+  if (!odom_.empty() && odom_.newest() - odom_.oldest() > 60 * kNanosPerSecond) {
+    odom_.trimBefore(odom_.newest() - 30 * kNanosPerSecond);
+  }
+}
+
+void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& odom) {
+  scans_->add();
+  const Points2d points = scanToPoints(scan, options_.scan);
+  const Points2d filtered = voxelFilter(points, options_.voxel_size);
+
+  MotionPrior prior;
+  const Pose2d delta = last_odom_ ? last_odom_->inverse() * odom : Pose2d{};
+  prior.prediction = last_pose_ ? *last_pose_ * delta : odom;
+  prior.sigma_xy =
+      options_.motion_sigma_xy[0] + options_.motion_sigma_xy[1] * std::hypot(delta.x, delta.y);
+  prior.sigma_theta =
+      options_.motion_sigma_theta[0] + options_.motion_sigma_theta[1] * std::abs(delta.theta);
+
+  auto out = std::make_shared<msg::Pose2D>();
+  out->header.stamp = scan.header.stamp;
+  out->header.frame_id = "map";
+  out->pose = prior.prediction;
+  bool matched = false;
+  if (static_cast<int>(filtered.size()) < options_.min_points) {
+    too_few_->add();
+  } else if (map_->empty()) {
+    matched = true;  // the first scan defines the map
+  } else {
+    const MatchResult m = match(filtered, prior, *map_);
+    if (m.ok) {
+      out->pose = m.pose;
+      out->covariance = m.covariance;
+      matched = true;
+    } else {
+      rejected_->add();
+      if (rejected_->value() <= 5) {
+        ctx_->log().debug("scan at {:.6f}: match rejected ({}), using odometry",
+                          toSeconds(scan.header.stamp), m.failure);
+      }
+    }
+  }
+  if (matched) {
+    const Points2d normals =
+        estimateNormals(points, options_.normal_max_neighbor_distance, options_.normal_half_window);
+    if (map_->insert(out->pose, points, normals)) keyframes_->add();
+  }
+  last_pose_ = out->pose;
+  last_odom_ = odom;
+  pose_out_.emit(std::move(out));
+}
+
+void CorrelativeStage::configureMatcher(const Params& params, LocalMapOptions& map) {
+  const CorrelativeOptions o = correlativeOptions(params);
+  map.resolution = params.get<double>("resolution", map.resolution);
+  map.sigma = params.get<double>("likelihood_sigma", map.sigma);
+  map.coarse_factor = params.get<int>("coarse_factor", map.coarse_factor);
+  // The field must reach past the map points by the search window, or candidates at the
+  // window's edge would score against the void.
+  map.margin = o.linear_window + 0.5;
+  matcher_ = CorrelativeMatcher(o);
+}
+
+MatchResult CorrelativeStage::match(const Points2d& points, const MotionPrior& prior,
+                                    LocalMap2D& map) {
+  return matcher_.match(points, prior, map.field());
+}
+
+void IcpStage::configureMatcher(const Params& params, LocalMapOptions& map) {
+  const IcpOptions o = icpOptions(params);
+  map.neighbor_cell = o.max_correspondence_distance;
+  matcher_ = IcpMatcher(o);
+}
+
+MatchResult IcpStage::match(const Points2d& points, const MotionPrior& prior, LocalMap2D& map) {
+  const PointGrid2D& grid = map.pointGrid();
+  return matcher_.match(points, prior, grid, map.mapNormals());
+}
+
+}  // namespace strata::slam

@@ -1,0 +1,125 @@
+// slam.correlative and slam.icp: stages that estimate the robot's pose at every laser scan by
+// matching it against a local map of recent scans, with odometry as the motion prior.
+//
+// Contract (both stages)
+// - Inputs: `scan` (LaserScan, required), `odom` (Odometry, required). Output: `pose` (Pose2D,
+//   frame "map", child "base_link"), exactly one per scan, in the order the scans arrived,
+//   stamped with the scan's stamp, with the matcher's covariance (zeros when there is none).
+// - The map frame is the odometry frame at the first scan: the first pose equals the first
+//   odometry pose, and the first scan starts the local map.
+// - Odometry: every odom message goes into a PoseBuffer; the odometry pose at a scan's stamp is
+//   interpolated from it. A scan whose stamp is later than the newest odometry waits (in
+//   arrival order) until odometry reaches it; at finish(), or when more than max_pending_scans
+//   wait, the oldest is placed with the newest odometry (counter
+//   "scans_odometry_clamped"). A stamp older than the buffer is clamped to the oldest pose
+//   (same counter). Stamps may go backwards (Intel's bag): nothing assumes they are monotonic;
+//   odometry that goes backwards is dropped by the buffer (counter "odom_out_of_order").
+// - Per scan: prediction = previous pose * (odometry at previous scan)^-1 * (odometry now). The
+//   scan's valid beams within [min_range, max_range] become points in the base frame
+//   (laser_pose), thinned by a voxel filter of voxel_size. Fewer than min_points points: the
+//   prediction is the pose (counter "scans_too_few_points"). Otherwise the matcher runs; a
+//   rejected match also falls back to the prediction (counter "matches_rejected"). Matched
+//   scans are offered to the local map (LocalMap2D's keyframe policy; counter "keyframes").
+// - Motion prior: sigma_xy = motion_sigma_xy[0] + motion_sigma_xy[1] * distance travelled,
+//   sigma_theta = motion_sigma_theta[0] + motion_sigma_theta[1] * |rotation|, from the
+//   odometry delta since the previous scan.
+// - configure() throws InputError for params the schema cannot rule out (the correspondence
+//   gates out of order, laser_pose not of 3 numbers, a search window wider than the map margin).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <optional>
+
+#include "correlative_matcher.h"
+#include "icp_matcher.h"
+#include "local_map_2d.h"
+#include "scan_points.h"
+#include "strata/messages.h"
+#include "strata/pose_buffer.h"
+#include "strata/stage.h"
+
+namespace strata::slam {
+
+struct ScanMatchingOptions {
+  ScanPointsOptions scan{0.1, 30.0, {}};
+  double voxel_size = 0.05;
+  int min_points = 30;
+  double motion_sigma_xy[2] = {0.1, 0.2};      // metres, metres per metre
+  double motion_sigma_theta[2] = {0.05, 0.2};  // radians, radians per radian
+  LocalMapOptions map;
+  int max_pending_scans = 100;
+  // Normals of keyframe points (ICP's lines): beam-order neighbours on each side, and how far
+  // they may be from the point.
+  int normal_half_window = 3;
+  double normal_max_neighbor_distance = 0.3;
+};
+
+// Reads the options shared by both stages; values absent from params keep the defaults above
+// (which equal the schemas' defaults; a test checks).
+ScanMatchingOptions scanMatchingOptions(const Params& params);
+CorrelativeOptions correlativeOptions(const Params& params);
+IcpOptions icpOptions(const Params& params);
+
+class ScanMatchingStage : public Stage {
+ public:
+  void configure(StageContext& ctx) override;
+  void process(const Input& input) override;
+  void finish() override;
+
+  // The state of the stage, exposed for tests and benchmarks.
+  const LocalMap2D& localMap() const { return *map_; }
+
+ protected:
+  // Reads the matcher's params (and may adjust the map options it needs).
+  virtual void configureMatcher(const Params& params, LocalMapOptions& map) = 0;
+  virtual MatchResult match(const Points2d& points, const MotionPrior& prior, LocalMap2D& map) = 0;
+
+ private:
+  void drain(bool force);
+  void processScan(const msg::LaserScan& scan, const Pose2d& odom);
+
+  StageContext* ctx_ = nullptr;
+  InputPort<msg::LaserScan> scan_in_;
+  InputPort<msg::Odometry> odom_in_;
+  OutputPort<msg::Pose2D> pose_out_;
+  ScanMatchingOptions options_;
+  std::unique_ptr<LocalMap2D> map_;
+  PoseBuffer odom_;
+  std::deque<Ptr<msg::LaserScan>> pending_;
+  std::optional<Pose2d> last_pose_, last_odom_;
+
+  Counter* scans_ = nullptr;
+  Counter* too_few_ = nullptr;
+  Counter* rejected_ = nullptr;
+  Counter* clamped_ = nullptr;
+  Counter* keyframes_ = nullptr;
+  Counter* odom_out_of_order_ = nullptr;
+};
+
+class CorrelativeStage : public ScanMatchingStage {
+ public:
+  static StageSpec spec();
+
+ protected:
+  void configureMatcher(const Params& params, LocalMapOptions& map) override;
+  MatchResult match(const Points2d& points, const MotionPrior& prior, LocalMap2D& map) override;
+
+ private:
+  CorrelativeMatcher matcher_;
+};
+
+class IcpStage : public ScanMatchingStage {
+ public:
+  static StageSpec spec();
+
+ protected:
+  void configureMatcher(const Params& params, LocalMapOptions& map) override;
+  MatchResult match(const Points2d& points, const MotionPrior& prior, LocalMap2D& map) override;
+
+ private:
+  IcpMatcher matcher_;
+};
+
+}  // namespace strata::slam

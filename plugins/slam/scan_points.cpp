@@ -1,0 +1,79 @@
+#include "scan_points.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <utility>
+
+namespace strata::slam {
+
+Points2d scanToPoints(const msg::LaserScan& scan, const ScanPointsOptions& options) {
+  Points2d out;
+  out.reserve(scan.ranges.size());
+  for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
+    if (!scan.valid(i)) continue;
+    const double r = scan.ranges[i];
+    if (r < options.min_range || r > options.max_range) continue;
+    // Angles in double: a float angle_min + i * increment loses ~1e-5 rad over 360 beams.
+    const double a = static_cast<double>(scan.angle_min) +
+                     static_cast<double>(i) * static_cast<double>(scan.angle_increment);
+    out.push_back(options.laser_pose * Eigen::Vector2d(r * std::cos(a), r * std::sin(a)));
+  }
+  return out;
+}
+
+Points2d estimateNormals(const Points2d& points, double max_neighbor_distance, int half_window) {
+  const int n = static_cast<int>(points.size());
+  const double max_d2 = max_neighbor_distance * max_neighbor_distance;
+  Points2d normals(points.size(), Eigen::Vector2d::Zero());
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    Eigen::Matrix2d outer = Eigen::Matrix2d::Zero();
+    int count = 0;
+    for (int j = std::max(0, i - half_window); j <= std::min(n - 1, i + half_window); ++j) {
+      if ((points[j] - points[i]).squaredNorm() > max_d2) continue;
+      sum += points[j];
+      outer += points[j] * points[j].transpose();
+      ++count;
+    }
+    if (count < 3) continue;
+    const Eigen::Vector2d mean = sum / count;
+    const Eigen::Matrix2d cov = outer / count - mean * mean.transpose();
+    // Closed-form eigen decomposition of a symmetric 2x2 matrix.
+    const double a = cov(0, 0), b = cov(0, 1), c = cov(1, 1);
+    const double half_trace = 0.5 * (a + c);
+    const double disc = std::sqrt(std::max(0.0, 0.25 * (a - c) * (a - c) + b * b));
+    const double l_small = half_trace - disc, l_big = half_trace + disc;
+    if (l_big <= 0.0 || l_small > 0.1 * l_big) continue;
+    // Eigenvector of l_small: (b, l_small - a) or (l_small - c, b), whichever is better
+    // conditioned.
+    Eigen::Vector2d v(b, l_small - a);
+    if (v.squaredNorm() < 1e-20) v = Eigen::Vector2d(l_small - c, b);
+    if (v.squaredNorm() < 1e-20) v = a <= c ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1);
+    normals[i] = v.normalized();
+  }
+  return normals;
+}
+
+Points2d voxelFilter(const Points2d& points, double cell) {
+  if (points.empty() || cell <= 0.0) return points;
+  std::vector<std::pair<std::uint64_t, int>> keyed;
+  keyed.reserve(points.size());
+  for (int i = 0; i < static_cast<int>(points.size()); ++i) {
+    const auto ix = static_cast<std::int64_t>(std::floor(points[i].x() / cell)) + (1 << 30);
+    const auto iy = static_cast<std::int64_t>(std::floor(points[i].y() / cell)) + (1 << 30);
+    keyed.emplace_back((static_cast<std::uint64_t>(ix) << 32) | static_cast<std::uint64_t>(iy), i);
+  }
+  std::sort(keyed.begin(), keyed.end());
+  Points2d out;
+  for (std::size_t b = 0; b < keyed.size();) {
+    std::size_t e = b;
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    while (e < keyed.size() && keyed[e].first == keyed[b].first) sum += points[keyed[e++].second];
+    out.push_back(sum / static_cast<double>(e - b));
+    b = e;
+  }
+  return out;
+}
+
+}  // namespace strata::slam

@@ -1,0 +1,40 @@
+// Laser scans as 2D point sets: the input every scan matcher of this plugin works on.
+//
+// Contract
+// - scanToPoints() turns each valid beam (LaserScan::valid(): finite, inside [range_min,
+//   range_max)) whose range is also inside [options.min_range, options.max_range] into a point
+//   in the robot's base frame: laser_pose * (r cos a, r sin a). Max-range misses and invalid
+//   readings give no point. Points keep beam order, which estimateNormals() relies on.
+// - estimateNormals() fits a line to each point and its beam-order neighbours (up to
+//   `half_window` on each side, only those closer than `max_neighbor_distance` to it, so a
+//   depth jump between two objects never joins them) and returns its unit normal, or a zero
+//   vector where fewer than 3 points are close or the neighbourhood is not line-like (the
+//   smaller PCA eigenvalue above 1/10 of the larger one: a corner, clutter).
+// - voxelFilter() keeps one point per square cell of side `cell` (the centroid of the points
+//   falling into it), so dense near-range returns do not outweigh sparse far ones and the
+//   matchers' cost stays bounded. Output order is by cell, not by beam.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "strata/geometry.h"
+#include "strata/messages.h"
+
+namespace strata::slam {
+
+using Points2d = std::vector<Eigen::Vector2d>;
+
+struct ScanPointsOptions {
+  double min_range = 0.0;   // metres; beams nearer than this are dropped (robot parts)
+  double max_range = 30.0;  // metres; beams farther are dropped (sparse, angle-sensitive)
+  Pose2d laser_pose;        // the laser in the base frame
+};
+
+Points2d scanToPoints(const msg::LaserScan& scan, const ScanPointsOptions& options);
+
+Points2d estimateNormals(const Points2d& points, double max_neighbor_distance, int half_window);
+
+Points2d voxelFilter(const Points2d& points, double cell);
+
+}  // namespace strata::slam

@@ -1,0 +1,214 @@
+// The stages end to end through FakeStageContext: a simulated drive through the room with
+// biased odometry, the too-few-points fallback, odometry that arrives after its scan, and the
+// schemas' defaults agreeing with the code's.
+#include "scan_matching_stage.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "slam_test_util.h"
+
+namespace strata::slam {
+namespace {
+
+using namespace strata::slam::testing;
+
+// A drive through the room: scans from the true poses, odometry that over-reads distance by 5 %
+// and turns 3 % too far, so that it drifts; every scan's odometry comes right after it.
+struct Drive {
+  std::vector<Delivery> deliveries;
+  std::vector<Pose2d> truth;
+};
+
+Drive drive(int steps) {
+  const auto world = roomWorld();
+  Drive d;
+  Pose2d truth{-3.0, -1.2, 0.0}, odom = truth;
+  for (int i = 0; i < steps; ++i) {
+    const Time stamp = (1000 + i) * kNanosPerSecond / 5;
+    auto scan = std::make_shared<msg::LaserScan>(castScan(world, truth, 181, M_PI, 30.0, 0.01, i));
+    scan->header.stamp = stamp;
+    d.deliveries.push_back({"scan", scan});
+    auto o = std::make_shared<msg::Odometry>();
+    o->header.stamp = stamp;
+    o->pose = odom;
+    d.deliveries.push_back({"odom", o});
+    d.truth.push_back(truth);
+    // Out along y = -1.2, turn, back along y = -0.2 (a U-turn between the pillars).
+    const Pose2d step = i < 40 || i >= 60 ? Pose2d{0.1, 0.0, 0.0} : Pose2d{0.05, 0.0, M_PI / 20};
+    truth = truth * step;
+    odom = odom * Pose2d{step.x * 1.05, step.y, step.theta * 1.03};
+  }
+  return d;
+}
+
+double maxError(const std::vector<Ptr<msg::Pose2D>>& poses, const std::vector<Pose2d>& truth) {
+  // Both trajectories start at the same pose: the map frame is the first odometry pose.
+  double worst = 0.0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    worst =
+        std::max(worst, std::hypot(poses[i]->pose.x - truth[i].x, poses[i]->pose.y - truth[i].y));
+  }
+  return worst;
+}
+
+template <class StageT>
+void checkDrive() {
+  const Drive d = drive(90);
+  auto ctx = stageContext(nlohmann::json::object());
+  StageT stage;
+  const auto poses = runStage(stage, *ctx, d.deliveries);
+  ASSERT_EQ(poses.size(), d.truth.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    EXPECT_EQ(poses[i]->header.stamp, d.deliveries[2 * i].message->header.stamp);
+    EXPECT_EQ(poses[i]->header.frame_id, "map");
+  }
+  double odom_worst = 0.0;
+  for (std::size_t i = 0; i < d.truth.size(); ++i) {
+    const auto& o =
+        std::static_pointer_cast<const msg::Odometry>(d.deliveries[2 * i + 1].message)->pose;
+    odom_worst = std::max(odom_worst, std::hypot(o.x - d.truth[i].x, o.y - d.truth[i].y));
+  }
+  const double worst = maxError(poses, d.truth);
+  std::printf("drive: worst position error %.4f m (odometry %.4f m)\n", worst, odom_worst);
+  EXPECT_LT(worst, 0.03);
+  EXPECT_GT(odom_worst, 0.2);
+  EXPECT_EQ(ctx->counterValue("matches_rejected"), 0);
+  EXPECT_EQ(ctx->counterValue("scans"), 90);
+  EXPECT_GT(ctx->counterValue("keyframes"), 10);
+}
+
+TEST(CorrelativeStage, FollowsASimulatedDriveWhereOdometryDrifts) {
+  checkDrive<CorrelativeStage>();
+}
+TEST(IcpStage, FollowsASimulatedDriveWhereOdometryDrifts) { checkDrive<IcpStage>(); }
+
+template <class StageT>
+void checkTooFewPoints() {
+  Drive d = drive(10);
+  // Scan 5 sees nothing: every beam a max-range miss.
+  auto empty = std::make_shared<msg::LaserScan>(
+      *std::static_pointer_cast<const msg::LaserScan>(d.deliveries[10].message));
+  std::fill(empty->ranges.begin(), empty->ranges.end(), empty->range_max);
+  d.deliveries[10].message = empty;
+  auto ctx = stageContext(nlohmann::json::object());
+  StageT stage;
+  const auto poses = runStage(stage, *ctx, d.deliveries);
+  ASSERT_EQ(poses.size(), 10u);
+  EXPECT_EQ(ctx->counterValue("scans_too_few_points"), 1);
+  // Its pose is the odometry prediction from the previous pose: 0.105 m ahead of it.
+  const Pose2d step = poses[4]->pose.inverse() * poses[5]->pose;
+  EXPECT_NEAR(step.x, 0.105, 1e-9);
+  EXPECT_NEAR(step.y, 0.0, 1e-9);
+  EXPECT_LT(maxError(poses, d.truth), 0.03);
+}
+
+TEST(CorrelativeStage, ScanWithTooFewPointsFallsBackToOdometryAndIsCounted) {
+  checkTooFewPoints<CorrelativeStage>();
+}
+TEST(IcpStage, ScanWithTooFewPointsFallsBackToOdometryAndIsCounted) {
+  checkTooFewPoints<IcpStage>();
+}
+
+TEST(ScanMatchingStage, ScansWaitForOdometryAndStampsMayGoBackwards) {
+  Drive d = drive(20);
+  // Odometry arrives only every fourth scan, and at half rate stamps; scan 7's stamp jitters
+  // back before scan 6's (as Intel's do).
+  std::vector<Delivery> reordered;
+  std::vector<Delivery> odom;
+  for (std::size_t i = 0; i < d.deliveries.size(); i += 2) {
+    reordered.push_back(d.deliveries[i]);
+    odom.push_back(d.deliveries[i + 1]);
+    if ((i / 2) % 4 == 3) {
+      for (auto& o : odom) reordered.push_back(o);
+      odom.clear();
+    }
+  }
+  for (auto& o : odom) reordered.push_back(o);
+  auto jittered = std::make_shared<msg::LaserScan>(
+      *std::static_pointer_cast<const msg::LaserScan>(d.deliveries[14].message));
+  jittered->header.stamp -= kNanosPerSecond / 10 + 1000;
+  for (auto& r : reordered) {
+    if (r.message == d.deliveries[14].message) r.message = jittered;
+  }
+  auto ctx = stageContext(nlohmann::json::object());
+  CorrelativeStage stage;
+  const auto poses = runStage(stage, *ctx, reordered);
+  ASSERT_EQ(poses.size(), 20u);
+  EXPECT_EQ(poses[7]->header.stamp, jittered->header.stamp);
+  EXPECT_EQ(ctx->counterValue("scans_odometry_clamped"), 0);
+  EXPECT_LT(maxError(poses, d.truth), 0.03);
+}
+
+TEST(ScanMatchingStage, WithoutOdometryEveryScanIsStillPlacedAndCounted) {
+  Drive d = drive(5);
+  std::vector<Delivery> scans;
+  for (auto& x : d.deliveries) {
+    if (x.port == "scan") scans.push_back(x);
+  }
+  auto ctx = stageContext(nlohmann::json::object());
+  IcpStage stage;
+  EXPECT_EQ(runStage(stage, *ctx, scans).size(), 5u);
+  EXPECT_EQ(ctx->counterValue("scans_odometry_clamped"), 5);
+}
+
+TEST(ScanMatchingStage, ConfigureRejectsWhatTheSchemaCannot) {
+  for (const auto& params : {nlohmann::json{{"min_range", 5.0}, {"max_range", 4.0}},
+                             nlohmann::json{{"min_correspondence_distance", 0.6}}}) {
+    auto ctx = stageContext(params);
+    IcpStage stage;
+    EXPECT_THROW(stage.configure(*ctx), InputError) << params.dump();
+  }
+}
+
+// The code's defaults (used when a param is absent, as in these tests) are the schemas'.
+TEST(ScanMatchingStage, SchemaDefaultsEqualTheCodesDefaults) {
+  for (const char* name : {"slam.correlative", "slam.icp"}) {
+    std::ifstream in(std::string(STRATA_SLAM_SCHEMA_DIR) + "/" + name + ".json");
+    const nlohmann::json schema = nlohmann::json::parse(in);
+    EXPECT_EQ(schema["additionalProperties"], false);
+    nlohmann::json defaults = nlohmann::json::object();
+    for (const auto& [key, prop] : schema["properties"].items()) defaults[key] = prop["default"];
+    const ScanMatchingOptions a = scanMatchingOptions(Params(defaults));
+    const ScanMatchingOptions b;
+    EXPECT_EQ(a.scan.min_range, b.scan.min_range);
+    EXPECT_EQ(a.scan.max_range, b.scan.max_range);
+    EXPECT_EQ(a.voxel_size, b.voxel_size);
+    EXPECT_EQ(a.min_points, b.min_points);
+    EXPECT_EQ(a.motion_sigma_xy[0], b.motion_sigma_xy[0]);
+    EXPECT_EQ(a.motion_sigma_xy[1], b.motion_sigma_xy[1]);
+    EXPECT_EQ(a.motion_sigma_theta[0], b.motion_sigma_theta[0]);
+    EXPECT_EQ(a.motion_sigma_theta[1], b.motion_sigma_theta[1]);
+    EXPECT_EQ(a.map.max_keyframes, b.map.max_keyframes);
+    EXPECT_EQ(a.map.keyframe_distance, b.map.keyframe_distance);
+    EXPECT_EQ(a.map.keyframe_angle, b.map.keyframe_angle);
+    EXPECT_EQ(a.max_pending_scans, b.max_pending_scans);
+    if (std::string(name) == "slam.correlative") {
+      const CorrelativeOptions c = correlativeOptions(Params(defaults)), d;
+      EXPECT_EQ(c.linear_window, d.linear_window);
+      EXPECT_EQ(c.angular_window, d.angular_window);
+      EXPECT_EQ(c.angular_step, d.angular_step);
+      EXPECT_EQ(c.window_sigmas, d.window_sigmas);
+      EXPECT_EQ(c.refine, d.refine);
+      EXPECT_EQ(c.refine_iterations, d.refine_iterations);
+      EXPECT_EQ(c.min_score, d.min_score);
+      const LocalMapOptions m;
+      EXPECT_EQ(defaults["resolution"].get<double>(), m.resolution);
+      EXPECT_EQ(defaults["likelihood_sigma"].get<double>(), m.sigma);
+      EXPECT_EQ(defaults["coarse_factor"].get<int>(), m.coarse_factor);
+    } else {
+      const IcpOptions c = icpOptions(Params(defaults)), d;
+      EXPECT_EQ(c.max_iterations, d.max_iterations);
+      EXPECT_EQ(c.max_correspondence_distance, d.max_correspondence_distance);
+      EXPECT_EQ(c.min_correspondence_distance, d.min_correspondence_distance);
+      EXPECT_EQ(c.gate_shrink, d.gate_shrink);
+      EXPECT_EQ(c.huber_delta, d.huber_delta);
+      EXPECT_EQ(c.inlier_distance, d.inlier_distance);
+      EXPECT_EQ(c.min_inlier_fraction, d.min_inlier_fraction);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace strata::slam

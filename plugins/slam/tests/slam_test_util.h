@@ -1,0 +1,246 @@
+// Helpers of the slam tests: a synthetic 2D world with ray-cast scans, running a stage on a
+// message sequence through FakeStageContext, and the relations metric of Kummerle et al.,
+// "On measuring the accuracy of SLAM algorithms", Autonomous Robots 27(4), 2009.
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "carmen_reader.h"
+#include "fake_stage_context.h"
+#include "strata/geometry.h"
+#include "strata/messages.h"
+#include "strata/stage.h"
+
+namespace strata::slam::testing {
+
+// A world of line segments.
+struct Segment {
+  Eigen::Vector2d a, b;
+};
+
+// A 10 m x 7 m room with an L-shaped inner wall, two pillars and a box: enough structure in
+// every direction that a scan pins all three pose components.
+inline std::vector<Segment> roomWorld() {
+  std::vector<Segment> w;
+  auto box = [&w](double x0, double y0, double x1, double y1) {
+    w.push_back({{x0, y0}, {x1, y0}});
+    w.push_back({{x1, y0}, {x1, y1}});
+    w.push_back({{x1, y1}, {x0, y1}});
+    w.push_back({{x0, y1}, {x0, y0}});
+  };
+  box(-5.0, -3.5, 5.0, 3.5);
+  w.push_back({{-2.0, 1.0}, {1.5, 1.0}});
+  w.push_back({{1.5, 1.0}, {1.5, 2.5}});
+  box(2.5, -2.0, 2.9, -1.6);
+  box(-3.4, -2.2, -3.1, -1.9);
+  box(-1.0, -3.5, 0.2, -2.6);
+  return w;
+}
+
+// A scan of `beams` beams over [-fov/2, fov/2] from `pose` (laser at the base), exact ranges
+// plus Gaussian noise from `noise` (0 for none; a simple LCG keeps tests deterministic).
+inline msg::LaserScan castScan(const std::vector<Segment>& world, const Pose2d& pose, int beams,
+                               double fov, double range_max, double noise = 0.0,
+                               unsigned seed = 1) {
+  msg::LaserScan scan;
+  scan.header.frame_id = "base_laser";
+  scan.angle_min = static_cast<float>(-fov / 2);
+  scan.angle_increment = static_cast<float>(fov / (beams - 1));
+  scan.range_min = 0.0f;
+  scan.range_max = static_cast<float>(range_max);
+  unsigned state = seed * 2654435761u + 1u;
+  auto gauss = [&state]() {
+    double s = 0;  // Irwin-Hall: sum of 12 uniforms minus 6 is close to a standard normal
+    for (int i = 0; i < 12; ++i) {
+      state = state * 1664525u + 1013904223u;
+      s += (state >> 8) / 16777216.0;
+    }
+    return s - 6.0;
+  };
+  const Eigen::Vector2d o(pose.x, pose.y);
+  for (int i = 0; i < beams; ++i) {
+    const double a = pose.theta + scan.angle_min + i * static_cast<double>(scan.angle_increment);
+    const Eigen::Vector2d d(std::cos(a), std::sin(a));
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& s : world) {
+      const Eigen::Vector2d e = s.b - s.a;
+      const double den = d.x() * e.y() - d.y() * e.x();
+      if (std::abs(den) < 1e-12) continue;
+      const Eigen::Vector2d w = s.a - o;
+      const double t = (w.x() * e.y() - w.y() * e.x()) / den;
+      const double u = (w.x() * d.y() - w.y() * d.x()) / den;
+      if (t > 0 && u >= 0 && u <= 1) best = std::min(best, t);
+    }
+    const double r = best < range_max ? best + noise * gauss() : range_max;
+    scan.ranges.push_back(static_cast<float>(r));
+  }
+  return scan;
+}
+
+// A message and the input port it goes to ("scan" or "odom").
+struct Delivery {
+  std::string port;
+  MessagePtr message;
+};
+
+inline std::unique_ptr<strata::testing::FakeStageContext> stageContext(nlohmann::json params) {
+  auto ctx = std::make_unique<strata::testing::FakeStageContext>(std::move(params));
+  ctx->declareInput("scan", msg::LaserScan::kTypeName, true);
+  ctx->declareInput("odom", msg::Odometry::kTypeName, true);
+  ctx->declareOutput("pose", msg::Pose2D::kTypeName, true);
+  return ctx;
+}
+
+// Runs a stage the way the runtime does: configure, process each delivery, finish. Returns
+// the poses emitted, in order.
+inline std::vector<Ptr<msg::Pose2D>> runStage(Stage& stage, strata::testing::FakeStageContext& ctx,
+                                              const std::vector<Delivery>& deliveries) {
+  stage.configure(ctx);
+  for (const auto& d : deliveries) stage.process(Input(ctx.inputIndex(d.port), d.message));
+  stage.finish();
+  return ctx.messages<msg::Pose2D>("pose");
+}
+
+// The scans and odometry of a CARMEN log, in file order: each laser line's scan, then (with
+// odometry from the laser lines, as MIT CSAIL needs) its odometry pose at the same stamp.
+inline std::vector<Delivery> readCarmen(const std::string& path) {
+  drivers::CarmenReader reader(path);
+  drivers::CarmenRecord r;
+  std::vector<Delivery> out;
+  while (reader.next(r)) {
+    if (r.kind != drivers::CarmenKind::kFrontLaser) continue;
+    const auto config = drivers::guessFlaserGeometry(r.ranges.size());
+    auto scan = std::make_shared<msg::LaserScan>();
+    scan->header.stamp = r.stamp;
+    scan->header.frame_id = "base_laser";
+    scan->angle_min = static_cast<float>(config.start_angle);
+    scan->angle_increment = static_cast<float>(config.angular_resolution);
+    if (const char* fov = std::getenv("SLAM_TEST_FOV")) {
+      scan->angle_increment =
+          static_cast<float>(std::atof(fov) * M_PI / 180 / (r.ranges.size() - 1));
+      scan->angle_min = static_cast<float>(-std::atof(fov) * M_PI / 360);
+    }
+    scan->range_min = 0.f;
+    scan->range_max = static_cast<float>(config.max_range);
+    scan->ranges = r.ranges;
+    if (std::getenv("SLAM_TEST_MIRROR")) std::reverse(scan->ranges.begin(), scan->ranges.end());
+    out.push_back({"scan", scan});
+    auto odom = std::make_shared<msg::Odometry>();
+    odom->header.stamp = r.stamp;
+    odom->header.frame_id = "odom";
+    odom->pose = r.robot_pose;
+    out.push_back({"odom", odom});
+  }
+  return out;
+}
+
+struct Relation {
+  Time t1 = 0, t2 = 0;
+  Pose2d relation;
+};
+
+inline std::vector<Relation> loadRelations(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  std::vector<Relation> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::string t1, t2;
+    double x, y, z, roll, pitch, yaw;
+    if (!(s >> t1 >> t2 >> x >> y >> z >> roll >> pitch >> yaw)) continue;
+    out.push_back({*drivers::parseCarmenStamp(t1), *drivers::parseCarmenStamp(t2), {x, y, yaw}});
+  }
+  return out;
+}
+
+struct RelationsError {
+  double trans_mean = 0, trans_std = 0;  // metres
+  double rot_mean = 0, rot_std = 0;      // degrees
+  std::size_t used = 0, missing = 0;
+  double local_trans_mean = 0;  // over relations less than 60 s apart (no loop between them)
+  std::size_t local = 0;
+};
+
+// Kummerle et al.'s metric: for every relation, error = relation^-1 * (P(t1)^-1 * P(t2)), P
+// looked up by the scan stamp nearest to t (within `tolerance`; relations without both poses
+// are counted as missing); mean and standard deviation of |translation| and |rotation|.
+inline RelationsError evaluateRelations(std::vector<std::pair<Time, Pose2d>> trajectory,
+                                        const std::vector<Relation>& relations,
+                                        Time tolerance = 1'000'000) {
+  std::sort(trajectory.begin(), trajectory.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  auto find = [&](Time t) -> const Pose2d* {
+    auto it = std::lower_bound(trajectory.begin(), trajectory.end(), t,
+                               [](const auto& e, Time v) { return e.first < v; });
+    const Pose2d* best = nullptr;
+    Time best_dt = tolerance + 1;
+    for (auto c = it == trajectory.begin() ? it : std::prev(it); c != trajectory.end() && c <= it;
+         ++c) {
+      const Time dt = std::abs(c->first - t);
+      if (dt < best_dt) {
+        best_dt = dt;
+        best = &c->second;
+      }
+    }
+    return best;
+  };
+  std::vector<double> te, re;
+  RelationsError out;
+  for (const auto& r : relations) {
+    const Pose2d* a = find(r.t1);
+    const Pose2d* b = find(r.t2);
+    if (a == nullptr || b == nullptr) {
+      ++out.missing;
+      continue;
+    }
+    const Pose2d err = r.relation.inverse() * (a->inverse() * *b);
+    te.push_back(std::hypot(err.x, err.y));
+    if (std::abs(r.t2 - r.t1) < 60 * kNanosPerSecond) {
+      out.local_trans_mean += te.back();
+      ++out.local;
+    }
+    re.push_back(std::abs(normalizeAngle(err.theta)) * 180.0 / M_PI);
+  }
+  auto stats = [](const std::vector<double>& v, double& mean, double& sd) {
+    mean = sd = 0;
+    if (v.empty()) return;
+    for (double x : v) mean += x;
+    mean /= v.size();
+    for (double x : v) sd += (x - mean) * (x - mean);
+    sd = std::sqrt(sd / v.size());
+  };
+  stats(te, out.trans_mean, out.trans_std);
+  stats(re, out.rot_mean, out.rot_std);
+  out.used = te.size();
+  if (out.local > 0) out.local_trans_mean /= out.local;
+  return out;
+}
+
+inline std::vector<std::pair<Time, Pose2d>> trajectoryOf(
+    const std::vector<Ptr<msg::Pose2D>>& poses) {
+  std::vector<std::pair<Time, Pose2d>> out;
+  for (const auto& p : poses) out.emplace_back(p->header.stamp, p->pose);
+  return out;
+}
+
+// Params of a real-log test, with JSON from $SLAM_TEST_PARAMS merged on top (for sweeps).
+inline nlohmann::json paramsWithOverrides(nlohmann::json params) {
+  if (const char* extra = std::getenv("SLAM_TEST_PARAMS"))
+    params.merge_patch(nlohmann::json::parse(extra));
+  return params;
+}
+
+}  // namespace strata::slam::testing
