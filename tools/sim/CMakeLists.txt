@@ -34,5 +34,6 @@ if(STRATA_BUILD_TESTS)
   target_compile_definitions(sim_tests PRIVATE
     STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     STRATA_BINARY="$<TARGET_FILE:strata>")
+  add_dependencies(sim_tests strata)  # SimCommand runs the binary
   gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()

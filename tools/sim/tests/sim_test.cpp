@@ -76,7 +76,7 @@ std::string errorOf(const std::string& text) {
 // ---------------------------------------------------------------------------------------------
 // Laser
 
-TEST(Laser, ZeroNoiseRangesEqualAnalyticDistances) {
+TEST(SimLaser, ZeroNoiseRangesEqualAnalyticDistances) {
   const Scene scene = parseScene(smallScene(), "small.yaml");
   const LaserSim laser(scene);
   // Straight ahead: the wall's near face at x = 5.
@@ -113,7 +113,7 @@ TEST(Laser, ZeroNoiseRangesEqualAnalyticDistances) {
   }
 }
 
-TEST(Laser, NoiseHasTheGivenSigma) {
+TEST(SimLaser, NoiseHasTheGivenSigma) {
   Scene scene = parseScene(smallScene(), "small.yaml");
   scene.laser.range_sigma = 0.01;
   const LaserSim laser(scene);
@@ -157,7 +157,7 @@ double bmAgreement(const Scene& scene, const Pose2d& pose, int* counted) {
   return total > 0 ? static_cast<double>(good) / total : 0.0;
 }
 
-TEST(Stereo, BlockMatchingAgreesWithTrueDisparity) {
+TEST(SimStereo, BlockMatchingAgreesWithTrueDisparity) {
   const Scene scene = loadScene(kPaperRoom);
   const Trajectory traj(scene.path);
   // Views along the loop: a table ahead on the left, a corner turn, the far wall.
@@ -176,7 +176,7 @@ TEST(Stereo, BlockMatchingAgreesWithTrueDisparity) {
   }
 }
 
-TEST(Stereo, DepthIsExactOnAKnownWall) {
+TEST(SimStereo, DepthIsExactOnAKnownWall) {
   // Camera at (0, 0), facing the wall at x = 5: depth along the optical axis is 5 everywhere
   // on the wall, and disparity fx * b / 5.
   Scene scene = parseScene(smallScene(), "small.yaml");
@@ -189,7 +189,7 @@ TEST(Stereo, DepthIsExactOnAKnownWall) {
   EXPECT_NEAR(d.at<float>(60, 80), scene.camera.fx() * 0.12 / 5.0, 1e-4);
 }
 
-TEST(Stereo, CalibrationMatchesTheCameraPose) {
+TEST(SimStereo, CalibrationMatchesTheCameraPose) {
   Scene scene = parseScene(smallScene(), "small.yaml");
   scene.camera.pitch = 10 * M_PI / 180;
   const Eigen::Isometry3d t = laserToCamera(scene.camera);
@@ -207,7 +207,7 @@ TEST(Stereo, CalibrationMatchesTheCameraPose) {
 // ---------------------------------------------------------------------------------------------
 // Scene files
 
-TEST(SceneFile, PaperRoomLoadsAndEveryTableIsSeen) {
+TEST(SimSceneFile, PaperRoomLoadsAndEveryTableIsSeen) {
   const Scene scene = loadScene(kPaperRoom);
   EXPECT_EQ(scene.name, "paper-room");
   EXPECT_EQ(scene.seed, 7u);
@@ -231,7 +231,7 @@ TEST(SceneFile, PaperRoomLoadsAndEveryTableIsSeen) {
   for (const auto& u : unseen) ADD_FAILURE() << u;
 }
 
-TEST(SceneFile, ATableTheCameraNeverSeesIsReported) {
+TEST(SimSceneFile, ATableTheCameraNeverSeesIsReported) {
   // Behind the robot's start, and the robot only drives away from it.
   const Scene scene = parseScene(
       smallScene("  - {name: behind, min: [-3.0, -0.5, 0.7], max: [-2.0, 0.5, 0.74]}\n"), "s.yaml");
@@ -242,14 +242,14 @@ TEST(SceneFile, ATableTheCameraNeverSeesIsReported) {
   EXPECT_EQ(unseenBoxes(parseScene(smallScene(), "s.yaml")).size(), 0u);
 }
 
-TEST(SceneFile, UnknownKeyNamesTheKeyAndLine) {
+TEST(SimSceneFile, UnknownKeyNamesTheKeyAndLine) {
   const std::string e = errorOf(smallScene("", "  speeed: 3\n"));
   EXPECT_NE(e.find("scene.yaml:10:"), std::string::npos) << e;
   EXPECT_NE(e.find("unknown key \"speeed\""), std::string::npos) << e;
   EXPECT_EQ(e.find('\n'), std::string::npos) << "one line: " << e;
 }
 
-TEST(SceneFile, InvertedBoxNamesTheBoxAndLine) {
+TEST(SimSceneFile, InvertedBoxNamesTheBoxAndLine) {
   const std::string e =
       errorOf(smallScene("  - {name: upside, min: [4.0, 4.0, 1.0], max: [4.5, 4.5, 0.5]}\n"));
   EXPECT_NE(e.find("scene.yaml:7:"), std::string::npos) << e;
@@ -257,7 +257,7 @@ TEST(SceneFile, InvertedBoxNamesTheBoxAndLine) {
   EXPECT_NE(e.find("min.z 1"), std::string::npos) << e;
 }
 
-TEST(SceneFile, NegativeRateNamesTheKeyAndLine) {
+TEST(SimSceneFile, NegativeRateNamesTheKeyAndLine) {
   std::string text = smallScene();
   text.replace(text.find("rate_hz: 1"), 10, "rate_hz: -2");
   const std::string e = errorOf(text);
@@ -265,7 +265,7 @@ TEST(SceneFile, NegativeRateNamesTheKeyAndLine) {
   EXPECT_NE(e.find("robot.camera.rate_hz: must be > 0"), std::string::npos) << e;
 }
 
-TEST(SceneFile, CollidingPathNamesTheBox) {
+TEST(SimSceneFile, CollidingPathNamesTheBox) {
   // A crate on the path at x = 3: the robot (radius 0.2) must stop short of it.
   const std::string e =
       errorOf(smallScene("  - {name: crate, min: [3.0, -0.3, 0.0], max: [3.4, 0.3, 0.4]}\n"));
@@ -279,7 +279,7 @@ TEST(SceneFile, CollidingPathNamesTheBox) {
             "");
 }
 
-TEST(SceneFile, OtherMistakes) {
+TEST(SimSceneFile, OtherMistakes) {
   EXPECT_NE(errorOf("scene: x\nboxes: []\nrobot: {path: {waypoints: [[0, 0], [1, 0]]}}\n")
                 .find("scene.yaml:2:1: boxes: must have at least 1 item"),
             std::string::npos);
@@ -293,7 +293,7 @@ TEST(SceneFile, OtherMistakes) {
 // ---------------------------------------------------------------------------------------------
 // Path and odometry
 
-TEST(Path, DrivesStraightAndTurnsInPlace) {
+TEST(SimPath, DrivesStraightAndTurnsInPlace) {
   PathConfig p;
   p.waypoints = {{0, 0}, {3, 0}, {3, 3}};
   p.speed = 0.5;
@@ -307,7 +307,7 @@ TEST(Path, DrivesStraightAndTurnsInPlace) {
   EXPECT_EQ(t.sampleTimes(10).size(), 151u);
 }
 
-TEST(Path, OdometryErrorGrowsAsStated) {
+TEST(SimPath, OdometryErrorGrowsAsStated) {
   // Over many 1 m straight runs, the distance error has std trans_sigma.
   OdometryNoise noise;
   noise.trans_sigma = 0.05;
@@ -324,7 +324,7 @@ TEST(Path, OdometryErrorGrowsAsStated) {
 // ---------------------------------------------------------------------------------------------
 // The dataset folder
 
-class Dataset : public ::testing::Test {
+class SimDataset : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     scene_ = new Scene(loadScene(kPaperRoom));
@@ -341,11 +341,11 @@ class Dataset : public ::testing::Test {
   static fs::path* dir_;
   static WriteSummary summary_;
 };
-Scene* Dataset::scene_ = nullptr;
-fs::path* Dataset::dir_ = nullptr;
-WriteSummary Dataset::summary_;
+Scene* SimDataset::scene_ = nullptr;
+fs::path* SimDataset::dir_ = nullptr;
+WriteSummary SimDataset::summary_;
 
-TEST_F(Dataset, HasEveryFile) {
+TEST_F(SimDataset, HasEveryFile) {
   for (const char* f : {"scan.clf", "calibration.yaml", "trajectory.txt", "ground_truth.pgm",
                         "ground_truth.yaml", "stereo/times.txt", "stereo/000000_left.png",
                         "stereo/000000_right.png", "stereo/disparity/000000.png", "scene.yaml"}) {
@@ -365,7 +365,7 @@ TEST_F(Dataset, HasEveryFile) {
   EXPECT_NE(cal.find("laser_height: 0.2"), std::string::npos) << cal;
 }
 
-TEST_F(Dataset, GroundTruthIsAMapServerMap) {
+TEST_F(SimDataset, GroundTruthIsAMapServerMap) {
   const std::string pgm = readFile(*dir_ / "ground_truth.pgm");
   // Header: P5, a comment, width height, maxval.
   std::istringstream in(pgm);
@@ -394,6 +394,10 @@ TEST_F(Dataset, GroundTruthIsAMapServerMap) {
   EXPECT_EQ(cell(0.05, 4.0), 0);   // the west wall
   EXPECT_EQ(cell(4.0, 8.35), 0);   // the north wall: near the top of the image
   EXPECT_EQ(cell(4.0, 0.5), 254);
+  // An image library reads it the same way (map_server loads it through SDL_image).
+  const cv::Mat img = cv::imread((*dir_ / "ground_truth.pgm").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(img.type(), CV_8UC1);
+  EXPECT_EQ(img.at<std::uint8_t>(167 - 44, 46), 0);  // (2.3, 2.2): table 1
   const std::string yaml = readFile(*dir_ / "ground_truth.yaml");
   for (const char* k :
        {"image: ground_truth.pgm", "resolution: 0.05", "origin: [0, 0, 0.0]", "negate: 0",
@@ -402,7 +406,7 @@ TEST_F(Dataset, GroundTruthIsAMapServerMap) {
   }
 }
 
-TEST_F(Dataset, SameSeedSameBytes) {
+TEST_F(SimDataset, SameSeedSameBytes) {
   // The first run rendered on one thread per core; this one on a single thread.
   const fs::path again = tempDir("again");
   WriteOptions one_thread;
@@ -426,7 +430,7 @@ TEST_F(Dataset, SameSeedSameBytes) {
   fs::remove_all(again);
 }
 
-TEST_F(Dataset, RefusesToOverwriteOtherFolders) {
+TEST_F(SimDataset, RefusesToOverwriteOtherFolders) {
   const fs::path mine = tempDir("mine");
   fs::create_directories(mine);
   { std::ofstream(mine / "thesis.tex") << "important"; }
@@ -447,14 +451,14 @@ TEST_F(Dataset, RefusesToOverwriteOtherFolders) {
   fs::remove_all(mine);
 }
 
-TEST_F(Dataset, TimesAreExactNanoseconds) {
+TEST_F(SimDataset, TimesAreExactNanoseconds) {
   EXPECT_EQ(formatStamp(1000000000100000000), "1000000000.100000000");
   const std::string times = readFile(*dir_ / "stereo/times.txt");
   EXPECT_EQ(times.substr(0, 42), "1000000000.000000000\n1000000010.000000000\n");
 }
 
 #ifdef STRATA_HAVE_DRIVERS
-TEST_F(Dataset, ScanLogParsesWithTheCarmenReader) {
+TEST_F(SimDataset, ScanLogParsesWithTheCarmenReader) {
   drivers::CarmenReader::Options strict;
   strict.strict = true;
   drivers::CarmenReader reader(*dir_ / "scan.clf", strict);
@@ -492,7 +496,7 @@ TEST_F(Dataset, ScanLogParsesWithTheCarmenReader) {
   EXPECT_LT(max_odom_error, 1.0);
 }
 
-TEST_F(Dataset, DriverDatasetReadsItBack) {
+TEST_F(SimDataset, DriverDatasetReadsItBack) {
   testing::FakeStageContext ctx({{"path", dir_->string()},
                                  {"laser", "auto"},
                                  {"stereo", true},
@@ -557,7 +561,7 @@ int runCommand(const std::string& cmd, std::string* err) {
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
-TEST(Command, BadSceneExitsTwoWithOneLine) {
+TEST(SimCommand, BadSceneExitsTwoWithOneLine) {
   const fs::path dir = tempDir("cmd");
   fs::create_directories(dir);
   {
