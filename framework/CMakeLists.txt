@@ -31,6 +31,8 @@ target_compile_definitions(strata_runtime PUBLIC BOOST_DLL_USE_STD_FS
 file(GLOB cli_sources CONFIGURE_DEPENDS cli/*.cpp)
 add_executable(strata ${cli_sources})
 target_link_libraries(strata PRIVATE strata_runtime CLI11::CLI11)
+target_link_libraries(strata PRIVATE strata_sim)  # tools/sim, added after framework/
+target_link_libraries(strata PRIVATE strata_eval)  # tools/eval, added after framework/
 
 # Install: the binary, the SDK library and headers, and a CMake package so that
 # out-of-tree plugins build with find_package(strata CONFIG) and strata_add_plugin().

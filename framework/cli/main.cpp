@@ -5,6 +5,8 @@
 //   strata plugins [describe TYPE]
 //   strata graph PIPELINE [--set k=v]...
 //   strata info FILE [--driver TYPE] [--set param=value]... [--json]
+//   strata eval traj EST GT [--max-dt S] [--stamp-tolerance S] [--json]   (or eval A B)
+//   strata sim SCENE OUT_DIR [--seed N] [--force]
 //
 // Exit codes: 0 ok, 1 runtime failure, 2 bad input (file, flag, pipeline),
 // 130 interrupted by SIGINT (every stage still finished; outputs marked partial).
@@ -24,10 +26,12 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "eval.h"
 #include "executor.h"
 #include "info.h"
 #include "pipeline.h"
 #include "plugin_registry.h"
+#include "sim.h"
 
 namespace {
 
@@ -328,6 +332,17 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false);
   info->add_flag("--json", info_args.json, "print the summary as JSON");
 
+  strata::cli::SimArgs sim_args;
+  auto* sim = app.add_subcommand("sim", "render a dataset folder from a scene file");
+  sim->add_option("SCENE", sim_args.scene, "scene YAML file, e.g. scenes/paper_room.yaml")
+      ->required();
+  sim->add_option("OUT_DIR", sim_args.out_dir, "dataset folder to write")->required();
+  sim->add_option("--seed", sim_args.seed, "override the scene's seed");
+  sim->add_flag("--force", sim_args.force, "replace OUT_DIR even if it is not sim output");
+
+  strata::cli::EvalArgs eval_args;
+  auto* eval = strata::cli::addEvalCommand(app, eval_args);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -349,6 +364,11 @@ int main(int argc, char** argv) {
       return strata::cli::runInfo(info_args, loadRegistry(true));
     }
     if (*plugins) return cmdPlugins(false);
+    if (*eval) return strata::cli::runEval(eval_args);
+    if (*sim) {
+      sim_args.progress = isatty(STDERR_FILENO);
+      return strata::cli::runSim(sim_args);
+    }
   } catch (const PipelineError& e) {
     return reportPipelineError(e);
   } catch (const strata::InputError& e) {
