@@ -285,6 +285,25 @@ TEST_F(CliTest, InfoSummarisesACarmenLog) {
   EXPECT_EQ(nlohmann::json::parse(with_odom.out)["played"]["odom"]["messages"], 1988);
 }
 
+TEST_F(CliTest, InfoSummarisesTheIntelBag) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  const auto r = strata({"info", STRATA_DATA_DIR "/intel/intel.bag", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["driver"], "driver.rosbag");
+  EXPECT_EQ(j["summary"]["format"], "ROS bag 2.0");
+  // The same counts as the rosbag driver tests, and as the data README.
+  EXPECT_EQ(j["played"]["scan"]["messages"], 13631);
+  EXPECT_EQ(j["played"]["odom"]["messages"], 26915);
+  EXPECT_EQ(j["played"]["scan"]["beams_max"], 180);
+  EXPECT_EQ(j["played"]["scan"]["stamps_backwards"], 631);
+  int scan_topic_messages = -1;
+  for (const auto& t : j["summary"]["topics"]) {
+    if (t["name"] == "/scan") scan_topic_messages = t["messages"];
+  }
+  EXPECT_EQ(scan_topic_messages, 13631);
+}
+
 TEST_F(CliTest, InfoOnAMissingFileIsExitTwo) {
   const auto r = strata({"info", (dir_ / "nope.bag").string()});
   EXPECT_EQ(r.exit_code, 2);

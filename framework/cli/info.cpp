@@ -146,7 +146,16 @@ void printSummary(const json& summary) {
                                                                           : v2.dump().c_str());
       }
     } else if (v.is_array() && !v.empty() && v.front().is_object()) {
+      // Identifying columns first; the rest as the driver named them.
       std::vector<std::string> cols;
+      for (const char* first : {"name", "topic", "type", "messages"}) {
+        for (const auto& row : v) {
+          if (row.contains(first)) {
+            cols.push_back(first);
+            break;
+          }
+        }
+      }
       for (const auto& row : v) {
         for (const auto& [c, _] : row.items()) {
           if (std::find(cols.begin(), cols.end(), c) == cols.end()) cols.push_back(c);
@@ -274,7 +283,7 @@ int runInfo(const InfoArgs& args, const runtime::PluginRegistry& registry) {
       detail = buf;
     }
     if (st.backwards > 0) {
-      detail += ", " + std::to_string(st.backwards) + " stamps backwards";
+      detail += (detail.empty() ? "" : ", ") + std::to_string(st.backwards) + " stamps backwards";
     }
     const double dur = toSeconds(st.last - st.first);
     std::printf("  %-8s %-16s %9lld  %s .. %s (%.1f s, %.2f Hz)  %s\n", name.c_str(),
