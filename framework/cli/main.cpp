@@ -13,6 +13,7 @@
 // Errors go to stderr with one clear line first; results go to stdout.
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -214,14 +215,18 @@ int cmdDescribe(const std::string& type) {
   if (schema.contains("required")) {
     for (const auto& r : schema["required"]) required.insert(r.get<std::string>());
   }
-  std::printf("  %-22s %-16s %-18s %s\n", "name", "type", "default", "description");
+  int name_w = 4;
+  for (const auto& [key, p] : schema["properties"].items()) {
+    name_w = std::max(name_w, static_cast<int>(key.size()));
+  }
+  std::printf("  %-*s %-16s %-18s %s\n", name_w, "name", "type", "default", "description");
   for (const auto& [key, p] : schema["properties"].items()) {
     std::string def = p.contains("default") ? p["default"].dump()
                                             : (required.count(key) ? "(required)" : "(none)");
     std::string desc = p.value("description", "");
     const std::string c = constraints(p);
     if (!c.empty()) desc += (desc.empty() ? "[" : " [") + c + "]";
-    std::printf("  %-22s %-16s %-18s %s\n", key.c_str(), jsonType(p).c_str(), def.c_str(),
+    std::printf("  %-*s %-16s %-18s %s\n", name_w, key.c_str(), jsonType(p).c_str(), def.c_str(),
                 desc.c_str());
   }
   return kExitOk;

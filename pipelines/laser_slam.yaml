@@ -1,0 +1,34 @@
+# Laser SLAM on the simulated paper room (paper section 2.1-2.2): scan matching
+# against a local map, seeded by odometry, into a log-odds occupancy grid.
+# Render the room first, then map it:
+#
+#   build/bin/strata sim scenes/paper_room.yaml out/paper_room
+#   build/bin/strata run pipelines/laser_slam.yaml --out out/laser_slam
+#   build/bin/strata eval traj out/laser_slam/slam.tum out/paper_room/trajectory.txt
+#
+# Ablation: --set slam.type=slam.icp swaps the matcher.
+pipeline: laser-slam
+version: 1
+stages:
+  - id: log
+    type: driver.dataset
+    params: {path: out/paper_room, stereo: false}
+  - id: slam
+    type: slam.correlative
+    in: {scan: log.scan, odom: log.odom}
+  - id: laser_map
+    type: map.grid2d
+    in: {scan: log.scan, pose: slam.pose}
+    params: {resolution: 0.05}
+  - id: save_map
+    type: io.map_writer
+    in: {map: laser_map.map}
+    params: {path: laser_map}
+  - id: save_slam
+    type: io.trajectory_writer
+    in: {pose: slam.pose}
+    params: {path: slam.tum}
+  - id: save_odometry
+    type: io.trajectory_writer
+    in: {odom: log.odom}
+    params: {path: odometry.tum}
