@@ -24,14 +24,12 @@ int nearestToZero(int lo, int hi) {
   return lo > 0 ? lo : -hi;
 }
 
-// Gauss-Newton cost of a pose: data term plus the motion prior.
+// Gauss-Newton cost of a pose: squared distances to the map in units of the likelihood's sigma
+// (capped at 3 sigma: points without a counterpart do not pull), plus the motion prior.
 double refineCost(const Points2d& points, const Pose2d& pose, const MotionPrior& prior,
-                  const LikelihoodField2D& field) {
+                  const LikelihoodField2D& field, double inv_s2) {
   double cost = 0.0;
-  for (const auto& p : points) {
-    const double r = 1.0 - field.interpolate(pose * p, nullptr);
-    cost += r * r;
-  }
+  for (const auto& p : points) cost += field.squaredDistance(pose * p, nullptr) * inv_s2;
   const double dx = pose.x - prior.prediction.x, dy = pose.y - prior.prediction.y;
   const double dt = normalizeAngle(pose.theta - prior.prediction.theta);
   return cost + (dx * dx + dy * dy) / (prior.sigma_xy * prior.sigma_xy) +
@@ -42,6 +40,22 @@ double refineCost(const Points2d& points, const Pose2d& pose, const MotionPrior&
 
 MatchResult CorrelativeMatcher::match(const Points2d& points, const MotionPrior& prior,
                                       const LikelihoodField2D& field) const {
+  MatchResult m =
+      search(points, prior, field,
+             std::min(options_.linear_window, options_.window_sigmas * prior.sigma_xy),
+             std::min(options_.angular_window, options_.window_sigmas * prior.sigma_theta));
+  if (m.ok || m.failure != "score below min_score") return m;
+  MotionPrior relaxed = prior;
+  relaxed.sigma_theta = 1e3;
+  MatchResult r = search(points, relaxed, field, options_.recovery_linear_window,
+                         options_.recovery_angular_window);
+  if (!r.ok) r.pose = prior.prediction;
+  return r;
+}
+
+MatchResult CorrelativeMatcher::search(const Points2d& points, const MotionPrior& prior,
+                                       const LikelihoodField2D& field, double linear_window,
+                                       double angular_window) const {
   MatchResult result;
   result.pose = prior.prediction;
   if (points.empty() || field.empty()) {
@@ -65,12 +79,6 @@ MatchResult CorrelativeMatcher::match(const Points2d& points, const MotionPrior&
     const double d = std::max(*q90, 2.0 * res);
     step = std::acos(1.0 - res * res / (2.0 * d * d));
   }
-  // Candidates farther than window_sigmas standard deviations of the motion prior could only
-  // win against a score that is (nearly) zero everywhere: the prior bounds the window too.
-  const double angular_window =
-      std::min(options_.angular_window, options_.window_sigmas * prior.sigma_theta);
-  const double linear_window =
-      std::min(options_.linear_window, options_.window_sigmas * prior.sigma_xy);
   const int n_half = static_cast<int>(std::ceil(angular_window / step));
   const int n_angles = 2 * n_half + 1;
   const int w = static_cast<int>(std::ceil(linear_window / res));
@@ -155,21 +163,28 @@ MatchResult CorrelativeMatcher::match(const Points2d& points, const MotionPrior&
   Eigen::Matrix3d information = Eigen::Matrix3d::Identity();
   if (options_.refine) {
     const Pose2d start = pose;
-    double cost = refineCost(points, pose, prior, field);
+    // sigma of the field, recovered from its cap (3 sigma)^2.
+    const double inv_s2 = 9.0 / field.squaredDistanceCap();
+    double cost = refineCost(points, pose, prior, field, inv_s2);
     for (int it = 0; it < options_.refine_iterations; ++it) {
       ++result.iterations;
       Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
       Eigen::Vector3d g = Eigen::Vector3d::Zero();
       const double c = std::cos(pose.theta), s = std::sin(pose.theta);
+      // Residual r = d / sigma with d^2 the interpolated squared distance f: J = grad(f) /
+      // (2 sigma d), r J = grad(f) / (2 sigma^2). f is floored where it vanishes, where the
+      // ratio is 0 / 0 but J J^T stays grad(f) grad(f)^T / (4 sigma^2 f).
+      const double floor_f = 1e-3 * field.resolution() * field.resolution();
       for (const auto& p : points) {
         Eigen::Vector2d grad;
-        const double r = 1.0 - field.interpolate(pose * p, &grad);
-        // d(R p)/dtheta = (-s px - c py, c px - s py); residual derivative is -grad . d(...)
-        const Eigen::Vector3d j(
-            -grad.x(), -grad.y(),
-            -(grad.x() * (-s * p.x() - c * p.y()) + grad.y() * (c * p.x() - s * p.y())));
-        h += j * j.transpose();
-        g += j * r;
+        const double f = field.squaredDistance(pose * p, &grad);
+        if (f >= field.squaredDistanceCap()) continue;
+        // d(R p)/dtheta = (-s px - c py, c px - s py).
+        const Eigen::Vector3d df(
+            grad.x(), grad.y(),
+            grad.x() * (-s * p.x() - c * p.y()) + grad.y() * (c * p.x() - s * p.y()));
+        h += df * df.transpose() * (0.25 * inv_s2 / std::max(f, floor_f));
+        g += df * (0.5 * inv_s2);
       }
       const Eigen::Vector3d wp(1.0 / (prior.sigma_xy * prior.sigma_xy),
                                1.0 / (prior.sigma_xy * prior.sigma_xy),
@@ -185,7 +200,7 @@ MatchResult CorrelativeMatcher::match(const Points2d& points, const MotionPrior&
       for (int tries = 0; tries < 3 && !improved; ++tries, scale *= 0.5) {
         const Pose2d candidate{pose.x + scale * delta[0], pose.y + scale * delta[1],
                                normalizeAngle(pose.theta + scale * delta[2])};
-        const double candidate_cost = refineCost(points, candidate, prior, field);
+        const double candidate_cost = refineCost(points, candidate, prior, field, inv_s2);
         if (candidate_cost < cost) {
           pose = candidate;
           cost = candidate_cost;

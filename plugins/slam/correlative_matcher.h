@@ -21,14 +21,19 @@
 //      candidate of the block against the full-resolution field; stop at the first block whose
 //      bound is not above the best fine score found. The result is the exact maximum of the
 //      exhaustive full-resolution search.
-//   4. Local refinement (optional): Gauss-Newton on sum_i (1 - L(T p_i))^2 plus the motion
-//      prior, with L interpolated bicubically, from the best candidate; it recovers the
-//      sub-cell part of the pose that the discrete search cannot (Cartographer does the same
-//      with Ceres). A step that does not lower the cost is halved, then abandoned. The inverse
-//      of the Gauss-Newton information matrix, scaled by the residual variance, is the
-//      covariance.
-//   5. Reject (ok = false) when the best candidate's mean likelihood is below min_score: the
-//      scan does not fit the map anywhere in the window.
+//   4. Local refinement (optional), from the best candidate: Gauss-Newton on
+//      sum_i d^2(T p_i) / sigma^2 plus the motion prior, d^2 the field's squared distance to
+//      the map (bicubic, capped at 3 sigma so that points without a counterpart do not pull);
+//      it recovers the sub-cell part of the pose that the discrete search cannot (Cartographer
+//      refines with Ceres on its probability grid; see LikelihoodField2D for why the squared
+//      distance and not the likelihood). A step that does not lower the cost is halved, then
+//      abandoned. The inverse of the Gauss-Newton information matrix, scaled by the residual
+//      variance, is the covariance.
+//   5. Recovery: when the best candidate's mean likelihood is below min_score, search once
+//      more over recovery_angular_window / recovery_linear_window, without the rotation prior
+//      (wheel odometry that stalls and then jumps, as MIT CSAIL's does, misses by more than any
+//      sensible window). Reject (ok = false) if that is below min_score too: the scan does not
+//      fit the map anywhere near the prediction.
 #pragma once
 
 #include "likelihood_field_2d.h"
@@ -43,7 +48,9 @@ struct CorrelativeOptions {
   double window_sigmas = 3.0;    // the windows shrink to this many prior standard deviations
   bool refine = true;
   int refine_iterations = 10;
-  double min_score = 0.2;
+  double min_score = 0.5;
+  double recovery_linear_window = 0.5;   // metres
+  double recovery_angular_window = 3.2;  // radians (all headings)
 };
 
 class CorrelativeMatcher {
@@ -57,6 +64,13 @@ class CorrelativeMatcher {
   const CorrelativeOptions& options() const { return options_; }
 
  private:
+  // Candidates farther than window_sigmas standard deviations of the motion prior could only
+  // win against a score that is (nearly) zero everywhere: the prior narrows the windows of the
+  // first search. One search (steps 1-4) over the given windows.
+  MatchResult search(const Points2d& points, const MotionPrior& prior,
+                     const LikelihoodField2D& field, double linear_window,
+                     double angular_window) const;
+
   CorrelativeOptions options_;
 };
 

@@ -10,6 +10,25 @@ namespace strata::slam {
 
 MatchResult IcpMatcher::match(const Points2d& points, const MotionPrior& prior,
                               const PointGrid2D& grid, const Points2d& map_normals) const {
+  MatchResult best = matchFrom(points, prior, prior.prediction, grid, map_normals);
+  if (best.ok) return best;
+  MotionPrior relaxed = prior;
+  relaxed.sigma_theta = 1e3;
+  for (int i = 1; i <= options_.restarts; ++i) {
+    for (const double sign : {1.0, -1.0}) {
+      Pose2d start = prior.prediction;
+      start.theta = normalizeAngle(start.theta + sign * i * options_.restart_angle);
+      MatchResult m = matchFrom(points, relaxed, start, grid, map_normals);
+      if (m.ok && (!best.ok || m.score > best.score)) best = std::move(m);
+    }
+  }
+  if (!best.ok) best.pose = prior.prediction;
+  return best;
+}
+
+MatchResult IcpMatcher::matchFrom(const Points2d& points, const MotionPrior& prior,
+                                  const Pose2d& start, const PointGrid2D& grid,
+                                  const Points2d& map_normals) const {
   MatchResult result;
   result.pose = prior.prediction;
   if (points.empty() || grid.empty()) {
@@ -21,7 +40,7 @@ MatchResult IcpMatcher::match(const Points2d& points, const MotionPrior& prior,
   const Eigen::Vector3d wp(1.0 / (prior.sigma_xy * prior.sigma_xy),
                            1.0 / (prior.sigma_xy * prior.sigma_xy),
                            1.0 / (prior.sigma_theta * prior.sigma_theta));
-  Pose2d pose = prior.prediction;
+  Pose2d pose = start;
   double gate = options_.max_correspondence_distance;
   Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
   for (int it = 0; it < options_.max_iterations; ++it) {

@@ -21,7 +21,13 @@
 //      (dx, dy, dtheta); solve the 3x3 normal equations.
 //   5. Converged when the step is below translation_epsilon and rotation_epsilon, or after
 //      max_iterations (which counts as converged too: the pose is whatever was reached).
-//   6. Accept only if at least min_inlier_fraction of the scan's points end within
+//   6. Restarts: if the match from the prediction is rejected (step 7), ICP runs again from
+//      the prediction turned by +-restart_angle, +-2 restart_angle, ... (`restarts` each way),
+//      without the rotation prior (it is the predicted heading that failed), and the accepted
+//      result with the most inliers wins (the nearest start on a tie). ICP's basin of
+//      convergence is narrow in rotation, and wheel odometry errs most in rotation: fast
+//      turns, and logs whose odometry stalls and then jumps (MIT CSAIL).
+//   7. Accept only if at least min_inlier_fraction of the scan's points end within
 //      inlier_distance of their line under the final gate; otherwise ok = false (the stage
 //      falls back to the prediction). The inverse information matrix, scaled by the inliers'
 //      residual variance, is the covariance.
@@ -42,6 +48,8 @@ struct IcpOptions {
   double min_inlier_fraction = 0.3;
   double translation_epsilon = 1e-4;  // metres
   double rotation_epsilon = 1e-4;     // radians
+  int restarts = 10;                  // extra starts on each side of the prediction's heading
+  double restart_angle = 0.15;        // radians between starts
 };
 
 class IcpMatcher {
@@ -55,6 +63,9 @@ class IcpMatcher {
   const IcpOptions& options() const { return options_; }
 
  private:
+  MatchResult matchFrom(const Points2d& points, const MotionPrior& prior, const Pose2d& start,
+                        const PointGrid2D& grid, const Points2d& map_normals) const;
+
   IcpOptions options_;
 };
 

@@ -7,15 +7,25 @@
 // it).
 //
 // Contract
-// - build(points, resolution, sigma, coarse_factor): the grid covers the points' bounding box
-//   plus `margin` metres. Cell (ix, iy) covers [origin + ix * res, +res) on each axis; its value
-//   is exp(-d^2 / (2 sigma^2)), d the distance from the cell centre to the nearest map point
-//   (computed only within 3 sigma; farther cells are 0). Values are in [0, 1].
+// - reset(resolution, sigma, coarse_factor, margin) empties the field; insert(points) adds
+//   points to it, growing the grid so that it covers every point inserted plus `margin` metres
+//   (the origin stays on a multiple of the resolution, so growing never shifts cells).
+//   build() is reset() then insert(). Cell (ix, iy) covers [origin + ix * res, +res) on each
+//   axis; its value is exp(-d^2 / (2 sigma^2)), d the distance from the cell centre to the
+//   nearest point inserted (computed only within 3 sigma; farther cells are 0), in [0, 1].
+//   Inserting is incremental: its cost is that of the new points, not of the grid (the pooled
+//   table is updated around each point too), so a submap can take scan after scan.
 // - at(ix, iy): the fine value, 0 outside the grid. pooled(ix, iy): the maximum of the fine
 //   values over cells [ix, ix + k) x [iy, iy + k), k = coarse_factor, 0 outside.
-// - interpolate(p, &gradient): Catmull-Rom (bicubic) interpolation between cell centres, with
-//   cells outside the grid read as 0, and its gradient in metres^-1 (for the local refinement).
-//   Exact at cell centres; may overshoot [0, 1] slightly between them.
+// - interpolate(p, &gradient): Catmull-Rom (bicubic) interpolation of the likelihood between
+//   cell centres (cells outside the grid read as 0), with its gradient in metres^-1.
+// - squaredDistance(p, &gradient): the same interpolation of a second table, the squared
+//   distance from each cell centre to the nearest point, capped at (3 sigma)^2 (the value
+//   outside the grid). This is what the local refinement minimises: near a wall it is a
+//   parabola, which Catmull-Rom reproduces exactly (Keys 1981: cubic convolution is exact for
+//   quadratics), so the minimum lies exactly on the wall whatever the wall's position within
+//   its cell. The likelihood itself is flat at the top between two cell centres of equal
+//   value, and 1 - L grows like d^4, so neither pins a pose to better than a cell.
 #pragma once
 
 #include <Eigen/Core>
@@ -26,8 +36,13 @@ namespace strata::slam {
 
 class LikelihoodField2D {
  public:
+  void reset(double resolution, double sigma, int coarse_factor, double margin);
+  void insert(const std::vector<Eigen::Vector2d>& points);
   void build(const std::vector<Eigen::Vector2d>& points, double resolution, double sigma,
-             int coarse_factor, double margin);
+             int coarse_factor, double margin) {
+    reset(resolution, sigma, coarse_factor, margin);
+    insert(points);
+  }
 
   bool empty() const { return width_ == 0; }
   double resolution() const { return resolution_; }
@@ -47,6 +62,8 @@ class LikelihoodField2D {
     return inside(ix, iy) ? pooled_[static_cast<std::size_t>(iy) * width_ + ix] : 0.f;
   }
   double interpolate(const Eigen::Vector2d& p, Eigen::Vector2d* gradient) const;
+  double squaredDistance(const Eigen::Vector2d& p, Eigen::Vector2d* gradient) const;
+  double squaredDistanceCap() const { return cap_; }
 
  private:
   bool inside(int ix, int iy) const {
@@ -54,12 +71,21 @@ class LikelihoodField2D {
            static_cast<unsigned>(iy) < static_cast<unsigned>(height_);
   }
 
+  // Makes the grid cover [lo, hi] (metres), keeping what it holds.
+  void cover(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi);
+
   double resolution_ = 0.05, inv_res_ = 20.0;
+  double sigma_ = 0.05, margin_ = 1.0;
   int coarse_ = 1;
   int width_ = 0, height_ = 0;
   Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();
+  double interpolateTable(const std::vector<float>& table, float outside, const Eigen::Vector2d& p,
+                          Eigen::Vector2d* gradient) const;
+
+  double cap_ = 9.0 * 0.05 * 0.05;
   std::vector<float> fine_;
   std::vector<float> pooled_;
+  std::vector<float> sq_dist_;
 };
 
 }  // namespace strata::slam

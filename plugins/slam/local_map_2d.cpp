@@ -1,5 +1,6 @@
 #include "local_map_2d.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace strata::slam {
@@ -14,36 +15,50 @@ bool LocalMap2D::insert(const Pose2d& pose, const Points2d& points, const Points
   }
   keyframes_.push_back({pose, points, normals});
   while (static_cast<int>(keyframes_.size()) > options_.max_keyframes) keyframes_.pop_front();
-  field_dirty_ = grid_dirty_ = true;
+  grid_dirty_ = true;
+  if (options_.field) insertIntoSubmaps(keyframes_.back());
   return true;
 }
 
+void LocalMap2D::clear() {
+  keyframes_.clear();
+  submaps_.clear();
+  grid_dirty_ = true;
+}
+
 const LikelihoodField2D& LocalMap2D::field() {
-  if (field_dirty_) {
-    Points2d all;
-    const double join2 = options_.join_distance * options_.join_distance;
-    const double spacing = 0.5 * options_.resolution;
-    for (const auto& k : keyframes_) {
-      for (std::size_t i = 0; i < k.points.size(); ++i) {
-        const Eigen::Vector2d p = k.pose * k.points[i];
-        if (i > 0) {
-          // Neighbouring beams that hit the same surface: fill the gap between them, so that
-          // a wall is a ridge of the likelihood, not a row of bumps at the beams' hits that
-          // would pull the next scan's points towards them.
-          const Eigen::Vector2d q = all.back();
-          const double d2 = (p - q).squaredNorm();
-          if (d2 < join2 && d2 > spacing * spacing) {
-            const int steps = static_cast<int>(std::sqrt(d2) / spacing);
-            for (int s = 1; s < steps; ++s) all.push_back(q + (p - q) * (double(s) / steps));
-          }
-        }
-        all.push_back(p);
+  return submaps_.empty() ? empty_field_ : submaps_.front().field;
+}
+
+void LocalMap2D::insertIntoSubmaps(const Keyframe& k) {
+  Points2d all;
+  const double join2 = options_.join_distance * options_.join_distance;
+  const double spacing = 0.5 * options_.resolution;
+  for (std::size_t i = 0; i < k.points.size(); ++i) {
+    const Eigen::Vector2d p = k.pose * k.points[i];
+    if (i > 0) {
+      const Eigen::Vector2d q = all.back();
+      const double d2 = (p - q).squaredNorm();
+      if (d2 < join2 && d2 > spacing * spacing) {
+        const int steps = static_cast<int>(std::sqrt(d2) / spacing);
+        for (int s = 1; s < steps; ++s) all.push_back(q + (p - q) * (double(s) / steps));
       }
     }
-    field_.build(all, options_.resolution, options_.sigma, options_.coarse_factor, options_.margin);
-    field_dirty_ = false;
+    all.push_back(p);
   }
-  return field_;
+  const int half = std::max(1, options_.max_keyframes / 2);
+  if (submaps_.empty() || submaps_.back().keyframes >= half) {
+    submaps_.emplace_back();
+    submaps_.back().field.reset(options_.resolution, options_.sigma, options_.coarse_factor,
+                                options_.margin);
+  }
+  for (auto& s : submaps_) {
+    s.field.insert(all);
+    ++s.keyframes;
+  }
+  while (submaps_.size() > 1 && submaps_.front().keyframes >= options_.max_keyframes) {
+    submaps_.pop_front();
+  }
 }
 
 const PointGrid2D& LocalMap2D::pointGrid() {

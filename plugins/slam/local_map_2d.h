@@ -13,11 +13,16 @@
 //   farther than keyframe_distance or keyframe_angle from the newest keyframe; otherwise it is
 //   dropped (a standing robot adds nothing, and so cannot drift). At most max_keyframes are
 //   kept: the oldest leaves first. Returns whether it was kept.
-// - field(): the likelihood field of every keyframe point in the map frame, with the segment
-//   between two consecutive points of a scan filled in where they are closer than
-//   join_distance (the same surface: a wall must be a ridge, not a row of bumps); pointGrid():
-//   the keyframe points that have a normal, with those normals (mapNormals(), same order).
-//   Both are rebuilt lazily, on the first request after a keyframe changed.
+// - field() (only with options.field): the likelihood field of a submap. Keyframes go into
+//   overlapping submaps, as in Cartographer: a new submap starts every max_keyframes / 2
+//   keyframes, each keyframe is inserted (incrementally) into every active submap, and a
+//   submap retires once it holds max_keyframes. field() is the oldest active one, which holds
+//   between max_keyframes / 2 and max_keyframes of the latest keyframes: rebuilding nothing,
+//   the cost per keyframe is that of its own points. Between two consecutive points of a scan
+//   closer than join_distance (the same surface) the segment is filled in: a wall must be a
+//   ridge of the likelihood, not a row of bumps at the beams' hits.
+// - pointGrid(): the points of the latest max_keyframes keyframes that have a normal, with
+//   those normals (mapNormals(), same order); rebuilt lazily after a keyframe was added.
 #pragma once
 
 #include <cstddef>
@@ -33,14 +38,15 @@ namespace strata::slam {
 
 struct LocalMapOptions {
   int max_keyframes = 30;
-  double keyframe_distance = 0.2;  // metres
-  double keyframe_angle = 0.15;    // radians
+  double keyframe_distance = 0.5;  // metres
+  double keyframe_angle = 0.3;     // radians
   // Likelihood field (correlative matcher).
   double resolution = 0.05;
   double sigma = 0.05;
   int coarse_factor = 4;
   double margin = 1.0;         // metres around the points, at least the search window
   double join_distance = 0.4;  // metres: neighbouring beams closer than this form a surface
+  bool field = true;           // maintain the submaps' likelihood fields
   // Neighbour grid (ICP): bucket side, at least the largest correspondence distance.
   double neighbor_cell = 0.5;
 };
@@ -51,6 +57,8 @@ class LocalMap2D {
 
   bool insert(const Pose2d& pose, const Points2d& points, const Points2d& normals);
   bool empty() const { return keyframes_.empty(); }
+  // Forgets every keyframe and submap (the next insert starts a new map).
+  void clear();
   std::size_t keyframes() const { return keyframes_.size(); }
   const LocalMapOptions& options() const { return options_; }
 
@@ -66,9 +74,16 @@ class LocalMap2D {
   };
 
   LocalMapOptions options_;
+  struct Submap {
+    LikelihoodField2D field;
+    int keyframes = 0;
+  };
+  void insertIntoSubmaps(const Keyframe& keyframe);
+
   std::deque<Keyframe> keyframes_;
-  bool field_dirty_ = true, grid_dirty_ = true;
-  LikelihoodField2D field_;
+  std::deque<Submap> submaps_;
+  bool grid_dirty_ = true;
+  LikelihoodField2D empty_field_;
   PointGrid2D grid_;
   Points2d map_normals_;
 };

@@ -2,7 +2,10 @@
 
 #include <spdlog/logger.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -43,6 +46,8 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   o.map.keyframe_distance = p.get<double>("keyframe_distance", o.map.keyframe_distance);
   o.map.keyframe_angle = p.get<double>("keyframe_angle", o.map.keyframe_angle);
   o.max_pending_scans = p.get<int>("max_pending_scans", o.max_pending_scans);
+  o.max_consecutive_rejections =
+      p.get<int>("max_consecutive_rejections", o.max_consecutive_rejections);
   return o;
 }
 
@@ -55,6 +60,8 @@ CorrelativeOptions correlativeOptions(const Params& p) {
   o.refine = p.get<bool>("refine", o.refine);
   o.refine_iterations = p.get<int>("refine_iterations", o.refine_iterations);
   o.min_score = p.get<double>("min_score", o.min_score);
+  o.recovery_linear_window = p.get<double>("recovery_linear_window", o.recovery_linear_window);
+  o.recovery_angular_window = p.get<double>("recovery_angular_window", o.recovery_angular_window);
   return o;
 }
 
@@ -69,6 +76,8 @@ IcpOptions icpOptions(const Params& p) {
   o.huber_delta = p.get<double>("huber_delta", o.huber_delta);
   o.inlier_distance = p.get<double>("inlier_distance", o.inlier_distance);
   o.min_inlier_fraction = p.get<double>("min_inlier_fraction", o.min_inlier_fraction);
+  o.restarts = p.get<int>("restarts", o.restarts);
+  o.restart_angle = p.get<double>("restart_angle", o.restart_angle);
   if (o.min_correspondence_distance > o.max_correspondence_distance) {
     throw InputError(
         "param 'min_correspondence_distance' must not exceed 'max_correspondence_distance'");
@@ -89,6 +98,7 @@ void ScanMatchingStage::configure(StageContext& ctx) {
   rejected_ = &ctx.counter("matches_rejected");
   clamped_ = &ctx.counter("scans_odometry_clamped");
   keyframes_ = &ctx.counter("keyframes");
+  resets_ = &ctx.counter("local_map_resets");
   odom_out_of_order_ = &ctx.counter("odom_out_of_order");
 }
 
@@ -156,12 +166,27 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
     matched = true;  // the first scan defines the map
   } else {
     const MatchResult m = match(filtered, prior, *map_);
+    if (std::getenv("SLAM_DEBUG")) {
+      const Pose2d c = prior.prediction.inverse() * m.pose;
+      std::fprintf(
+          stderr,
+          "scan %.3f ok %d score %.3f it %d corr (%.3f %.3f %.3f) sig %.3f %.3f n %zu kf %zu\n",
+          toSeconds(scan.header.stamp) - 1134864629.895182, m.ok, m.score, m.iterations, c.x, c.y,
+          c.theta, prior.sigma_xy, prior.sigma_theta, filtered.size(), map_->keyframes());
+    }
     if (m.ok) {
       out->pose = m.pose;
       out->covariance = m.covariance;
       matched = true;
+      consecutive_rejections_ = 0;
     } else {
       rejected_->add();
+      if (++consecutive_rejections_ >= options_.max_consecutive_rejections) {
+        map_->clear();
+        resets_->add();
+        consecutive_rejections_ = 0;
+        matched = true;  // the scan at its prediction starts the new map
+      }
       if (rejected_->value() <= 5) {
         ctx_->log().debug("scan at {:.6f}: match rejected ({}), using odometry",
                           toSeconds(scan.header.stamp), m.failure);
@@ -185,7 +210,7 @@ void CorrelativeStage::configureMatcher(const Params& params, LocalMapOptions& m
   map.coarse_factor = params.get<int>("coarse_factor", map.coarse_factor);
   // The field must reach past the map points by the search window, or candidates at the
   // window's edge would score against the void.
-  map.margin = o.linear_window + 0.5;
+  map.margin = std::max(o.linear_window, o.recovery_linear_window) + 0.5;
   matcher_ = CorrelativeMatcher(o);
 }
 
@@ -197,6 +222,7 @@ MatchResult CorrelativeStage::match(const Points2d& points, const MotionPrior& p
 void IcpStage::configureMatcher(const Params& params, LocalMapOptions& map) {
   const IcpOptions o = icpOptions(params);
   map.neighbor_cell = o.max_correspondence_distance;
+  map.field = false;
   matcher_ = IcpMatcher(o);
 }
 

@@ -20,6 +20,9 @@
 //   prediction is the pose (counter "scans_too_few_points"). Otherwise the matcher runs; a
 //   rejected match also falls back to the prediction (counter "matches_rejected"). Matched
 //   scans are offered to the local map (LocalMap2D's keyframe policy; counter "keyframes").
+//   After max_consecutive_rejections rejected matches in a row, the local map restarts from
+//   the current scan at its predicted pose (counter "local_map_resets"): a map the robot has
+//   left, or that a bad match spoiled, would otherwise reject every scan from then on.
 // - Motion prior: sigma_xy = motion_sigma_xy[0] + motion_sigma_xy[1] * distance travelled,
 //   sigma_theta = motion_sigma_theta[0] + motion_sigma_theta[1] * |rotation|, from the
 //   odometry delta since the previous scan.
@@ -46,10 +49,13 @@ struct ScanMatchingOptions {
   ScanPointsOptions scan{0.1, 30.0, {}};
   double voxel_size = 0.05;
   int min_points = 30;
-  double motion_sigma_xy[2] = {0.1, 0.2};      // metres, metres per metre
-  double motion_sigma_theta[2] = {0.05, 0.2};  // radians, radians per radian
+  double motion_sigma_xy[2] = {0.1, 0.2};     // metres, metres per metre
+  double motion_sigma_theta[2] = {0.1, 0.5};  // radians, radians per radian
   LocalMapOptions map;
   int max_pending_scans = 100;
+  // After this many rejected matches in a row the local map no longer describes where the
+  // robot is: it restarts from the current scan at the predicted pose.
+  int max_consecutive_rejections = 5;
   // Normals of keyframe points (ICP's lines): beam-order neighbours on each side, and how far
   // they may be from the point.
   int normal_half_window = 3;
@@ -95,6 +101,8 @@ class ScanMatchingStage : public Stage {
   Counter* rejected_ = nullptr;
   Counter* clamped_ = nullptr;
   Counter* keyframes_ = nullptr;
+  Counter* resets_ = nullptr;
+  int consecutive_rejections_ = 0;
   Counter* odom_out_of_order_ = nullptr;
 };
 

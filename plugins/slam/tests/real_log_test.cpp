@@ -10,6 +10,7 @@
 
 #include "scan_matching_stage.h"
 #include "slam_test_util.h"
+#include "strata/pose_buffer.h"
 
 namespace strata::slam {
 namespace {
@@ -20,9 +21,18 @@ using namespace strata::slam::testing;
 #define SKIP_WITHOUT(path) \
   if (!fs::exists(path)) GTEST_SKIP() << "data not found: " << (path)
 
+const std::vector<Delivery>& mitCsail() {
+  static const std::vector<Delivery> d = readCarmen(STRATA_MIT_CSAIL_CLF);
+  return d;
+}
+const std::vector<Delivery>& intel() {
+  static const std::vector<Delivery> d = readRosbag(STRATA_INTEL_BAG);
+  return d;
+}
+
 template <class StageT>
-RelationsError runOnCarmen(const char* name, const std::string& clf, const std::string& rel) {
-  static const std::vector<Delivery> deliveries = readCarmen(clf);
+RelationsError runOnLog(const char* name, const std::vector<Delivery>& deliveries,
+                        const std::string& rel) {
   auto ctx = stageContext(paramsWithOverrides(nlohmann::json::object()));
   StageT stage;
   const auto t0 = std::chrono::steady_clock::now();
@@ -52,15 +62,14 @@ RelationsError runOnCarmen(const char* name, const std::string& clf, const std::
 
 TEST(MitCsail, CorrelativeBeatsPublishedScanMatching) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
-  const auto e = runOnCarmen<CorrelativeStage>("mit-csail slam.correlative", STRATA_MIT_CSAIL_CLF,
-                                               STRATA_MIT_CSAIL_RELATIONS);
+  const auto e = runOnLog<CorrelativeStage>("mit-csail slam.correlative", mitCsail(),
+                                            STRATA_MIT_CSAIL_RELATIONS);
   EXPECT_LT(e.trans_mean, 0.106);
 }
 
 TEST(MitCsail, IcpBeatsPublishedScanMatching) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
-  const auto e =
-      runOnCarmen<IcpStage>("mit-csail slam.icp", STRATA_MIT_CSAIL_CLF, STRATA_MIT_CSAIL_RELATIONS);
+  const auto e = runOnLog<IcpStage>("mit-csail slam.icp", mitCsail(), STRATA_MIT_CSAIL_RELATIONS);
   EXPECT_LT(e.trans_mean, 0.106);
 }
 
@@ -79,6 +88,45 @@ TEST(MitCsail, OdometryAloneIsWorse) {
       "%.4f m)\n",
       e.trans_mean, e.trans_std, e.rot_mean, e.rot_std, e.local, e.local_trans_mean);
   EXPECT_GT(e.trans_mean, 0.106);
+}
+
+// Intel: 40 % of the relations span a loop, so this measures drift. Published scan matching
+// only: 0.220 m; the target is 0.15 m.
+TEST(Intel, CorrelativeBeatsPublishedScanMatching) {
+  SKIP_WITHOUT(STRATA_INTEL_BAG);
+  const auto e =
+      runOnLog<CorrelativeStage>("intel slam.correlative", intel(), STRATA_INTEL_RELATIONS);
+  EXPECT_LT(e.trans_mean, 0.22);
+}
+
+TEST(Intel, IcpBeatsPublishedScanMatching) {
+  SKIP_WITHOUT(STRATA_INTEL_BAG);
+  const auto e = runOnLog<IcpStage>("intel slam.icp", intel(), STRATA_INTEL_RELATIONS);
+  EXPECT_LT(e.trans_mean, 0.22);
+}
+
+TEST(Intel, OdometryAloneIsWorse) {
+  SKIP_WITHOUT(STRATA_INTEL_BAG);
+  std::vector<std::pair<Time, Pose2d>> odom;
+  PoseBuffer buffer;
+  for (const auto& d : intel()) {
+    if (d.port == "odom") {
+      buffer.add(d.message->header.stamp,
+                 std::static_pointer_cast<const msg::Odometry>(d.message)->pose);
+    }
+  }
+  for (const auto& d : intel()) {
+    if (d.port == "scan") {
+      if (auto p = buffer.at(d.message->header.stamp))
+        odom.emplace_back(d.message->header.stamp, *p);
+    }
+  }
+  const auto e = evaluateRelations(odom, loadRelations(STRATA_INTEL_RELATIONS));
+  std::printf(
+      "intel odometry: translation %.4f +/- %.4f m, rotation %.3f +/- %.3f deg (local %zu: %.4f "
+      "m)\n",
+      e.trans_mean, e.trans_std, e.rot_mean, e.rot_std, e.local, e.local_trans_mean);
+  EXPECT_GT(e.trans_mean, 0.22);
 }
 
 }  // namespace

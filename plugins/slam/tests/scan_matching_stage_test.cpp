@@ -184,6 +184,7 @@ TEST(ScanMatchingStage, SchemaDefaultsEqualTheCodesDefaults) {
     EXPECT_EQ(a.map.keyframe_distance, b.map.keyframe_distance);
     EXPECT_EQ(a.map.keyframe_angle, b.map.keyframe_angle);
     EXPECT_EQ(a.max_pending_scans, b.max_pending_scans);
+    EXPECT_EQ(a.max_consecutive_rejections, b.max_consecutive_rejections);
     if (std::string(name) == "slam.correlative") {
       const CorrelativeOptions c = correlativeOptions(Params(defaults)), d;
       EXPECT_EQ(c.linear_window, d.linear_window);
@@ -193,6 +194,8 @@ TEST(ScanMatchingStage, SchemaDefaultsEqualTheCodesDefaults) {
       EXPECT_EQ(c.refine, d.refine);
       EXPECT_EQ(c.refine_iterations, d.refine_iterations);
       EXPECT_EQ(c.min_score, d.min_score);
+      EXPECT_EQ(c.recovery_linear_window, d.recovery_linear_window);
+      EXPECT_EQ(c.recovery_angular_window, d.recovery_angular_window);
       const LocalMapOptions m;
       EXPECT_EQ(defaults["resolution"].get<double>(), m.resolution);
       EXPECT_EQ(defaults["likelihood_sigma"].get<double>(), m.sigma);
@@ -206,6 +209,8 @@ TEST(ScanMatchingStage, SchemaDefaultsEqualTheCodesDefaults) {
       EXPECT_EQ(c.huber_delta, d.huber_delta);
       EXPECT_EQ(c.inlier_distance, d.inlier_distance);
       EXPECT_EQ(c.min_inlier_fraction, d.min_inlier_fraction);
+      EXPECT_EQ(c.restarts, d.restarts);
+      EXPECT_EQ(c.restart_angle, d.restart_angle);
     }
   }
 }

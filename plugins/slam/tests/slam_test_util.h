@@ -19,6 +19,7 @@
 
 #include "carmen_reader.h"
 #include "fake_stage_context.h"
+#include "rosbag_driver.h"
 #include "strata/geometry.h"
 #include "strata/messages.h"
 #include "strata/stage.h"
@@ -142,6 +143,25 @@ inline std::vector<Delivery> readCarmen(const std::string& path) {
     odom->header.frame_id = "odom";
     odom->pose = r.robot_pose;
     out.push_back({"odom", odom});
+  }
+  return out;
+}
+
+// The scans and odometry of a ROS bag (the Intel log), in bag order, through driver.rosbag.
+inline std::vector<Delivery> readRosbag(const std::string& path) {
+  strata::testing::FakeStageContext ctx(nlohmann::json{{"path", path}});
+  ctx.declareOutput("scan", msg::LaserScan::kTypeName, true);
+  ctx.declareOutput("odom", msg::Odometry::kTypeName, true);
+  ctx.declareOutput("image", msg::CameraImage::kTypeName, false);
+  ctx.declareOutput("tf", msg::Transform::kTypeName, false);
+  drivers::RosbagDriver driver;
+  driver.configure(ctx);
+  while (driver.produce()) {
+  }
+  driver.finish();
+  std::vector<Delivery> out;
+  for (auto& e : ctx.emitted) {
+    if (e.port == "scan" || e.port == "odom") out.push_back({e.port, std::move(e.message)});
   }
   return out;
 }
