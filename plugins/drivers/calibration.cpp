@@ -190,6 +190,7 @@ Calibration loadCalibration(const fs::path& path) {
   const YAML::Node height = root["laser_height"];
   if (height.IsDefined() && !height.IsNull()) {
     c.laser_height = r.number(height, "laser_height");
+    c.stereo.laser_height = c.laser_height;
     if (c.laser_height < 0.0) {
       r.fail(height, "laser_height",
              "must not be negative (metres above the floor), got " + formatNumber(c.laser_height));

@@ -91,6 +91,7 @@ struct StereoCalibration {
   CameraIntrinsics left;
   double baseline = 0.0;
   Eigen::Isometry3d laser_to_camera = Eigen::Isometry3d::Identity();
+  double laser_height = 0.0;  // height of the laser plane above the floor, metres
 };
 
 // One camera image taken at header.stamp (sensor_msgs/Image; compressed
@@ -117,6 +118,17 @@ struct DepthImage : Message {
   CameraIntrinsics intrinsics;  // for this image's resolution
   StereoCalibration calibration;  // of the pair it came from
   float at(std::uint32_t u, std::uint32_t v) const { return depth[v * width + u]; }
+};
+
+// Left-image disparity of a rectified pair, pixels, row-major; NaN = no match.
+// Depth = fx * baseline / disparity.
+struct DisparityImage : Message {
+  STRATA_MESSAGE("DisparityImage")
+  std::uint32_t width = 0;
+  std::uint32_t height = 0;
+  std::vector<float> disparity;
+  StereoCalibration calibration;  // of the pair it came from
+  float at(std::uint32_t u, std::uint32_t v) const { return disparity[v * width + u]; }
 };
 
 // An unordered set of points in header.frame_id, metres.
