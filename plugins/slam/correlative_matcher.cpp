@@ -207,6 +207,9 @@ MatchResult CorrelativeMatcher::search(const Points2d& points, const MotionPrior
           improved = true;
         }
       }
+      if (std::getenv("GN_DEBUG"))
+        std::fprintf(stderr, "gn it %d cost %.6f improved %d step %.2e %.2e\n", it, cost, improved,
+                     delta.head<2>().norm(), delta[2]);
       if (!improved || (scale * delta.head<2>().norm() < 1e-4 && std::abs(scale * delta[2]) < 1e-5))
         break;
     }

@@ -46,6 +46,7 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   o.map.keyframe_distance = p.get<double>("keyframe_distance", o.map.keyframe_distance);
   o.map.keyframe_angle = p.get<double>("keyframe_angle", o.map.keyframe_angle);
   o.max_pending_scans = p.get<int>("max_pending_scans", o.max_pending_scans);
+  o.max_scan_lead = fromSeconds(p.get<double>("max_scan_lead", toSeconds(o.max_scan_lead)));
   o.max_consecutive_rejections =
       p.get<int>("max_consecutive_rejections", o.max_consecutive_rejections);
   return o;
@@ -99,6 +100,7 @@ void ScanMatchingStage::configure(StageContext& ctx) {
   clamped_ = &ctx.counter("scans_odometry_clamped");
   keyframes_ = &ctx.counter("keyframes");
   resets_ = &ctx.counter("local_map_resets");
+  jitter_ = &ctx.counter("scan_stamps_jittered");
   odom_out_of_order_ = &ctx.counter("odom_out_of_order");
 }
 
@@ -107,7 +109,9 @@ void ScanMatchingStage::process(const Input& input) {
     if (!odom_.add(odom->header.stamp, odom->pose)) odom_out_of_order_->add();
     drain(false);
   } else if (auto scan = input.get(scan_in_)) {
-    pending_.push_back(std::move(scan));
+    // The odometry received so far tells how late the scan really is: see drain().
+    pending_.push_back(
+        {std::move(scan), odom_.empty() ? std::nullopt : std::optional<Time>(odom_.newest())});
     drain(false);
   }
 }
@@ -116,8 +120,22 @@ void ScanMatchingStage::finish() { drain(true); }
 
 void ScanMatchingStage::drain(bool force) {
   while (!pending_.empty()) {
-    const Ptr<msg::LaserScan> scan = pending_.front();
-    const Time stamp = scan->header.stamp;
+    const Ptr<msg::LaserScan> scan = pending_.front().scan;
+    // The scans arrive in their true order even where their stamps jitter (Intel), and the
+    // odometry prediction must follow that order, or it counts motion twice: once in the
+    // jump a late stamp makes, again when the next stamps fall back. So:
+    // - a stamp more than max_scan_lead ahead of the odometry that had arrived with the scan
+    //   is late by jitter: odometry is looked up at that newest odometry instead;
+    // - a stamp before the previous scan's lookup time is held at that time: the scan is
+    //   predicted where the previous one was, and the matcher absorbs one scan's motion.
+    Time stamp = scan->header.stamp;
+    const std::optional<Time> arrival = pending_.front().odom_at_arrival;
+    if (arrival && stamp > *arrival + options_.max_scan_lead) stamp = *arrival;
+    if (last_lookup_ && stamp < *last_lookup_) stamp = *last_lookup_;
+    if (stamp != scan->header.stamp && scan != counted_jitter_) {
+      counted_jitter_ = scan;
+      jitter_->add();
+    }
     const bool overflow = static_cast<int>(pending_.size()) > options_.max_pending_scans;
     if (odom_.empty()) {
       if (!force && !overflow) return;
@@ -134,6 +152,7 @@ void ScanMatchingStage::drain(bool force) {
     } else {
       processScan(*scan, *odom_.at(stamp));
     }
+    last_lookup_ = stamp;
     pending_.pop_front();
   }
   // Keep a few seconds of odometry behind the scans: Intel's stamps jitter back by up to 0.6 s.

@@ -12,8 +12,13 @@
 //   arrival order) until odometry reaches it; at finish(), or when more than max_pending_scans
 //   wait, the oldest is placed with the newest odometry (counter
 //   "scans_odometry_clamped"). A stamp older than the buffer is clamped to the oldest pose
-//   (same counter). Stamps may go backwards (Intel's bag): nothing assumes they are monotonic;
-//   odometry that goes backwards is dropped by the buffer (counter "odom_out_of_order").
+//   (same counter). Scan stamps may jitter (Intel's bag: back by up to 0.6 s, bursts of
+//   stamps 1 ms apart) while the scans' order is the true one. The odometry lookup time is
+//   the scan's stamp, except (counter "scan_stamps_jittered"): a stamp more than
+//   max_scan_lead ahead of the newest odometry that had arrived with the scan is replaced by
+//   that odometry's stamp, and a lookup time is never earlier than the previous scan's. The
+//   pose is still stamped with the scan's own stamp. Odometry that goes backwards is dropped
+//   by the buffer (counter "odom_out_of_order").
 // - Per scan: prediction = previous pose * (odometry at previous scan)^-1 * (odometry now). The
 //   scan's valid beams within [min_range, max_range] become points in the base frame
 //   (laser_pose), thinned by a voxel filter of voxel_size. Fewer than min_points points: the
@@ -53,6 +58,7 @@ struct ScanMatchingOptions {
   double motion_sigma_theta[2] = {0.1, 0.5};  // radians, radians per radian
   LocalMapOptions map;
   int max_pending_scans = 100;
+  Time max_scan_lead = kNanosPerSecond / 2;  // see the contract: jittered stamps
   // After this many rejected matches in a row the local map no longer describes where the
   // robot is: it restarts from the current scan at the predicted pose.
   int max_consecutive_rejections = 5;
@@ -93,8 +99,14 @@ class ScanMatchingStage : public Stage {
   ScanMatchingOptions options_;
   std::unique_ptr<LocalMap2D> map_;
   PoseBuffer odom_;
-  std::deque<Ptr<msg::LaserScan>> pending_;
+  struct Pending {
+    Ptr<msg::LaserScan> scan;
+    std::optional<Time> odom_at_arrival;  // newest odometry stamp when the scan arrived
+  };
+  std::deque<Pending> pending_;
   std::optional<Pose2d> last_pose_, last_odom_;
+  std::optional<Time> last_lookup_;  // odometry lookup time of the previous scan
+  Ptr<msg::LaserScan> counted_jitter_;
 
   Counter* scans_ = nullptr;
   Counter* too_few_ = nullptr;
@@ -102,6 +114,7 @@ class ScanMatchingStage : public Stage {
   Counter* clamped_ = nullptr;
   Counter* keyframes_ = nullptr;
   Counter* resets_ = nullptr;
+  Counter* jitter_ = nullptr;
   int consecutive_rejections_ = 0;
   Counter* odom_out_of_order_ = nullptr;
 };

@@ -185,6 +185,7 @@ TEST(ScanMatchingStage, SchemaDefaultsEqualTheCodesDefaults) {
     EXPECT_EQ(a.map.keyframe_angle, b.map.keyframe_angle);
     EXPECT_EQ(a.max_pending_scans, b.max_pending_scans);
     EXPECT_EQ(a.max_consecutive_rejections, b.max_consecutive_rejections);
+    EXPECT_EQ(a.max_scan_lead, b.max_scan_lead);
     if (std::string(name) == "slam.correlative") {
       const CorrelativeOptions c = correlativeOptions(Params(defaults)), d;
       EXPECT_EQ(c.linear_window, d.linear_window);
