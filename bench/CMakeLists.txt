@@ -16,3 +16,18 @@ if(TARGET rosbag_bench)
     set_target_properties(rosbag_bench PROPERTIES EXCLUDE_FROM_ALL ON)
   endif()
 endif()
+# stereo_bench times the stereo family's matchers and filters on a frame of the simulated paper
+# room (out/paper_room, from `strata sim`, read with the drivers' reader) or, without it, on a
+# synthetic textured pair; without the stereo plugin it is left out of the default build.
+if(TARGET stereo_bench)
+  if(TARGET strata_stereo_core)
+    target_link_libraries(stereo_bench PRIVATE strata_stereo_core)
+    if(TARGET strata_drivers_core)
+      target_link_libraries(stereo_bench PRIVATE strata_drivers_core)
+      target_compile_definitions(stereo_bench PRIVATE STRATA_HAVE_DRIVERS=1
+        STRATA_PAPER_ROOM="${PROJECT_SOURCE_DIR}/out/paper_room")
+    endif()
+  else()
+    set_target_properties(stereo_bench PROPERTIES EXCLUDE_FROM_ALL ON)
+  endif()
+endif()

@@ -1,0 +1,143 @@
+// Per-frame time of the stereo depth path (Lin et al. 2012, section 3.1) at 640 x 480: stereo.bm
+// and stereo.sgbm alone, then the whole path (matcher + depth.median_downsample with a = 8 +
+// depth.height_filter with its point cloud), with OpenCV on 1 and 2 threads
+// (cv::setNumThreads; the argument of each benchmark). The paper reports 120 ms per frame on a
+// 2.8 GHz quad core; the target here is <= 30 ms for the BM path on one core.
+//
+// The frame is frame 100 of the simulated paper room (`build/bin/strata sim scenes/paper_room.yaml
+// out/paper_room`, read through the drivers' stereo sequence reader) when that dataset exists,
+// else a synthetic random-texture pair with a 20 px disparity; the label says which.
+//
+// Run: build/bin/stereo_bench [--benchmark_filter=...]
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <random>
+#include <string>
+
+#include "depth_filters.h"
+#include "stereo_matcher.h"
+
+#ifdef STRATA_HAVE_DRIVERS
+#include "calibration.h"
+#include "stereo_sequence.h"
+#endif
+
+namespace {
+
+using namespace strata;
+
+struct Frame {
+  std::shared_ptr<msg::StereoFrame> frame;
+  std::string source;
+};
+
+std::shared_ptr<msg::StereoFrame> syntheticFrame(std::uint32_t w, std::uint32_t h, int d) {
+  std::mt19937 rng(1);
+  std::uniform_int_distribution<int> grey(0, 255);
+  const std::uint32_t tw = w + static_cast<std::uint32_t>(d);
+  std::vector<std::uint8_t> tex(static_cast<std::size_t>(tw) * h);
+  for (auto& t : tex) t = static_cast<std::uint8_t>(grey(rng));
+  auto f = std::make_shared<msg::StereoFrame>();
+  for (msg::Image* img : {&f->left, &f->right}) {
+    img->width = w;
+    img->height = h;
+    img->encoding = "mono8";
+    img->step = w;
+    img->data.resize(static_cast<std::size_t>(w) * h);
+  }
+  for (std::uint32_t v = 0; v < h; ++v) {
+    for (std::uint32_t u = 0; u < w; ++u) {
+      f->left.data[v * w + u] = tex[v * tw + u];
+      f->right.data[v * w + u] = tex[v * tw + u + static_cast<std::uint32_t>(d)];
+    }
+  }
+  msg::StereoCalibration& c = f->calibration;
+  c.left = {554.256, 554.256, 319.5, 239.5, w, h};
+  c.baseline = 0.12;
+  Eigen::Matrix3d r;
+  r << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  c.laser_to_camera.linear() = r;
+  c.laser_to_camera.translation() = Eigen::Vector3d(0, 0, 0.23);
+  c.laser_height = 0.2;
+  return f;
+}
+
+const Frame& benchFrame() {
+  static const Frame frame = [] {
+#ifdef STRATA_HAVE_DRIVERS
+    const std::filesystem::path dir = STRATA_PAPER_ROOM;
+    if (std::filesystem::exists(dir / "stereo" / "times.txt")) {
+      try {
+        const drivers::StereoSequence seq(dir / "stereo");
+        const drivers::Calibration cal = drivers::loadCalibration(dir / "calibration.yaml");
+        const std::size_t i = std::min<std::size_t>(100, seq.size() - 1);
+        return Frame{drivers::makeStereoFrame(seq, i, false, cal.stereo),
+                     "paper_room frame " + std::to_string(i)};
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "cannot read %s (%s): synthetic frame instead\n", dir.c_str(),
+                     e.what());
+      }
+    }
+#endif
+    return Frame{syntheticFrame(640, 480, 20), "synthetic 640x480"};
+  }();
+  return frame;
+}
+
+void runMatcher(benchmark::State& state, stereo::StereoAlgorithm alg, bool path) {
+  cv::setNumThreads(static_cast<int>(state.range(0)));
+  const Frame& f = benchFrame();
+  stereo::StereoMatcher matcher(stereo::defaultOptions(alg));
+  msg::DepthImage small, filtered;
+  std::vector<Eigen::Vector3f> points;
+  std::size_t valid = 0, kept = 0;
+  for (auto _ : state) {
+    const stereo::StereoResult r = matcher.compute(*f.frame);
+    valid = r.valid_depths;
+    if (path) {
+      stereo::medianDownsample(*r.depth, 8, stereo::defaultMinValid(8), &small);
+      kept = stereo::heightFilter(small, stereo::HeightFilterOptions{}, &filtered, &points).kept;
+    }
+    benchmark::DoNotOptimize(r.depth->depth.data());
+    benchmark::ClobberMemory();
+  }
+  const double n = static_cast<double>(f.frame->left.width) * f.frame->left.height;
+  state.counters["valid_depth"] = static_cast<double>(valid) / n;
+  if (path) state.counters["points_kept"] = static_cast<double>(kept);
+  state.SetLabel(f.source);
+}
+
+void BM_StereoBM(benchmark::State& s) { runMatcher(s, stereo::StereoAlgorithm::kBM, false); }
+void BM_StereoSGBM(benchmark::State& s) { runMatcher(s, stereo::StereoAlgorithm::kSGBM, false); }
+void BM_DepthPathBM(benchmark::State& s) { runMatcher(s, stereo::StereoAlgorithm::kBM, true); }
+void BM_DepthPathSGBM(benchmark::State& s) { runMatcher(s, stereo::StereoAlgorithm::kSGBM, true); }
+
+// The filters alone, on the BM depth of the frame (single-threaded code, no OpenCV).
+void BM_MedianDownsampleAndHeightFilter(benchmark::State& state) {
+  const Frame& f = benchFrame();
+  cv::setNumThreads(1);
+  stereo::StereoMatcher matcher(stereo::defaultOptions(stereo::StereoAlgorithm::kBM));
+  const stereo::StereoResult r = matcher.compute(*f.frame);
+  msg::DepthImage small, filtered;
+  std::vector<Eigen::Vector3f> points;
+  for (auto _ : state) {
+    stereo::medianDownsample(*r.depth, 8, stereo::defaultMinValid(8), &small);
+    stereo::heightFilter(small, stereo::HeightFilterOptions{}, &filtered, &points);
+    benchmark::DoNotOptimize(filtered.depth.data());
+  }
+  state.SetLabel(f.source);
+}
+
+BENCHMARK(BM_StereoBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StereoSGBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DepthPathBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DepthPathSGBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MedianDownsampleAndHeightFilter)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,33 @@
+# The "stereo" plugin: the depth path of Lin et al. (JISE 2012), section 3.1 (stereo.bm,
+# stereo.sgbm, depth.median_downsample, depth.height_filter).
+#
+# The matchers, filters and stages are a plain static library, so the unit tests and
+# bench/stereo_bench use them without the plugin loader; the plugin adds only its descriptor and
+# the embedded schemas. Only the OpenCV modules the matchers need: core, imgproc, calib3d.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+
+add_library(strata_stereo_core STATIC stereo_matcher.cpp depth_filters.cpp stereo_stages.cpp)
+set_target_properties(strata_stereo_core PROPERTIES POSITION_INDEPENDENT_CODE ON
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(strata_stereo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(strata_stereo_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(strata_stereo_core PUBLIC strata::sdk opencv_core opencv_imgproc
+                      opencv_calib3d)
+
+set(stereo_schemas schemas/stereo.bm.json schemas/stereo.sgbm.json
+                   schemas/depth.median_downsample.json schemas/depth.height_filter.json)
+strata_add_plugin(strata_stereo
+  SOURCES plugin.cpp
+  SCHEMAS ${stereo_schemas}
+  LIBRARIES strata_stereo_core)
+
+if(STRATA_BUILD_TESTS)
+  add_executable(stereo_tests tests/stereo_matcher_test.cpp tests/depth_filters_test.cpp
+                              tests/stereo_stages_test.cpp)
+  # The fake StageContext is shared with the drivers tests.
+  target_include_directories(stereo_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
+  target_link_libraries(stereo_tests PRIVATE strata_stereo_core GTest::gtest_main)
+  target_compile_definitions(stereo_tests PRIVATE
+    STRATA_STEREO_SCHEMA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/schemas")
+  gtest_discover_tests(stereo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+endif()
