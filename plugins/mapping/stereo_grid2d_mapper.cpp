@@ -1,0 +1,204 @@
+#include "stereo_grid2d_mapper.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cstdlib>
+#include <stdexcept>
+#include <vector>
+
+namespace strata::mapping {
+namespace {
+
+// How far behind the last inserted frame poses are kept (as map.grid2d).
+constexpr Time kPoseHistory = 10 * kNanosPerSecond;
+
+}  // namespace
+
+void StereoGrid2DMapper::configure(StageContext& ctx) {
+  ctx_ = &ctx;
+  depth_in_ = ctx.input<msg::DepthImage>("depth");
+  scan_in_ = ctx.input<msg::LaserScan>("scan");
+  pose_in_ = ctx.input<msg::Pose2D>("pose");
+  map_out_ = ctx.output<msg::OccupancyGrid2D>("map");
+  const Params& p = ctx.params();
+
+  LogOddsGrid2D::Options options;
+  options.resolution = p.get<double>("resolution", 0.05);
+  options.l_occ = p.get<float>("l_occ", 0.85f);
+  options.l_free = p.get<float>("l_free", -0.4f);
+  options.l_min = p.get<float>("l_min", -2.0f);
+  options.l_max = p.get<float>("l_max", 3.5f);
+  if (options.l_free <= options.l_min) {
+    throw InputError("param 'l_free' (" + std::to_string(options.l_free) +
+                     ") must be above 'l_min' (" + std::to_string(options.l_min) + ")");
+  }
+  if (options.l_occ >= options.l_max) {
+    throw InputError("param 'l_occ' (" + std::to_string(options.l_occ) +
+                     ") must be below 'l_max' (" + std::to_string(options.l_max) + ")");
+  }
+  try {
+    grid_ = std::make_unique<LogOddsGrid2D>(options);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("map.stereo_grid2d params: ") + e.what());
+  }
+
+  model_.disparity_sigma = p.get<double>("disparity_sigma", 0.5);
+  model_.bound_sigmas = p.get<double>("bound_sigmas", 2.0);
+  model_.max_depth = p.get<double>("max_depth", 0.0);
+  const auto q = p.get<std::vector<double>>("beam_quantiles", {0.25, 0.75});
+  if (q.size() != 2 || !(q[0] >= 0.0) || !(q[1] <= 1.0) || !(q[0] < q[1])) {
+    throw InputError(
+        "param 'beam_quantiles' must be [lo, hi] with 0 <= lo < hi <= 1 (the paper's [0.25, "
+        "0.75])");
+  }
+  filter_.q_lo = q[0];
+  filter_.q_hi = q[1];
+  filter_.min_group = static_cast<std::size_t>(p.get<int>("min_group", 4));
+  filter_.bound_sigmas = model_.bound_sigmas;
+  clear_free_ = p.get<bool>("clear_free", false);
+
+  const auto lp = p.get<std::vector<double>>("laser_pose", {0.0, 0.0, 0.0});
+  if (lp.size() != 3) {
+    throw InputError("param 'laser_pose' must be [x, y, theta], got " + std::to_string(lp.size()) +
+                     " numbers");
+  }
+  laser_pose_ = {lp[0], lp[1], normalizeAngle(lp[2])};
+  max_scan_dt_ = fromSeconds(p.get<double>("max_scan_dt", 0.5));
+  scan_history_ = fromSeconds(p.get<double>("scan_history", 2.0));
+  if (scan_history_ < max_scan_dt_) {
+    throw InputError("param 'scan_history' must be at least 'max_scan_dt'");
+  }
+  publish_every_ = p.get<int>("publish_every", 0);
+
+  frames_inserted_ = &ctx.counter("frames_inserted");
+  frames_too_old_ = &ctx.counter("frames_too_old");
+  frames_without_scan_ = &ctx.counter("frames_without_scan");
+  frames_bad_image_ = &ctx.counter("frames_bad_image");
+  poses_out_of_order_ = &ctx.counter("poses_out_of_order");
+  points_projected_ = &ctx.counter("points_projected");
+  points_beyond_laser_ = &ctx.counter("points_beyond_laser");
+  points_quantile_ = &ctx.counter("points_quantile");
+  cells_occupied_ = &ctx.counter("cells_occupied");
+  ctx.counter("frames_without_pose");
+}
+
+void StereoGrid2DMapper::process(const Input& input) {
+  if (const Ptr<msg::Pose2D> pose = input.get(pose_in_)) {
+    if (!poses_.add(pose->header.stamp, pose->pose)) {
+      poses_out_of_order_->add();
+      return;
+    }
+    if (!pose->header.frame_id.empty()) map_frame_ = pose->header.frame_id;
+    drain();
+  } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
+    scans_.push_back(scan);
+    // Keep the recent past only; the newest scan always stays.
+    while (scans_.size() > 1 && scans_.front()->header.stamp < scan->header.stamp - scan_history_) {
+      scans_.pop_front();
+    }
+    drain();
+  } else if (const Ptr<msg::DepthImage> depth = input.get(depth_in_)) {
+    const std::string problem = checkDepthImage(*depth);
+    if (!problem.empty()) {
+      if (frames_bad_image_->value() == 0) {
+        ctx_->log().warn("depth frame at {:.6f} s skipped: {}", toSeconds(depth->header.stamp),
+                         problem);
+      }
+      frames_bad_image_->add();
+      return;
+    }
+    pending_.push_back(depth);
+    drain();
+  }
+}
+
+const msg::LaserScan* StereoGrid2DMapper::nearestScan(Time stamp) const {
+  const msg::LaserScan* best = nullptr;
+  Time best_dt = 0;
+  for (const Ptr<msg::LaserScan>& s : scans_) {
+    const Time dt = std::llabs(s->header.stamp - stamp);
+    if (best == nullptr || dt < best_dt) {
+      best = s.get();
+      best_dt = dt;
+    }
+  }
+  return best != nullptr && best_dt <= max_scan_dt_ ? best : nullptr;
+}
+
+void StereoGrid2DMapper::drain() {
+  while (!pending_.empty()) {
+    const msg::DepthImage& depth = *pending_.front();
+    const PoseBuffer::Lookup l = poses_.lookup(depth.header.stamp);
+    if (l.status == PoseBuffer::Status::kNotYet) return;
+    if (l.status == PoseBuffer::Status::kTooOld) {
+      if (frames_too_old_->value() == 0) {
+        ctx_->log().warn(
+            "depth frame at {:.6f} s is older than every pose held (oldest {:.6f} s): skipped",
+            toSeconds(depth.header.stamp), toSeconds(poses_.oldest()));
+      }
+      frames_too_old_->add();
+    } else {
+      insert(depth, l.pose);
+    }
+    pending_.pop_front();
+  }
+}
+
+void StereoGrid2DMapper::insert(const msg::DepthImage& depth, const Pose2d& robot) {
+  const msg::LaserScan* scan = nearestScan(depth.header.stamp);
+  if (scan == nullptr) {
+    if (frames_without_scan_->value() == 0) {
+      ctx_->log().warn("depth frame at {:.6f} s has no scan within {:.3f} s: skipped",
+                       toSeconds(depth.header.stamp), toSeconds(max_scan_dt_));
+    }
+    frames_without_scan_->add();
+    return;
+  }
+  const std::vector<StereoPoint> points = projectDepth(depth, model_);
+  BeamFilterStats fs;
+  const std::vector<StereoPoint> kept = filterByLaserBeams(points, *scan, filter_, &fs);
+  const StereoInsertStats is =
+      insertStereoPoints(kept, robot * laser_pose_, model_.bound_sigmas, clear_free_, grid_.get());
+  points_projected_->add(static_cast<std::int64_t>(points.size()));
+  points_beyond_laser_->add(static_cast<std::int64_t>(fs.beyond_laser));
+  points_quantile_->add(static_cast<std::int64_t>(fs.quantile));
+  cells_occupied_->add(static_cast<std::int64_t>(is.occupied_cells));
+  frames_inserted_->add();
+  frame_poses_.push_back(robot);
+  ++inserted_;
+  last_stamp_ = depth.header.stamp;
+  poses_.trimBefore(last_stamp_ - kPoseHistory);
+  if (publish_every_ > 0 && inserted_ % publish_every_ == 0) publish();
+}
+
+void StereoGrid2DMapper::publish() {
+  std::shared_ptr<msg::OccupancyGrid2D> m = grid_->toMessage();
+  m->header.stamp = last_stamp_;
+  m->header.frame_id = map_frame_;
+  map_out_.emit(std::move(m));
+}
+
+void StereoGrid2DMapper::finish() {
+  if (ctx_ == nullptr) return;
+  if (!pending_.empty()) {
+    ctx_->counter("frames_without_pose").add(static_cast<std::int64_t>(pending_.size()));
+    ctx_->log().warn("{} depth frame(s) after the last pose were not inserted", pending_.size());
+    pending_.clear();
+  }
+  if (frames_too_old_->value() > 0) {
+    ctx_->log().warn("{} depth frame(s) older than every pose were skipped",
+                     frames_too_old_->value());
+  }
+  if (inserted_ == 0) {
+    ctx_->log().warn("no depth frame was inserted (no pose or scan covers any frame): no map");
+    return;
+  }
+  publish();
+  ctx_->log().info(
+      "stereo map from {} frames: {} points, {} behind the laser, {} outside the "
+      "beam quantiles",
+      inserted_, points_projected_->value(), points_beyond_laser_->value(),
+      points_quantile_->value());
+}
+
+}  // namespace strata::mapping

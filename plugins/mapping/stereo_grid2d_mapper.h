@@ -1,0 +1,105 @@
+// map.stereo_grid2d: the stereo occupancy grid of Lin et al. (JISE 2012), sections 3.2-3.3:
+// filtered depth images projected into the laser plane, the error model of eq. (8), the
+// per-beam laser filter, and the log-odds update of eq. (2) on the band of cells around each
+// point (the steps are in stereo_inserter_2d.h).
+//
+// Contract
+// - Inputs: `depth` (DepthImage, required; the filtered, downsampled depth, NaN = no depth),
+//   `scan` (LaserScan, required; for the per-beam filter), `pose` (Pose2D, required; the robot's
+//   base_link in the map frame). Output: `map` (OccupancyGrid2D in the poses' frame).
+// - Pose: each frame is placed at the robot pose at the frame's own stamp, looked up in a
+//   PoseBuffer (strata/pose_buffer.h), i.e. INTERPOLATED between the poses around it, never the
+//   nearest scan's pose. A frame newer than every pose waits (in arrival order) until a pose at
+//   or after its stamp arrives; a frame older than every pose held is skipped and counted
+//   ("frames_too_old"); frames still waiting at finish() are counted ("frames_without_pose").
+// - Scan: the scans of the last `scan_history` seconds (param, default 2 s) are held; a frame
+//   is filtered with the one whose stamp is nearest to the frame's. With no scan within
+//   `max_scan_dt` (default 0.5 s) of the frame, the frame is skipped and counted
+//   ("frames_without_scan"): without the laser filter, ceiling lamps and reflections would enter
+//   the map.
+// - A frame whose size does not match its buffer or its intrinsics (or with non-positive focal
+//   length or baseline) is skipped and counted ("frames_bad_image"); the first one logs a
+//   warning that says what is wrong.
+// - The laser sits at param `laser_pose` [x, y, theta] in base_link (as map.grid2d); the frame's
+//   points, in the laser frame by calibration.laser_to_camera, go to the map by
+//   pose * laser_pose.
+// - Params (schemas/map.stereo_grid2d.json): resolution, disparity_sigma, bound_sigmas,
+//   beam_quantiles [lo, hi], min_group, max_depth, clear_free, l_occ, l_free, l_min, l_max,
+//   laser_pose, max_scan_dt, scan_history, publish_every. configure() rejects what the schema
+//   cannot express (quantiles out of order, l_free <= l_min, l_occ >= l_max) with an InputError
+//   naming the param.
+// - `map` is emitted by finish() (stamped with the last inserted frame, cropped to the observed
+//   cells) and after every `publish_every` inserted frames when that is > 0. No frame inserted:
+//   nothing emitted, and a warning says why.
+// - Counters: frames_inserted, frames_too_old, frames_without_pose, frames_without_scan,
+//   frames_bad_image, poses_out_of_order, points_projected, points_beyond_laser,
+//   points_quantile, cells_occupied.
+#pragma once
+
+#include <deque>
+#include <memory>
+#include <string>
+
+#include "log_odds_grid_2d.h"
+#include "stereo_inserter_2d.h"
+#include "strata/messages.h"
+#include "strata/pose_buffer.h"
+#include "strata/stage.h"
+
+namespace strata::mapping {
+
+class StereoGrid2DMapper : public Stage {
+ public:
+  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static StageSpec spec();
+
+  void configure(StageContext& ctx) override;
+  void process(const Input& input) override;
+  void finish() override;
+
+  const LogOddsGrid2D* grid() const { return grid_.get(); }
+  // The robot pose each inserted frame was placed at, for tests.
+  const std::vector<Pose2d>& framePoses() const { return frame_poses_; }
+
+ private:
+  void drain();
+  // The held scan nearest in time to `stamp`, or null if none is within max_scan_dt.
+  const msg::LaserScan* nearestScan(Time stamp) const;
+  void insert(const msg::DepthImage& depth, const Pose2d& robot);
+  void publish();
+
+  StageContext* ctx_ = nullptr;
+  InputPort<msg::DepthImage> depth_in_;
+  InputPort<msg::LaserScan> scan_in_;
+  InputPort<msg::Pose2D> pose_in_;
+  OutputPort<msg::OccupancyGrid2D> map_out_;
+
+  std::unique_ptr<LogOddsGrid2D> grid_;
+  StereoModel model_;
+  BeamFilterOptions filter_;
+  bool clear_free_ = false;
+  Pose2d laser_pose_;
+  Time max_scan_dt_ = 0;
+  Time scan_history_ = 0;
+  int publish_every_ = 0;
+
+  PoseBuffer poses_;
+  std::string map_frame_ = "map";
+  std::deque<Ptr<msg::DepthImage>> pending_;
+  std::deque<Ptr<msg::LaserScan>> scans_;
+  std::int64_t inserted_ = 0;
+  Time last_stamp_ = 0;
+  std::vector<Pose2d> frame_poses_;
+
+  Counter* frames_inserted_ = nullptr;
+  Counter* frames_too_old_ = nullptr;
+  Counter* frames_without_scan_ = nullptr;
+  Counter* frames_bad_image_ = nullptr;
+  Counter* poses_out_of_order_ = nullptr;
+  Counter* points_projected_ = nullptr;
+  Counter* points_beyond_laser_ = nullptr;
+  Counter* points_quantile_ = nullptr;
+  Counter* cells_occupied_ = nullptr;
+};
+
+}  // namespace strata::mapping

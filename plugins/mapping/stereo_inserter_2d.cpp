@@ -1,0 +1,170 @@
+#include "stereo_inserter_2d.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+#include "laser_scan_inserter_2d.h"
+
+namespace strata::mapping {
+namespace {
+
+// Below this planar ray length (metres) a point sits straight under the camera: its ray has no
+// direction in the plane to put a band on.
+constexpr double kMinPlanarRay = 1e-6;
+
+}  // namespace
+
+std::string checkDepthImage(const msg::DepthImage& image) {
+  const std::size_t cells = static_cast<std::size_t>(image.width) * image.height;
+  if (image.depth.size() != cells) {
+    return "depth buffer holds " + std::to_string(image.depth.size()) + " values, width x height " +
+           std::to_string(image.width) + " x " + std::to_string(image.height) + " needs " +
+           std::to_string(cells);
+  }
+  const msg::CameraIntrinsics& k = image.intrinsics;
+  if (k.width != image.width || k.height != image.height) {
+    return "image is " + std::to_string(image.width) + " x " + std::to_string(image.height) +
+           " but its intrinsics are for " + std::to_string(k.width) + " x " +
+           std::to_string(k.height) + " (a resize that did not scale them?)";
+  }
+  if (!(k.fx > 0.0) || !(k.fy > 0.0)) return "intrinsics have a non-positive focal length";
+  if (!(image.calibration.baseline > 0.0)) return "calibration has a non-positive baseline";
+  if (!(image.calibration.left.fx > 0.0) && !(k.fx > 0.0)) return "no focal length";
+  return {};
+}
+
+std::vector<StereoPoint> projectDepth(const msg::DepthImage& image, const StereoModel& model) {
+  const msg::CameraIntrinsics& k = image.intrinsics;
+  const Eigen::Matrix3d r = image.calibration.laser_to_camera.linear();
+  const Eigen::Vector3d t = image.calibration.laser_to_camera.translation();
+  // Disparity noise is in pixels of the matched (full-resolution) pair; see the header.
+  const double focal = image.calibration.left.fx > 0.0 ? image.calibration.left.fx : k.fx;
+  const double baseline = image.calibration.baseline;
+  std::vector<StereoPoint> points;
+  points.reserve(image.depth.size() / 4);
+  for (std::uint32_t v = 0; v < image.height; ++v) {
+    for (std::uint32_t u = 0; u < image.width; ++u) {
+      const double z = image.at(u, v);
+      if (!std::isfinite(z) || z <= 0.0) continue;
+      if (model.max_depth > 0.0 && z > model.max_depth) continue;
+      const Eigen::Vector3d ray((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+      const Eigen::Vector3d ray_laser = r * ray;  // per metre of depth, in the laser frame
+      const double planar = ray_laser.head<2>().norm();
+      StereoPoint p;
+      p.xy = (t + z * ray_laser).head<2>();
+      p.origin = t.head<2>();
+      p.depth = z;
+      p.sigma = depthSigma(z, model.disparity_sigma, focal, baseline);
+      p.sigma_plane = p.sigma * planar;
+      points.push_back(p);
+    }
+  }
+  return points;
+}
+
+double quantile(std::vector<double>* values, double q) {
+  if (values->empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(values->begin(), values->end());
+  const double h = std::clamp(q, 0.0, 1.0) * static_cast<double>(values->size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(std::floor(h));
+  const std::size_t hi = std::min(lo + 1, values->size() - 1);
+  return (*values)[lo] + (h - static_cast<double>(lo)) * ((*values)[hi] - (*values)[lo]);
+}
+
+std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& points,
+                                            const msg::LaserScan& scan,
+                                            const BeamFilterOptions& options,
+                                            BeamFilterStats* stats) {
+  BeamFilterStats local;
+  BeamFilterStats& s = stats != nullptr ? *stats : local;
+  const double inc = scan.angle_increment;
+  const long beams = static_cast<long>(scan.ranges.size());
+  // (a) behind the laser return, and grouping by beam.
+  std::unordered_map<long, std::vector<std::size_t>> groups;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const StereoPoint& p = points[i];
+    const double bearing = std::atan2(p.xy.y(), p.xy.x());
+    // A scan without an angular step has one beam: everything is one group.
+    const long beam =
+        inc != 0.0 ? static_cast<long>(std::floor((bearing - scan.angle_min) / inc + 0.5)) : 0;
+    if (beam >= 0 && beam < beams && scan.valid(static_cast<std::size_t>(beam))) {
+      const double limit =
+          scan.ranges[static_cast<std::size_t>(beam)] + options.bound_sigmas * p.sigma_plane;
+      if (p.xy.norm() > limit) {
+        ++s.beyond_laser;
+        continue;
+      }
+    }
+    groups[beam].push_back(i);
+  }
+  // (b) the quantile band of each group's planar ranges.
+  std::vector<char> keep(points.size(), 0);
+  std::vector<double> ranges;
+  for (const auto& [beam, members] : groups) {
+    if (members.size() < options.min_group) {
+      for (std::size_t i : members) keep[i] = 1;
+      continue;
+    }
+    ranges.clear();
+    for (std::size_t i : members) ranges.push_back(points[i].xy.norm());
+    std::vector<double> sorted = ranges;
+    const double lo = quantile(&sorted, options.q_lo);
+    const double hi = quantile(&sorted, options.q_hi);
+    for (std::size_t j = 0; j < members.size(); ++j) {
+      if (ranges[j] >= lo && ranges[j] <= hi) {
+        keep[members[j]] = 1;
+      } else {
+        ++s.quantile;
+      }
+    }
+  }
+  std::vector<StereoPoint> out;
+  out.reserve(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (keep[i]) out.push_back(points[i]);
+  }
+  return out;
+}
+
+StereoInsertStats insertStereoPoints(const std::vector<StereoPoint>& points,
+                                     const Pose2d& laser_in_map, double bound_sigmas,
+                                     bool clear_free, LogOddsGrid2D* grid) {
+  StereoInsertStats stats;
+  grid->beginRound();
+  struct Ray {
+    Eigen::Vector2d origin, band_start, band_end;
+  };
+  std::vector<Ray> rays;
+  rays.reserve(points.size());
+  for (const StereoPoint& p : points) {
+    const Eigen::Vector2d d = p.xy - p.origin;
+    const double r = d.norm();
+    if (r < kMinPlanarRay) continue;
+    const Eigen::Vector2d dir = d / r;
+    const double half = bound_sigmas * p.sigma_plane;
+    // The band never reaches behind the camera.
+    const Eigen::Vector2d start = p.origin + std::max(0.0, r - half) * dir;
+    const Eigen::Vector2d end = p.origin + (r + half) * dir;
+    rays.push_back({laser_in_map * p.origin, laser_in_map * start, laser_in_map * end});
+  }
+  stats.points = rays.size();
+  // Hits first: a cell in any point's band stays occupied for this frame even when another
+  // point's free ray crosses it (one update per cell per round, first wins).
+  for (const Ray& ray : rays) {
+    traverseRay(*grid, ray.band_start, ray.band_end, [&](CellIndex c) {
+      if (grid->updateHit(c)) ++stats.occupied_cells;
+    });
+  }
+  if (clear_free) {
+    for (const Ray& ray : rays) {
+      traverseRay(*grid, ray.origin, ray.band_start, [&](CellIndex c) {
+        if (grid->updateMiss(c)) ++stats.free_cells;
+      });
+    }
+  }
+  return stats;
+}
+
+}  // namespace strata::mapping

@@ -1,0 +1,336 @@
+// map.stereo_grid2d: eq. (8) and the band it sets, the per-beam laser filter (behind the
+// return, beam quantiles), pose interpolation at the camera stamp, frames that cannot be placed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "fake_stage_context.h"
+#include "stereo_grid2d_mapper.h"
+#include "stereo_inserter_2d.h"
+
+namespace strata::mapping {
+namespace {
+
+using strata::testing::FakeStageContext;
+constexpr Time kSec = kNanosPerSecond;
+constexpr double kFocal = 554.256;  // the paper's camera: 640 px, 60 deg
+constexpr double kBaseline = 0.12;
+
+// The calibration of the paper's rig: the camera looks along the laser's x axis, 0.23 m above.
+msg::StereoCalibration paperCalibration() {
+  msg::StereoCalibration c;
+  c.left = {kFocal, kFocal, 319.5, 239.5, 640, 480};
+  c.baseline = kBaseline;
+  Eigen::Matrix3d r;
+  r << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // columns: camera x, y, z in the laser frame
+  c.laser_to_camera.linear() = r;
+  c.laser_to_camera.translation() = Eigen::Vector3d(0, 0, 0.23);
+  return c;
+}
+
+// A w x h depth image, every pixel at `depth`, with intrinsics for its own size (principal point
+// at the centre) and the paper's full-resolution calibration.
+std::shared_ptr<msg::DepthImage> depthImage(std::uint32_t w, std::uint32_t h, float depth,
+                                            double fx = kFocal) {
+  auto d = std::make_shared<msg::DepthImage>();
+  d->width = w;
+  d->height = h;
+  d->depth.assign(static_cast<std::size_t>(w) * h, depth);
+  d->intrinsics = {fx, fx, (w - 1) / 2.0, (h - 1) / 2.0, w, h};
+  d->calibration = paperCalibration();
+  return d;
+}
+
+// A planar point on the laser's x axis rotated by `bearing`, at planar range r.
+StereoPoint pointAt(double r, double bearing, double sigma_plane = 0.01) {
+  StereoPoint p;
+  p.xy = {r * std::cos(bearing), r * std::sin(bearing)};
+  p.origin = {0, 0};
+  p.depth = r;
+  p.sigma = p.sigma_plane = sigma_plane;
+  return p;
+}
+
+// 11 beams, 1 deg apart, centred on the x axis; every beam reads `range`.
+msg::LaserScan scanOf(float range) {
+  msg::LaserScan s;
+  s.angle_min = static_cast<float>(-5 * M_PI / 180);
+  s.angle_increment = static_cast<float>(M_PI / 180);
+  s.range_min = 0.1f;
+  s.range_max = 30.f;
+  s.ranges.assign(11, range);
+  return s;
+}
+
+TEST(StereoErrorModel, SigmaGrowsWithTheSquareOfDepth) {
+  // Eq. (8) with d = f b / Z: sigma' = sigma b f / d^2 = sigma Z^2 / (f b).
+  const double s1 = depthSigma(2.0, 0.5, kFocal, kBaseline);
+  EXPECT_NEAR(s1, 0.5 * 4.0 / (kFocal * kBaseline), 1e-12);
+  const double disparity = kFocal * kBaseline / 2.0;
+  EXPECT_NEAR(s1, 0.5 * kBaseline * kFocal / (disparity * disparity), 1e-12);
+  EXPECT_NEAR(depthSigma(4.0, 0.5, kFocal, kBaseline) / s1, 4.0, 1e-12);
+  EXPECT_NEAR(depthSigma(6.0, 0.5, kFocal, kBaseline) / s1, 9.0, 1e-12);
+}
+
+TEST(StereoErrorModel, ProjectedPointsCarryTheirSigmaInTheLaserPlane) {
+  // One pixel on the optical axis: the point lies on the laser's x axis at range Z.
+  auto d = depthImage(1, 1, 3.0f);
+  const auto points = projectDepth(*d, StereoModel{});
+  ASSERT_EQ(points.size(), 1u);
+  EXPECT_NEAR(points[0].xy.x(), 3.0, 1e-9);
+  EXPECT_NEAR(points[0].xy.y(), 0.0, 1e-9);
+  EXPECT_NEAR(points[0].sigma, depthSigma(3.0, 0.5, kFocal, kBaseline), 1e-12);
+  EXPECT_NEAR(points[0].sigma_plane, points[0].sigma, 1e-12);
+  // The downsampled image's own focal length places the pixel; the full-resolution one sets sigma.
+  auto small = depthImage(1, 1, 3.0f, kFocal / 8);
+  EXPECT_NEAR(projectDepth(*small, StereoModel{})[0].sigma, points[0].sigma, 1e-12);
+  // NaN and non-positive depths are skipped.
+  d->depth[0] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_TRUE(projectDepth(*d, StereoModel{}).empty());
+}
+
+// The number of cells one on-axis point at depth z marks occupied, and the band's extent in x.
+struct Band {
+  std::size_t cells;
+  double x_min, x_max;
+};
+Band bandOf(double z, double resolution) {
+  LogOddsGrid2D::Options o;
+  o.resolution = resolution;
+  LogOddsGrid2D grid(o);
+  const auto points = projectDepth(*depthImage(1, 1, static_cast<float>(z)), StereoModel{});
+  const StereoInsertStats s = insertStereoPoints(points, Pose2d{0, 0.001, 0}, 2.0, false, &grid);
+  Band b{s.occupied_cells, 1e9, -1e9};
+  for (int i = -100; i < 3000; ++i) {
+    const CellIndex c{i, 0};
+    if (!grid.known(c)) continue;
+    EXPECT_TRUE(grid.obstacle(c));
+    b.x_min = std::min(b.x_min, grid.cellCorner(c).x());
+    b.x_max = std::max(b.x_max, grid.cellCorner(c).x() + resolution);
+  }
+  return b;
+}
+
+TEST(StereoErrorModel, UpdatedBandWidensWithTheSquareOfDepth) {
+  const double res = 0.002;
+  const Band near = bandOf(2.0, res), far = bandOf(4.0, res);
+  const double s2 = depthSigma(2.0, 0.5, kFocal, kBaseline);
+  const double s4 = depthSigma(4.0, 0.5, kFocal, kBaseline);
+  // Exactly the cells within 2 sigma' of the point along its ray (to one cell).
+  EXPECT_NEAR(near.x_min, 2.0 - 2 * s2, res);
+  EXPECT_NEAR(near.x_max, 2.0 + 2 * s2, res);
+  EXPECT_NEAR(far.x_min, 4.0 - 2 * s4, res);
+  EXPECT_NEAR(far.x_max, 4.0 + 2 * s4, res);
+  EXPECT_NEAR((far.x_max - far.x_min) / (near.x_max - near.x_min), 4.0, 0.1);
+  EXPECT_NEAR(static_cast<double>(far.cells) / near.cells, 4.0, 0.15);
+}
+
+TEST(StereoInsert, OnlyTheBandIsUpdatedUnlessClearFree) {
+  LogOddsGrid2D grid(LogOddsGrid2D::Options{});
+  const auto points = projectDepth(*depthImage(1, 1, 3.0f), StereoModel{});
+  insertStereoPoints(points, Pose2d{0.0, 0.01, 0}, 2.0, false, &grid);
+  EXPECT_FALSE(grid.known(grid.cellAt(1.0, 0.01)));  // the ray before the band: untouched
+  EXPECT_TRUE(grid.obstacle(grid.cellAt(3.0, 0.01)));
+  LogOddsGrid2D cleared(LogOddsGrid2D::Options{});
+  const StereoInsertStats s = insertStereoPoints(points, Pose2d{0.0, 0.01, 0}, 2.0, true, &cleared);
+  EXPECT_GT(s.free_cells, 0u);
+  EXPECT_TRUE(cleared.known(cleared.cellAt(1.0, 0.01)));
+  EXPECT_FALSE(cleared.obstacle(cleared.cellAt(1.0, 0.01)));
+  EXPECT_TRUE(cleared.obstacle(cleared.cellAt(3.0, 0.01)));
+}
+
+TEST(BeamFilter, PointsBeyondTheLaserReturnAreDropped) {
+  // The laser hits a wall at 2 m; stereo "sees" 3 m (a reflection) and 1.5 m (a table top).
+  std::vector<StereoPoint> pts = {pointAt(3.0, 0.0), pointAt(1.5, 0.0), pointAt(2.01, 0.0)};
+  BeamFilterOptions o;
+  o.min_group = 100;  // quantiles off: only the laser rule acts
+  BeamFilterStats stats;
+  const auto kept = filterByLaserBeams(pts, scanOf(2.0f), o, &stats);
+  EXPECT_EQ(stats.beyond_laser, 1u);
+  ASSERT_EQ(kept.size(), 2u);
+  EXPECT_NEAR(kept[0].xy.norm(), 1.5, 1e-9);
+  // 1 cm behind the return is within 2 sigma (2 cm) of it: the wall's own points stay.
+  EXPECT_NEAR(kept[1].xy.norm(), 2.01, 1e-9);
+  // A max-range (no return) or invalid beam drops nothing.
+  EXPECT_EQ(filterByLaserBeams(pts, scanOf(30.f), o).size(), 3u);
+  EXPECT_EQ(filterByLaserBeams(pts, scanOf(std::nanf("")), o).size(), 3u);
+  // Each point meets the beam of its own bearing: only beam +3 deg is short.
+  msg::LaserScan s = scanOf(30.f);
+  s.ranges[8] = 1.0f;
+  const std::vector<StereoPoint> two = {pointAt(2.0, 3 * M_PI / 180), pointAt(2.0, 0.0)};
+  const auto k2 = filterByLaserBeams(two, s, o);
+  ASSERT_EQ(k2.size(), 1u);
+  EXPECT_NEAR(k2[0].xy.y(), 0.0, 1e-12);
+}
+
+TEST(BeamFilter, QuantilesDropTheCeilingLampsNearOutliers) {
+  // The paper's case: a beam's group sees the wall at 3 m, plus a few points at 0.8 m from a
+  // ceiling lamp above the laser's beam.
+  std::vector<StereoPoint> pts;
+  for (int i = 0; i < 20; ++i) pts.push_back(pointAt(3.0 + 0.005 * (i - 10), 0.001 * i));
+  for (int i = 0; i < 3; ++i) pts.push_back(pointAt(0.8, 0.002 * i));
+  BeamFilterStats stats;
+  const auto kept = filterByLaserBeams(pts, scanOf(30.f), BeamFilterOptions{}, &stats);
+  ASSERT_FALSE(kept.empty());
+  for (const StereoPoint& p : kept) EXPECT_GT(p.xy.norm(), 2.9) << "lamp point kept";
+  EXPECT_GE(stats.quantile, 3u);
+  // Groups below min_group keep everything: two lone points of a chair leg.
+  const std::vector<StereoPoint> leg = {pointAt(0.8, 0.0), pointAt(3.0, 0.0)};
+  EXPECT_EQ(filterByLaserBeams(leg, scanOf(30.f), BeamFilterOptions{}).size(), 2u);
+  // Groups are per beam: the lamp in a beam of its own is not judged by the wall's points.
+  std::vector<StereoPoint> apart = pts;
+  for (int i = 0; i < 4; ++i) apart.push_back(pointAt(0.8 + 0.01 * i, 4 * M_PI / 180));
+  const auto k3 = filterByLaserBeams(apart, scanOf(30.f), BeamFilterOptions{});
+  int near = 0;
+  for (const StereoPoint& p : k3) near += p.xy.norm() < 1.0 ? 1 : 0;
+  EXPECT_EQ(near, 2);  // the middle half of that beam's own four
+}
+
+TEST(BeamFilter, QuantileInterpolatesBetweenOrderStatistics) {
+  std::vector<double> v = {4, 1, 3, 2, 5};
+  EXPECT_DOUBLE_EQ(quantile(&v, 0.25), 2.0);
+  EXPECT_DOUBLE_EQ(quantile(&v, 0.5), 3.0);
+  std::vector<double> w = {1, 2};
+  EXPECT_DOUBLE_EQ(quantile(&w, 0.25), 1.25);
+  std::vector<double> e;
+  EXPECT_TRUE(std::isnan(quantile(&e, 0.5)));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The stage.
+
+std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params = nlohmann::json::object()) {
+  auto ctx = std::make_unique<FakeStageContext>(std::move(params));
+  ctx->declareInput("depth", msg::DepthImage::kTypeName, true);
+  ctx->declareInput("scan", msg::LaserScan::kTypeName, true);
+  ctx->declareInput("pose", msg::Pose2D::kTypeName, true);
+  ctx->declareOutput("map", msg::OccupancyGrid2D::kTypeName);
+  return ctx;
+}
+
+Input poseInput(const FakeStageContext& ctx, Time stamp, Pose2d pose) {
+  auto p = std::make_shared<msg::Pose2D>();
+  p->header.stamp = stamp;
+  p->header.frame_id = "map";
+  p->pose = pose;
+  return Input(ctx.inputIndex("pose"), std::move(p));
+}
+Input scanInput(const FakeStageContext& ctx, Time stamp, float range) {
+  auto s = std::make_shared<msg::LaserScan>(scanOf(range));
+  s->header.stamp = stamp;
+  return Input(ctx.inputIndex("scan"), std::move(s));
+}
+Input depthInput(const FakeStageContext& ctx, Time stamp, std::shared_ptr<msg::DepthImage> d) {
+  d->header.stamp = stamp;
+  return Input(ctx.inputIndex("depth"), std::move(d));
+}
+
+TEST(StereoGrid2DMapperSchema, DefaultsAreThePapers) {
+  std::ifstream in(STRATA_STEREO_GRID_SCHEMA);
+  const nlohmann::json schema = nlohmann::json::parse(in);
+  EXPECT_EQ(schema["additionalProperties"], false);
+  const auto& p = schema["properties"];
+  EXPECT_EQ(p["resolution"]["default"], 0.05);
+  EXPECT_EQ(p["disparity_sigma"]["default"], 0.5);
+  EXPECT_EQ(p["bound_sigmas"]["default"], 2);
+  EXPECT_EQ(p["beam_quantiles"]["default"], nlohmann::json::array({0.25, 0.75}));
+  EXPECT_EQ(p["clear_free"]["default"], false);
+  const StereoModel m;
+  EXPECT_DOUBLE_EQ(m.disparity_sigma, 0.5);
+  EXPECT_DOUBLE_EQ(m.bound_sigmas, 2.0);
+}
+
+TEST(StereoGrid2DMapper, FrameBetweenTwoPosesLandsAtTheInterpolatedPose) {
+  auto ctx = makeContext();
+  StereoGrid2DMapper m;
+  m.configure(*ctx);
+  m.process(poseInput(*ctx, 1 * kSec, {0.0, 0.0, 0.0}));
+  m.process(scanInput(*ctx, 1 * kSec, 30.f));
+  m.process(depthInput(*ctx, 1 * kSec + kSec / 4, depthImage(1, 1, 2.0f)));
+  EXPECT_EQ(ctx->counterValue("frames_inserted"), 0);  // waits for a pose after its stamp
+  m.process(scanInput(*ctx, 2 * kSec, 30.f));
+  m.process(poseInput(*ctx, 2 * kSec, {1.0, 0.0, 0.4}));
+  ASSERT_EQ(ctx->counterValue("frames_inserted"), 1);
+  ASSERT_EQ(m.framePoses().size(), 1u);
+  EXPECT_NEAR(m.framePoses()[0].x, 0.25, 1e-9);  // the nearest pose would say 0
+  EXPECT_NEAR(m.framePoses()[0].theta, 0.1, 1e-9);
+  m.finish();
+  ASSERT_EQ(ctx->count("map"), 1u);
+  const auto map = ctx->messages<msg::OccupancyGrid2D>("map").front();
+  EXPECT_EQ(map->header.frame_id, "map");
+  EXPECT_EQ(map->header.stamp, 1 * kSec + kSec / 4);
+  // The point 2 m ahead of the interpolated pose is an obstacle.
+  const double x = 0.25 + 2.0 * std::cos(0.1), y = 2.0 * std::sin(0.1);
+  const double col = std::floor((x - map->origin.x) / map->resolution);
+  const double row = std::floor((y - map->origin.y) / map->resolution);
+  ASSERT_GE(col, 0);
+  ASSERT_GE(row, 0);
+  ASSERT_LT(col, map->width);
+  ASSERT_LT(row, map->height);
+  EXPECT_GT(map->at(static_cast<std::uint32_t>(col), static_cast<std::uint32_t>(row)), 0.5f);
+}
+
+TEST(StereoGrid2DMapper, FrameOlderThanEveryPoseIsCountedNotFatal) {
+  auto ctx = makeContext();
+  StereoGrid2DMapper m;
+  m.configure(*ctx);
+  m.process(scanInput(*ctx, 1 * kSec, 30.f));
+  m.process(depthInput(*ctx, 1 * kSec, depthImage(4, 4, 2.0f)));
+  m.process(poseInput(*ctx, 2 * kSec, {0.0, 0.0, 0.0}));
+  m.process(poseInput(*ctx, 3 * kSec, {1.0, 0.0, 0.0}));
+  EXPECT_EQ(ctx->counterValue("frames_too_old"), 1);
+  EXPECT_EQ(ctx->counterValue("frames_inserted"), 0);
+  m.process(depthInput(*ctx, 5 * kSec, depthImage(4, 4, 2.0f)));  // never gets a pose
+  m.finish();
+  EXPECT_EQ(ctx->counterValue("frames_without_pose"), 1);
+  EXPECT_EQ(ctx->count("map"), 0u);
+  EXPECT_NE(ctx->logText().find("older than every pose"), std::string::npos);
+}
+
+TEST(StereoGrid2DMapper, ImageWhoseSizeDoesNotMatchItsIntrinsicsIsCounted) {
+  auto ctx = makeContext();
+  StereoGrid2DMapper m;
+  m.configure(*ctx);
+  auto bad = depthImage(80, 60, 2.0f);
+  bad->intrinsics.width = 640;  // a downsampler that forgot to scale the intrinsics
+  bad->intrinsics.height = 480;
+  m.process(depthInput(*ctx, 1 * kSec, bad));
+  auto short_buffer = depthImage(8, 6, 2.0f);
+  short_buffer->depth.resize(10);
+  m.process(depthInput(*ctx, 1 * kSec, short_buffer));
+  EXPECT_EQ(ctx->counterValue("frames_bad_image"), 2);
+  EXPECT_NE(ctx->logText().find("intrinsics are for 640 x 480"), std::string::npos)
+      << ctx->logText();
+  EXPECT_NE(checkDepthImage(*short_buffer).find("holds 10 values"), std::string::npos);
+  EXPECT_TRUE(checkDepthImage(*depthImage(8, 6, 2.0f)).empty());
+}
+
+TEST(StereoGrid2DMapper, UsesTheScanNearestInTimeAndSkipsFramesWithoutOne) {
+  auto ctx = makeContext();
+  StereoGrid2DMapper m;
+  m.configure(*ctx);
+  m.process(poseInput(*ctx, 0, {0.0, 0.0, 0.0}));
+  // At 0.9 s the laser sees a wall at 1 m (every stereo point at 2 m is behind it); at 1.2 s
+  // nothing. The frame at 1.0 s is filtered with the 0.9 s scan.
+  m.process(scanInput(*ctx, kSec * 9 / 10, 1.0f));
+  m.process(scanInput(*ctx, kSec * 12 / 10, 30.f));
+  m.process(depthInput(*ctx, 1 * kSec, depthImage(8, 6, 2.0f, 50.0)));
+  m.process(poseInput(*ctx, 2 * kSec, {0.0, 0.0, 0.0}));
+  EXPECT_EQ(ctx->counterValue("frames_inserted"), 1);
+  EXPECT_EQ(ctx->counterValue("points_beyond_laser"), 48);
+  // Far from any scan: skipped.
+  m.process(poseInput(*ctx, 10 * kSec, {0.0, 0.0, 0.0}));
+  m.process(depthInput(*ctx, 5 * kSec, depthImage(8, 6, 2.0f, 50.0)));
+  EXPECT_EQ(ctx->counterValue("frames_without_scan"), 1);
+}
+
+TEST(StereoGrid2DMapper, RejectsQuantilesOutOfOrder) {
+  auto ctx = makeContext({{"beam_quantiles", {0.8, 0.2}}});
+  StereoGrid2DMapper m;
+  EXPECT_THROW(m.configure(*ctx), InputError);
+}
+
+}  // namespace
+}  // namespace strata::mapping
