@@ -2,10 +2,12 @@
 // tested on its own); this file is the command line: operands, dispatch on file kinds, output.
 #include "eval.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "map_eval.h"
 #include "strata/error.h"
 #include "trajectory_eval.h"
 
@@ -117,10 +119,59 @@ int evalTrajectory(const std::string& est, const std::string& gt, const EvalArgs
   return evalAte(est, gt, args);
 }
 
-[[noreturn]] void mapNotYet() {
-  throw InputError(
-      "map evaluation (strata eval MAP GROUND_TRUTH: detection rate, false-obstacle rate, IoU) "
-      "is not implemented yet (issue #6); `strata eval traj EST GT` scores trajectories");
+// A map operand: the map_server YAML, or its PGM when a YAML of the same name sits beside it.
+std::string mapYaml(const std::string& path) {
+  const std::string ext = fs::path(path).extension().string();
+  if (ext == ".pgm" || ext == ".PGM") {
+    for (const char* e : {".yaml", ".yml"}) {
+      const std::string yaml = fs::path(path).replace_extension(e).string();
+      std::error_code ec;
+      if (fs::is_regular_file(yaml, ec)) return yaml;
+    }
+    throw InputError("'" + path +
+                     "' is a PGM without a map_server YAML beside it; give the map's .yaml "
+                     "(resolution and origin live there)");
+  }
+  requireFile(path);
+  return path;
+}
+
+std::string percent(double v) {
+  if (std::isnan(v)) return "n/a";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f %%", 100.0 * v);
+  return buf;
+}
+
+int evalMap(const std::string& map_arg, const std::string& gt_arg, const EvalArgs& args) {
+  const std::string map_path = mapYaml(map_arg), gt_path = mapYaml(gt_arg);
+  const msg::OccupancyGrid2D map = eval::loadMapServerMap(map_path);
+  const msg::OccupancyGrid2D truth = eval::loadMapServerMap(gt_path);
+  const eval::MapEvalResult r = eval::evaluateMap(map, truth);
+  if (args.json) {
+    json out = {{"metric", "map"}, {"map", map_path}, {"ground_truth", gt_path}};
+    out.update(eval::mapEvalJson(r));
+    std::printf("%s\n", out.dump().c_str());
+    return 0;
+  }
+  std::printf("map evaluation (Lin et al. 2012, Table 1: counted over discovered cells)\n");
+  std::printf("  map            %s (%u x %u cells, %g m)\n", map_path.c_str(), map.width,
+              map.height, map.resolution);
+  std::printf("  ground truth   %s (%u x %u cells, %g m)\n", gt_path.c_str(), truth.width,
+              truth.height, truth.resolution);
+  std::printf(
+      "  evaluated      %zu of %zu ground-truth cells (%zu undiscovered: unknown in the "
+      "map)\n",
+      r.evaluated_cells, r.ground_truth_cells, r.undiscovered_cells);
+  std::printf("  %-22s %10s %s\n", "figure", "value", "cells");
+  std::printf("  %-22s %10s %zu of %zu true obstacle cells\n", "detection rate",
+              percent(r.detection_rate).c_str(), r.detected_obstacle_cells, r.true_obstacle_cells);
+  std::printf("  %-22s %10s %zu of %zu free cells\n", "false-obstacle rate",
+              percent(r.false_obstacle_rate).c_str(), r.false_obstacle_cells, r.true_free_cells);
+  std::printf("  %-22s %10s %zu / %zu\n", "obstacle IoU", percent(r.iou).c_str(),
+              r.detected_obstacle_cells,
+              r.detected_obstacle_cells + r.false_obstacle_cells + r.missed_obstacle_cells);
+  return 0;
 }
 
 }  // namespace
@@ -138,7 +189,8 @@ CLI::App* addEvalCommand(CLI::App& app, EvalArgs& args) {
   auto* cmd = app.add_subcommand(
       "eval",
       "score a result against ground truth: `eval traj EST GT` (trajectories; GT a TUM "
-      "file or a .relations file), `eval A B` picks the kind from the file names");
+      "file or a .relations file), `eval map MAP GT` (map_server maps: detection rate, "
+      "false-obstacle rate, IoU), `eval A B` picks the kind from the file names");
   cmd->add_option("OPERANDS", args.operands, "[traj|map] RESULT GROUND_TRUTH")
       ->required()
       ->expected(2, 3);
@@ -156,7 +208,7 @@ int runEval(const EvalArgs& args) {
   const auto& ops = args.operands;
   if (ops.size() == 3) {
     if (ops[0] == "traj") return evalTrajectory(ops[1], ops[2], args);
-    if (ops[0] == "map") mapNotYet();
+    if (ops[0] == "map") return evalMap(ops[1], ops[2], args);
     throw InputError("unknown evaluation kind '" + ops[0] + "' (expected traj or map)");
   }
   if (ops.size() != 2) throw InputError("strata eval needs a result and a ground truth");
@@ -164,15 +216,15 @@ int runEval(const EvalArgs& args) {
     throw InputError("strata eval " + ops[0] + " needs a result and a ground truth file");
   }
   const EvalFileKind a = evalFileKind(ops[0]), b = evalFileKind(ops[1]);
-  if (a == EvalFileKind::kMap || b == EvalFileKind::kMap) mapNotYet();
+  if (a == EvalFileKind::kMap && b == EvalFileKind::kMap) return evalMap(ops[0], ops[1], args);
   if (a == EvalFileKind::kTrajectory &&
       (b == EvalFileKind::kTrajectory || b == EvalFileKind::kRelations)) {
     return evalTrajectory(ops[0], ops[1], args);
   }
   throw InputError("cannot tell what to compare: '" + ops[0] + "' looks like " + kindName(a) +
                    ", '" + ops[1] + "' like " + kindName(b) +
-                   "; expected a trajectory (.tum, .txt) and a trajectory or .relations file, or "
-                   "say `strata eval traj EST GT`");
+                   "; expected a trajectory (.tum, .txt) and a trajectory or .relations file, two "
+                   "maps (.yaml), or say `strata eval traj EST GT` / `strata eval map MAP GT`");
 }
 
 }  // namespace strata::cli

@@ -2,8 +2,12 @@
 //
 //   strata eval traj EST GT [--max-dt S] [--stamp-tolerance S] [--json]
 //   strata eval EST GT ...          the same, the kind told from the file names
-//   strata eval map MAP GT          (not yet: issue #6)
+//   strata eval map MAP GT [--json]
+//   strata eval MAP GT              the same, both map_server YAMLs (or PGMs with a YAML beside)
 //
+// MAP and GT are map_server maps (YAML + PGM): the obstacle detection rate of Lin et al. (2012,
+// Table 1), the false-obstacle rate and the IoU of the obstacle sets, counted over ground-truth
+// cells where the map is not unknown (tools/eval/map_eval.h has the rules).
 // EST is a TUM trajectory. GT is a `.relations` file (Kümmerle et al. 2009 relations metric) or
 // another TUM trajectory (absolute trajectory error after rigid alignment). Results go to stdout
 // as a table, or with --json as one JSON object (so sweeps can be tabulated).

@@ -94,7 +94,7 @@ TEST_F(EvalCli, BadOperandsAreInputErrors) {
   write("m.pgm", "P5\n1 1\n255\n");
   const Result map = strata("eval m.pgm m.pgm", dir_);
   EXPECT_EQ(map.exit_code, 2);
-  EXPECT_NE(map.err.find("not implemented yet"), std::string::npos) << map.err;
+  EXPECT_NE(map.err.find("without a map_server YAML"), std::string::npos) << map.err;
   EXPECT_EQ(strata("eval map m.pgm m.pgm", dir_).exit_code, 2);
   const Result unknown = strata("eval a.tum b.foo", dir_);
   EXPECT_EQ(unknown.exit_code, 2);
@@ -160,3 +160,35 @@ TEST_F(EvalCli, MitCsailOdometryOnTheRelations) {
 }
 
 }  // namespace
+
+TEST_F(EvalCli, MapDetectionRateAsJsonAndAsATable) {
+  // GT 2 x 2: obstacles on the bottom row (image row 1), free on top. The map, same lattice:
+  // one obstacle found, one free cell marked, the other free cell unknown.
+  write("gt.pgm", std::string("P5\n2 2\n255\n\xfe\xfe\x00\x00", 15));
+  write("gt.yaml",
+        "image: gt.pgm\nresolution: 0.5\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n");
+  write("map.pgm", std::string("P5\n2 2\n255\n\x00\xcd\x00\xfe", 15));
+  write("map.yaml",
+        "image: map.pgm\nresolution: 0.5\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n");
+  for (const std::string cmd : {"eval map map.yaml gt.yaml --json", "eval map.yaml gt.yaml --json",
+                                "eval map.pgm gt.pgm --json"}) {
+    const Result r = strata(cmd, dir_);
+    ASSERT_EQ(r.exit_code, 0) << cmd << ": " << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["metric"], "map");
+    EXPECT_EQ(j["evaluated_cells"], 3);
+    EXPECT_EQ(j["true_obstacle_cells"], 2);
+    EXPECT_DOUBLE_EQ(j["detection_rate"].get<double>(), 0.5);
+    EXPECT_DOUBLE_EQ(j["false_obstacle_rate"].get<double>(), 1.0);
+    EXPECT_DOUBLE_EQ(j["iou"].get<double>(), 1.0 / 3.0);
+  }
+  const Result table = strata("eval map map.yaml gt.yaml", dir_);
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_NE(table.out.find("detection rate"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("50.00 %"), std::string::npos) << table.out;
+  const Result missing = strata("eval map map.yaml nothere.yaml", dir_);
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("no such file"), std::string::npos) << missing.err;
+}

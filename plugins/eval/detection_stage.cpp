@@ -1,0 +1,67 @@
+#include "detection_stage.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+
+#include "atomic_file.h"
+#include "map_eval.h"
+
+namespace strata::evalstage {
+
+void DetectionEval::configure(StageContext& ctx) {
+  ctx_ = &ctx;
+  map_in_ = ctx.input<msg::OccupancyGrid2D>("map");
+  const Params& p = ctx.params();
+  truth_path_ = ctx.inputPath(p.get<std::string>("ground_truth")).string();
+  try {
+    truth_ = eval::loadMapServerMap(truth_path_);
+  } catch (const InputError& e) {
+    throw InputError(std::string("param 'ground_truth': ") + e.what());
+  }
+  const std::string path = p.get<std::string>("path", "");
+  if (!path.empty()) {
+    if (path.back() == '/') {
+      throw InputError("param 'path': '" + path + "' names a directory; give a file name");
+    }
+    out_path_ = ctx.outputPath(path);
+  }
+  label_ = p.get<std::string>("label", "");
+  if (label_.empty()) label_ = ctx.id();
+  ctx.counter("maps_evaluated");
+}
+
+void DetectionEval::process(const Input& input) {
+  if (Ptr<msg::OccupancyGrid2D> m = input.get(map_in_)) map_ = std::move(m);
+}
+
+void DetectionEval::finish() {
+  if (ctx_ == nullptr) return;
+  if (!map_) {
+    ctx_->log().warn("no map received: nothing evaluated");
+    return;
+  }
+  const eval::MapEvalResult r = eval::evaluateMap(*map_, truth_);
+  auto pct = [](double v) {
+    return std::isnan(v) ? std::string("n/a") : fmt::format("{:.2f} %", 100 * v);
+  };
+  ctx_->log().info(
+      "{}: detection rate {} ({} of {} true obstacle cells), false-obstacle rate {} ({} of {}), "
+      "IoU {}; {} of {} ground-truth cells discovered",
+      label_, pct(r.detection_rate), r.detected_obstacle_cells, r.true_obstacle_cells,
+      pct(r.false_obstacle_rate), r.false_obstacle_cells, r.true_free_cells, pct(r.iou),
+      r.evaluated_cells, r.ground_truth_cells);
+  ctx_->counter("maps_evaluated").add();
+  if (out_path_.empty()) return;
+  nlohmann::json out = {{"metric", "detection"},
+                        {"label", label_},
+                        {"ground_truth", truth_path_},
+                        {"partial", ctx_->partial()}};
+  out.update(eval::mapEvalJson(r));
+  io::AtomicFile file(out_path_);
+  file.write(out.dump(2) + "\n");
+  file.commit();
+  ctx_->log().info("wrote {}", out_path_.string());
+}
+
+}  // namespace strata::evalstage

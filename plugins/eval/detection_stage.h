@@ -1,0 +1,45 @@
+// eval.detection: scores the map a pipeline built against a ground-truth map, as Table 1 of Lin
+// et al. (JISE 2012) does: the obstacle detection rate (laser 48.45 %, stereo 78.71 %, fused
+// 80.12 % in the paper), with the false-obstacle rate and the IoU of the obstacle sets. The
+// metric and the map_server reader are tools/eval's (map_eval.h has the rules), shared with
+// `strata eval map MAP GT`, so a run's figures and the CLI's on the saved map agree.
+//
+// Contract
+// - Input `map` (OccupancyGrid2D, required): only the last map received is scored, at finish().
+// - Param `ground_truth` (required): a map_server YAML (e.g. a simulated dataset's
+//   ground_truth.yaml), read in configure(): a missing or malformed file is an InputError.
+// - Param `path` (optional): a JSON file (through ctx.outputPath()) written atomically at
+//   finish(): one object with the figures of map_eval.h's mapEvalJson(), "metric": "detection",
+//   "ground_truth", "label" (param `label`, default the stage id), "partial" (the run ended
+//   early). Without `path` the figures are only logged.
+// - finish() logs the figures in one line. No map received: a warning, no file.
+// - Counter: maps_evaluated (0 or 1).
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "strata/messages.h"
+#include "strata/stage.h"
+
+namespace strata::evalstage {
+
+class DetectionEval : public Stage {
+ public:
+  static StageSpec spec();
+
+  void configure(StageContext& ctx) override;
+  void process(const Input& input) override;
+  void finish() override;
+
+ private:
+  StageContext* ctx_ = nullptr;
+  InputPort<msg::OccupancyGrid2D> map_in_;
+  msg::OccupancyGrid2D truth_;
+  std::string truth_path_;
+  std::filesystem::path out_path_;
+  std::string label_;
+  Ptr<msg::OccupancyGrid2D> map_;
+};
+
+}  // namespace strata::evalstage

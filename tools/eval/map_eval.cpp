@@ -1,0 +1,239 @@
+#include "map_eval.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+
+#include "strata/error.h"
+
+namespace strata::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool obstacle(float p) { return p > 0.5f; }
+
+// The value of g at the world point (x, y), honouring its yaw: kUnknown outside.
+float sampleAt(const msg::OccupancyGrid2D& g, double x, double y) {
+  const double dx = x - g.origin.x, dy = y - g.origin.y;
+  const double c = std::cos(g.origin.theta), s = std::sin(g.origin.theta);
+  const double u = c * dx + s * dy, v = -s * dx + c * dy;  // in the grid's own axes
+  const double col = std::floor(u / g.resolution), row = std::floor(v / g.resolution);
+  if (!(col >= 0) || !(row >= 0) || col >= g.width || row >= g.height) {
+    return msg::OccupancyGrid2D::kUnknown;
+  }
+  return g.at(static_cast<std::uint32_t>(col), static_cast<std::uint32_t>(row));
+}
+
+double ratio(std::size_t num, std::size_t den) {
+  return den == 0 ? std::numeric_limits<double>::quiet_NaN()
+                  : static_cast<double>(num) / static_cast<double>(den);
+}
+
+void checkGrid(const msg::OccupancyGrid2D& g, const char* what) {
+  if (!(g.resolution > 0.0)) throw InputError(std::string(what) + " has a non-positive resolution");
+  if (g.probability.size() != static_cast<std::size_t>(g.width) * g.height) {
+    throw InputError(std::string(what) + " holds a cell count other than width * height");
+  }
+}
+
+// PGM header tokens: whitespace-separated, '#' to the end of the line is a comment.
+class PgmHeader {
+ public:
+  PgmHeader(const std::string& bytes, const std::string& path) : bytes_(bytes), path_(path) {}
+  std::string token() {
+    skipSpaceAndComments();
+    std::string t;
+    while (pos_ < bytes_.size() && !std::isspace(static_cast<unsigned char>(bytes_[pos_]))) {
+      t += bytes_[pos_++];
+    }
+    if (t.empty()) throw InputError("'" + path_ + "': PGM header ends early");
+    return t;
+  }
+  long number(const char* what) {
+    const std::string t = token();
+    for (char ch : t) {
+      if (!std::isdigit(static_cast<unsigned char>(ch))) {
+        throw InputError("'" + path_ + "': PGM " + what + " '" + t + "' is not a number");
+      }
+    }
+    if (t.size() > 9) throw InputError("'" + path_ + "': PGM " + what + " is too large");
+    return std::stol(t);
+  }
+  // After maxval exactly one whitespace byte separates the header from the pixels.
+  std::size_t pixelsStart() const { return pos_ + 1; }
+
+ private:
+  void skipSpaceAndComments() {
+    while (pos_ < bytes_.size()) {
+      if (std::isspace(static_cast<unsigned char>(bytes_[pos_]))) {
+        ++pos_;
+      } else if (bytes_[pos_] == '#') {
+        while (pos_ < bytes_.size() && bytes_[pos_] != '\n') ++pos_;
+      } else {
+        break;
+      }
+    }
+  }
+  const std::string& bytes_;
+  const std::string& path_;
+  std::size_t pos_ = 0;
+};
+
+template <class T>
+T yamlValue(const YAML::Node& root, const char* key, const std::string& path) {
+  const YAML::Node n = root[key];
+  if (!n) throw InputError("'" + path + "': missing key '" + key + "'");
+  try {
+    return n.as<T>();
+  } catch (const YAML::Exception&) {
+    throw InputError("'" + path + "': key '" + key + "' has the wrong type");
+  }
+}
+
+}  // namespace
+
+MapEvalResult evaluateMap(const msg::OccupancyGrid2D& map, const msg::OccupancyGrid2D& truth) {
+  checkGrid(map, "the evaluated map");
+  checkGrid(truth, "the ground truth");
+  MapEvalResult r;
+  const double c = std::cos(truth.origin.theta), s = std::sin(truth.origin.theta);
+  for (std::uint32_t row = 0; row < truth.height; ++row) {
+    for (std::uint32_t col = 0; col < truth.width; ++col) {
+      const float gt = truth.at(col, row);
+      if (gt < 0.f) continue;  // unknown in the ground truth: nothing to score
+      ++r.ground_truth_cells;
+      const bool gt_obstacle = obstacle(gt);
+      if (gt_obstacle) ++r.ground_truth_obstacle_cells;
+      const double u = (col + 0.5) * truth.resolution, v = (row + 0.5) * truth.resolution;
+      const double x = truth.origin.x + c * u - s * v, y = truth.origin.y + s * u + c * v;
+      const float p = sampleAt(map, x, y);
+      if (p < 0.f) {
+        ++r.undiscovered_cells;
+        continue;
+      }
+      ++r.evaluated_cells;
+      const bool marked = obstacle(p);
+      if (gt_obstacle) {
+        ++r.true_obstacle_cells;
+        ++(marked ? r.detected_obstacle_cells : r.missed_obstacle_cells);
+      } else {
+        ++r.true_free_cells;
+        if (marked) ++r.false_obstacle_cells;
+      }
+    }
+  }
+  r.detection_rate = ratio(r.detected_obstacle_cells, r.true_obstacle_cells);
+  r.false_obstacle_rate = ratio(r.false_obstacle_cells, r.true_free_cells);
+  r.iou = ratio(r.detected_obstacle_cells,
+                r.detected_obstacle_cells + r.false_obstacle_cells + r.missed_obstacle_cells);
+  return r;
+}
+
+msg::OccupancyGrid2D loadMapServerMap(const std::string& yaml_path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(yaml_path, ec)) throw InputError("no such file: '" + yaml_path + "'");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(yaml_path);
+  } catch (const YAML::Exception& e) {
+    throw InputError("'" + yaml_path + "': not valid YAML: " + e.what());
+  }
+  if (!root.IsMap()) throw InputError("'" + yaml_path + "': not a map_server YAML (no mapping)");
+  const auto image = yamlValue<std::string>(root, "image", yaml_path);
+  const auto resolution = yamlValue<double>(root, "resolution", yaml_path);
+  const auto origin = yamlValue<std::vector<double>>(root, "origin", yaml_path);
+  const int negate = root["negate"] ? yamlValue<int>(root, "negate", yaml_path) : 0;
+  const double occ =
+      root["occupied_thresh"] ? yamlValue<double>(root, "occupied_thresh", yaml_path) : 0.65;
+  const double free =
+      root["free_thresh"] ? yamlValue<double>(root, "free_thresh", yaml_path) : 0.196;
+  const std::string mode =
+      root["mode"] ? yamlValue<std::string>(root, "mode", yaml_path) : "trinary";
+  if (!(resolution > 0.0) || !std::isfinite(resolution)) {
+    throw InputError("'" + yaml_path + "': resolution must be positive");
+  }
+  if (origin.size() != 3) throw InputError("'" + yaml_path + "': origin must be [x, y, yaw]");
+  if (!(free < occ)) {
+    throw InputError("'" + yaml_path + "': free_thresh must be below occupied_thresh");
+  }
+  if (mode != "trinary" && mode != "scale") {
+    throw InputError("'" + yaml_path + "': mode '" + mode +
+                     "' is not supported (trinary or scale)");
+  }
+
+  fs::path pgm = image;
+  if (pgm.is_relative()) pgm = fs::path(yaml_path).parent_path() / pgm;
+  const std::string pgm_path = pgm.string();
+  std::ifstream in(pgm, std::ios::binary);
+  if (!in) throw InputError("'" + yaml_path + "': cannot open its image '" + pgm_path + "'");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  PgmHeader header(bytes, pgm_path);
+  if (header.token() != "P5") {
+    throw InputError("'" + pgm_path + "': not a binary PGM (P5); other image formats are not read");
+  }
+  const long width = header.number("width"), height = header.number("height");
+  const long maxval = header.number("maxval");
+  if (width <= 0 || height <= 0) throw InputError("'" + pgm_path + "': empty image");
+  if (maxval < 1 || maxval > 255) {
+    throw InputError("'" + pgm_path + "': maxval " + std::to_string(maxval) +
+                     " (only 8-bit PGMs are read)");
+  }
+  const std::size_t start = header.pixelsStart();
+  const std::size_t cells = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+  if (bytes.size() < start + cells) {
+    throw InputError("'" + pgm_path + "': " + std::to_string(cells) + " pixels expected, " +
+                     std::to_string(bytes.size() > start ? bytes.size() - start : 0) + " present");
+  }
+
+  msg::OccupancyGrid2D g;
+  g.header.frame_id = "map";
+  g.resolution = resolution;
+  g.origin = {origin[0], origin[1], origin[2]};
+  g.width = static_cast<std::uint32_t>(width);
+  g.height = static_cast<std::uint32_t>(height);
+  g.probability.resize(cells);
+  for (long img_row = 0; img_row < height; ++img_row) {
+    // Image rows run top-down, grid rows bottom-up.
+    const std::size_t grid_row = static_cast<std::size_t>(height - 1 - img_row);
+    for (long col = 0; col < width; ++col) {
+      const auto v = static_cast<unsigned char>(
+          bytes[start + static_cast<std::size_t>(img_row) * static_cast<std::size_t>(width) +
+                static_cast<std::size_t>(col)]);
+      const double p =
+          negate ? static_cast<double>(v) / maxval : static_cast<double>(maxval - v) / maxval;
+      float cell = msg::OccupancyGrid2D::kUnknown;
+      if (p > occ) {
+        cell = 1.f;
+      } else if (p < free) {
+        cell = 0.f;
+      }
+      g.probability[grid_row * g.width + static_cast<std::size_t>(col)] = cell;
+    }
+  }
+  return g;
+}
+
+nlohmann::json mapEvalJson(const MapEvalResult& r) {
+  // NaN rates (empty denominators) become null.
+  auto rate = [](double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); };
+  return {{"detection_rate", rate(r.detection_rate)},
+          {"false_obstacle_rate", rate(r.false_obstacle_rate)},
+          {"iou", rate(r.iou)},
+          {"true_obstacle_cells", r.true_obstacle_cells},
+          {"detected_obstacle_cells", r.detected_obstacle_cells},
+          {"missed_obstacle_cells", r.missed_obstacle_cells},
+          {"true_free_cells", r.true_free_cells},
+          {"false_obstacle_cells", r.false_obstacle_cells},
+          {"evaluated_cells", r.evaluated_cells},
+          {"undiscovered_cells", r.undiscovered_cells},
+          {"ground_truth_cells", r.ground_truth_cells},
+          {"ground_truth_obstacle_cells", r.ground_truth_obstacle_cells}};
+}
+
+}  // namespace strata::eval

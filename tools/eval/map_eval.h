@@ -1,0 +1,67 @@
+// Map evaluation: the obstacle detection rate of Lin et al. (JISE 2012), section 4.2 / Table 1
+// (laser 48.45 %, stereo 78.71 %, fused 80.12 %), with the false-obstacle rate and the IoU of the
+// obstacle sets; and a reader of ROS map_server maps (YAML + PGM) to score saved maps with.
+//
+// Metric rules (evaluateMap())
+// - The ground truth is the reference lattice: every ground-truth cell that is occupied or free
+//   (unknown GT cells are skipped) is looked up in the evaluated map at the GT cell's centre, in
+//   world coordinates (both grids' origins, resolutions and yaws honoured). Counting in GT cells
+//   makes "true obstacle cells" what the words say, whatever the map's resolution.
+// - Counted only where the evaluated map is not unknown (the paper: "discovered" cells): a GT
+//   cell whose centre falls on an unknown map cell, or outside the map, is left out and counted
+//   as undiscovered.
+// - The map marks an obstacle where P > 0.5 (the paper's rule, section 2.2).
+// - detection_rate = TP / (TP + FN): true obstacle cells marked obstacle, over true obstacle
+//   cells (evaluated). false_obstacle_rate = FP / (FP + TN): free GT cells marked obstacle, over
+//   free GT cells (evaluated). iou = TP / (TP + FP + FN). A rate whose denominator is 0 is NaN
+//   (null in JSON).
+//
+// map_server reader rules (loadMapServerMap())
+// - YAML keys image, resolution, origin [x, y, yaw] are required; negate (default 0),
+//   occupied_thresh (0.65), free_thresh (0.196), mode (trinary; scale is accepted and read the
+//   same way, raw is refused). image is relative to the YAML's folder.
+// - Image: binary PGM (P5), maxval 1..255 (16-bit PGMs refused), '#' comments in the header.
+//   Other formats are an InputError naming the file.
+// - Pixel v (0..maxval) gives p = (maxval - v) / maxval, or v / maxval with negate: p >
+//   occupied_thresh is occupied (probability 1), p < free_thresh free (0), else unknown
+//   (kUnknown): map_server's trinary rule.
+// - Image row 0 is the map's top row (largest y): rows are flipped into the grid's bottom-up
+//   order.
+// - Any malformed file is an InputError whose message names the file.
+#pragma once
+
+#include <cstddef>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "strata/messages.h"
+
+namespace strata::eval {
+
+struct MapEvalResult {
+  std::size_t ground_truth_cells = 0;           // known GT cells
+  std::size_t ground_truth_obstacle_cells = 0;  // all GT obstacles, discovered or not
+  std::size_t evaluated_cells = 0;              // known GT cells over a known map cell
+  std::size_t undiscovered_cells = 0;           // known GT cells over unknown map
+  std::size_t true_obstacle_cells = 0;          // TP + FN
+  std::size_t true_free_cells = 0;              // FP + TN
+  std::size_t detected_obstacle_cells = 0;      // TP
+  std::size_t missed_obstacle_cells = 0;        // FN
+  std::size_t false_obstacle_cells = 0;         // FP
+  double detection_rate = 0.0;
+  double false_obstacle_rate = 0.0;
+  double iou = 0.0;
+};
+
+// `map`: probabilities, kUnknown where unknown. `truth`: the same (1 occupied, 0 free), e.g. from
+// loadMapServerMap(); a GT cell is an obstacle where P > 0.5.
+MapEvalResult evaluateMap(const msg::OccupancyGrid2D& map, const msg::OccupancyGrid2D& truth);
+
+// Reads a map_server YAML and its PGM into a grid (1 occupied, 0 free, kUnknown); the header's
+// frame_id is "map".
+msg::OccupancyGrid2D loadMapServerMap(const std::string& yaml_path);
+
+// The figures as one JSON object (detection_rate, false_obstacle_rate, iou and the counts).
+nlohmann::json mapEvalJson(const MapEvalResult& r);
+
+}  // namespace strata::eval

@@ -1,0 +1,189 @@
+// Map evaluation: exact rates on hand-made grids, the unknown mask, alignment by world
+// coordinates, and the map_server reader (PGM header, negate, thresholds, row flip), including
+// maps written by io.map_writer.
+#include "map_eval.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "strata/error.h"
+#if STRATA_HAVE_PLUGINS
+#include "map_writer.h"
+#endif
+
+namespace strata::eval {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr float kU = msg::OccupancyGrid2D::kUnknown;
+
+msg::OccupancyGrid2D grid(double ox, double oy, double res, std::uint32_t w, std::uint32_t h,
+                          std::vector<float> rows_bottom_up) {
+  msg::OccupancyGrid2D g;
+  g.resolution = res;
+  g.origin = {ox, oy, 0.0};
+  g.width = w;
+  g.height = h;
+  g.probability = std::move(rows_bottom_up);
+  return g;
+}
+
+TEST(MapEval, HandMadeGridsGiveExactRates) {
+  // Ground truth, 4 x 2: obstacles at (0,0), (1,0), (2,0), (3,0); free on row 1.
+  const auto gt = grid(0, 0, 1.0, 4, 2, {1, 1, 1, 1, 0, 0, 0, 0});
+  // Map: detects 3 of 4 obstacles; marks one free cell an obstacle; P = 0.5 is no obstacle.
+  const auto map = grid(0, 0, 1.0, 4, 2, {0.9f, 0.7f, 0.51f, 0.5f, 0.2f, 0.95f, 0.1f, 0.0f});
+  const MapEvalResult r = evaluateMap(map, gt);
+  EXPECT_EQ(r.evaluated_cells, 8u);
+  EXPECT_EQ(r.true_obstacle_cells, 4u);
+  EXPECT_EQ(r.detected_obstacle_cells, 3u);
+  EXPECT_EQ(r.missed_obstacle_cells, 1u);
+  EXPECT_EQ(r.true_free_cells, 4u);
+  EXPECT_EQ(r.false_obstacle_cells, 1u);
+  EXPECT_DOUBLE_EQ(r.detection_rate, 0.75);
+  EXPECT_DOUBLE_EQ(r.false_obstacle_rate, 0.25);
+  EXPECT_DOUBLE_EQ(r.iou, 3.0 / 5.0);
+  const nlohmann::json j = mapEvalJson(r);
+  EXPECT_DOUBLE_EQ(j["detection_rate"].get<double>(), 0.75);
+  EXPECT_EQ(j["true_obstacle_cells"], 4);
+  EXPECT_EQ(j["evaluated_cells"], 8);
+}
+
+TEST(MapEval, UnknownCellsAreExcluded) {
+  const auto gt = grid(0, 0, 1.0, 4, 1, {1, 1, 0, 0});
+  // The missed obstacle and the free cell are undiscovered: they count for nothing.
+  const auto map = grid(0, 0, 1.0, 4, 1, {0.9f, kU, kU, 0.1f});
+  const MapEvalResult r = evaluateMap(map, gt);
+  EXPECT_EQ(r.evaluated_cells, 2u);
+  EXPECT_EQ(r.undiscovered_cells, 2u);
+  EXPECT_EQ(r.true_obstacle_cells, 1u);
+  EXPECT_EQ(r.ground_truth_obstacle_cells, 2u);
+  EXPECT_DOUBLE_EQ(r.detection_rate, 1.0);
+  EXPECT_DOUBLE_EQ(r.false_obstacle_rate, 0.0);
+  // Unknown ground truth is not scored either; nothing left: NaN, null in JSON.
+  const auto none = evaluateMap(grid(0, 0, 1.0, 1, 1, {kU}), gt);
+  EXPECT_TRUE(std::isnan(none.detection_rate));
+  EXPECT_TRUE(mapEvalJson(none)["detection_rate"].is_null());
+  const auto gt_unknown = evaluateMap(map, grid(0, 0, 1.0, 1, 1, {kU}));
+  EXPECT_EQ(gt_unknown.ground_truth_cells, 0u);
+}
+
+TEST(MapEval, GridsAreAlignedByWorldCoordinates) {
+  // GT: 2 x 1 cells of 1 m at x in [10, 12). The map, at 0.5 m from x = 9, covers [9, 12) and
+  // is an obstacle only over [11, 12): the second GT cell's centre (11.5) falls there.
+  const auto gt = grid(10, 0, 1.0, 2, 1, {1, 1});
+  const auto map = grid(9, 0, 0.5, 6, 2,
+                        {0.1f, 0.1f, 0.1f, 0.1f, 0.9f, 0.9f, 0.1f, 0.1f, 0.1f, 0.1f, 0.9f, 0.9f});
+  const MapEvalResult r = evaluateMap(map, gt);
+  EXPECT_EQ(r.evaluated_cells, 2u);
+  EXPECT_EQ(r.detected_obstacle_cells, 1u);
+  EXPECT_DOUBLE_EQ(r.detection_rate, 0.5);
+  // A map that does not reach the GT: everything undiscovered.
+  EXPECT_EQ(evaluateMap(grid(0, 0, 1.0, 2, 1, {1, 1}), gt).evaluated_cells, 0u);
+}
+
+class MapServerFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("strata_map_eval_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  std::string write(const std::string& name, const std::string& bytes) {
+    std::ofstream(dir_ / name, std::ios::binary) << bytes;
+    return (dir_ / name).string();
+  }
+  fs::path dir_;
+};
+
+TEST_F(MapServerFiles, ReadsHeaderCommentsThresholdsAndFlipsRows) {
+  // 3 x 2 image; top row: occupied, free, unknown; bottom row: free, free, occupied.
+  std::string pgm = "P5\n# written by hand\n3 2\n# maxval next\n255\n";
+  pgm += std::string("\x00\xfe\xcd\xfe\xfe\x00", 6);
+  write("m.pgm", pgm);
+  const std::string yaml =
+      write("m.yaml",
+            "image: m.pgm\nresolution: 0.1\norigin: [1.0, -2.0, 0.0]\nnegate: 0\n"
+            "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n");
+  const msg::OccupancyGrid2D g = loadMapServerMap(yaml);
+  EXPECT_EQ(g.width, 3u);
+  EXPECT_EQ(g.height, 2u);
+  EXPECT_DOUBLE_EQ(g.resolution, 0.1);
+  EXPECT_DOUBLE_EQ(g.origin.x, 1.0);
+  EXPECT_DOUBLE_EQ(g.origin.y, -2.0);
+  // Grid row 0 is the image's bottom row.
+  EXPECT_FLOAT_EQ(g.at(0, 0), 0.f);
+  EXPECT_FLOAT_EQ(g.at(2, 0), 1.f);
+  EXPECT_FLOAT_EQ(g.at(0, 1), 1.f);
+  EXPECT_FLOAT_EQ(g.at(1, 1), 0.f);
+  EXPECT_FLOAT_EQ(g.at(2, 1), kU);
+  // negate: 1 reads white as occupied.
+  write("n.yaml", "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 1\n");
+  const msg::OccupancyGrid2D n = loadMapServerMap((dir_ / "n.yaml").string());
+  EXPECT_FLOAT_EQ(n.at(0, 1), 0.f);
+  EXPECT_FLOAT_EQ(n.at(1, 1), 1.f);
+  // Thresholds are honoured: with occupied_thresh 0.1, the unknown grey (p = 0.196) is occupied.
+  write("t.yaml",
+        "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\noccupied_thresh: 0.1\n"
+        "free_thresh: 0.05\n");
+  EXPECT_FLOAT_EQ(loadMapServerMap((dir_ / "t.yaml").string()).at(2, 1), 1.f);
+}
+
+TEST_F(MapServerFiles, MalformedFilesAreInputErrors) {
+  EXPECT_THROW(loadMapServerMap((dir_ / "none.yaml").string()), InputError);
+  write("p2.pgm", "P2\n1 1\n255\n0\n");
+  write("p2.yaml", "image: p2.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n");
+  EXPECT_THROW(loadMapServerMap((dir_ / "p2.yaml").string()), InputError);
+  write("short.pgm", "P5\n4 4\n255\nab");
+  write("short.yaml", "image: short.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n");
+  try {
+    loadMapServerMap((dir_ / "short.yaml").string());
+    FAIL() << "a truncated PGM was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("16 pixels expected"), std::string::npos) << e.what();
+  }
+  write("wide.pgm", "P5\n1 1\n65535\n\x00\x00");
+  write("wide.yaml", "image: wide.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n");
+  EXPECT_THROW(loadMapServerMap((dir_ / "wide.yaml").string()), InputError);
+  write("noorigin.yaml", "image: short.pgm\nresolution: 0.1\n");
+  EXPECT_THROW(loadMapServerMap((dir_ / "noorigin.yaml").string()), InputError);
+  write("raw.yaml", "image: short.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nmode: raw\n");
+  EXPECT_THROW(loadMapServerMap((dir_ / "raw.yaml").string()), InputError);
+}
+
+#if STRATA_HAVE_PLUGINS
+TEST_F(MapServerFiles, MapsWrittenByTheMapWriterReadBack) {
+  // A 3 x 2 grid with every class, at a non-zero origin.
+  msg::OccupancyGrid2D m = grid(-1.5, 2.25, 0.05, 3, 2, {0.9f, 0.1f, kU, 0.5f, 0.97f, 0.0f});
+  write("w.pgm", io::MapWriter::renderPgm(m, 0.65, 0.196));
+  write("w.yaml", io::MapWriter::renderYaml(m, "w.pgm", 0.65, 0.196, false));
+  const msg::OccupancyGrid2D g = loadMapServerMap((dir_ / "w.yaml").string());
+  EXPECT_EQ(g.width, 3u);
+  EXPECT_EQ(g.height, 2u);
+  EXPECT_NEAR(g.origin.x, -1.5, 1e-9);
+  EXPECT_NEAR(g.origin.y, 2.25, 1e-9);
+  EXPECT_NEAR(g.resolution, 0.05, 1e-12);
+  const std::vector<float> expected = {1.f, 0.f, kU, kU, 1.f, 0.f};  // 0.5: neither class
+  for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_FLOAT_EQ(g.probability[i], expected[i]);
+  // Scored against itself: everything it knows is right.
+  const MapEvalResult r = evaluateMap(g, g);
+  EXPECT_DOUBLE_EQ(r.detection_rate, 1.0);
+  EXPECT_DOUBLE_EQ(r.false_obstacle_rate, 0.0);
+  EXPECT_DOUBLE_EQ(r.iou, 1.0);
+  EXPECT_EQ(r.evaluated_cells, 4u);
+}
+#endif
+
+}  // namespace
+}  // namespace strata::eval
