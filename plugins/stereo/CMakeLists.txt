@@ -29,5 +29,14 @@ if(STRATA_BUILD_TESTS)
   target_link_libraries(stereo_tests PRIVATE strata_stereo_core GTest::gtest_main)
   target_compile_definitions(stereo_tests PRIVATE
     STRATA_STEREO_SCHEMA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/schemas")
+  # A frame of the simulated paper room (out/paper_room, from `strata sim`; the test skips
+  # without it), read with the drivers' reader; the true disparity PNG with imgcodecs.
+  if(TARGET strata_drivers_core)
+    find_package(OpenCV REQUIRED COMPONENTS imgcodecs)
+    target_sources(stereo_tests PRIVATE tests/paper_room_test.cpp)
+    target_link_libraries(stereo_tests PRIVATE strata_drivers_core opencv_imgcodecs)
+    target_compile_definitions(stereo_tests PRIVATE
+      STRATA_PAPER_ROOM="${PROJECT_SOURCE_DIR}/out/paper_room")
+  endif()
   gtest_discover_tests(stereo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 endif()
