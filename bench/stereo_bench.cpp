@@ -113,6 +113,23 @@ void runMatcher(benchmark::State& state, stereo::StereoAlgorithm alg, bool path)
 
 void BM_StereoBM(benchmark::State& s) { runMatcher(s, stereo::StereoAlgorithm::kBM, false); }
 void BM_StereoSGBM(benchmark::State& s) { runMatcher(s, stereo::StereoAlgorithm::kSGBM, false); }
+// MODE_SGBM_3WAY: OpenCV's multi-threaded SGBM variant (MODE_SGBM itself runs on one thread).
+void BM_StereoSGBM3Way(benchmark::State& state) {
+  cv::setNumThreads(static_cast<int>(state.range(0)));
+  const Frame& f = benchFrame();
+  stereo::StereoMatcherOptions o = stereo::defaultOptions(stereo::StereoAlgorithm::kSGBM);
+  o.mode = stereo::SgbmMode::kSgbm3Way;
+  stereo::StereoMatcher matcher(o);
+  std::size_t valid = 0;
+  for (auto _ : state) {
+    const stereo::StereoResult r = matcher.compute(*f.frame);
+    valid = r.valid_depths;
+    benchmark::DoNotOptimize(r.depth->depth.data());
+  }
+  state.counters["valid_depth"] = static_cast<double>(valid) /
+                                  (static_cast<double>(f.frame->left.width) * f.frame->left.height);
+  state.SetLabel(f.source);
+}
 void BM_DepthPathBM(benchmark::State& s) { runMatcher(s, stereo::StereoAlgorithm::kBM, true); }
 void BM_DepthPathSGBM(benchmark::State& s) { runMatcher(s, stereo::StereoAlgorithm::kSGBM, true); }
 
@@ -134,6 +151,7 @@ void BM_MedianDownsampleAndHeightFilter(benchmark::State& state) {
 
 BENCHMARK(BM_StereoBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StereoSGBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StereoSGBM3Way)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DepthPathBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DepthPathSGBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_MedianDownsampleAndHeightFilter)->Unit(benchmark::kMillisecond);

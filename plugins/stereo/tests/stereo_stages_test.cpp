@@ -141,6 +141,24 @@ TEST(StereoStages, MismatchedDepthImagesAreDroppedAndCounted) {
   }
 }
 
+TEST(StereoStages, ADepthImageSmallerThanOneSquareIsDroppedAndCounted) {
+  FakeStageContext ctx;
+  declareDepth(ctx);
+  MedianDownsampleStage med;
+  med.configure(ctx);
+  msg::DepthImage d;
+  d.width = 7;
+  d.height = 20;
+  d.depth.assign(140, 2.f);
+  d.calibration = testing::paperCalibration(7, 20);
+  d.intrinsics = d.calibration.left;
+  med.process(Input(0, std::make_shared<msg::DepthImage>(d)));
+  EXPECT_TRUE(ctx.emitted.empty());
+  EXPECT_EQ(ctx.counterValue("frames_rejected"), 1);
+  EXPECT_NE(ctx.logText().find("smaller than one 8 x 8 square"), std::string::npos)
+      << ctx.logText();
+}
+
 // BM, then the paper's a = 8 squares, then the height band: a fronto-parallel textured plane at
 // 1.66 m in front of the camera, 0.43 m above the floor.
 TEST(StereoStages, TheDepthPathChains) {
