@@ -9,7 +9,8 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-bool validDepth(float z) { return std::isfinite(z) && z > 0.f; }
+// Finite and positive; written so that it compiles to compares, not a branchy isfinite().
+bool validDepth(float z) { return z > 0.f && z <= std::numeric_limits<float>::max(); }
 
 }  // namespace
 
@@ -56,22 +57,24 @@ std::size_t medianDownsample(const msg::DepthImage& depth, int square, int min_v
   out->height = oh;
   out->depth.assign(static_cast<std::size_t>(ow) * oh, kNaN);
   const std::size_t need = static_cast<std::size_t>(std::max(1, min_valid));
-  std::vector<float> values;
-  values.reserve(static_cast<std::size_t>(a) * a);
+  std::vector<float> values(static_cast<std::size_t>(a) * a);
   std::size_t valid = 0;
   for (std::uint32_t V = 0; V < oh; ++V) {
     for (std::uint32_t U = 0; U < ow; ++U) {
-      values.clear();
+      // Branch-free gather: every value is written, only valid ones advance the count.
+      std::size_t n = 0;
       for (std::uint32_t v = V * a; v < V * a + a; ++v) {
-        const float* row = depth.depth.data() + static_cast<std::size_t>(v) * depth.width;
-        for (std::uint32_t u = U * a; u < U * a + a; ++u) {
-          if (validDepth(row[u])) values.push_back(row[u]);
+        const float* row = depth.depth.data() + static_cast<std::size_t>(v) * depth.width + U * a;
+        for (std::uint32_t i = 0; i < a; ++i) {
+          const float z = row[i];
+          values[n] = z;
+          n += static_cast<std::size_t>(validDepth(z));
         }
       }
-      if (values.size() < need) continue;
+      if (n < need) continue;
       // Lower median: element (n - 1) / 2 of the sorted values.
-      const auto mid = values.begin() + static_cast<std::ptrdiff_t>((values.size() - 1) / 2);
-      std::nth_element(values.begin(), mid, values.end());
+      const auto mid = values.begin() + static_cast<std::ptrdiff_t>((n - 1) / 2);
+      std::nth_element(values.begin(), mid, values.begin() + static_cast<std::ptrdiff_t>(n));
       out->depth[static_cast<std::size_t>(V) * ow + U] = *mid;
       ++valid;
     }
