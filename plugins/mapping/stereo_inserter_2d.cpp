@@ -31,7 +31,6 @@ std::string checkDepthImage(const msg::DepthImage& image) {
   }
   if (!(k.fx > 0.0) || !(k.fy > 0.0)) return "intrinsics have a non-positive focal length";
   if (!(image.calibration.baseline > 0.0)) return "calibration has a non-positive baseline";
-  if (!(image.calibration.left.fx > 0.0) && !(k.fx > 0.0)) return "no focal length";
   return {};
 }
 

@@ -326,6 +326,20 @@ TEST(StereoGrid2DMapper, UsesTheScanNearestInTimeAndSkipsFramesWithoutOne) {
   EXPECT_EQ(ctx->counterValue("frames_without_scan"), 1);
 }
 
+TEST(StereoGrid2DMapper, PublishEveryNFramesAndAtFinish) {
+  auto ctx = makeContext({{"publish_every", 2}});
+  StereoGrid2DMapper m;
+  m.configure(*ctx);
+  m.process(poseInput(*ctx, 0, {0.0, 0.0, 0.0}));
+  m.process(scanInput(*ctx, 0, 30.f));
+  for (int i = 1; i <= 4; ++i) m.process(depthInput(*ctx, i * kSec / 10, depthImage(4, 4, 2.0f)));
+  m.process(poseInput(*ctx, 1 * kSec, {0.0, 0.0, 0.0}));
+  EXPECT_EQ(ctx->counterValue("frames_inserted"), 4);
+  EXPECT_EQ(ctx->count("map"), 2u);
+  m.finish();
+  EXPECT_EQ(ctx->count("map"), 3u);
+}
+
 TEST(StereoGrid2DMapper, RejectsQuantilesOutOfOrder) {
   auto ctx = makeContext({{"beam_quantiles", {0.8, 0.2}}});
   StereoGrid2DMapper m;
