@@ -130,6 +130,12 @@ void StereoGrid2DMapper::drain() {
     const msg::DepthImage& depth = *pending_.front();
     const PoseBuffer::Lookup l = poses_.lookup(depth.header.stamp);
     if (l.status == PoseBuffer::Status::kNotYet) return;
+    // The nearest scan is known once one at or after the frame's stamp has arrived (or the
+    // inputs have ended): until then a later, nearer scan may still come.
+    if (l.status == PoseBuffer::Status::kOk && !finishing_ &&
+        (scans_.empty() || scans_.back()->header.stamp < depth.header.stamp)) {
+      return;
+    }
     if (l.status == PoseBuffer::Status::kTooOld) {
       if (frames_too_old_->value() == 0) {
         ctx_->log().warn(
@@ -180,6 +186,9 @@ void StereoGrid2DMapper::publish() {
 
 void StereoGrid2DMapper::finish() {
   if (ctx_ == nullptr) return;
+  // Frames that have their pose but wait for a later scan take the nearest one held.
+  finishing_ = true;
+  drain();
   if (!pending_.empty()) {
     ctx_->counter("frames_without_pose").add(static_cast<std::int64_t>(pending_.size()));
     ctx_->log().warn("{} depth frame(s) after the last pose were not inserted", pending_.size());

@@ -13,7 +13,9 @@
 //   or after its stamp arrives; a frame older than every pose held is skipped and counted
 //   ("frames_too_old"); frames still waiting at finish() are counted ("frames_without_pose").
 // - Scan: the scans of the last `scan_history` seconds (param, default 2 s) are held; a frame
-//   is filtered with the one whose stamp is nearest to the frame's. With no scan within
+//   is filtered with the one whose stamp is nearest to the frame's, chosen once a scan at or
+//   after the frame's stamp has arrived (a frame with its pose waits for it; at finish() the
+//   frames still waiting take the nearest scan held). With no scan within
 //   `max_scan_dt` (default 0.5 s) of the frame, the frame is skipped and counted
 //   ("frames_without_scan"): without the laser filter, ceiling lamps and reflections would enter
 //   the map.
@@ -90,6 +92,7 @@ class StereoGrid2DMapper : public Stage {
   std::int64_t inserted_ = 0;
   Time last_stamp_ = 0;
   std::vector<Pose2d> frame_poses_;
+  bool finishing_ = false;
 
   Counter* frames_inserted_ = nullptr;
   Counter* frames_too_old_ = nullptr;

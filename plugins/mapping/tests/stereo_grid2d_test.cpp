@@ -320,10 +320,22 @@ TEST(StereoGrid2DMapper, UsesTheScanNearestInTimeAndSkipsFramesWithoutOne) {
   m.process(poseInput(*ctx, 2 * kSec, {0.0, 0.0, 0.0}));
   EXPECT_EQ(ctx->counterValue("frames_inserted"), 1);
   EXPECT_EQ(ctx->counterValue("points_beyond_laser"), 48);
-  // Far from any scan: skipped.
+  // A frame whose pose is known waits for a scan after it: the 3.05 s scan (no wall) is nearer
+  // to the 3.0 s frame than the 2.9 s one (wall at 1 m), though it arrives after the frame.
+  m.process(poseInput(*ctx, 3 * kSec, {0.0, 0.0, 0.0}));
+  m.process(scanInput(*ctx, kSec * 29 / 10, 1.0f));
+  m.process(depthInput(*ctx, 3 * kSec, depthImage(8, 6, 2.0f, 50.0)));
+  EXPECT_EQ(ctx->counterValue("frames_inserted"), 1);
+  m.process(scanInput(*ctx, kSec * 305 / 100, 30.f));
+  EXPECT_EQ(ctx->counterValue("frames_inserted"), 2);
+  EXPECT_EQ(ctx->counterValue("points_beyond_laser"), 48);
+  // Far from any scan: skipped (once the inputs end, no nearer scan can come).
   m.process(poseInput(*ctx, 10 * kSec, {0.0, 0.0, 0.0}));
   m.process(depthInput(*ctx, 5 * kSec, depthImage(8, 6, 2.0f, 50.0)));
+  EXPECT_EQ(ctx->counterValue("frames_without_scan"), 0);
+  m.finish();
   EXPECT_EQ(ctx->counterValue("frames_without_scan"), 1);
+  EXPECT_EQ(ctx->counterValue("frames_inserted"), 2);
 }
 
 TEST(StereoGrid2DMapper, PublishEveryNFramesAndAtFinish) {
@@ -333,6 +345,7 @@ TEST(StereoGrid2DMapper, PublishEveryNFramesAndAtFinish) {
   m.process(poseInput(*ctx, 0, {0.0, 0.0, 0.0}));
   m.process(scanInput(*ctx, 0, 30.f));
   for (int i = 1; i <= 4; ++i) m.process(depthInput(*ctx, i * kSec / 10, depthImage(4, 4, 2.0f)));
+  m.process(scanInput(*ctx, 1 * kSec, 30.f));
   m.process(poseInput(*ctx, 1 * kSec, {0.0, 0.0, 0.0}));
   EXPECT_EQ(ctx->counterValue("frames_inserted"), 4);
   EXPECT_EQ(ctx->count("map"), 2u);
