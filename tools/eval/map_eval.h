@@ -28,6 +28,10 @@
 // - Image row 0 is the map's top row (largest y): rows are flipped into the grid's bottom-up
 //   order.
 // - Any malformed file is an InputError whose message names the file.
+// - A saved map is scored by its trinary classes: io.map_writer writes P > occupied_thresh (0.65)
+//   as occupied and 0.196 <= P <= 0.65 as unknown, so cells with 0.5 < P <= 0.65 read back
+//   unknown, and `strata eval map` on a saved map can differ slightly from eval.detection on the
+//   live grid of the same run (paper room: 55.63 % vs 55.64 % fused).
 #pragma once
 
 #include <cstddef>
