@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <vector>
 
 namespace strata::slam {
@@ -45,8 +43,10 @@ MatchResult CorrelativeMatcher::match(const Points2d& points, const MotionPrior&
              std::min(options_.linear_window, options_.window_sigmas * prior.sigma_xy),
              std::min(options_.angular_window, options_.window_sigmas * prior.sigma_theta));
   if (m.ok || m.failure != "score below min_score") return m;
+  // A broad rotation prior, not none: a corridor looks the same turned by pi, and without any
+  // prior the recovery would flip the robot there.
   MotionPrior relaxed = prior;
-  relaxed.sigma_theta = 1e3;
+  relaxed.sigma_theta = std::max(prior.sigma_theta, 1.0);
   MatchResult r = search(points, relaxed, field, options_.recovery_linear_window,
                          options_.recovery_angular_window);
   if (!r.ok) r.pose = prior.prediction;
@@ -148,12 +148,6 @@ MatchResult CorrelativeMatcher::search(const Points2d& points, const MotionPrior
   Pose2d pose{prior.prediction.x + best_u * res, prior.prediction.y + best_v * res,
               normalizeAngle(prior.prediction.theta + (best_a - n_half) * step)};
   result.score = best_likelihood;
-  if (std::getenv("CSM_DEBUG"))
-    std::fprintf(
-        stderr,
-        "csm: n=%d angles=%d w=%d step=%g best=%g lik=%g discrete=(%g %g %g) pred=(%g %g %g)\n", n,
-        n_angles, w, step, best, best_likelihood, pose.x, pose.y, pose.theta, prior.prediction.x,
-        prior.prediction.y, prior.prediction.theta);
   if (best_likelihood < options_.min_score) {
     result.failure = "score below min_score";
     return result;
@@ -207,9 +201,6 @@ MatchResult CorrelativeMatcher::search(const Points2d& points, const MotionPrior
           improved = true;
         }
       }
-      if (std::getenv("GN_DEBUG"))
-        std::fprintf(stderr, "gn it %d cost %.6f improved %d step %.2e %.2e\n", it, cost, improved,
-                     delta.head<2>().norm(), delta[2]);
       if (!improved || (scale * delta.head<2>().norm() < 1e-4 && std::abs(scale * delta[2]) < 1e-5))
         break;
     }
@@ -222,9 +213,6 @@ MatchResult CorrelativeMatcher::search(const Points2d& points, const MotionPrior
     const double variance = std::max(cost, 1e-6) / std::max(1, n - 3);
     result.covariance = covarianceFrom(Eigen::Matrix3d(information / variance));
   }
-  if (std::getenv("CSM_DEBUG"))
-    std::fprintf(stderr, "csm: refined=(%g %g %g) iters=%d\n", pose.x, pose.y, pose.theta,
-                 result.iterations);
   result.pose = pose;
   result.ok = true;
   return result;

@@ -30,10 +30,10 @@
 //      abandoned. The inverse of the Gauss-Newton information matrix, scaled by the residual
 //      variance, is the covariance.
 //   5. Recovery: when the best candidate's mean likelihood is below min_score, search once
-//      more over recovery_angular_window / recovery_linear_window, without the rotation prior
-//      (wheel odometry that stalls and then jumps, as MIT CSAIL's does, misses by more than any
-//      sensible window). Reject (ok = false) if that is below min_score too: the scan does not
-//      fit the map anywhere near the prediction.
+//      more over recovery_angular_window / recovery_linear_window, with the rotation prior
+//      widened to 1 rad (wheel odometry that stalls and then jumps, as MIT CSAIL's does, misses by
+//      more than any sensible window). Reject (ok = false) if that is below min_score too: the scan
+//      does not fit the map anywhere near the prediction.
 #pragma once
 
 #include "likelihood_field_2d.h"

@@ -3,8 +3,6 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 namespace strata::slam {
 
@@ -12,8 +10,9 @@ MatchResult IcpMatcher::match(const Points2d& points, const MotionPrior& prior,
                               const PointGrid2D& grid, const Points2d& map_normals) const {
   MatchResult best = matchFrom(points, prior, prior.prediction, grid, map_normals);
   if (best.ok) return best;
+  // A broad rotation prior, not none: a corridor looks the same turned by pi.
   MotionPrior relaxed = prior;
-  relaxed.sigma_theta = 1e3;
+  relaxed.sigma_theta = std::max(prior.sigma_theta, 1.0);
   for (int i = 1; i <= options_.restarts; ++i) {
     for (const double sign : {1.0, -1.0}) {
       Pose2d start = prior.prediction;
@@ -72,9 +71,6 @@ MatchResult IcpMatcher::matchFrom(const Points2d& points, const MotionPrior& pri
                          wp[1] * (pose.y - prior.prediction.y),
                          wp[2] * normalizeAngle(pose.theta - prior.prediction.theta));
     const Eigen::Vector3d delta = -h.ldlt().solve(g);
-    if (std::getenv("ICP_DEBUG"))
-      std::fprintf(stderr, "icp it %d gate %.3f pairs %d/%zu delta %g %g %g\n", it, gate, pairs,
-                   points.size(), delta[0], delta[1], delta[2]);
     pose = {pose.x + delta[0], pose.y + delta[1], normalizeAngle(pose.theta + delta[2])};
     const bool small = delta.head<2>().norm() < options_.translation_epsilon &&
                        std::abs(delta[2]) < options_.rotation_epsilon;
@@ -97,8 +93,6 @@ MatchResult IcpMatcher::matchFrom(const Points2d& points, const MotionPrior& pri
     }
   }
   result.score = static_cast<double>(inliers) / static_cast<double>(points.size());
-  if (std::getenv("ICP_DEBUG"))
-    std::fprintf(stderr, "icp inliers %d/%zu map %zu\n", inliers, points.size(), map.size());
   if (result.score < options_.min_inlier_fraction) {
     result.failure = "inlier fraction below min_inlier_fraction";
     return result;

@@ -23,8 +23,8 @@
 //      max_iterations (which counts as converged too: the pose is whatever was reached).
 //   6. Restarts: if the match from the prediction is rejected (step 7), ICP runs again from
 //      the prediction turned by +-restart_angle, +-2 restart_angle, ... (`restarts` each way),
-//      without the rotation prior (it is the predicted heading that failed), and the accepted
-//      result with the most inliers wins (the nearest start on a tie). ICP's basin of
+//      with the rotation prior widened to 1 rad (it is the predicted heading that failed), and the
+//      accepted result with the most inliers wins (the nearest start on a tie). ICP's basin of
 //      convergence is narrow in rotation, and wheel odometry errs most in rotation: fast
 //      turns, and logs whose odometry stalls and then jumps (MIT CSAIL).
 //   7. Accept only if at least min_inlier_fraction of the scan's points end within

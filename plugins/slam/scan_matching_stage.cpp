@@ -4,8 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -47,6 +45,7 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   o.map.keyframe_angle = p.get<double>("keyframe_angle", o.map.keyframe_angle);
   o.max_pending_scans = p.get<int>("max_pending_scans", o.max_pending_scans);
   o.max_scan_lead = fromSeconds(p.get<double>("max_scan_lead", toSeconds(o.max_scan_lead)));
+  o.max_scan_lag = fromSeconds(p.get<double>("max_scan_lag", toSeconds(o.max_scan_lag)));
   o.max_consecutive_rejections =
       p.get<int>("max_consecutive_rejections", o.max_consecutive_rejections);
   return o;
@@ -130,9 +129,13 @@ void ScanMatchingStage::drain(bool force) {
     //   predicted where the previous one was, and the matcher absorbs one scan's motion.
     Time stamp = scan->header.stamp;
     const std::optional<Time> arrival = pending_.front().odom_at_arrival;
-    if (arrival && stamp > *arrival + options_.max_scan_lead) stamp = *arrival;
+    if (arrival &&
+        (stamp > *arrival + options_.max_scan_lead || stamp < *arrival - options_.max_scan_lag)) {
+      stamp = *arrival;
+    }
     if (last_lookup_ && stamp < *last_lookup_) stamp = *last_lookup_;
-    if (stamp != scan->header.stamp && scan != counted_jitter_) {
+    const bool jittered = stamp != scan->header.stamp;
+    if (jittered && scan != counted_jitter_) {
       counted_jitter_ = scan;
       jitter_->add();
     }
@@ -141,16 +144,16 @@ void ScanMatchingStage::drain(bool force) {
       if (!force && !overflow) return;
       // No odometry at all: the motion model predicts no motion.
       clamped_->add();
-      processScan(*scan, last_odom_.value_or(Pose2d{}));
+      processScan(*scan, last_odom_.value_or(Pose2d{}), jittered);
     } else if (stamp > odom_.newest()) {
       if (!force && !overflow) return;
       clamped_->add();
-      processScan(*scan, *odom_.at(odom_.newest()));
+      processScan(*scan, *odom_.at(odom_.newest()), jittered);
     } else if (stamp < odom_.oldest()) {
       clamped_->add();
-      processScan(*scan, *odom_.at(odom_.oldest()));
+      processScan(*scan, *odom_.at(odom_.oldest()), jittered);
     } else {
-      processScan(*scan, *odom_.at(stamp));
+      processScan(*scan, *odom_.at(stamp), jittered);
     }
     last_lookup_ = stamp;
     pending_.pop_front();
@@ -161,18 +164,26 @@ void ScanMatchingStage::drain(bool force) {
   }
 }
 
-void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& odom) {
+void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& odom, bool jittered) {
   scans_->add();
   const Points2d points = scanToPoints(scan, options_.scan);
   const Points2d filtered = voxelFilter(points, options_.voxel_size);
 
   MotionPrior prior;
   const Pose2d delta = last_odom_ ? last_odom_->inverse() * odom : Pose2d{};
-  prior.prediction = last_pose_ ? *last_pose_ * delta : odom;
+  // Motion that jittered scans showed but odometry did not (see the contract): the odometry
+  // delta of the next well-stamped scan contains it, and must not add it again.
+  const Pose2d unseen = jittered ? Pose2d{} : unaccounted_;
+  prior.prediction = last_pose_ ? *last_pose_ * (unseen.inverse() * delta) : odom;
   prior.sigma_xy =
       options_.motion_sigma_xy[0] + options_.motion_sigma_xy[1] * std::hypot(delta.x, delta.y);
   prior.sigma_theta =
       options_.motion_sigma_theta[0] + options_.motion_sigma_theta[1] * std::abs(delta.theta);
+  if (jittered) {
+    // The odometry delta of a scan whose stamp was jittered is a guess: let the scan speak.
+    prior.sigma_xy = std::max(prior.sigma_xy, options_.jitter_sigma_xy);
+    prior.sigma_theta = std::max(prior.sigma_theta, options_.jitter_sigma_theta);
+  }
 
   auto out = std::make_shared<msg::Pose2D>();
   out->header.stamp = scan.header.stamp;
@@ -185,14 +196,6 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
     matched = true;  // the first scan defines the map
   } else {
     const MatchResult m = match(filtered, prior, *map_);
-    if (std::getenv("SLAM_DEBUG")) {
-      const Pose2d c = prior.prediction.inverse() * m.pose;
-      std::fprintf(
-          stderr,
-          "scan %.3f ok %d score %.3f it %d corr (%.3f %.3f %.3f) sig %.3f %.3f n %zu kf %zu\n",
-          toSeconds(scan.header.stamp) - 1134864629.895182, m.ok, m.score, m.iterations, c.x, c.y,
-          c.theta, prior.sigma_xy, prior.sigma_theta, filtered.size(), map_->keyframes());
-    }
     if (m.ok) {
       out->pose = m.pose;
       out->covariance = m.covariance;
@@ -217,8 +220,13 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
         estimateNormals(points, options_.normal_max_neighbor_distance, options_.normal_half_window);
     if (map_->insert(out->pose, points, normals)) keyframes_->add();
   }
-  last_pose_ = out->pose;
+  if (jittered && last_pose_) {
+    unaccounted_ = unaccounted_ * (delta.inverse() * (last_pose_->inverse() * out->pose));
+  } else {
+    unaccounted_ = Pose2d{};
+  }
   last_odom_ = odom;
+  last_pose_ = out->pose;
   pose_out_.emit(std::move(out));
 }
 

@@ -17,8 +17,11 @@
 //   the scan's stamp, except (counter "scan_stamps_jittered"): a stamp more than
 //   max_scan_lead ahead of the newest odometry that had arrived with the scan is replaced by
 //   that odometry's stamp, and a lookup time is never earlier than the previous scan's. The
-//   pose is still stamped with the scan's own stamp. Odometry that goes backwards is dropped
-//   by the buffer (counter "odom_out_of_order").
+//   pose is still stamped with the scan's own stamp. The motion prior of such a scan is
+//   widened to at least jitter_sigma_xy / jitter_sigma_theta, and the motion it was matched
+//   with beyond its odometry delta is taken out of the next well-stamped scan's delta, which
+//   contains it, so that it is not counted twice. Odometry that goes backwards is
+//   dropped by the buffer (counter "odom_out_of_order").
 // - Per scan: prediction = previous pose * (odometry at previous scan)^-1 * (odometry now). The
 //   scan's valid beams within [min_range, max_range] become points in the base frame
 //   (laser_pose), thinned by a voxel filter of voxel_size. Fewer than min_points points: the
@@ -59,6 +62,10 @@ struct ScanMatchingOptions {
   LocalMapOptions map;
   int max_pending_scans = 100;
   Time max_scan_lead = kNanosPerSecond / 2;  // see the contract: jittered stamps
+  Time max_scan_lag = kNanosPerSecond / 10;
+  // Motion prior of a scan whose stamp was jittered (at least these, metres and radians).
+  double jitter_sigma_xy = 0.3;
+  double jitter_sigma_theta = 0.3;
   // After this many rejected matches in a row the local map no longer describes where the
   // robot is: it restarts from the current scan at the predicted pose.
   int max_consecutive_rejections = 5;
@@ -90,7 +97,7 @@ class ScanMatchingStage : public Stage {
 
  private:
   void drain(bool force);
-  void processScan(const msg::LaserScan& scan, const Pose2d& odom);
+  void processScan(const msg::LaserScan& scan, const Pose2d& odom, bool jittered);
 
   StageContext* ctx_ = nullptr;
   InputPort<msg::LaserScan> scan_in_;
@@ -105,7 +112,9 @@ class ScanMatchingStage : public Stage {
   };
   std::deque<Pending> pending_;
   std::optional<Pose2d> last_pose_, last_odom_;
-  std::optional<Time> last_lookup_;  // odometry lookup time of the previous scan
+  std::optional<Time> last_lookup_;
+  Pose2d unaccounted_;  // motion matched on jittered scans beyond their odometry delta  // odometry
+                        // lookup time of the previous scan
   Ptr<msg::LaserScan> counted_jitter_;
 
   Counter* scans_ = nullptr;

@@ -128,15 +128,9 @@ inline std::vector<Delivery> readCarmen(const std::string& path) {
     scan->header.frame_id = "base_laser";
     scan->angle_min = static_cast<float>(config.start_angle);
     scan->angle_increment = static_cast<float>(config.angular_resolution);
-    if (const char* fov = std::getenv("SLAM_TEST_FOV")) {
-      scan->angle_increment =
-          static_cast<float>(std::atof(fov) * M_PI / 180 / (r.ranges.size() - 1));
-      scan->angle_min = static_cast<float>(-std::atof(fov) * M_PI / 360);
-    }
     scan->range_min = 0.f;
     scan->range_max = static_cast<float>(config.max_range);
     scan->ranges = r.ranges;
-    if (std::getenv("SLAM_TEST_MIRROR")) std::reverse(scan->ranges.begin(), scan->ranges.end());
     out.push_back({"scan", scan});
     auto odom = std::make_shared<msg::Odometry>();
     odom->header.stamp = r.stamp;
