@@ -31,3 +31,17 @@ if(TARGET stereo_bench)
     set_target_properties(stereo_bench PROPERTIES EXCLUDE_FROM_ALL ON)
   endif()
 endif()
+# slam_bench times the slam family's matchers on the real logs (read with the drivers' readers
+# and the slam tests' helpers); without the plugins it is left out of the default build.
+if(TARGET slam_bench)
+  if(TARGET strata_slam_core AND TARGET strata_drivers_core)
+    target_link_libraries(slam_bench PRIVATE strata_slam_core strata_drivers_core)
+    target_include_directories(slam_bench PRIVATE ${PROJECT_SOURCE_DIR}/plugins/slam/tests
+                               ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
+    target_compile_definitions(slam_bench PRIVATE
+      STRATA_MIT_CSAIL_CLF="${PROJECT_SOURCE_DIR}/../shared/data/mit-csail/mit-csail.clf"
+      STRATA_INTEL_BAG="${PROJECT_SOURCE_DIR}/../shared/data/intel/intel.bag")
+  else()
+    set_target_properties(slam_bench PROPERTIES EXCLUDE_FROM_ALL ON)
+  endif()
+endif()

@@ -1,0 +1,22 @@
+# Laser scan matching on the MIT CSAIL benchmark log (CARMEN): scans matched against a local
+# map of recent scans, seeded by odometry, no loop closure. The log has no ODOM lines: its
+# odometry is the pose inside each FLASER line. Scored with the relations metric:
+#
+#   build/bin/strata run pipelines/mit_csail_slam.yaml --out out/mit_csail
+#   build/bin/strata eval traj out/mit_csail/mit_csail_slam.tum ../shared/data/mit-csail/mit-csail.relations
+#
+# Ablation: --set slam.type=slam.icp swaps the matcher.
+pipeline: mit-csail-slam
+version: 1
+description: MIT CSAIL CARMEN log -> slam.correlative -> TUM trajectory
+stages:
+  - id: log
+    type: driver.carmen
+    params: {path: ../shared/data/mit-csail/mit-csail.clf, laser: front, odom_from_laser: true}
+  - id: slam
+    type: slam.correlative
+    in: {scan: log.scan, odom: log.odom}
+  - id: trajectory
+    type: io.trajectory_writer
+    in: {pose: slam.pose}
+    params: {path: mit_csail_slam.tum}
