@@ -46,6 +46,8 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   o.max_pending_scans = p.get<int>("max_pending_scans", o.max_pending_scans);
   o.max_scan_lead = fromSeconds(p.get<double>("max_scan_lead", toSeconds(o.max_scan_lead)));
   o.max_scan_lag = fromSeconds(p.get<double>("max_scan_lag", toSeconds(o.max_scan_lag)));
+  o.jitter_sigma_xy = p.get<double>("jitter_sigma_xy", o.jitter_sigma_xy);
+  o.jitter_sigma_theta = p.get<double>("jitter_sigma_theta", o.jitter_sigma_theta);
   o.max_consecutive_rejections =
       p.get<int>("max_consecutive_rejections", o.max_consecutive_rejections);
   return o;

@@ -15,13 +15,13 @@
 //   (same counter). Scan stamps may jitter (Intel's bag: back by up to 0.6 s, bursts of
 //   stamps 1 ms apart) while the scans' order is the true one. The odometry lookup time is
 //   the scan's stamp, except (counter "scan_stamps_jittered"): a stamp more than
-//   max_scan_lead ahead of the newest odometry that had arrived with the scan is replaced by
-//   that odometry's stamp, and a lookup time is never earlier than the previous scan's. The
-//   pose is still stamped with the scan's own stamp. The motion prior of such a scan is
-//   widened to at least jitter_sigma_xy / jitter_sigma_theta, and the motion it was matched
-//   with beyond its odometry delta is taken out of the next well-stamped scan's delta, which
-//   contains it, so that it is not counted twice. Odometry that goes backwards is
-//   dropped by the buffer (counter "odom_out_of_order").
+//   max_scan_lead ahead of, or more than max_scan_lag behind, the newest odometry that had
+//   arrived with the scan is replaced by that odometry's stamp, and a lookup time is never earlier
+//   than the previous scan's. The pose is still stamped with the scan's own stamp. The motion prior
+//   of such a scan is widened to at least jitter_sigma_xy / jitter_sigma_theta, and the motion it
+//   was matched with beyond its odometry delta is taken out of the next well-stamped scan's delta,
+//   which contains it, so that it is not counted twice. Odometry that goes backwards is dropped by
+//   the buffer (counter "odom_out_of_order").
 // - Per scan: prediction = previous pose * (odometry at previous scan)^-1 * (odometry now). The
 //   scan's valid beams within [min_range, max_range] become points in the base frame
 //   (laser_pose), thinned by a voxel filter of voxel_size. Fewer than min_points points: the

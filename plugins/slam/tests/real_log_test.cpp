@@ -30,6 +30,14 @@ using namespace strata::slam::testing;
 #define SKIP_WITHOUT(path) \
   if (!fs::exists(path)) GTEST_SKIP() << "data not found: " << (path)
 
+// The whole Intel log takes 6-12 s per matcher with optimisation, minutes without: in a Debug
+// build its figures come from slam_bench and pipelines/intel_slam.yaml instead.
+#ifdef NDEBUG
+#define SKIP_IN_DEBUG()
+#else
+#define SKIP_IN_DEBUG() GTEST_SKIP() << "Debug build: run the Intel log with an optimised build"
+#endif
+
 const std::vector<Delivery>& mitCsail() {
   static const std::vector<Delivery> d = readCarmen(STRATA_MIT_CSAIL_CLF);
   return d;
@@ -104,6 +112,7 @@ TEST(MitCsail, OdometryAloneIsWorse) {
 // Intel: 40 % of the relations span a loop, so this measures drift.
 TEST(Intel, CorrelativeRelationsError) {
   SKIP_WITHOUT(STRATA_INTEL_BAG);
+  SKIP_IN_DEBUG();
   const auto e =
       runOnLog<CorrelativeStage>("intel slam.correlative", intel(), STRATA_INTEL_RELATIONS);
   EXPECT_LT(e.local_trans_mean, 0.025);
@@ -112,6 +121,7 @@ TEST(Intel, CorrelativeRelationsError) {
 
 TEST(Intel, IcpRelationsError) {
   SKIP_WITHOUT(STRATA_INTEL_BAG);
+  SKIP_IN_DEBUG();
   const auto e = runOnLog<IcpStage>("intel slam.icp", intel(), STRATA_INTEL_RELATIONS);
   EXPECT_LT(e.local_trans_mean, 0.02);
   EXPECT_LT(e.trans_mean, 1.5);  // target 0.22 (aim 0.15)

@@ -186,6 +186,9 @@ TEST(ScanMatchingStage, SchemaDefaultsEqualTheCodesDefaults) {
     EXPECT_EQ(a.max_pending_scans, b.max_pending_scans);
     EXPECT_EQ(a.max_consecutive_rejections, b.max_consecutive_rejections);
     EXPECT_EQ(a.max_scan_lead, b.max_scan_lead);
+    EXPECT_EQ(a.max_scan_lag, b.max_scan_lag);
+    EXPECT_EQ(a.jitter_sigma_xy, b.jitter_sigma_xy);
+    EXPECT_EQ(a.jitter_sigma_theta, b.jitter_sigma_theta);
     if (std::string(name) == "slam.correlative") {
       const CorrelativeOptions c = correlativeOptions(Params(defaults)), d;
       EXPECT_EQ(c.linear_window, d.linear_window);
