@@ -311,4 +311,32 @@ TEST_F(CliTest, InfoOnAMissingFileIsExitTwo) {
   EXPECT_NE(r.firstErrLine().find("nope.bag"), std::string::npos) << r.err;
 }
 
+// Issue #5 on the simulated paper room, end to end as a user runs it: render
+// the default scene, map it with each matcher (a one-word --set swap), score
+// both and the raw odometry against the simulator's true trajectory.
+TEST_F(CliTest, PaperRoomLaserSlamBothMatchersWithinThreeCentimetres) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  const std::string room = (dir_ / "room").string();
+  const auto sim = strata({"sim", STRATA_SOURCE_DIR "/scenes/paper_room.yaml", room});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  auto ate = [&](const std::string& estimate) {
+    const auto r = strata({"eval", "traj", estimate, room + "/trajectory.txt", "--json"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(r.out)["rmse_m"].get<double>();
+  };
+  double odometry = 0.0;
+  for (const std::string matcher : {"slam.correlative", "slam.icp"}) {
+    const std::string out = (dir_ / matcher).string();
+    const auto run = strata({"run", STRATA_SOURCE_DIR "/pipelines/laser_slam.yaml", "--set",
+                             "log.path=" + room, "--set", "slam.type=" + matcher, "--out", out,
+                             "-q"});
+    ASSERT_EQ(run.exit_code, 0) << matcher << ": " << run.err;
+    const double slam = ate(out + "/slam.tum");
+    odometry = ate(out + "/odometry.tum");
+    EXPECT_LE(slam, 0.03) << matcher;
+    EXPECT_GE(odometry, 3.0 * slam) << matcher << ": raw odometry must be at least 3x worse";
+  }
+  EXPECT_GT(odometry, 0.0);
+}
+
 }  // namespace
