@@ -1,7 +1,7 @@
 # The "mapping" plugin: occupancy grids (map.grid2d, map.stereo_grid2d) and their fusion
 # (map.max_fuse). The grid, the scan and stereo inserters and the stages are plain classes in a
 # static library, reusable by the unit tests.
-add_library(strata_mapping_core STATIC log_odds_grid_2d.cpp laser_scan_inserter_2d.cpp
+add_library(strata_mapping_core STATIC log_odds_grid_2d.cpp grid_params.cpp laser_scan_inserter_2d.cpp
                                        grid2d_mapper.cpp stereo_inserter_2d.cpp
                                        stereo_grid2d_mapper.cpp max_fuse.cpp)
 set_target_properties(strata_mapping_core PROPERTIES POSITION_INDEPENDENT_CODE ON

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "grid_params.h"
+
 #include "laser_scan_inserter_2d.h"
 
 namespace strata::mapping {
@@ -22,28 +24,7 @@ void Grid2DMapper::configure(StageContext& ctx) {
   map_out_ = ctx.output<msg::OccupancyGrid2D>("map");
   const Params& p = ctx.params();
 
-  LogOddsGrid2D::Options options;
-  options.resolution = p.get<double>("resolution", 0.05);
-  options.l_occ = p.get<float>("l_occ", 0.85f);
-  options.l_free = p.get<float>("l_free", -0.4f);
-  options.l_min = p.get<float>("l_min", -2.0f);
-  options.l_max = p.get<float>("l_max", 3.5f);
-  // The schema bounds each value; what it cannot say is how they relate.
-  if (options.l_free <= options.l_min) {
-    throw InputError("param 'l_free' (" + std::to_string(options.l_free) +
-                     ") must be above 'l_min' (" + std::to_string(options.l_min) +
-                     "), or one miss would saturate a cell");
-  }
-  if (options.l_occ >= options.l_max) {
-    throw InputError("param 'l_occ' (" + std::to_string(options.l_occ) +
-                     ") must be below 'l_max' (" + std::to_string(options.l_max) +
-                     "), or one hit would saturate a cell");
-  }
-  try {
-    grid_ = std::make_unique<LogOddsGrid2D>(options);
-  } catch (const std::invalid_argument& e) {
-    throw InputError(std::string("map.grid2d params: ") + e.what());
-  }
+  grid_ = makeGridFromParams(p, "map.grid2d");
 
   const auto lp = p.get<std::vector<double>>("laser_pose", {0.0, 0.0, 0.0});
   if (lp.size() != 3) {

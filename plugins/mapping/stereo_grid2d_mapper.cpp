@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "grid_params.h"
+
 namespace strata::mapping {
 namespace {
 
@@ -22,25 +24,7 @@ void StereoGrid2DMapper::configure(StageContext& ctx) {
   map_out_ = ctx.output<msg::OccupancyGrid2D>("map");
   const Params& p = ctx.params();
 
-  LogOddsGrid2D::Options options;
-  options.resolution = p.get<double>("resolution", 0.05);
-  options.l_occ = p.get<float>("l_occ", 0.85f);
-  options.l_free = p.get<float>("l_free", -0.4f);
-  options.l_min = p.get<float>("l_min", -2.0f);
-  options.l_max = p.get<float>("l_max", 3.5f);
-  if (options.l_free <= options.l_min) {
-    throw InputError("param 'l_free' (" + std::to_string(options.l_free) +
-                     ") must be above 'l_min' (" + std::to_string(options.l_min) + ")");
-  }
-  if (options.l_occ >= options.l_max) {
-    throw InputError("param 'l_occ' (" + std::to_string(options.l_occ) +
-                     ") must be below 'l_max' (" + std::to_string(options.l_max) + ")");
-  }
-  try {
-    grid_ = std::make_unique<LogOddsGrid2D>(options);
-  } catch (const std::invalid_argument& e) {
-    throw InputError(std::string("map.stereo_grid2d params: ") + e.what());
-  }
+  grid_ = makeGridFromParams(p, "map.stereo_grid2d");
 
   model_.disparity_sigma = p.get<double>("disparity_sigma", 0.5);
   model_.bound_sigmas = p.get<double>("bound_sigmas", 2.0);

@@ -1,0 +1,34 @@
+#include "grid_params.h"
+
+#include <stdexcept>
+
+#include "strata/error.h"
+
+namespace strata::mapping {
+
+std::unique_ptr<LogOddsGrid2D> makeGridFromParams(const Params& p, const std::string& stage_type) {
+  LogOddsGrid2D::Options options;
+  options.resolution = p.get<double>("resolution", 0.05);
+  options.l_occ = p.get<float>("l_occ", 0.85f);
+  options.l_free = p.get<float>("l_free", -0.4f);
+  options.l_min = p.get<float>("l_min", -2.0f);
+  options.l_max = p.get<float>("l_max", 3.5f);
+  // The schema bounds each value; what it cannot say is how they relate.
+  if (options.l_free <= options.l_min) {
+    throw InputError("param 'l_free' (" + std::to_string(options.l_free) +
+                     ") must be above 'l_min' (" + std::to_string(options.l_min) +
+                     "), or one miss would saturate a cell");
+  }
+  if (options.l_occ >= options.l_max) {
+    throw InputError("param 'l_occ' (" + std::to_string(options.l_occ) +
+                     ") must be below 'l_max' (" + std::to_string(options.l_max) +
+                     "), or one hit would saturate a cell");
+  }
+  try {
+    return std::make_unique<LogOddsGrid2D>(options);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(stage_type + " params: " + e.what());
+  }
+}
+
+}  // namespace strata::mapping
