@@ -79,44 +79,64 @@ std::optional<Time> parseStampSeconds(std::string_view text) {
   return fromSeconds(v);
 }
 
-std::vector<TumPose> readTumTrajectory(std::istream& in, const std::string& name) {
-  std::vector<TumPose> poses;
+FieldLineReader::FieldLineReader(std::istream& in, std::string name, std::size_t expected,
+                                 std::string layout)
+    : in_(in), name_(std::move(name)), expected_(expected), layout_(std::move(layout)) {}
+
+bool FieldLineReader::next() {
   std::string line;
-  std::size_t number = 0;
-  auto fail = [&](const std::string& why) {
-    throw InputError(name + ":" + std::to_string(number) + ": " + why);
-  };
-  while (std::getline(in, line)) {
-    ++number;
+  while (std::getline(in_, line)) {
+    ++number_;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const std::size_t first = line.find_first_not_of(" \t");
     if (first == std::string::npos || line[first] == '#') continue;
     std::istringstream fields(line);
-    std::vector<std::string> f;
-    for (std::string token; fields >> token;) f.push_back(token);
-    if (f.size() != 8) {
-      fail("expected 8 fields (t x y z qx qy qz qw), got " + std::to_string(f.size()));
+    fields_.clear();
+    for (std::string token; fields >> token;) fields_.push_back(token);
+    if (fields_.size() != expected_) {
+      fail("expected " + std::to_string(expected_) + " fields (" + layout_ + "), got " +
+           std::to_string(fields_.size()));
     }
+    return true;
+  }
+  if (in_.bad()) throw InputError(name_ + ": read error");
+  return false;
+}
+
+void FieldLineReader::fail(const std::string& why) const {
+  throw InputError(name_ + ":" + std::to_string(number_) + ": " + why);
+}
+
+Time FieldLineReader::stamp(std::size_t field) const {
+  const std::optional<Time> t = parseStampSeconds(fields_[field]);
+  if (!t) fail("bad timestamp '" + fields_[field] + "'");
+  return *t;
+}
+
+double FieldLineReader::number(std::size_t field) const {
+  const std::string& f = fields_[field];
+  char* end = nullptr;
+  const double v = std::strtod(f.c_str(), &end);
+  if (end == f.c_str() || *end != '\0' || !std::isfinite(v)) {
+    fail("field " + std::to_string(field + 1) + " '" + f + "' is not a finite number");
+  }
+  return v;
+}
+
+std::vector<TumPose> readTumTrajectory(std::istream& in, const std::string& name) {
+  std::vector<TumPose> poses;
+  FieldLineReader r(in, name, 8, "t x y z qx qy qz qw");
+  while (r.next()) {
     TumPose p;
-    p.line = number;
-    const std::optional<Time> stamp = parseStampSeconds(f[0]);
-    if (!stamp) fail("bad timestamp '" + f[0] + "'");
-    p.stamp = *stamp;
-    double v[7];
-    for (int k = 0; k < 7; ++k) {
-      char* end = nullptr;
-      v[k] = std::strtod(f[k + 1].c_str(), &end);
-      if (end == f[k + 1].c_str() || *end != '\0' || !std::isfinite(v[k])) {
-        fail("field " + std::to_string(k + 2) + " '" + f[k + 1] + "' is not a finite number");
-      }
-    }
-    p.position = {v[0], v[1], v[2]};
-    Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);  // w first in Eigen's constructor
-    if (!(q.norm() > 1e-9)) fail("the quaternion has zero norm");
+    p.line = r.line();
+    p.stamp = r.stamp(0);
+    p.position = {r.number(1), r.number(2), r.number(3)};
+    const double qx = r.number(4), qy = r.number(5), qz = r.number(6), qw = r.number(7);
+    Eigen::Quaterniond q(qw, qx, qy, qz);  // w first in Eigen's constructor
+    if (!(q.norm() > 1e-9)) r.fail("the quaternion has zero norm");
     p.orientation = q.normalized();
     poses.push_back(p);
   }
-  if (in.bad()) throw InputError(name + ": read error");
   return poses;
 }
 

@@ -44,6 +44,29 @@ struct TumPose {
 
 std::optional<Time> parseStampSeconds(std::string_view text);
 
+// Reads text records of a fixed number of whitespace-separated fields, as TUM
+// trajectories and relations files are: blank lines and '#' comments are
+// skipped, CRLF is accepted, and every problem is an InputError "NAME:LINE: why".
+class FieldLineReader {
+ public:
+  // `layout` names the fields for the wrong-count message: "t x y z qx qy qz qw".
+  FieldLineReader(std::istream& in, std::string name, std::size_t expected, std::string layout);
+  // Advances to the next record; false at the end (a read error throws).
+  bool next();
+  std::size_t line() const { return number_; }
+  [[noreturn]] void fail(const std::string& why) const;
+  Time stamp(std::size_t field) const;     // field (0-based) as seconds -> ns
+  double number(std::size_t field) const;  // field (0-based) as a finite number
+
+ private:
+  std::istream& in_;
+  std::string name_;
+  std::size_t expected_;
+  std::string layout_;
+  std::size_t number_ = 0;
+  std::vector<std::string> fields_;
+};
+
 std::vector<TumPose> readTumTrajectory(std::istream& in, const std::string& name);
 std::vector<TumPose> loadTumTrajectory(const std::filesystem::path& path);
 

@@ -76,42 +76,17 @@ Eigen::Isometry3d poseFromXyzRpy(double x, double y, double z, double roll, doub
 
 std::vector<Relation> readRelations(std::istream& in, const std::string& name) {
   std::vector<Relation> out;
-  std::string line;
-  std::size_t number = 0;
-  auto fail = [&](const std::string& why) {
-    throw InputError(name + ":" + std::to_string(number) + ": " + why);
-  };
-  while (std::getline(in, line)) {
-    ++number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const std::size_t first = line.find_first_not_of(" \t");
-    if (first == std::string::npos || line[first] == '#') continue;
-    std::istringstream fields(line);
-    std::vector<std::string> f;
-    for (std::string token; fields >> token;) f.push_back(token);
-    if (f.size() != 8) {
-      fail("expected 8 fields (t1 t2 x y z roll pitch yaw), got " + std::to_string(f.size()));
-    }
+  io::FieldLineReader f(in, name, 8, "t1 t2 x y z roll pitch yaw");
+  while (f.next()) {
     Relation r;
-    r.line = number;
-    const std::optional<Time> t1 = io::parseStampSeconds(f[0]);
-    const std::optional<Time> t2 = io::parseStampSeconds(f[1]);
-    if (!t1) fail("bad timestamp '" + f[0] + "'");
-    if (!t2) fail("bad timestamp '" + f[1] + "'");
-    r.t1 = *t1;
-    r.t2 = *t2;
+    r.line = f.line();
+    r.t1 = f.stamp(0);
+    r.t2 = f.stamp(1);
     double v[6];
-    for (int k = 0; k < 6; ++k) {
-      char* end = nullptr;
-      v[k] = std::strtod(f[k + 2].c_str(), &end);
-      if (end == f[k + 2].c_str() || *end != '\0' || !std::isfinite(v[k])) {
-        fail("field " + std::to_string(k + 3) + " '" + f[k + 2] + "' is not a finite number");
-      }
-    }
+    for (int k = 0; k < 6; ++k) v[k] = f.number(k + 2);
     r.delta = poseFromXyzRpy(v[0], v[1], v[2], v[3], v[4], v[5]);
     out.push_back(r);
   }
-  if (in.bad()) throw InputError(name + ": read error");
   return out;
 }
 
