@@ -16,6 +16,9 @@ stages:
   - id: slam
     type: slam.correlative
     in: {scan: log.scan, odom: log.odom}
+    # The bag's scan and odometry stamps both jitter (631 and 602 go backwards) while its order
+    # is the true one: each scan follows its odometry message within a millisecond.
+    params: {odom_lookup: arrival}
   - id: trajectory
     type: io.trajectory_writer
     in: {pose: slam.pose}

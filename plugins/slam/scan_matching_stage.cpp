@@ -33,6 +33,12 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   if (o.scan.min_range >= o.scan.max_range) {
     throw InputError("param 'min_range' must be below 'max_range'");
   }
+  const std::string lookup = p.get<std::string>("odom_lookup", "stamp");
+  if (lookup == "arrival") {
+    o.odom_lookup = OdomLookup::kArrival;
+  } else if (lookup != "stamp") {
+    throw InputError("param 'odom_lookup': expected 'stamp' or 'arrival', got '" + lookup + "'");
+  }
   o.voxel_size = p.get<double>("voxel_size", o.voxel_size);
   o.min_points = p.get<int>("min_points", o.min_points);
   readPair(p, "motion_sigma_xy", o.motion_sigma_xy);
@@ -106,6 +112,15 @@ void ScanMatchingStage::configure(StageContext& ctx) {
 }
 
 void ScanMatchingStage::process(const Input& input) {
+  if (options_.odom_lookup == OdomLookup::kArrival) {
+    if (auto odom = input.get(odom_in_)) {
+      arrived_odom_ = odom->pose;
+    } else if (auto scan = input.get(scan_in_)) {
+      if (!arrived_odom_) clamped_->add();  // no odometry yet: the model predicts no motion
+      processScan(*scan, arrived_odom_.value_or(last_odom_.value_or(Pose2d{})), false);
+    }
+    return;
+  }
   if (auto odom = input.get(odom_in_)) {
     if (!odom_.add(odom->header.stamp, odom->pose)) odom_out_of_order_->add();
     drain(false);

@@ -31,6 +31,11 @@
 //   After max_consecutive_rejections rejected matches in a row, the local map restarts from
 //   the current scan at its predicted pose (counter "local_map_resets"): a map the robot has
 //   left, or that a bad match spoiled, would otherwise reject every scan from then on.
+// - odom_lookup "arrival" (for logs whose stamps cannot be trusted but whose order can, as
+//   Intel's: its scan and odometry stamps both jitter, while in bag order each scan follows
+//   its odometry message within a millisecond): the odometry of a scan is the last odometry
+//   message received before it, whatever the stamps say; no scan waits, and none of the
+//   stamp rules above applies. The pose is still stamped with the scan's own stamp.
 // - Motion prior: sigma_xy = motion_sigma_xy[0] + motion_sigma_xy[1] * distance travelled,
 //   sigma_theta = motion_sigma_theta[0] + motion_sigma_theta[1] * |rotation|, from the
 //   odometry delta since the previous scan.
@@ -53,8 +58,11 @@
 
 namespace strata::slam {
 
+enum class OdomLookup { kStamp, kArrival };
+
 struct ScanMatchingOptions {
   ScanPointsOptions scan{0.1, 30.0, {}};
+  OdomLookup odom_lookup = OdomLookup::kStamp;
   double voxel_size = 0.05;
   int min_points = 30;
   double motion_sigma_xy[2] = {0.1, 0.2};     // metres, metres per metre
@@ -112,9 +120,9 @@ class ScanMatchingStage : public Stage {
   };
   std::deque<Pending> pending_;
   std::optional<Pose2d> last_pose_, last_odom_;
-  std::optional<Time> last_lookup_;
-  Pose2d unaccounted_;  // motion matched on jittered scans beyond their odometry delta  // odometry
-                        // lookup time of the previous scan
+  std::optional<Pose2d> arrived_odom_;  // odom_lookup arrival: the last odometry received
+  std::optional<Time> last_lookup_;  // odometry lookup time of the previous scan
+  Pose2d unaccounted_;  // motion matched on jittered scans beyond their odometry delta
   Ptr<msg::LaserScan> counted_jitter_;
 
   Counter* scans_ = nullptr;

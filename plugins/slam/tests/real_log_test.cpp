@@ -49,8 +49,8 @@ const std::vector<Delivery>& intel() {
 
 template <class StageT>
 RelationsError runOnLog(const char* name, const std::vector<Delivery>& deliveries,
-                        const std::string& rel) {
-  auto ctx = stageContext(paramsWithOverrides(nlohmann::json::object()));
+                        const std::string& rel, nlohmann::json params = nlohmann::json::object()) {
+  auto ctx = stageContext(paramsWithOverrides(std::move(params)));
   StageT stage;
   const auto t0 = std::chrono::steady_clock::now();
   const auto poses = runStage(stage, *ctx, deliveries);
@@ -114,7 +114,8 @@ TEST(Intel, CorrelativeRelationsError) {
   SKIP_WITHOUT(STRATA_INTEL_BAG);
   SKIP_IN_DEBUG();
   const auto e =
-      runOnLog<CorrelativeStage>("intel slam.correlative", intel(), STRATA_INTEL_RELATIONS);
+      runOnLog<CorrelativeStage>("intel slam.correlative", intel(), STRATA_INTEL_RELATIONS,
+                                 {{"odom_lookup", "arrival"}});  // as pipelines/intel_slam.yaml
   EXPECT_LT(e.local_trans_mean, 0.025);
   EXPECT_LT(e.trans_mean, 1.5);  // target 0.22 (aim 0.15)
 }
@@ -122,7 +123,8 @@ TEST(Intel, CorrelativeRelationsError) {
 TEST(Intel, IcpRelationsError) {
   SKIP_WITHOUT(STRATA_INTEL_BAG);
   SKIP_IN_DEBUG();
-  const auto e = runOnLog<IcpStage>("intel slam.icp", intel(), STRATA_INTEL_RELATIONS);
+  const auto e = runOnLog<IcpStage>("intel slam.icp", intel(), STRATA_INTEL_RELATIONS,
+                                    {{"odom_lookup", "arrival"}});
   EXPECT_LT(e.local_trans_mean, 0.02);
   EXPECT_LT(e.trans_mean, 1.5);  // target 0.22 (aim 0.15)
 }

@@ -141,6 +141,52 @@ TEST(ScanMatchingStage, ScansWaitForOdometryAndStampsMayGoBackwards) {
   EXPECT_LT(maxError(poses, d.truth), 0.03);
 }
 
+// odom_lookup: arrival. Every stamp, of scans and odometry alike, jitters by up to 0.6 s (as
+// Intel's do) while the order is the true one: each scan takes the odometry that arrived last,
+// so the drive is followed as if the stamps were clean, and the scan that sees nothing is
+// placed by exactly that odometry's delta.
+TEST(ScanMatchingStage, ArrivalLookupIgnoresJitteredStampsAndUsesTheLastOdometry) {
+  Drive d = drive(30);
+  // As in Intel's bag, each scan's odometry arrives just before it; scan 12 sees nothing.
+  for (std::size_t i = 0; i + 1 < d.deliveries.size(); i += 2) {
+    std::swap(d.deliveries[i], d.deliveries[i + 1]);
+  }
+  auto empty = std::make_shared<msg::LaserScan>(
+      *std::static_pointer_cast<const msg::LaserScan>(d.deliveries[25].message));
+  std::fill(empty->ranges.begin(), empty->ranges.end(), empty->range_max);
+  d.deliveries[25].message = empty;
+  std::vector<Time> stamps;
+  for (std::size_t i = 0; i < d.deliveries.size(); ++i) {
+    auto& m = d.deliveries[i].message;
+    const Time shift = static_cast<Time>((i * 7919) % 13) * kNanosPerSecond / 20 -
+                       3 * kNanosPerSecond / 10;  // -0.3 .. +0.3 s, out of order
+    if (d.deliveries[i].port == "scan") {
+      auto scan = std::make_shared<msg::LaserScan>(*std::static_pointer_cast<const msg::LaserScan>(m));
+      scan->header.stamp += shift;
+      stamps.push_back(scan->header.stamp);
+      m = scan;
+    } else {
+      auto odom = std::make_shared<msg::Odometry>(*std::static_pointer_cast<const msg::Odometry>(m));
+      odom->header.stamp += shift;
+      m = odom;
+    }
+  }
+  auto ctx = stageContext(nlohmann::json{{"odom_lookup", "arrival"}});
+  CorrelativeStage stage;
+  const auto poses = runStage(stage, *ctx, d.deliveries);
+  ASSERT_EQ(poses.size(), 30u);
+  for (std::size_t i = 0; i < poses.size(); ++i) EXPECT_EQ(poses[i]->header.stamp, stamps[i]);
+  EXPECT_EQ(ctx->counterValue("scans_too_few_points"), 1);
+  EXPECT_EQ(ctx->counterValue("scan_stamps_jittered"), 0);
+  EXPECT_EQ(ctx->counterValue("odom_out_of_order"), 0);
+  // Scan 12 is placed by the delta of the odometry that arrived before it and before scan 11:
+  // one straight step, 0.105 m on the biased odometry, whatever their stamps say.
+  const Pose2d step = poses[11]->pose.inverse() * poses[12]->pose;
+  EXPECT_NEAR(step.x, 0.105, 1e-9);
+  EXPECT_NEAR(step.y, 0.0, 1e-9);
+  EXPECT_LT(maxError(poses, d.truth), 0.03);
+}
+
 TEST(ScanMatchingStage, WithoutOdometryEveryScanIsStillPlacedAndCounted) {
   Drive d = drive(5);
   std::vector<Delivery> scans;
@@ -155,7 +201,8 @@ TEST(ScanMatchingStage, WithoutOdometryEveryScanIsStillPlacedAndCounted) {
 
 TEST(ScanMatchingStage, ConfigureRejectsWhatTheSchemaCannot) {
   for (const auto& params : {nlohmann::json{{"min_range", 5.0}, {"max_range", 4.0}},
-                             nlohmann::json{{"min_correspondence_distance", 0.6}}}) {
+                             nlohmann::json{{"min_correspondence_distance", 0.6}},
+                             nlohmann::json{{"odom_lookup", "sideways"}}}) {
     auto ctx = stageContext(params);
     IcpStage stage;
     EXPECT_THROW(stage.configure(*ctx), InputError) << params.dump();
@@ -174,6 +221,7 @@ TEST(ScanMatchingStage, SchemaDefaultsEqualTheCodesDefaults) {
     const ScanMatchingOptions b;
     EXPECT_EQ(a.scan.min_range, b.scan.min_range);
     EXPECT_EQ(a.scan.max_range, b.scan.max_range);
+    EXPECT_EQ(a.odom_lookup, b.odom_lookup);
     EXPECT_EQ(a.voxel_size, b.voxel_size);
     EXPECT_EQ(a.min_points, b.min_points);
     EXPECT_EQ(a.motion_sigma_xy[0], b.motion_sigma_xy[0]);
