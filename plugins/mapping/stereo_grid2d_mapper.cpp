@@ -40,6 +40,8 @@ void StereoGrid2DMapper::configure(StageContext& ctx) {
   filter_.min_group = static_cast<std::size_t>(p.get<int>("min_group", 4));
   filter_.bound_sigmas = model_.bound_sigmas;
   clear_free_ = p.get<bool>("clear_free", false);
+  filter_.laser_explains = p.get<bool>("laser_explains", true);
+  filter_.laser_range_sigma = p.get<double>("laser_range_sigma", 0.01);
 
   const auto lp = p.get<std::vector<double>>("laser_pose", {0.0, 0.0, 0.0});
   if (lp.size() != 3) {
@@ -62,6 +64,7 @@ void StereoGrid2DMapper::configure(StageContext& ctx) {
   points_projected_ = &ctx.counter("points_projected");
   points_beyond_laser_ = &ctx.counter("points_beyond_laser");
   points_quantile_ = &ctx.counter("points_quantile");
+  points_laser_explained_ = &ctx.counter("points_laser_explained");
   cells_occupied_ = &ctx.counter("cells_occupied");
   ctx.counter("frames_without_pose");
 }
@@ -152,6 +155,7 @@ void StereoGrid2DMapper::insert(const msg::DepthImage& depth, const Pose2d& robo
   points_projected_->add(static_cast<std::int64_t>(points.size()));
   points_beyond_laser_->add(static_cast<std::int64_t>(fs.beyond_laser));
   points_quantile_->add(static_cast<std::int64_t>(fs.quantile));
+  points_laser_explained_->add(static_cast<std::int64_t>(fs.laser_explained));
   cells_occupied_->add(static_cast<std::int64_t>(is.occupied_cells));
   frames_inserted_->add();
   frame_poses_.push_back(robot);
@@ -188,10 +192,10 @@ void StereoGrid2DMapper::finish() {
   }
   publish();
   ctx_->log().info(
-      "stereo map from {} frames: {} points, {} behind the laser, {} outside the "
-      "beam quantiles",
+      "stereo map from {} frames: {} points, {} behind the laser, {} explained by it, {} outside "
+      "the beam quantiles",
       inserted_, points_projected_->value(), points_beyond_laser_->value(),
-      points_quantile_->value());
+      points_laser_explained_->value(), points_quantile_->value());
 }
 
 }  // namespace strata::mapping

@@ -26,7 +26,8 @@
 //   points, in the laser frame by calibration.laser_to_camera, go to the map by
 //   pose * laser_pose.
 // - Params (schemas/map.stereo_grid2d.json): resolution, disparity_sigma, bound_sigmas,
-//   beam_quantiles [lo, hi], min_group, max_depth, clear_free, l_occ, l_free, l_min, l_max,
+//   beam_quantiles [lo, hi], min_group, max_depth, clear_free, laser_explains,
+//   laser_range_sigma, l_occ, l_free, l_min, l_max,
 //   laser_pose, max_scan_dt, scan_history, publish_every. configure() rejects what the schema
 //   cannot express (quantiles out of order, l_free <= l_min, l_occ >= l_max) with an InputError
 //   naming the param.
@@ -35,7 +36,7 @@
 //   nothing emitted, and a warning says why.
 // - Counters: frames_inserted, frames_too_old, frames_without_pose, frames_without_scan,
 //   frames_bad_image, poses_out_of_order, points_projected, points_beyond_laser,
-//   points_quantile, cells_occupied.
+//   points_laser_explained, points_quantile, cells_occupied.
 #pragma once
 
 #include <deque>
@@ -102,6 +103,7 @@ class StereoGrid2DMapper : public Stage {
   Counter* points_projected_ = nullptr;
   Counter* points_beyond_laser_ = nullptr;
   Counter* points_quantile_ = nullptr;
+  Counter* points_laser_explained_ = nullptr;
   Counter* cells_occupied_ = nullptr;
 };
 

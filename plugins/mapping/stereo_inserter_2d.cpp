@@ -80,7 +80,11 @@ std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& poin
   BeamFilterStats& s = stats != nullptr ? *stats : local;
   const double inc = scan.angle_increment;
   const long beams = static_cast<long>(scan.ranges.size());
-  // (a) behind the laser return, and grouping by beam.
+  const double laser_margin = options.bound_sigmas * options.laser_range_sigma;
+  // Per point: its beam, and the beam's return when the laser explains the point (else NaN).
+  std::vector<long> beam_of(points.size(), 0);
+  std::vector<double> explained_by(points.size(), std::numeric_limits<double>::quiet_NaN());
+  // (a) behind the laser return, (b) explained by it, and grouping by beam.
   std::unordered_map<long, std::vector<std::size_t>> groups;
   for (std::size_t i = 0; i < points.size(); ++i) {
     const StereoPoint& p = points[i];
@@ -88,32 +92,55 @@ std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& poin
     // A scan without an angular step has one beam: everything is one group.
     const long beam =
         inc != 0.0 ? static_cast<long>(std::floor((bearing - scan.angle_min) / inc + 0.5)) : 0;
+    beam_of[i] = beam;
     if (beam >= 0 && beam < beams && scan.valid(static_cast<std::size_t>(beam))) {
-      const double limit =
-          scan.ranges[static_cast<std::size_t>(beam)] + options.bound_sigmas * p.sigma_plane;
-      if (p.xy.norm() > limit) {
+      const double ret = scan.ranges[static_cast<std::size_t>(beam)];
+      const double margin = options.bound_sigmas * p.sigma_plane;
+      const double r = p.xy.norm();
+      if (r > ret + margin) {
         ++s.beyond_laser;
         continue;
+      }
+      if (options.laser_explains && r >= ret - margin) {
+        explained_by[i] = ret;
+        ++s.laser_explained;
       }
     }
     groups[beam].push_back(i);
   }
-  // (b) the quantile band of each group's planar ranges.
+  // (c) the quantile band of each group's planar ranges; (d) where its free evidence ends.
   std::vector<char> keep(points.size(), 0);
-  std::vector<double> ranges;
+  std::unordered_map<long, double> free_until;
+  std::vector<std::size_t> judged;
+  std::vector<double> ranges, sorted;
   for (const auto& [beam, members] : groups) {
-    if (members.size() < options.min_group) {
-      for (std::size_t i : members) keep[i] = 1;
+    double nearest = std::numeric_limits<double>::infinity();
+    judged.clear();
+    for (std::size_t i : members) {
+      const bool explained = !std::isnan(explained_by[i]);
+      const double band_start =
+          explained ? explained_by[i]
+                    : points[i].xy.norm() - options.bound_sigmas * points[i].sigma_plane;
+      nearest = std::min(nearest, band_start);
+      if (explained) {
+        keep[i] = 1;  // the laser's surface: not judged against the obstacles in front of it
+      } else {
+        judged.push_back(i);
+      }
+    }
+    free_until[beam] = std::max(0.0, nearest);
+    if (judged.size() < options.min_group) {
+      for (std::size_t i : judged) keep[i] = 1;
       continue;
     }
     ranges.clear();
-    for (std::size_t i : members) ranges.push_back(points[i].xy.norm());
-    std::vector<double> sorted = ranges;
+    for (std::size_t i : judged) ranges.push_back(points[i].xy.norm());
+    sorted = ranges;
     const double lo = quantile(&sorted, options.q_lo);
     const double hi = quantile(&sorted, options.q_hi);
-    for (std::size_t j = 0; j < members.size(); ++j) {
+    for (std::size_t j = 0; j < judged.size(); ++j) {
       if (ranges[j] >= lo && ranges[j] <= hi) {
-        keep[members[j]] = 1;
+        keep[judged[j]] = 1;
       } else {
         ++s.quantile;
       }
@@ -122,7 +149,11 @@ std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& poin
   std::vector<StereoPoint> out;
   out.reserve(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
-    if (keep[i]) out.push_back(points[i]);
+    if (!keep[i]) continue;
+    StereoPoint p = points[i];
+    p.free_until = free_until[beam_of[i]];
+    if (!std::isnan(explained_by[i])) p.band_floor = explained_by[i] + laser_margin;
+    out.push_back(p);
   }
   return out;
 }
@@ -133,7 +164,7 @@ StereoInsertStats insertStereoPoints(const std::vector<StereoPoint>& points,
   StereoInsertStats stats;
   grid->beginRound();
   struct Ray {
-    Eigen::Vector2d origin, band_start, band_end;
+    Eigen::Vector2d origin, free_end, band_start, band_end;
   };
   std::vector<Ray> rays;
   rays.reserve(points.size());
@@ -143,10 +174,15 @@ StereoInsertStats insertStereoPoints(const std::vector<StereoPoint>& points,
     if (r < kMinPlanarRay) continue;
     const Eigen::Vector2d dir = d / r;
     const double half = bound_sigmas * p.sigma_plane;
-    // The band never reaches behind the camera.
-    const Eigen::Vector2d start = p.origin + std::max(0.0, r - half) * dir;
-    const Eigen::Vector2d end = p.origin + (r + half) * dir;
-    rays.push_back({laser_in_map * p.origin, laser_in_map * start, laser_in_map * end});
+    // band_floor and free_until are planar ranges from the laser origin; along this ray (which
+    // starts at the camera's projected origin) they lie r - |xy| further.
+    const double to_ray = r - p.xy.norm();
+    // The band never reaches behind the camera, nor in front of the return that explains it.
+    const double s_band = std::max({0.0, r - half, p.band_floor + to_ray});
+    const double s_free = std::clamp(p.free_until + to_ray, 0.0, s_band);
+    rays.push_back({laser_in_map * p.origin, laser_in_map * (p.origin + s_free * dir),
+                    laser_in_map * (p.origin + s_band * dir),
+                    laser_in_map * (p.origin + (r + half) * dir)});
   }
   stats.points = rays.size();
   // Hits first: a cell in any point's band stays occupied for this frame even when another
@@ -158,7 +194,8 @@ StereoInsertStats insertStereoPoints(const std::vector<StereoPoint>& points,
   }
   if (clear_free) {
     for (const Ray& ray : rays) {
-      traverseRay(*grid, ray.origin, ray.band_start, [&](CellIndex c) {
+      if ((ray.free_end - ray.origin).squaredNorm() == 0.0) continue;
+      traverseRay(*grid, ray.origin, ray.free_end, [&](CellIndex c) {
         if (grid->updateMiss(c)) ++stats.free_cells;
       });
     }

@@ -24,26 +24,43 @@
 //          return, so the point lies behind a wall (a reflection, a mismatch). Invalid and
 //          max-range beams drop nothing (they measured no surface). The margin keeps points of
 //          the very wall the laser hit, whose depth noise puts half of them behind it.
-//      (b) Of each beam's group of survivors, only points whose planar range lies between the
-//          q_lo and q_hi quantiles (default 0.25, 0.75; linear interpolation between order
-//          statistics) of the group's ranges are kept: isolated near or far outliers, such as
-//          a ceiling lamp seen above the laser beam, are dropped. Groups with fewer than
-//          min_group points keep all of them: with one or two points quantiles say nothing,
-//          and a thin real obstacle (a chair leg) must not vanish.
+//      (b) Laser-explained points (not in the paper; param laser_explains, default on): a point
+//          within bound_sigmas x its planar sigma of its beam's valid return is taken to be the
+//          surface the laser hit. Its band starts bound_sigmas x laser_range_sigma behind the
+//          return instead of r - k s: the laser measured that surface to a centimetre, so the
+//          stereo error of eq. (8) must not smear it into the free space in front of it (at
+//          4 m the band is +-0.24 m: without this, every wall grows a false-obstacle fringe).
+//          Such a point adds what the laser cannot see, the surface's depth behind its face.
+//      (c) Of each beam's group of surviving points that the laser does NOT explain, only points
+//          whose planar range lies between the q_lo and q_hi quantiles (default 0.25, 0.75;
+//          linear interpolation between order statistics) of that group's ranges are kept:
+//          isolated near or far outliers, such as a ceiling lamp seen above the laser's beam, are
+//          dropped. The explained points are kept and stay out of these statistics: a wall
+//          filling most of the image column would otherwise put a table top in front of it
+//          below the 25 % quantile, and the table top is what the stereo is there to add.
+//          (With laser_explains off, the paper's rule: quantiles over the whole group.) Groups
+//          with fewer than min_group points keep all of them: with one or two points quantiles
+//          say nothing, and a thin real obstacle (a chair leg) must not vanish.
+//      (d) Each kept point carries where its beam's free evidence ends: the nearest band start
+//          of the beam's group (before the quantile filter). See clear_free below.
 //      Points whose bearing falls outside the scan's field of view are grouped by the beam
 //      index the scan would give them (quantile filter only).
 //   4. insertStereoPoints(): one update round per frame (a cell takes at most one update per
 //      frame). For every kept point at planar range r along its planar ray with planar sigma
-//      s, the cells the ray crosses within [r - k s, r + k s] (k = bound_sigmas) take the
-//      occupied update of eq. (2), l_occ, and only those (paper: "update only the cells within
-//      2 sigma' of the point"). Option clear_free (default off) also gives l_free to the cells
-//      from the camera's projected origin up to r - k s, after every hit of the frame, so hits
-//      win; the paper does not clear with stereo, and table tops seen from under their edge
-//      would be erased by rays passing below them.
+//      s, the cells the ray crosses within [r - k s, r + k s] (k = bound_sigmas; from the return
+//      for laser-explained points) take the occupied update of eq. (2), l_occ, and only those
+//      (paper: "update only the cells within 2 sigma' of the point"). Option clear_free
+//      (default off; the paper does not clear with stereo) also gives l_free to the cells from
+//      the camera's projected origin up to the nearest band start of the point's beam group,
+//      after every hit of the frame, so hits win. Not up to the point's own band: in 2.5D a ray
+//      passing under an overhang proves nothing about the column, and a ray to the far part of
+//      a table top's underside passes, in projection, over the table's near part. Only in front
+//      of the nearest thing the beam's whole image column saw is the column known empty.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -60,6 +77,9 @@ struct StereoPoint {
   double depth = 0.0;        // Z along the optical axis
   double sigma = 0.0;        // eq. (8): depth standard deviation, metres
   double sigma_plane = 0.0;  // the same error along the planar ray, metres
+  // Set by filterByLaserBeams(), planar ranges from the laser origin (step 3 (b), (d)):
+  double band_floor = 0.0;  // the band starts no nearer than this (0: no limit)
+  double free_until = std::numeric_limits<double>::infinity();  // clear_free stops here
 };
 
 struct StereoModel {
@@ -85,11 +105,14 @@ struct BeamFilterOptions {
   double q_hi = 0.75;
   std::size_t min_group = 4;
   double bound_sigmas = 2.0;  // margin behind the laser return, in planar sigmas
+  bool laser_explains = true;       // step 3 (b)
+  double laser_range_sigma = 0.01;  // the laser's range noise, metres (step 3 (b))
 };
 
 struct BeamFilterStats {
   std::size_t beyond_laser = 0;  // dropped by (a)
-  std::size_t quantile = 0;      // dropped by (b)
+  std::size_t quantile = 0;      // dropped by (c)
+  std::size_t laser_explained = 0;  // (b): within bound_sigmas x sigma of their beam's return
 };
 
 // Step 3: the points that survive, in their input order.
