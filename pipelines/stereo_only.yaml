@@ -14,6 +14,9 @@ stages:
   - id: depth
     type: stereo.bm
     in: {stereo: log.stereo}
+    # 7 px blocks: a table top's underside is a sliver a few dozen rows high whose disparity
+    # changes by 0.44 px per row; 15 px blocks smear it into the edge in front (same for sgbm).
+    params: {block_size: 7}
   - id: squares
     type: depth.median_downsample
     in: {depth: depth.depth}
@@ -24,8 +27,13 @@ stages:
   - id: stereo_map
     type: map.stereo_grid2d
     in: {depth: height.depth, scan: log.scan, pose: slam.pose}
+    # clear_free: the stereo grid also learns free space, up to the nearest band start of each
+    # laser beam's group of points, so that its obstacles are counted against what it saw;
+    # l_free -2 (l_min -4): one such free update outweighs two hits of eq. (8)'s band, whose
+    # far cells are mostly not the surface; max_depth 6: a table top's far half is in view only
+    # from 3-6 m. laser_explains (default): no band in front of a surface the laser measured.
     params: {resolution: 0.05, disparity_sigma: 0.5, bound_sigmas: 2, beam_quantiles: [0.25, 0.75],
-             clear_free: true, max_depth: 4.0}
+             clear_free: true, l_free: -2.0, l_min: -4.0, max_depth: 6.0}
   - id: save
     type: io.map_writer
     in: {map: stereo_map.map}
