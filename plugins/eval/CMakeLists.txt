@@ -23,4 +23,21 @@ if(STRATA_BUILD_TESTS)
   target_include_directories(eval_plugin_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
   target_link_libraries(eval_plugin_tests PRIVATE strata_eval_stages GTest::gtest_main)
   gtest_discover_tests(eval_plugin_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+  # Table 1 end to end: `strata sim` the paper room, `strata run pipelines/paper_2p5d.yaml`, the
+  # eval JSON read back (about a minute: render, SLAM, stereo).
+  add_executable(paper_room_table1_test tests/paper_room_table1_test.cpp)
+  target_include_directories(paper_room_table1_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+  target_link_libraries(paper_room_table1_test PRIVATE nlohmann_json::nlohmann_json
+                                                       GTest::gtest_main)
+  target_compile_definitions(paper_room_table1_test PRIVATE
+    STRATA_BINARY="$<TARGET_FILE:strata>"
+    STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    STRATA_HAVE_PLUGINS=$<BOOL:${STRATA_BUILD_PLUGINS}>)
+  add_dependencies(paper_room_table1_test strata strata_eval_plugin)
+  if(STRATA_BUILD_PLUGINS)
+    add_dependencies(paper_room_table1_test strata_drivers strata_io strata_mapping strata_slam
+                                            strata_stereo)
+  endif()
+  gtest_discover_tests(paper_room_table1_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
