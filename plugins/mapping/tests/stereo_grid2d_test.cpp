@@ -188,6 +188,82 @@ TEST(BeamFilter, QuantilesDropTheCeilingLampsNearOutliers) {
   EXPECT_EQ(near, 2);  // the middle half of that beam's own four
 }
 
+TEST(BeamFilter, PointsTheLaserExplainsHaveNoBandInFrontOfTheReturn) {
+  // The laser hits a wall at 4 m; a stereo point of it lands 5 cm behind, sigma' 0.1 m: within
+  // 2 sigma' of the return, so it is the wall the laser measured.
+  const std::vector<StereoPoint> pts = {pointAt(4.05, 0.0, 0.1)};
+  BeamFilterStats stats;
+  const auto kept = filterByLaserBeams(pts, scanOf(4.0f), BeamFilterOptions{}, &stats);
+  ASSERT_EQ(kept.size(), 1u);
+  EXPECT_EQ(stats.laser_explained, 1u);
+  EXPECT_NEAR(kept[0].band_floor, 4.0 + 2 * 0.01, 1e-6);  // 2 x laser_range_sigma behind it
+  LogOddsGrid2D grid(LogOddsGrid2D::Options{});
+  insertStereoPoints(kept, Pose2d{0.0, 0.01, 0}, 2.0, false, &grid);
+  EXPECT_FALSE(grid.known(grid.cellAt(3.9, 0.01)));  // in front of the wall: no fringe
+  EXPECT_TRUE(grid.obstacle(grid.cellAt(4.1, 0.01)));  // its depth behind the face
+  // Without the rule, eq. (8)'s band reaches 0.15 m in front of the wall.
+  BeamFilterOptions off;
+  off.laser_explains = false;
+  const auto plain = filterByLaserBeams(pts, scanOf(4.0f), off);
+  ASSERT_EQ(plain.size(), 1u);
+  LogOddsGrid2D fringe(LogOddsGrid2D::Options{});
+  insertStereoPoints(plain, Pose2d{0.0, 0.01, 0}, 2.0, false, &fringe);
+  EXPECT_TRUE(fringe.obstacle(fringe.cellAt(3.9, 0.01)));
+  // A point well in front of the return (a table top the laser passes under) keeps its band.
+  const auto table = filterByLaserBeams({pointAt(2.0, 0.0, 0.05)}, scanOf(4.0f), {});
+  ASSERT_EQ(table.size(), 1u);
+  EXPECT_EQ(table[0].band_floor, 0.0);
+}
+
+TEST(BeamFilter, QuantilesJudgeOnlyThePointsInFrontOfTheLaserReturn) {
+  // One beam sees a wall at 3 m over most of its image column (30 points; the laser hits it too)
+  // and a table top at 1.5-1.6 m (8 points): judged together, the table would sit below the
+  // 25 % quantile and vanish. The quantiles judge the table's own points.
+  std::vector<StereoPoint> pts;
+  for (int i = 0; i < 30; ++i) pts.push_back(pointAt(3.0 + 0.002 * (i - 15), 0.0, 0.05));
+  for (int i = 0; i < 8; ++i) pts.push_back(pointAt(1.5 + 0.0125 * i, 0.0, 0.02));
+  auto near = [](const std::vector<StereoPoint>& v) {
+    int n = 0;
+    for (const StereoPoint& p : v) n += p.xy.norm() < 2.0 ? 1 : 0;
+    return n;
+  };
+  const auto kept = filterByLaserBeams(pts, scanOf(3.0f), BeamFilterOptions{});
+  EXPECT_EQ(near(kept), 4);  // the middle half of the table's eight
+  EXPECT_EQ(kept.size(), 34u);
+  BeamFilterOptions paper;
+  paper.laser_explains = false;
+  EXPECT_EQ(near(filterByLaserBeams(pts, scanOf(3.0f), paper)), 0);
+  // Near outliers among the points in front of the return are still dropped: three lamp points
+  // at 0.8 m in front of that table.
+  for (int i = 0; i < 3; ++i) pts.push_back(pointAt(0.8, 0.0, 0.01));
+  for (const StereoPoint& p : filterByLaserBeams(pts, scanOf(3.0f), BeamFilterOptions{})) {
+    EXPECT_GT(p.xy.norm(), 1.0) << "lamp point kept";
+  }
+}
+
+TEST(StereoInsert, FreeUpdatesStopAtTheNearestBandOfTheBeam) {
+  // One beam: the near edge of a table top at 1.5 m and the wall behind at 3 m. The wall's ray
+  // passes under the table: in the plane it crosses the table's cells, which it must not clear.
+  std::vector<StereoPoint> pts = {pointAt(1.5, 0.0, 0.02), pointAt(3.0, 0.0, 0.05)};
+  BeamFilterOptions o;
+  o.min_group = 100;
+  const auto kept = filterByLaserBeams(pts, scanOf(3.0f), o);
+  ASSERT_EQ(kept.size(), 2u);
+  for (const StereoPoint& p : kept) EXPECT_NEAR(p.free_until, 1.5 - 2 * 0.02, 1e-9);
+  LogOddsGrid2D grid(LogOddsGrid2D::Options{});
+  insertStereoPoints(kept, Pose2d{0.0, 0.01, 0}, 2.0, true, &grid);
+  EXPECT_TRUE(grid.known(grid.cellAt(1.0, 0.01)));
+  EXPECT_FALSE(grid.obstacle(grid.cellAt(1.0, 0.01)));  // in front of the table: free
+  EXPECT_FALSE(grid.known(grid.cellAt(2.2, 0.01)));     // under the table top: not cleared
+  EXPECT_TRUE(grid.obstacle(grid.cellAt(1.5, 0.01)));
+  EXPECT_TRUE(grid.obstacle(grid.cellAt(3.05, 0.01)));
+  // A point inserted without a beam filter clears up to its own band, as before.
+  LogOddsGrid2D own(LogOddsGrid2D::Options{});
+  insertStereoPoints({pointAt(3.0, 0.0, 0.05)}, Pose2d{0.0, 0.01, 0}, 2.0, true, &own);
+  EXPECT_TRUE(own.known(own.cellAt(2.2, 0.01)));
+  EXPECT_FALSE(own.obstacle(own.cellAt(2.2, 0.01)));
+}
+
 TEST(BeamFilter, QuantileInterpolatesBetweenOrderStatistics) {
   std::vector<double> v = {4, 1, 3, 2, 5};
   EXPECT_DOUBLE_EQ(quantile(&v, 0.25), 2.0);
