@@ -365,6 +365,23 @@ TEST(StereoGrid2DMapper, FrameOlderThanEveryPoseIsCountedNotFatal) {
   EXPECT_NE(ctx->logText().find("older than every pose"), std::string::npos);
 }
 
+TEST(StereoGrid2DMapper, AFrameWithoutDepthChangesNothing) {
+  // stereo.bm counts and warns a frame with no valid disparity (stereo_stages_test); its all-NaN
+  // depth image then reaches the grid, where it must neither fail nor mark or clear a cell.
+  auto ctx = makeContext(nlohmann::json{{"clear_free", true}});
+  StereoGrid2DMapper m;
+  m.configure(*ctx);
+  m.process(poseInput(*ctx, 1 * kSec, {0.0, 0.0, 0.0}));
+  m.process(scanInput(*ctx, 1 * kSec, 3.f));
+  m.process(depthInput(*ctx, 1 * kSec, depthImage(8, 6, std::nanf(""))));
+  m.process(poseInput(*ctx, 2 * kSec, {0.0, 0.0, 0.0}));
+  m.process(scanInput(*ctx, 2 * kSec, 3.f));
+  EXPECT_EQ(ctx->counterValue("frames_inserted"), 1);
+  EXPECT_EQ(ctx->counterValue("points_projected"), 0);
+  ASSERT_NE(m.grid(), nullptr);
+  EXPECT_TRUE(m.grid()->empty());
+}
+
 TEST(StereoGrid2DMapper, ImageWhoseSizeDoesNotMatchItsIntrinsicsIsCounted) {
   auto ctx = makeContext();
   StereoGrid2DMapper m;
