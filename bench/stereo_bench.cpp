@@ -1,8 +1,10 @@
 // Per-frame time of the stereo depth path (Lin et al. 2012, section 3.1) at 640 x 480: stereo.bm
-// and stereo.sgbm alone, then the whole path (matcher + depth.median_downsample with a = 8 +
-// depth.height_filter with its point cloud), with OpenCV on 1 and 2 threads
-// (cv::setNumThreads; the argument of each benchmark). The paper reports 120 ms per frame on a
-// 2.8 GHz quad core; the target here is <= 30 ms for the BM path on one core.
+// and stereo.sgbm alone, then the depth path (matcher + depth.median_downsample with a = 8 +
+// depth.height_filter with its point cloud), then the whole stereo path of pipelines/
+// paper_2p5d.yaml (BM_StereoPath*: its matcher params, the depth path, and map.stereo_grid2d's
+// projection with eq. (8), per-beam laser filter and grid update), with OpenCV on 1 and 2
+// threads (cv::setNumThreads; the argument of each benchmark). The paper reports 120 ms per frame
+// on a 2.8 GHz quad core; the target here is <= 30 ms for the BM path on one core.
 //
 // The frame is frame 100 of the simulated paper room (`build/bin/strata sim scenes/paper_room.yaml
 // out/paper_room`, read through the drivers' stereo sequence reader) when that dataset exists,
@@ -20,6 +22,12 @@
 
 #include "depth_filters.h"
 #include "stereo_matcher.h"
+
+// map.stereo_grid2d's steps, compiled in from source (they are plain functions of the mapping
+// family's core library, which this benchmark does not link).
+#include "../plugins/mapping/laser_scan_inserter_2d.cpp"
+#include "../plugins/mapping/log_odds_grid_2d.cpp"
+#include "../plugins/mapping/stereo_inserter_2d.cpp"
 
 #ifdef STRATA_HAVE_DRIVERS
 #include "calibration.h"
@@ -149,12 +157,55 @@ void BM_MedianDownsampleAndHeightFilter(benchmark::State& state) {
   state.SetLabel(f.source);
 }
 
+// The stereo path of pipelines/paper_2p5d.yaml, one frame per iteration, into one growing grid:
+// stereo.bm / stereo.sgbm with block_size 7, median squares a = 8, height filter, then
+// map.stereo_grid2d (projection, eq. (8), the per-beam filter against a 541-beam scan every beam
+// of which reads 6 m, the band and free updates). The scan's values do not change the work: each
+// point is still grouped, compared with its beam's return and judged by its group's quantiles.
+void runStereoPath(benchmark::State& state, stereo::StereoAlgorithm alg) {
+  cv::setNumThreads(static_cast<int>(state.range(0)));
+  const Frame& f = benchFrame();
+  stereo::StereoMatcherOptions options = stereo::defaultOptions(alg);
+  options.block_size = 7;
+  stereo::StereoMatcher matcher(options);
+  msg::LaserScan scan;
+  scan.angle_min = static_cast<float>(-135 * M_PI / 180);
+  scan.angle_increment = static_cast<float>(0.5 * M_PI / 180);
+  scan.range_min = 0.05f;
+  scan.range_max = 50.f;
+  scan.ranges.assign(541, 6.0f);
+  mapping::StereoModel model;
+  model.max_depth = 6.0;
+  mapping::LogOddsGrid2D::Options grid_options;
+  grid_options.l_free = -2.0f;
+  grid_options.l_min = -4.0f;
+  mapping::LogOddsGrid2D grid(grid_options);
+  msg::DepthImage small, filtered;
+  std::size_t kept = 0;
+  for (auto _ : state) {
+    const stereo::StereoResult r = matcher.compute(*f.frame);
+    stereo::medianDownsample(*r.depth, 8, stereo::defaultMinValid(8), &small);
+    stereo::heightFilter(small, stereo::HeightFilterOptions{}, &filtered, nullptr);
+    const auto points = mapping::projectDepth(filtered, model);
+    const auto survivors = mapping::filterByLaserBeams(points, scan, mapping::BeamFilterOptions{});
+    mapping::insertStereoPoints(survivors, Pose2d{1.0, 1.0, 0.3}, model.bound_sigmas, true, &grid);
+    kept = survivors.size();
+    benchmark::ClobberMemory();
+  }
+  state.counters["points_inserted"] = static_cast<double>(kept);
+  state.SetLabel(f.source);
+}
+void BM_StereoPathBM(benchmark::State& s) { runStereoPath(s, stereo::StereoAlgorithm::kBM); }
+void BM_StereoPathSGBM(benchmark::State& s) { runStereoPath(s, stereo::StereoAlgorithm::kSGBM); }
+
 BENCHMARK(BM_StereoBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StereoSGBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StereoSGBM3Way)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DepthPathBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DepthPathSGBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_MedianDownsampleAndHeightFilter)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StereoPathBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StereoPathSGBM)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
