@@ -9,6 +9,14 @@ namespace strata::slam {
 MatchResult IcpMatcher::match(const Points2d& points, const MotionPrior& prior,
                               const PointGrid2D& grid, const Points2d& map_normals) const {
   MatchResult best = matchFrom(points, prior, prior.prediction, grid, map_normals);
+  for (int i = 1; i <= options_.start_angles; ++i) {
+    for (const double sign : {1.0, -1.0}) {
+      Pose2d start = prior.prediction;
+      start.theta = normalizeAngle(start.theta + sign * i * options_.restart_angle);
+      MatchResult m = matchFrom(points, prior, start, grid, map_normals);
+      if (m.ok && (!best.ok || m.score > best.score)) best = std::move(m);
+    }
+  }
   if (best.ok) return best;
   // A broad rotation prior, not none: a corridor looks the same turned by pi.
   MotionPrior relaxed = prior;

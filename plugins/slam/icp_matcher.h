@@ -21,7 +21,12 @@
 //      (dx, dy, dtheta); solve the 3x3 normal equations.
 //   5. Converged when the step is below translation_epsilon and rotation_epsilon, or after
 //      max_iterations (which counts as converged too: the pose is whatever was reached).
-//   6. Restarts: if the match from the prediction is rejected (step 7), ICP runs again from
+//   6. Starts: ICP runs from the prediction and from the prediction turned by +-restart_angle,
+//      ... +-start_angles x restart_angle, all under the motion prior; the accepted result with
+//      the most inliers wins (the prediction's on a tie). A turn that odometry misreads by more
+//      than the correspondences reach (10 deg at 3 m is 0.5 m) pulls a single start into the
+//      wrong basin, and the error stays in the heading for good.
+//      Restarts: if every one of those is rejected (step 7), ICP runs again from
 //      the prediction turned by +-restart_angle, +-2 restart_angle, ... (`restarts` each way),
 //      with the rotation prior widened to 1 rad (it is the predicted heading that failed), and the
 //      accepted result with the most inliers wins (the nearest start on a tie). ICP's basin of
@@ -48,8 +53,9 @@ struct IcpOptions {
   double min_inlier_fraction = 0.3;
   double translation_epsilon = 1e-4;  // metres
   double rotation_epsilon = 1e-4;     // radians
-  int restarts = 10;                  // extra starts on each side of the prediction's heading
-  double restart_angle = 0.15;        // radians between starts
+  int restarts = 15;                  // extra starts on each side of the prediction's heading
+  int start_angles = 1;               // starts always tried on each side (see match())
+  double restart_angle = 0.1;         // radians between starts
 };
 
 class IcpMatcher {

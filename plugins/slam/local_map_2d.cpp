@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <unordered_set>
 
 namespace strata::slam {
 
@@ -65,12 +67,22 @@ const PointGrid2D& LocalMap2D::pointGrid() {
   if (grid_dirty_) {
     Points2d all;
     map_normals_.clear();
-    for (const auto& k : keyframes_) {
-      const double c = std::cos(k.pose.theta), s = std::sin(k.pose.theta);
-      for (std::size_t i = 0; i < k.points.size(); ++i) {
-        const Eigen::Vector2d& n = k.normals[i];
+    // Newest first, one point per thin_cell: a wall seen from 200 keyframes is one layer of
+    // points, not 200, and the nearest-neighbour search stays cheap.
+    std::unordered_set<std::uint64_t> taken;
+    const double inv_cell = options_.thin_cell > 0.0 ? 1.0 / options_.thin_cell : 0.0;
+    for (auto k = keyframes_.rbegin(); k != keyframes_.rend(); ++k) {
+      const double c = std::cos(k->pose.theta), s = std::sin(k->pose.theta);
+      for (std::size_t i = 0; i < k->points.size(); ++i) {
+        const Eigen::Vector2d& n = k->normals[i];
         if (n.isZero()) continue;
-        all.push_back(k.pose * k.points[i]);
+        const Eigen::Vector2d p = k->pose * k->points[i];
+        if (inv_cell > 0.0) {
+          const auto ix = static_cast<std::uint32_t>(static_cast<std::int64_t>(std::floor(p.x() * inv_cell)));
+          const auto iy = static_cast<std::uint32_t>(static_cast<std::int64_t>(std::floor(p.y() * inv_cell)));
+          if (!taken.insert((static_cast<std::uint64_t>(ix) << 32) | iy).second) continue;
+        }
+        all.push_back(p);
         map_normals_.emplace_back(c * n.x() - s * n.y(), s * n.x() + c * n.y());
       }
     }

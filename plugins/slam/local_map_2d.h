@@ -22,7 +22,8 @@
 //   closer than join_distance (the same surface) the segment is filled in: a wall must be a
 //   ridge of the likelihood, not a row of bumps at the beams' hits.
 // - pointGrid(): the points of the latest max_keyframes keyframes that have a normal, with
-//   those normals (mapNormals(), same order); rebuilt lazily after a keyframe was added.
+//   those normals (mapNormals(), same order), at most one per thin_cell square (the newest
+//   keyframe's); rebuilt lazily after a keyframe was added.
 #pragma once
 
 #include <cstddef>
@@ -37,7 +38,7 @@
 namespace strata::slam {
 
 struct LocalMapOptions {
-  int max_keyframes = 30;
+  int max_keyframes = 200;
   double keyframe_distance = 0.5;  // metres
   double keyframe_angle = 0.3;     // radians
   // Likelihood field (correlative matcher).
@@ -49,6 +50,7 @@ struct LocalMapOptions {
   bool field = true;           // maintain the submaps' likelihood fields
   // Neighbour grid (ICP): bucket side, at least the largest correspondence distance.
   double neighbor_cell = 0.5;
+  double thin_cell = 0.0;  // metres: at most one map point per cell, the newest keyframe's; 0: all
 };
 
 class LocalMap2D {

@@ -85,6 +85,7 @@ IcpOptions icpOptions(const Params& p) {
   o.inlier_distance = p.get<double>("inlier_distance", o.inlier_distance);
   o.min_inlier_fraction = p.get<double>("min_inlier_fraction", o.min_inlier_fraction);
   o.restarts = p.get<int>("restarts", o.restarts);
+  o.start_angles = p.get<int>("start_angles", o.start_angles);
   o.restart_angle = p.get<double>("restart_angle", o.restart_angle);
   if (o.min_correspondence_distance > o.max_correspondence_distance) {
     throw InputError(
@@ -109,6 +110,7 @@ void ScanMatchingStage::configure(StageContext& ctx) {
   resets_ = &ctx.counter("local_map_resets");
   jitter_ = &ctx.counter("scan_stamps_jittered");
   odom_out_of_order_ = &ctx.counter("odom_out_of_order");
+  stale_ = &ctx.counter("odometry_stale");
 }
 
 void ScanMatchingStage::process(const Input& input) {
@@ -188,14 +190,26 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
 
   MotionPrior prior;
   const Pose2d delta = last_odom_ ? last_odom_->inverse() * odom : Pose2d{};
+  // Stale odometry (see the contract): not one bit changed since the previous scan. A scan
+  // whose stamp jittered has its own rule (unaccounted_ below).
+  const bool stale = !jittered && last_odom_ && odom.x == last_odom_->x &&
+                     odom.y == last_odom_->y && odom.theta == last_odom_->theta;
   // Motion that jittered scans showed but odometry did not (see the contract): the odometry
   // delta of the next well-stamped scan contains it, and must not add it again.
   const Pose2d unseen = jittered ? Pose2d{} : unaccounted_;
-  prior.prediction = last_pose_ ? *last_pose_ * (unseen.inverse() * delta) : odom;
+  // After stale odometry, the delta since the last fresh reading is predicted from the pose
+  // of that reading's scan: the matches during the stall do not count the motion twice.
+  const Pose2d moved = ref_odom_ && !stale ? ref_odom_->inverse() * odom : delta;
+  if (stale) {
+    prior.prediction = *last_pose_;
+  } else {
+    prior.prediction = ref_pose_ ? *ref_pose_ * (unseen.inverse() * moved) : odom;
+  }
   prior.sigma_xy =
-      options_.motion_sigma_xy[0] + options_.motion_sigma_xy[1] * std::hypot(delta.x, delta.y);
+      options_.motion_sigma_xy[0] + options_.motion_sigma_xy[1] * std::hypot(moved.x, moved.y);
   prior.sigma_theta =
-      options_.motion_sigma_theta[0] + options_.motion_sigma_theta[1] * std::abs(delta.theta);
+      options_.motion_sigma_theta[0] + options_.motion_sigma_theta[1] * std::abs(moved.theta);
+  if (stale) stale_->add();
   if (jittered) {
     // The odometry delta of a scan whose stamp was jittered is a guess: let the scan speak.
     prior.sigma_xy = std::max(prior.sigma_xy, options_.jitter_sigma_xy);
@@ -244,6 +258,10 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
   }
   last_odom_ = odom;
   last_pose_ = out->pose;
+  if (!stale) {
+    ref_odom_ = odom;
+    ref_pose_ = out->pose;
+  }
   pose_out_.emit(std::move(out));
 }
 
@@ -267,6 +285,7 @@ void IcpStage::configureMatcher(const Params& params, LocalMapOptions& map) {
   const IcpOptions o = icpOptions(params);
   map.neighbor_cell = o.max_correspondence_distance;
   map.field = false;
+  map.thin_cell = params.get<double>("thin_cell", map.thin_cell);
   matcher_ = IcpMatcher(o);
 }
 

@@ -22,7 +22,8 @@
 //   was matched with beyond its odometry delta is taken out of the next well-stamped scan's delta,
 //   which contains it, so that it is not counted twice. Odometry that goes backwards is dropped by
 //   the buffer (counter "odom_out_of_order").
-// - Per scan: prediction = previous pose * (odometry at previous scan)^-1 * (odometry now). The
+// - Per scan: prediction = previous pose * (odometry at previous scan)^-1 * (odometry now) (see
+//   stale odometry for the exception). The
 //   scan's valid beams within [min_range, max_range] become points in the base frame
 //   (laser_pose), thinned by a voxel filter of voxel_size. Fewer than min_points points: the
 //   prediction is the pose (counter "scans_too_few_points"). Otherwise the matcher runs; a
@@ -36,6 +37,11 @@
 //   its odometry message within a millisecond): the odometry of a scan is the last odometry
 //   message received before it, whatever the stamps say; no scan waits, and none of the
 //   stamp rules above applies. The pose is still stamped with the scan's own stamp.
+// - Stale odometry (counter "odometry_stale"): a scan whose odometry pose is bit for bit the
+//   previous scan's (MIT CSAIL's freezes for up to five scans mid-turn, then jumps; a robot
+//   standing still reads the same) is predicted at the previous pose. The first fresh reading
+//   after a stall is applied to the pose of the scan of the last fresh reading, so that a turn
+//   the matcher followed during the stall is not added again. Jittered scans are never stale.
 // - Motion prior: sigma_xy = motion_sigma_xy[0] + motion_sigma_xy[1] * distance travelled,
 //   sigma_theta = motion_sigma_theta[0] + motion_sigma_theta[1] * |rotation|, from the
 //   odometry delta since the previous scan.
@@ -120,7 +126,8 @@ class ScanMatchingStage : public Stage {
   };
   std::deque<Pending> pending_;
   std::optional<Pose2d> last_pose_, last_odom_;
-  std::optional<Pose2d> arrived_odom_;  // odom_lookup arrival: the last odometry received
+  std::optional<Pose2d> arrived_odom_;
+  std::optional<Pose2d> ref_pose_, ref_odom_;  // pose and odometry of the last fresh reading's scan  // odom_lookup arrival: the last odometry received
   std::optional<Time> last_lookup_;  // odometry lookup time of the previous scan
   Pose2d unaccounted_;  // motion matched on jittered scans beyond their odometry delta
   Ptr<msg::LaserScan> counted_jitter_;
@@ -134,6 +141,7 @@ class ScanMatchingStage : public Stage {
   Counter* jitter_ = nullptr;
   int consecutive_rejections_ = 0;
   Counter* odom_out_of_order_ = nullptr;
+  Counter* stale_ = nullptr;
 };
 
 class CorrelativeStage : public ScanMatchingStage {

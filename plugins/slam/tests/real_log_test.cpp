@@ -1,13 +1,13 @@
 // The matchers on real benchmark logs, scored with the relations metric (Kummerle et al. 2009)
 // against the published ground-truth relations (../shared/data/README.md).
 //
-// Targets of issue #5, without loop closure: MIT CSAIL below 0.106 m, Intel below the
-// published scan-matching-only 0.220 m (aim 0.15 m). They are NOT met yet (see the numbers
-// printed); the assertions below are regression bounds at what the matchers reach today:
-// - relations less than 60 s apart ("local": no loop between them), where the matchers are
-//   within 1-4 cm;
-// - all relations, dominated by the drift across loops, far below odometry's (MIT CSAIL
-//   1.68 m, Intel 7.39 m) but sensitive to a handful of bad matches.
+// Targets of issue #5, without loop closure: beat the published scan-matching-only figures,
+// MIT CSAIL 0.106 m and Intel 0.220 m; for Intel, at most 0.15 m. Both matchers meet them with
+// the stages' defaults (Intel with odom_lookup arrival, as pipelines/intel_slam.yaml). The
+// whole-log figure is sensitive to a handful of matches (ICP on Intel moved between 0.15 and
+// 0.39 m with map-thinning choices that leave the local error alone), so the bounds are the
+// targets themselves, and relations less than 60 s apart ("local": no loop between them) are
+// held to 1-3 cm.
 // SLAM_TEST_PARAMS='{"key": value}' overrides stage params (for sweeps); SLAM_TEST_DUMP=DIR
 // writes each trajectory as "t x y theta" lines.
 #include <gtest/gtest.h>
@@ -30,7 +30,7 @@ using namespace strata::slam::testing;
 #define SKIP_WITHOUT(path) \
   if (!fs::exists(path)) GTEST_SKIP() << "data not found: " << (path)
 
-// The whole Intel log takes 6-12 s per matcher with optimisation, minutes without: in a Debug
+// The whole Intel log takes 10-45 s per matcher with optimisation, minutes without: in a Debug
 // build its figures come from slam_bench and pipelines/intel_slam.yaml instead.
 #ifdef NDEBUG
 #define SKIP_IN_DEBUG()
@@ -81,15 +81,15 @@ TEST(MitCsail, CorrelativeRelationsError) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
   const auto e = runOnLog<CorrelativeStage>("mit-csail slam.correlative", mitCsail(),
                                             STRATA_MIT_CSAIL_RELATIONS);
-  EXPECT_LT(e.local_trans_mean, 0.045);
-  EXPECT_LT(e.trans_mean, 0.4);  // target 0.106
+  EXPECT_LT(e.local_trans_mean, 0.035);
+  EXPECT_LT(e.trans_mean, 0.106);
 }
 
 TEST(MitCsail, IcpRelationsError) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
   const auto e = runOnLog<IcpStage>("mit-csail slam.icp", mitCsail(), STRATA_MIT_CSAIL_RELATIONS);
-  EXPECT_LT(e.local_trans_mean, 0.04);
-  EXPECT_LT(e.trans_mean, 0.3);  // target 0.106
+  EXPECT_LT(e.local_trans_mean, 0.03);
+  EXPECT_LT(e.trans_mean, 0.106);
 }
 
 TEST(MitCsail, OdometryAloneIsWorse) {
@@ -116,8 +116,8 @@ TEST(Intel, CorrelativeRelationsError) {
   const auto e =
       runOnLog<CorrelativeStage>("intel slam.correlative", intel(), STRATA_INTEL_RELATIONS,
                                  {{"odom_lookup", "arrival"}});  // as pipelines/intel_slam.yaml
-  EXPECT_LT(e.local_trans_mean, 0.025);
-  EXPECT_LT(e.trans_mean, 1.5);  // target 0.22 (aim 0.15)
+  EXPECT_LT(e.local_trans_mean, 0.02);
+  EXPECT_LT(e.trans_mean, 0.15);
 }
 
 TEST(Intel, IcpRelationsError) {
@@ -126,7 +126,7 @@ TEST(Intel, IcpRelationsError) {
   const auto e = runOnLog<IcpStage>("intel slam.icp", intel(), STRATA_INTEL_RELATIONS,
                                     {{"odom_lookup", "arrival"}});
   EXPECT_LT(e.local_trans_mean, 0.02);
-  EXPECT_LT(e.trans_mean, 1.5);  // target 0.22 (aim 0.15)
+  EXPECT_LT(e.trans_mean, 0.15);
 }
 
 TEST(Intel, OdometryAloneIsWorse) {

@@ -187,6 +187,37 @@ TEST(ScanMatchingStage, ArrivalLookupIgnoresJitteredStampsAndUsesTheLastOdometry
   EXPECT_LT(maxError(poses, d.truth), 0.03);
 }
 
+// Odometry that stalls mid-turn (MIT CSAIL's freezes for up to five scans, then jumps): the
+// scans during the stall are matched from the previous pose, and the jump after it is applied
+// to the pose of the last fresh reading, not on top of the turn already matched.
+template <class StageT>
+void checkStalledOdometry() {
+  Drive d = drive(70);
+  const auto frozen = d.deliveries[2 * 44 + 1].message;
+  for (int i = 45; i <= 48; ++i) {
+    auto o = std::make_shared<msg::Odometry>(*std::static_pointer_cast<const msg::Odometry>(frozen));
+    o->header.stamp = d.deliveries[2 * i + 1].message->header.stamp;
+    d.deliveries[2 * i + 1].message = o;
+  }
+  auto ctx = stageContext(nlohmann::json::object());
+  StageT stage;
+  const auto poses = runStage(stage, *ctx, d.deliveries);
+  ASSERT_EQ(poses.size(), 70u);
+  EXPECT_EQ(ctx->counterValue("odometry_stale"), 4);
+  EXPECT_LT(maxError(poses, d.truth), 0.03);
+  double worst_heading = 0.0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    worst_heading = std::max(worst_heading,
+                             std::abs(normalizeAngle(poses[i]->pose.theta - d.truth[i].theta)));
+  }
+  EXPECT_LT(worst_heading, 0.02);
+}
+
+// ICP tracks the turn during the stall, so without the rule it would overshoot by the four
+// scans' turn (7.5 cm, 4 deg here). (The correlative matcher, whose window is bound to the
+// stalled prior, barely tracks it, and is 5 cm off either way.)
+TEST(IcpStage, StalledOdometryIsNotCountedTwice) { checkStalledOdometry<IcpStage>(); }
+
 TEST(ScanMatchingStage, WithoutOdometryEveryScanIsStillPlacedAndCounted) {
   Drive d = drive(5);
   std::vector<Delivery> scans;
@@ -263,6 +294,7 @@ TEST(ScanMatchingStage, SchemaDefaultsEqualTheCodesDefaults) {
       EXPECT_EQ(c.min_inlier_fraction, d.min_inlier_fraction);
       EXPECT_EQ(c.restarts, d.restarts);
       EXPECT_EQ(c.restart_angle, d.restart_angle);
+      EXPECT_EQ(c.start_angles, d.start_angles);
     }
   }
 }
