@@ -33,7 +33,8 @@ const std::vector<Delivery>& intel() {
 }
 
 template <class StageT>
-void playLog(benchmark::State& state, const std::vector<Delivery>& log) {
+void playLog(benchmark::State& state, const std::vector<Delivery>& log,
+             const nlohmann::json& params = nlohmann::json::object()) {
   if (log.empty()) {
     state.SkipWithError("log not found under ../shared/data");
     return;
@@ -46,7 +47,7 @@ void playLog(benchmark::State& state, const std::vector<Delivery>& log) {
     last = std::max(last, d.message->header.stamp);
   }
   for (auto _ : state) {
-    auto ctx = stageContext(nlohmann::json::object());
+    auto ctx = stageContext(params);
     StageT stage;
     const auto poses = runStage(stage, *ctx, log);
     benchmark::DoNotOptimize(poses.data());
@@ -60,8 +61,10 @@ void playLog(benchmark::State& state, const std::vector<Delivery>& log) {
 
 void MitCsail_Correlative(benchmark::State& s) { playLog<CorrelativeStage>(s, mitCsail()); }
 void MitCsail_Icp(benchmark::State& s) { playLog<IcpStage>(s, mitCsail()); }
-void Intel_Correlative(benchmark::State& s) { playLog<CorrelativeStage>(s, intel()); }
-void Intel_Icp(benchmark::State& s) { playLog<IcpStage>(s, intel()); }
+// As pipelines/intel_slam.yaml: the bag's stamps jitter, its order is true.
+const nlohmann::json kIntelParams = {{"odom_lookup", "arrival"}};
+void Intel_Correlative(benchmark::State& s) { playLog<CorrelativeStage>(s, intel(), kIntelParams); }
+void Intel_Icp(benchmark::State& s) { playLog<IcpStage>(s, intel(), kIntelParams); }
 
 BENCHMARK(MitCsail_Correlative)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(MitCsail_Icp)->Unit(benchmark::kMillisecond)->MinTime(2.0);

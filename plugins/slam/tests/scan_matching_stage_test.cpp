@@ -262,6 +262,9 @@ TEST(ScanMatchingStage, SchemaDefaultsEqualTheCodesDefaults) {
     EXPECT_EQ(a.map.max_keyframes, b.map.max_keyframes);
     EXPECT_EQ(a.map.keyframe_distance, b.map.keyframe_distance);
     EXPECT_EQ(a.map.keyframe_angle, b.map.keyframe_angle);
+    if (std::string(name) == "slam.icp") {
+      EXPECT_EQ(defaults["thin_cell"].get<double>(), LocalMapOptions{}.thin_cell);
+    }
     EXPECT_EQ(a.max_pending_scans, b.max_pending_scans);
     EXPECT_EQ(a.max_consecutive_rejections, b.max_consecutive_rejections);
     EXPECT_EQ(a.max_scan_lead, b.max_scan_lead);
