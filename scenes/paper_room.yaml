@@ -59,8 +59,8 @@ robot:
   laser: {height: 0.20, fov_deg: 270, step_deg: 0.5, max_range: 50.0, range_sigma: 0.01, rate_hz: 10}
   # A lower rate than the laser's keeps the dataset small (see docs/formats.md). 4 Hz, half the
   # paper's rate (120 ms per frame), so that each table top's far half, in view only from 3-6 m
-  # on the leg before it, is seen in enough frames (at 2 Hz the fused map found 87 % of the
-  # obstacle cells, at 4 Hz 91 %; 144 MB).
+  # on the leg before it, is seen in enough frames (pipelines/paper_2p5d.yaml's fused map finds
+  # 89.2 % of the obstacle cells at 2 Hz, 91.0 % at 4 Hz; the dataset is 144 MB).
   camera: {above_laser: 0.23, baseline: 0.12, hfov_deg: 60, width: 640, height: 480, rate_hz: 4, pitch_deg: 0, noise_sigma: 1.0}
   odometry: {trans_sigma: 0.02, rot_sigma_deg: 1.0, drift_deg: 0.5}   # per metre / per radian travelled
   path: {waypoints: [[1.0, 1.0], [7.4, 1.0], [7.4, 7.4], [1.0, 7.4], [1.0, 1.0]], speed: 0.3, turn_rate_deg: 30}
