@@ -48,8 +48,9 @@ struct LocalMapOptions {
   double margin = 1.0;         // metres around the points, at least the search window
   double join_distance = 0.4;  // metres: neighbouring beams closer than this form a surface
   bool field = true;           // maintain the submaps' likelihood fields
-  // Neighbour grid (ICP): bucket side, at least the largest correspondence distance.
-  double neighbor_cell = 0.5;
+  // Neighbour grid (ICP): bucket side; the search reads the buckets around a query ring by ring,
+  // so small buckets read few points near a wall (200 keyframes put many on each).
+  double neighbor_cell = 0.1;
   double thin_cell = 0.0;  // metres: at most one map point per cell, the newest keyframe's; 0: all
 };
 

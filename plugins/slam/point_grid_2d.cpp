@@ -40,22 +40,40 @@ void PointGrid2D::build(const std::vector<Eigen::Vector2d>& points, double cell)
 }
 
 int PointGrid2D::nearest(const Eigen::Vector2d& q, double max_distance) const {
-  if (points_.empty()) return -1;
-  const double r = std::min(max_distance, cell_);
-  double best = r * r;
+  if (points_.empty() || max_distance <= 0.0) return -1;
+  double best = max_distance * max_distance;
   int best_index = -1;
   const int cx = static_cast<int>(std::floor((q.x() - origin_.x()) * inv_cell_));
   const int cy = static_cast<int>(std::floor((q.y() - origin_.y()) * inv_cell_));
-  for (int by = std::max(0, cy - 1); by <= std::min(height_ - 1, cy + 1); ++by) {
-    for (int bx = std::max(0, cx - 1); bx <= std::min(width_ - 1, cx + 1); ++bx) {
-      const int b = by * width_ + bx;
-      for (int k = start_[b]; k < start_[b + 1]; ++k) {
-        const double d2 = (points_[order_[k]] - q).squaredNorm();
-        if (d2 < best) {
-          best = d2;
-          best_index = order_[k];
-        }
+  const int rings = static_cast<int>(std::ceil(max_distance * inv_cell_));
+  auto scan = [&](int bx, int by) {
+    if (bx < 0 || by < 0 || bx >= width_ || by >= height_) return;
+    const int b = by * width_ + bx;
+    for (int k = start_[b]; k < start_[b + 1]; ++k) {
+      const double d2 = (points_[order_[k]] - q).squaredNorm();
+      if (d2 < best) {
+        best = d2;
+        best_index = order_[k];
       }
+    }
+  };
+  for (int ring = 0; ring <= rings; ++ring) {
+    // Every point outside rings 0..ring-1 is at least (ring - 1) cells away from q.
+    if (ring > 0 && best <= (ring - 1) * cell_ * (ring - 1) * cell_) break;
+    if (ring > 0 && (cy - ring >= height_ || cy + ring < 0 || cx - ring >= width_ || cx + ring < 0)) {
+      continue;  // the whole ring lies outside the grid
+    }
+    if (ring == 0) {
+      scan(cx, cy);
+      continue;
+    }
+    for (int bx = cx - ring; bx <= cx + ring; ++bx) {
+      scan(bx, cy - ring);
+      scan(bx, cy + ring);
+    }
+    for (int by = cy - ring + 1; by <= cy + ring - 1; ++by) {
+      scan(cx - ring, by);
+      scan(cx + ring, by);
     }
   }
   return best_index;

@@ -1,14 +1,16 @@
 // PointGrid2D: nearest-neighbour lookup in a 2D point map through a uniform grid of buckets.
 //
-// Scan matching asks for the nearest map point within a small radius (the ICP correspondence
-// gate), so a grid whose cell side equals that radius answers each query from the 3 x 3 cells
-// around the query: no tree, no allocation per query, and building it is one counting sort.
+// Scan matching asks for the nearest map point within a radius (the ICP correspondence gate).
+// The buckets are searched in square rings around the query's, nearest ring first, and the
+// search stops once no farther ring can hold anything nearer than the best so far: with small
+// buckets, a query near a wall reads a few buckets, not every point within the gate. No tree,
+// no allocation per query, and building the grid is one counting sort.
 //
 // Contract
-// - build(points, cell): buckets every point; the grid spans the points' bounding box.
-// - nearest(q, max_distance): the index of the map point nearest to q among those within
-//   max_distance, or -1. Exact as long as max_distance <= cell (the 3 x 3 cells hold every
-//   point within one cell side); larger radii are clamped to the cell side.
+// - build(points, cell): buckets every point (bucket side `cell`); the grid spans the points'
+//   bounding box.
+// - nearest(q, max_distance): the index of the map point nearest to q among those closer than
+//   max_distance (exact, any radius), or -1.
 #pragma once
 
 #include <Eigen/Core>

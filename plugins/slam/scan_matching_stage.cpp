@@ -283,7 +283,7 @@ MatchResult CorrelativeStage::match(const Points2d& points, const MotionPrior& p
 
 void IcpStage::configureMatcher(const Params& params, LocalMapOptions& map) {
   const IcpOptions o = icpOptions(params);
-  map.neighbor_cell = o.max_correspondence_distance;
+  map.neighbor_cell = 0.1;  // see LocalMapOptions
   map.field = false;
   map.thin_cell = params.get<double>("thin_cell", map.thin_cell);
   matcher_ = IcpMatcher(o);

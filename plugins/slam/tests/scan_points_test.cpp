@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <cmath>
 #include <limits>
 
@@ -73,6 +75,34 @@ TEST(PointGrid2D, FindsTheNearestWithinTheGate) {
   EXPECT_EQ(g.nearest({0.55, 0.0}, 0.3), 2);
   EXPECT_EQ(g.nearest({0.65, 0.0}, 0.3), -1);  // 0.35 from both neighbours
   EXPECT_EQ(g.nearest({3.0, 3.0}, 0.5), -1);
+}
+
+// The ring search stops early; it must still return what a brute-force search returns, for
+// gates smaller and larger than a bucket and for queries outside the grid.
+TEST(PointGrid2D, RingSearchEqualsBruteForce) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  Points2d pts(500);
+  for (auto& p : pts) p = {u(rng), 0.5 * u(rng)};
+  PointGrid2D g;
+  g.build(pts, 0.1);
+  int found = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const Eigen::Vector2d q(1.3 * u(rng), 0.8 * u(rng));
+    const double gate = i % 3 == 0 ? 0.03 : i % 3 == 1 ? 0.25 : 0.7;
+    int expected = -1;
+    double best = gate * gate;
+    for (int k = 0; k < static_cast<int>(pts.size()); ++k) {
+      const double d2 = (pts[k] - q).squaredNorm();
+      if (d2 < best) {
+        best = d2;
+        expected = k;
+      }
+    }
+    ASSERT_EQ(g.nearest(q, gate), expected) << "query " << q.transpose() << " gate " << gate;
+    found += expected >= 0;
+  }
+  EXPECT_GT(found, 1000);  // the queries are not all misses
 }
 
 }  // namespace
