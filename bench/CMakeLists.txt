@@ -31,11 +31,12 @@ if(TARGET stereo_bench)
     set_target_properties(stereo_bench PROPERTIES EXCLUDE_FROM_ALL ON)
   endif()
 endif()
-# slam_bench times the slam family's matchers on the real logs (read with the drivers' readers
+# slam_bench times the slam family's matchers and the mapping family's grid update on the real logs (read with the drivers' readers
 # and the slam tests' helpers); without the plugins it is left out of the default build.
 if(TARGET slam_bench)
-  if(TARGET strata_slam_core AND TARGET strata_drivers_core)
-    target_link_libraries(slam_bench PRIVATE strata_slam_core strata_drivers_core)
+  if(TARGET strata_slam_core AND TARGET strata_drivers_core AND TARGET strata_mapping_core)
+    target_link_libraries(slam_bench PRIVATE strata_slam_core strata_drivers_core
+                          strata_mapping_core)
     target_include_directories(slam_bench PRIVATE ${PROJECT_SOURCE_DIR}/plugins/slam/tests
                                ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
     target_compile_definitions(slam_bench PRIVATE

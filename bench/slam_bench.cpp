@@ -5,11 +5,16 @@
 // Reported per log and matcher:
 //   s_per_scan        wall time per scan (the whole stage: points, prediction, match, map)
 //   real_time_factor  log duration / wall time (>= 50 on one core is the issue #5 bar)
+// and the log-odds grid update of map.grid2d (ray casting every beam of every scan into a
+// 5 cm grid that grows as the robot explores), Intel's scans at the poses slam.correlative
+// gives them: s_per_scan of the grid alone.
 // Run: build/bin/slam_bench [--benchmark_filter=Intel]. Data: ../shared/data (README there).
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
 
+#include "laser_scan_inserter_2d.h"
+#include "log_odds_grid_2d.h"
 #include "scan_matching_stage.h"
 #include "slam_test_util.h"
 
@@ -66,10 +71,36 @@ const nlohmann::json kIntelParams = {{"odom_lookup", "arrival"}};
 void Intel_Correlative(benchmark::State& s) { playLog<CorrelativeStage>(s, intel(), kIntelParams); }
 void Intel_Icp(benchmark::State& s) { playLog<IcpStage>(s, intel(), kIntelParams); }
 
+void Intel_Grid2dUpdate(benchmark::State& state) {
+  const auto& log = intel();
+  if (log.empty()) {
+    state.SkipWithError("log not found under ../shared/data");
+    return;
+  }
+  auto ctx = stageContext(kIntelParams);
+  CorrelativeStage slam;
+  const auto poses = runStage(slam, *ctx, log);
+  std::vector<const msg::LaserScan*> scans;
+  for (const auto& d : log) {
+    if (d.port == "scan") scans.push_back(static_cast<const msg::LaserScan*>(d.message.get()));
+  }
+  for (auto _ : state) {
+    mapping::LogOddsGrid2D grid(mapping::LogOddsGrid2D::Options{});
+    for (std::size_t i = 0; i < scans.size(); ++i) {
+      mapping::insertScan(*scans[i], poses[i]->pose, 5.0, &grid);  // map.grid2d defaults
+    }
+    benchmark::DoNotOptimize(&grid);
+  }
+  using C = benchmark::Counter;
+  state.counters["s_per_scan"] =
+      C(static_cast<double>(scans.size()), C::kIsIterationInvariantRate | C::kInvert);
+}
+
 BENCHMARK(MitCsail_Correlative)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(MitCsail_Icp)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(Intel_Correlative)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(Intel_Icp)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(Intel_Grid2dUpdate)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
 
