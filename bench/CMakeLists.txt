@@ -20,8 +20,8 @@ endif()
 # room (out/paper_room, from `strata sim`, read with the drivers' reader) or, without it, on a
 # synthetic textured pair; without the stereo plugin it is left out of the default build.
 if(TARGET stereo_bench)
-  if(TARGET strata_stereo_core)
-    target_link_libraries(stereo_bench PRIVATE strata_stereo_core)
+  if(TARGET strata_stereo_core AND TARGET strata_mapping_core)
+    target_link_libraries(stereo_bench PRIVATE strata_stereo_core strata_mapping_core)
     if(TARGET strata_drivers_core)
       target_link_libraries(stereo_bench PRIVATE strata_drivers_core)
       target_compile_definitions(stereo_bench PRIVATE STRATA_HAVE_DRIVERS=1

@@ -23,11 +23,10 @@
 #include "depth_filters.h"
 #include "stereo_matcher.h"
 
-// map.stereo_grid2d's steps, compiled in from source (they are plain functions of the mapping
-// family's core library, which this benchmark does not link).
-#include "../plugins/mapping/laser_scan_inserter_2d.cpp"
-#include "../plugins/mapping/log_odds_grid_2d.cpp"
-#include "../plugins/mapping/stereo_inserter_2d.cpp"
+// map.stereo_grid2d's steps (the mapping family's core library).
+#include "laser_scan_inserter_2d.h"
+#include "log_odds_grid_2d.h"
+#include "stereo_inserter_2d.h"
 
 #ifdef STRATA_HAVE_DRIVERS
 #include "calibration.h"
