@@ -19,6 +19,7 @@
 
 #include "carmen_reader.h"
 #include "fake_stage_context.h"
+#include "carmen_driver.h"
 #include "rosbag_driver.h"
 #include "strata/geometry.h"
 #include "strata/messages.h"
@@ -114,29 +115,22 @@ inline std::vector<Ptr<msg::Pose2D>> runStage(Stage& stage, strata::testing::Fak
   return ctx.messages<msg::Pose2D>("pose");
 }
 
-// The scans and odometry of a CARMEN log, in file order: each laser line's scan, then (with
-// odometry from the laser lines, as MIT CSAIL needs) its odometry pose at the same stamp.
+
+// The scans and odometry of a CARMEN log through driver.carmen, as pipelines/mit_csail_slam.yaml
+// reads it: the front laser, odometry from the laser lines (MIT CSAIL has no ODOM lines).
 inline std::vector<Delivery> readCarmen(const std::string& path) {
-  drivers::CarmenReader reader(path);
-  drivers::CarmenRecord r;
+  strata::testing::FakeStageContext ctx(
+      nlohmann::json{{"path", path}, {"laser", "front"}, {"odom_from_laser", true}});
+  ctx.declareOutput("scan", msg::LaserScan::kTypeName, true);
+  ctx.declareOutput("odom", msg::Odometry::kTypeName, true);
+  drivers::CarmenDriver driver;
+  driver.configure(ctx);
+  while (driver.produce()) {
+  }
+  driver.finish();
   std::vector<Delivery> out;
-  while (reader.next(r)) {
-    if (r.kind != drivers::CarmenKind::kFrontLaser) continue;
-    const auto config = drivers::guessFlaserGeometry(r.ranges.size());
-    auto scan = std::make_shared<msg::LaserScan>();
-    scan->header.stamp = r.stamp;
-    scan->header.frame_id = "base_laser";
-    scan->angle_min = static_cast<float>(config.start_angle);
-    scan->angle_increment = static_cast<float>(config.angular_resolution);
-    scan->range_min = 0.f;
-    scan->range_max = static_cast<float>(config.max_range);
-    scan->ranges = r.ranges;
-    out.push_back({"scan", scan});
-    auto odom = std::make_shared<msg::Odometry>();
-    odom->header.stamp = r.stamp;
-    odom->header.frame_id = "odom";
-    odom->pose = r.robot_pose;
-    out.push_back({"odom", odom});
+  for (auto& e : ctx.emitted) {
+    if (e.port == "scan" || e.port == "odom") out.push_back({e.port, std::move(e.message)});
   }
   return out;
 }
