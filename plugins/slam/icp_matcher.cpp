@@ -8,27 +8,25 @@ namespace strata::slam {
 
 MatchResult IcpMatcher::match(const Points2d& points, const MotionPrior& prior,
                               const PointGrid2D& grid, const Points2d& map_normals) const {
-  MatchResult best = matchFrom(points, prior, prior.prediction, grid, map_normals);
-  for (int i = 1; i <= options_.start_angles; ++i) {
-    for (const double sign : {1.0, -1.0}) {
-      Pose2d start = prior.prediction;
-      start.theta = normalizeAngle(start.theta + sign * i * options_.restart_angle);
-      MatchResult m = matchFrom(points, prior, start, grid, map_normals);
-      if (m.ok && (!best.ok || m.score > best.score)) best = std::move(m);
+  // ICP from the prediction turned by +-restart_angle, ... +-count x restart_angle under
+  // `under`; an accepted result with more inliers than `best` replaces it.
+  auto tryTurns = [&](int count, const MotionPrior& under, MatchResult& best) {
+    for (int i = 1; i <= count; ++i) {
+      for (const double sign : {1.0, -1.0}) {
+        Pose2d start = prior.prediction;
+        start.theta = normalizeAngle(start.theta + sign * i * options_.restart_angle);
+        MatchResult m = matchFrom(points, under, start, grid, map_normals);
+        if (m.ok && (!best.ok || m.score > best.score)) best = std::move(m);
+      }
     }
-  }
+  };
+  MatchResult best = matchFrom(points, prior, prior.prediction, grid, map_normals);
+  tryTurns(options_.start_angles, prior, best);
   if (best.ok) return best;
   // A broad rotation prior, not none: a corridor looks the same turned by pi.
   MotionPrior relaxed = prior;
   relaxed.sigma_theta = std::max(prior.sigma_theta, 1.0);
-  for (int i = 1; i <= options_.restarts; ++i) {
-    for (const double sign : {1.0, -1.0}) {
-      Pose2d start = prior.prediction;
-      start.theta = normalizeAngle(start.theta + sign * i * options_.restart_angle);
-      MatchResult m = matchFrom(points, relaxed, start, grid, map_normals);
-      if (m.ok && (!best.ok || m.score > best.score)) best = std::move(m);
-    }
-  }
+  tryTurns(options_.restarts, relaxed, best);
   if (!best.ok) best.pose = prior.prediction;
   return best;
 }

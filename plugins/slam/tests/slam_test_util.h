@@ -116,14 +116,16 @@ inline std::vector<Ptr<msg::Pose2D>> runStage(Stage& stage, strata::testing::Fak
 }
 
 
-// The scans and odometry of a CARMEN log through driver.carmen, as pipelines/mit_csail_slam.yaml
-// reads it: the front laser, odometry from the laser lines (MIT CSAIL has no ODOM lines).
-inline std::vector<Delivery> readCarmen(const std::string& path) {
-  strata::testing::FakeStageContext ctx(
-      nlohmann::json{{"path", path}, {"laser", "front"}, {"odom_from_laser", true}});
+// Plays a driver to its end through a FakeStageContext with `params`; returns what it emitted
+// on its scan and odom ports, in order. `extra` names its other outputs (left unwired).
+template <class Driver>
+std::vector<Delivery> playDriver(nlohmann::json params,
+                                 const std::vector<std::pair<const char*, const char*>>& extra) {
+  strata::testing::FakeStageContext ctx(std::move(params));
   ctx.declareOutput("scan", msg::LaserScan::kTypeName, true);
   ctx.declareOutput("odom", msg::Odometry::kTypeName, true);
-  drivers::CarmenDriver driver;
+  for (const auto& [port, type] : extra) ctx.declareOutput(port, type, false);
+  Driver driver;
   driver.configure(ctx);
   while (driver.produce()) {
   }
@@ -135,23 +137,18 @@ inline std::vector<Delivery> readCarmen(const std::string& path) {
   return out;
 }
 
+// The scans and odometry of a CARMEN log through driver.carmen, as pipelines/mit_csail_slam.yaml
+// reads it: the front laser, odometry from the laser lines (MIT CSAIL has no ODOM lines).
+inline std::vector<Delivery> readCarmen(const std::string& path) {
+  return playDriver<drivers::CarmenDriver>(
+      {{"path", path}, {"laser", "front"}, {"odom_from_laser", true}}, {});
+}
+
 // The scans and odometry of a ROS bag (the Intel log), in bag order, through driver.rosbag.
 inline std::vector<Delivery> readRosbag(const std::string& path) {
-  strata::testing::FakeStageContext ctx(nlohmann::json{{"path", path}});
-  ctx.declareOutput("scan", msg::LaserScan::kTypeName, true);
-  ctx.declareOutput("odom", msg::Odometry::kTypeName, true);
-  ctx.declareOutput("image", msg::CameraImage::kTypeName, false);
-  ctx.declareOutput("tf", msg::Transform::kTypeName, false);
-  drivers::RosbagDriver driver;
-  driver.configure(ctx);
-  while (driver.produce()) {
-  }
-  driver.finish();
-  std::vector<Delivery> out;
-  for (auto& e : ctx.emitted) {
-    if (e.port == "scan" || e.port == "odom") out.push_back({e.port, std::move(e.message)});
-  }
-  return out;
+  return playDriver<drivers::RosbagDriver>(
+      {{"path", path}},
+      {{"image", msg::CameraImage::kTypeName}, {"tf", msg::Transform::kTypeName}});
 }
 
 struct Relation {
