@@ -103,6 +103,16 @@ MatchResult IcpMatcher::matchFrom(const Points2d& points, const MotionPrior& pri
     result.failure = "inlier fraction below min_inlier_fraction";
     return result;
   }
+  if (options_.max_prior_sigmas > 0.0) {
+    const double dxy =
+        std::hypot(pose.x - prior.prediction.x, pose.y - prior.prediction.y) / prior.sigma_xy;
+    const double dt =
+        std::abs(normalizeAngle(pose.theta - prior.prediction.theta)) / prior.sigma_theta;
+    if (dxy > options_.max_prior_sigmas || dt > options_.max_prior_sigmas) {
+      result.failure = "pose outside the motion prior";
+      return result;
+    }
+  }
   // h is in units of huber_delta^-2; rescale to the inliers' residual variance.
   const double variance = std::max(sum_r2 / std::max(1, inliers - 3), 1e-8);
   result.covariance =

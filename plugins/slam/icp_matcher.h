@@ -26,13 +26,17 @@
 //      the most inliers wins (the prediction's on a tie). A turn that odometry misreads by more
 //      than the correspondences reach (10 deg at 3 m is 0.5 m) pulls a single start into the
 //      wrong basin, and the error stays in the heading for good.
-//      Restarts: if every one of those is rejected (step 7), ICP runs again from
+//      Restarts: if every one of those is rejected (steps 7-8), ICP runs again from
 //      the prediction turned by +-restart_angle, +-2 restart_angle, ... (`restarts` each way),
 //      with the rotation prior widened to 1 rad (it is the predicted heading that failed), and the
 //      accepted result with the most inliers wins (the nearest start on a tie). ICP's basin of
 //      convergence is narrow in rotation, and wheel odometry errs most in rotation: fast
 //      turns, and logs whose odometry stalls and then jumps (MIT CSAIL).
-//   7. Accept only if at least min_inlier_fraction of the scan's points end within
+//   7. Outside the prior: a pose more than max_prior_sigmas sigma_xy (or sigma_theta) from the
+//      prediction is rejected (then the restarts of step 6 run). Along a corridor the lines
+//      leave ICP free, and door frames can pull it a door's width ahead (Intel: single-scan
+//      0.6 m slips where the robot moved 0.06 m).
+//   8. Accept only if at least min_inlier_fraction of the scan's points end within
 //      inlier_distance of their line under the final gate; otherwise ok = false (the stage
 //      falls back to the prediction). The inverse information matrix, scaled by the inliers'
 //      residual variance, is the covariance.
@@ -48,13 +52,14 @@ struct IcpOptions {
   double max_correspondence_distance = 0.5;   // metres, first iteration's gate
   double min_correspondence_distance = 0.15;  // metres, the gate it shrinks to
   double gate_shrink = 0.7;
-  double huber_delta = 0.03;      // metres
+  double huber_delta = 0.015;     // metres
   double inlier_distance = 0.05;  // metres
   double min_inlier_fraction = 0.3;
   double translation_epsilon = 1e-4;  // metres
   double rotation_epsilon = 1e-4;     // radians
   int restarts = 15;                  // extra starts on each side of the prediction's heading
   int start_angles = 1;               // starts always tried on each side (see match())
+  double max_prior_sigmas = 4.0;      // reject a pose farther than this from the prediction (0: off)
   double restart_angle = 0.1;         // radians between starts
 };
 

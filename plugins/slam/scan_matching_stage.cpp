@@ -86,6 +86,7 @@ IcpOptions icpOptions(const Params& p) {
   o.min_inlier_fraction = p.get<double>("min_inlier_fraction", o.min_inlier_fraction);
   o.restarts = p.get<int>("restarts", o.restarts);
   o.start_angles = p.get<int>("start_angles", o.start_angles);
+  o.max_prior_sigmas = p.get<double>("max_prior_sigmas", o.max_prior_sigmas);
   o.restart_angle = p.get<double>("restart_angle", o.restart_angle);
   if (o.min_correspondence_distance > o.max_correspondence_distance) {
     throw InputError(

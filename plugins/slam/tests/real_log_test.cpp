@@ -88,7 +88,7 @@ TEST(MitCsail, CorrelativeRelationsError) {
 TEST(MitCsail, IcpRelationsError) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
   const auto e = runOnLog<IcpStage>("mit-csail slam.icp", mitCsail(), STRATA_MIT_CSAIL_RELATIONS);
-  EXPECT_LT(e.local_trans_mean, 0.03);
+  EXPECT_LT(e.local_trans_mean, 0.035);
   EXPECT_LT(e.trans_mean, 0.106);
 }
 

@@ -298,6 +298,7 @@ TEST(ScanMatchingStage, SchemaDefaultsEqualTheCodesDefaults) {
       EXPECT_EQ(c.restarts, d.restarts);
       EXPECT_EQ(c.restart_angle, d.restart_angle);
       EXPECT_EQ(c.start_angles, d.start_angles);
+      EXPECT_EQ(c.max_prior_sigmas, d.max_prior_sigmas);
     }
   }
 }
