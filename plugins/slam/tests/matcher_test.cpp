@@ -99,5 +99,26 @@ TEST(IcpMatcher, RejectsAScanThatFitsNowhere) {
   EXPECT_DOUBLE_EQ(m.pose.y, 0.5);
 }
 
+// The motion-prior gate: a match that lands 5 sigma_xy from the prediction is rejected (the
+// stage then falls back to the prediction); without the gate the same scan is accepted there.
+TEST(IcpMatcher, RejectsAMatchOutsideTheMotionPrior) {
+  const auto world = roomWorld();
+  LocalMap2D map = roomMap(world, 0.005);
+  const Pose2d truth{0.2, -0.9, 0.1};
+  const Points2d pts =
+      voxelFilter(scanToPoints(castScan(world, truth, 361, M_PI, 30.0, 0.005, 99), {}), 0.05);
+  const MotionPrior prior{truth * Pose2d{0.25, 0.0, 0.0}, 0.05, 0.3};
+  IcpOptions off;
+  off.max_prior_sigmas = 0.0;
+  const MatchResult free = IcpMatcher(off).match(pts, prior, map.pointGrid(), map.mapNormals());
+  ASSERT_TRUE(free.ok) << free.failure;
+  EXPECT_NEAR(free.pose.x, truth.x, 0.02);
+  EXPECT_NEAR(free.pose.y, truth.y, 0.02);
+  const MatchResult gated = IcpMatcher().match(pts, prior, map.pointGrid(), map.mapNormals());
+  EXPECT_FALSE(gated.ok);
+  EXPECT_EQ(gated.failure, "pose outside the motion prior");
+  EXPECT_DOUBLE_EQ(gated.pose.x, prior.prediction.x);
+}
+
 }  // namespace
 }  // namespace strata::slam
