@@ -26,12 +26,7 @@ void Grid2DMapper::configure(StageContext& ctx) {
 
   grid_ = makeGridFromParams(p, "map.grid2d");
 
-  const auto lp = p.get<std::vector<double>>("laser_pose", {0.0, 0.0, 0.0});
-  if (lp.size() != 3) {
-    throw InputError("param 'laser_pose' must be [x, y, theta], got " + std::to_string(lp.size()) +
-                     " numbers");
-  }
-  laser_pose_ = {lp[0], lp[1], normalizeAngle(lp[2])};
+  laser_pose_ = laserPoseFromParams(p);
   max_free_range_ = p.get<double>("max_free_range", 5.0);
   publish_every_ = p.get<int>("publish_every", 0);
 
@@ -45,12 +40,7 @@ void Grid2DMapper::configure(StageContext& ctx) {
 
 void Grid2DMapper::process(const Input& input) {
   if (const Ptr<msg::Pose2D> pose = input.get(pose_in_)) {
-    if (!poses_.add(pose->header.stamp, pose->pose)) {
-      poses_out_of_order_->add();
-      return;
-    }
-    if (!pose->header.frame_id.empty()) map_frame_ = pose->header.frame_id;
-    drain();
+    if (addPose(*pose, poses_, *poses_out_of_order_, map_frame_)) drain();
   } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
     pending_.push_back(scan);
     drain();

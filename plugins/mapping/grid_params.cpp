@@ -1,6 +1,7 @@
 #include "grid_params.h"
 
 #include <stdexcept>
+#include <vector>
 
 #include "strata/error.h"
 
@@ -29,6 +30,25 @@ std::unique_ptr<LogOddsGrid2D> makeGridFromParams(const Params& p, const std::st
   } catch (const std::invalid_argument& e) {
     throw InputError(stage_type + " params: " + e.what());
   }
+}
+
+Pose2d laserPoseFromParams(const Params& p) {
+  const auto lp = p.get<std::vector<double>>("laser_pose", {0.0, 0.0, 0.0});
+  if (lp.size() != 3) {
+    throw InputError("param 'laser_pose' must be [x, y, theta], got " + std::to_string(lp.size()) +
+                     " numbers");
+  }
+  return {lp[0], lp[1], normalizeAngle(lp[2])};
+}
+
+bool addPose(const msg::Pose2D& pose, PoseBuffer& poses, Counter& out_of_order,
+             std::string& map_frame) {
+  if (!poses.add(pose.header.stamp, pose.pose)) {
+    out_of_order.add();
+    return false;
+  }
+  if (!pose.header.frame_id.empty()) map_frame = pose.header.frame_id;
+  return true;
 }
 
 }  // namespace strata::mapping

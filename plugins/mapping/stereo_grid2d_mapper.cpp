@@ -43,12 +43,7 @@ void StereoGrid2DMapper::configure(StageContext& ctx) {
   filter_.laser_explains = p.get<bool>("laser_explains", true);
   filter_.laser_range_sigma = p.get<double>("laser_range_sigma", 0.01);
 
-  const auto lp = p.get<std::vector<double>>("laser_pose", {0.0, 0.0, 0.0});
-  if (lp.size() != 3) {
-    throw InputError("param 'laser_pose' must be [x, y, theta], got " + std::to_string(lp.size()) +
-                     " numbers");
-  }
-  laser_pose_ = {lp[0], lp[1], normalizeAngle(lp[2])};
+  laser_pose_ = laserPoseFromParams(p);
   max_scan_dt_ = fromSeconds(p.get<double>("max_scan_dt", 0.5));
   scan_history_ = fromSeconds(p.get<double>("scan_history", 2.0));
   if (scan_history_ < max_scan_dt_) {
@@ -71,12 +66,7 @@ void StereoGrid2DMapper::configure(StageContext& ctx) {
 
 void StereoGrid2DMapper::process(const Input& input) {
   if (const Ptr<msg::Pose2D> pose = input.get(pose_in_)) {
-    if (!poses_.add(pose->header.stamp, pose->pose)) {
-      poses_out_of_order_->add();
-      return;
-    }
-    if (!pose->header.frame_id.empty()) map_frame_ = pose->header.frame_id;
-    drain();
+    if (addPose(*pose, poses_, *poses_out_of_order_, map_frame_)) drain();
   } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
     scans_.push_back(scan);
     // Keep the recent past only; the newest scan always stays.
