@@ -182,6 +182,19 @@ void RosbagDriver::malformed(const RosbagMessageView& m, const Route& r,
   warnLimited(text + " (message skipped)");
 }
 
+template <class M, class Decode>
+bool RosbagDriver::emitDecoded(const RosbagMessageView& m, const OutputPort<M>& port, Order& order,
+                               std::size_t& count, Counter& counter, Decode decode) {
+  if (!port.connected()) return false;
+  auto out = std::make_shared<M>();
+  decode(m.data, m.size, *out);
+  checkOrder(order, out->header.stamp, m.connection->topic);
+  ++count;
+  counter.add();
+  port.emit(std::move(out));
+  return true;
+}
+
 bool RosbagDriver::handle(const RosbagMessageView& m) {
   if (m.connection->index >= routes_.size()) return false;  // a connection not in the index
   const Route& r = routes_[m.connection->index];
@@ -190,42 +203,17 @@ bool RosbagDriver::handle(const RosbagMessageView& m) {
   try {
     switch (r.role) {
       case Role::kScan:
-        if (scan_out_.connected()) {
-          auto scan = std::make_shared<msg::LaserScan>();
-          decodeLaserScan(m.data, m.size, *scan);
-          checkOrder(scan_order_, scan->header.stamp, m.connection->topic);
-          ++scans_;
-          scans_counter_->add();
-          scan_out_.emit(std::move(scan));
-          emitted = true;
-        }
+        emitted = emitDecoded(m, scan_out_, scan_order_, scans_, *scans_counter_, decodeLaserScan);
         break;
       case Role::kOdom:
-        if (odom_out_.connected()) {
-          auto odom = std::make_shared<msg::Odometry>();
-          decodeOdometry(m.data, m.size, *odom);
-          checkOrder(odom_order_, odom->header.stamp, m.connection->topic);
-          ++odoms_;
-          odom_counter_->add();
-          odom_out_.emit(std::move(odom));
-          emitted = true;
-        }
+        emitted = emitDecoded(m, odom_out_, odom_order_, odoms_, *odom_counter_, decodeOdometry);
         break;
       case Role::kImage:
+        emitted = emitDecoded(m, image_out_, image_order_, images_, *image_counter_, decodeImage);
+        break;
       case Role::kCompressedImage:
-        if (image_out_.connected()) {
-          auto image = std::make_shared<msg::CameraImage>();
-          if (r.role == Role::kImage) {
-            decodeImage(m.data, m.size, *image);
-          } else {
-            decodeCompressedImage(m.data, m.size, *image);
-          }
-          checkOrder(image_order_, image->header.stamp, m.connection->topic);
-          ++images_;
-          image_counter_->add();
-          image_out_.emit(std::move(image));
-          emitted = true;
-        }
+        emitted =
+            emitDecoded(m, image_out_, image_order_, images_, *image_counter_, decodeCompressedImage);
         break;
       case Role::kTf: {
         const bool want_odom = odom_from_tf_ && odom_out_.connected();

@@ -72,6 +72,11 @@ class RosbagDriver : public Source {
              const std::vector<RosMessageType>& accepted, Role role);
   bool handle(const RosbagMessageView& m);
   void malformed(const RosbagMessageView& m, const Route& r, const std::string& reason);
+  // Decodes m into a fresh M, checks its stamp's order, counts it and emits it on port; false
+  // (nothing decoded) when the port is not wired.
+  template <class M, class Decode>
+  bool emitDecoded(const RosbagMessageView& m, const OutputPort<M>& port, Order& order,
+                   std::size_t& count, Counter& counter, Decode decode);
   void checkOrder(Order& order, Time stamp, const std::string& topic);
   void warnLimited(const std::string& text);
 
