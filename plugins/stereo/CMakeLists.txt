@@ -29,14 +29,25 @@ if(STRATA_BUILD_TESTS)
   target_link_libraries(stereo_tests PRIVATE strata_stereo_core GTest::gtest_main)
   target_compile_definitions(stereo_tests PRIVATE
     STRATA_STEREO_SCHEMA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/schemas")
-  # A frame of the simulated paper room (out/paper_room, from `strata sim`; the test skips
-  # without it), read with the drivers' reader; the true disparity PNG with imgcodecs.
+  # The matchers against the true disparity of a frame of the simulated paper room, read with
+  # the drivers' reader; the true disparity PNG with imgcodecs. The room is rendered by a ctest
+  # fixture (`strata sim` into the build tree) so that the test runs on every `scripts/test`.
   if(TARGET strata_drivers_core)
     find_package(OpenCV REQUIRED COMPONENTS imgcodecs)
-    target_sources(stereo_tests PRIVATE tests/paper_room_test.cpp)
-    target_link_libraries(stereo_tests PRIVATE strata_drivers_core opencv_imgcodecs)
-    target_compile_definitions(stereo_tests PRIVATE
-      STRATA_PAPER_ROOM="${PROJECT_SOURCE_DIR}/out/paper_room")
+    set(stereo_paper_room ${CMAKE_BINARY_DIR}/test_data/stereo_paper_room)
+    add_executable(stereo_paper_room_tests tests/paper_room_test.cpp)
+    target_include_directories(stereo_paper_room_tests PRIVATE
+                               ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
+    target_link_libraries(stereo_paper_room_tests PRIVATE strata_stereo_core strata_drivers_core
+                          opencv_imgcodecs GTest::gtest_main)
+    target_compile_definitions(stereo_paper_room_tests PRIVATE
+      STRATA_PAPER_ROOM="${stereo_paper_room}")
+    add_test(NAME StereoPaperRoomRender
+             COMMAND sh -c "rm -rf '${stereo_paper_room}' && '$<TARGET_FILE:strata>' sim '${PROJECT_SOURCE_DIR}/scenes/paper_room.yaml' '${stereo_paper_room}'")
+    set_tests_properties(StereoPaperRoomRender PROPERTIES FIXTURES_SETUP stereo_paper_room
+                         TIMEOUT 300)
+    gtest_discover_tests(stereo_paper_room_tests DISCOVERY_TIMEOUT 60
+                         PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED stereo_paper_room)
   endif()
   gtest_discover_tests(stereo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 endif()

@@ -1,7 +1,7 @@
 // stereo.bm and stereo.sgbm on a frame of the simulated paper room (paper section 4.2), against
 // the simulator's true disparity (docs/formats.md: disparity/NNNNNN.png, round(d * 256), 0 =
-// none). Needs the dataset made by `build/bin/strata sim scenes/paper_room.yaml out/paper_room`;
-// skipped without it.
+// none). ctest renders the room first (fixture StereoPaperRoomRender, plugins/stereo/CMakeLists.txt);
+// run alone, the binary skips without it.
 #include <gtest/gtest.h>
 
 #include <cmath>
