@@ -15,6 +15,7 @@ if(STRATA_BUILD_TESTS)
                             tests/map_eval_test.cpp)
   # The map tests write map_server files with io.map_writer's renderers and read them back.
   target_link_libraries(eval_tests PRIVATE strata_eval GTest::gtest_main)
+  target_include_directories(eval_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   if(STRATA_BUILD_PLUGINS)
     target_link_libraries(eval_tests PRIVATE strata_io_core)
   endif()

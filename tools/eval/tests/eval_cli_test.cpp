@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "test_support.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -23,17 +25,6 @@ struct Result {
 
 class EvalCli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("strata_eval_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
 
   // Runs `cd cwd && strata args` through the shell (args already quoted where needed).
   Result strata(const std::string& args, const fs::path& cwd) {
@@ -56,7 +47,8 @@ class EvalCli : public ::testing::Test {
     return dir_ / name;
   }
 
-  fs::path dir_;
+  strata::testing::TempDir tmp_{"strata_eval_test"};
+  const fs::path& dir_ = tmp_.path();
 };
 
 TEST_F(EvalCli, AteOfAShiftedCopyIsZeroAndTheKindComesFromTheNames) {

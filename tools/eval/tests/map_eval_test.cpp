@@ -12,6 +12,7 @@
 #include <string>
 
 #include "strata/error.h"
+#include "test_support.h"
 #if STRATA_HAVE_PLUGINS
 #include "map_writer.h"
 #endif
@@ -89,22 +90,12 @@ TEST(MapEval, GridsAreAlignedByWorldCoordinates) {
 
 class MapServerFiles : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("strata_map_eval_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
   std::string write(const std::string& name, const std::string& bytes) {
     std::ofstream(dir_ / name, std::ios::binary) << bytes;
     return (dir_ / name).string();
   }
-  fs::path dir_;
+  strata::testing::TempDir tmp_{"strata_map_eval"};
+  const fs::path& dir_ = tmp_.path();
 };
 
 TEST_F(MapServerFiles, ReadsHeaderCommentsThresholdsAndFlipsRows) {
