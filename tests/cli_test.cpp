@@ -271,6 +271,9 @@ stages:
 // driver tests assert (plugins/drivers/tests).
 TEST_F(CliTest, InfoSummarisesACarmenLog) {
   if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  if (!std::filesystem::exists(STRATA_DATA_DIR "/mit-csail/mit-csail.clf")) {
+    GTEST_SKIP() << "data not found: " << STRATA_DATA_DIR "/mit-csail/mit-csail.clf";
+  }
   const auto r = strata({"info", STRATA_DATA_DIR "/mit-csail/mit-csail.clf", "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
@@ -287,6 +290,9 @@ TEST_F(CliTest, InfoSummarisesACarmenLog) {
 
 TEST_F(CliTest, InfoSummarisesTheIntelBag) {
   if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  if (!std::filesystem::exists(STRATA_DATA_DIR "/intel/intel.bag")) {
+    GTEST_SKIP() << "data not found: " << STRATA_DATA_DIR "/intel/intel.bag";
+  }
   const auto r = strata({"info", STRATA_DATA_DIR "/intel/intel.bag", "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
