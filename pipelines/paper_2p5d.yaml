@@ -3,7 +3,10 @@
 # block matching, median squares (a = 8), height filter, projection into the
 # laser plane with the depth error model eq. (8) and the 25-75 % beam filter;
 # the two grids max-fused. Each map is scored against the simulator's ground
-# truth (detection rate, false-obstacle rate, IoU: the paper's Table 1).
+# truth (detection rate, false-obstacle rate, IoU: the paper's Table 1), all
+# three over the same cells: those the run discovered (known in the fused map,
+# input `mask`). Each JSON's "own_mask" holds the figures over that map's own
+# known cells.
 #
 #   build/bin/strata sim scenes/paper_room.yaml out/paper_room
 #   build/bin/strata run pipelines/paper_2p5d.yaml --out out/paper_2p5d
@@ -70,9 +73,9 @@ stages:
     params: {ground_truth: out/paper_room/ground_truth.yaml, path: fused_eval.json, label: fused}
   - id: eval_laser
     type: eval.detection
-    in: {map: laser_map.map}
+    in: {map: laser_map.map, mask: fused.map}
     params: {ground_truth: out/paper_room/ground_truth.yaml, path: laser_eval.json, label: laser}
   - id: eval_stereo
     type: eval.detection
-    in: {map: stereo_map.map}
+    in: {map: stereo_map.map, mask: fused.map}
     params: {ground_truth: out/paper_room/ground_truth.yaml, path: stereo_eval.json, label: stereo}

@@ -109,6 +109,8 @@ int evalAte(const std::string& est_path, const std::string& gt_path, const EvalA
 }
 
 int evalTrajectory(const std::string& est, const std::string& gt, const EvalArgs& args) {
+  if (!args.mask.empty())
+    throw InputError("--mask applies to maps (strata eval map), not trajectories");
   requireFile(est);
   requireFile(gt);
   if (evalFileKind(est) == EvalFileKind::kRelations) {
@@ -147,9 +149,16 @@ int evalMap(const std::string& map_arg, const std::string& gt_arg, const EvalArg
   const std::string map_path = mapYaml(map_arg), gt_path = mapYaml(gt_arg);
   const msg::OccupancyGrid2D map = eval::loadMapServerMap(map_path);
   const msg::OccupancyGrid2D truth = eval::loadMapServerMap(gt_path);
-  const eval::MapEvalResult r = eval::evaluateMap(map, truth);
+  std::string mask_path;
+  msg::OccupancyGrid2D mask;
+  if (!args.mask.empty()) {
+    mask_path = mapYaml(args.mask);
+    mask = eval::loadMapServerMap(mask_path);
+  }
+  const eval::MapEvalResult r = eval::evaluateMap(map, truth, mask_path.empty() ? nullptr : &mask);
   if (args.json) {
     json out = {{"metric", "map"}, {"map", map_path}, {"ground_truth", gt_path}};
+    if (!mask_path.empty()) out["mask_map"] = mask_path;
     out.update(eval::mapEvalJson(r));
     std::printf("%s\n", out.dump().c_str());
     return 0;
@@ -159,10 +168,19 @@ int evalMap(const std::string& map_arg, const std::string& gt_arg, const EvalArg
               map.height, map.resolution);
   std::printf("  ground truth   %s (%u x %u cells, %g m)\n", gt_path.c_str(), truth.width,
               truth.height, truth.resolution);
-  std::printf(
-      "  evaluated      %zu of %zu ground-truth cells (%zu undiscovered: unknown in the "
-      "map)\n",
-      r.evaluated_cells, r.ground_truth_cells, r.undiscovered_cells);
+  if (mask_path.empty()) {
+    std::printf(
+        "  evaluated      %zu of %zu ground-truth cells (%zu undiscovered: unknown in the "
+        "map)\n",
+        r.evaluated_cells, r.ground_truth_cells, r.undiscovered_cells);
+  } else {
+    std::printf("  mask           %s (%u x %u cells, %g m)\n", mask_path.c_str(), mask.width,
+                mask.height, mask.resolution);
+    std::printf(
+        "  evaluated      %zu of %zu ground-truth cells, those known in the mask (%zu of them "
+        "unknown in the map, scored as not an obstacle)\n",
+        r.evaluated_cells, r.ground_truth_cells, r.unknown_in_mask_cells);
+  }
   std::printf("  %-22s %10s %s\n", "figure", "value", "cells");
   std::printf("  %-22s %10s %zu of %zu true obstacle cells\n", "detection rate",
               percent(r.detection_rate).c_str(), r.detected_obstacle_cells, r.true_obstacle_cells);
@@ -200,6 +218,10 @@ CLI::App* addEvalCommand(CLI::App& app, EvalArgs& args) {
   cmd->add_option("--stamp-tolerance", args.stamp_tolerance,
                   "relations: largest difference between a relation stamp and a pose stamp, s")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--mask", args.mask,
+                  "map: count only the cells known in this map (e.g. the fused map of the same "
+                  "run, so that its laser and stereo maps are ranked over the same cells); the "
+                  "map's own unknown cells there score as not an obstacle");
   cmd->add_flag("--json", args.json, "print one JSON object instead of the table");
   return cmd;
 }

@@ -25,6 +25,7 @@ struct EvalArgs {
   double max_dt = 0.02;            // s, ATE: largest stamp difference of a pair
   double stamp_tolerance = 0.001;  // s, relations: largest stamp difference of a match
   bool json = false;
+  std::string mask;  // map: count the cells known in this map (map_server YAML) instead
 };
 
 // What a file holds, by its name: ".relations", a TUM trajectory (".tum", ".txt"), a map

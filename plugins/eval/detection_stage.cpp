@@ -12,6 +12,7 @@ namespace strata::evalstage {
 void DetectionEval::configure(StageContext& ctx) {
   ctx_ = &ctx;
   map_in_ = ctx.input<msg::OccupancyGrid2D>("map");
+  mask_in_ = ctx.input<msg::OccupancyGrid2D>("mask");
   const Params& p = ctx.params();
   truth_path_ = ctx.inputPath(p.get<std::string>("ground_truth")).string();
   try {
@@ -33,6 +34,7 @@ void DetectionEval::configure(StageContext& ctx) {
 
 void DetectionEval::process(const Input& input) {
   if (Ptr<msg::OccupancyGrid2D> m = input.get(map_in_)) map_ = std::move(m);
+  if (Ptr<msg::OccupancyGrid2D> m = input.get(mask_in_)) mask_ = std::move(m);
 }
 
 void DetectionEval::finish() {
@@ -41,16 +43,27 @@ void DetectionEval::finish() {
     ctx_->log().warn("no map received: nothing evaluated");
     return;
   }
-  const eval::MapEvalResult r = eval::evaluateMap(*map_, truth_);
+  if (mask_in_.connected() && !mask_) {
+    ctx_->log().warn(
+        "input 'mask' is wired but received no map: scored over the map's own "
+        "known cells");
+  }
+  const eval::MapEvalResult own = eval::evaluateMap(*map_, truth_);
+  const eval::MapEvalResult r = mask_ ? eval::evaluateMap(*map_, truth_, mask_.get()) : own;
   auto pct = [](double v) {
     return std::isnan(v) ? std::string("n/a") : fmt::format("{:.2f} %", 100 * v);
   };
   ctx_->log().info(
       "{}: detection rate {} ({} of {} true obstacle cells), false-obstacle rate {} ({} of {}), "
-      "IoU {}; {} of {} ground-truth cells discovered",
+      "IoU {}; {} of {} ground-truth cells {}",
       label_, pct(r.detection_rate), r.detected_obstacle_cells, r.true_obstacle_cells,
       pct(r.false_obstacle_rate), r.false_obstacle_cells, r.true_free_cells, pct(r.iou),
-      r.evaluated_cells, r.ground_truth_cells);
+      r.evaluated_cells, r.ground_truth_cells, r.masked ? "known in the mask" : "discovered");
+  if (r.masked) {
+    ctx_->log().info("{}: over its own {} known cells: detection rate {}, false-obstacle rate {}",
+                     label_, own.evaluated_cells, pct(own.detection_rate),
+                     pct(own.false_obstacle_rate));
+  }
   ctx_->counter("maps_evaluated").add();
   if (out_path_.empty()) return;
   nlohmann::json out = {{"metric", "detection"},
@@ -58,6 +71,7 @@ void DetectionEval::finish() {
                         {"ground_truth", truth_path_},
                         {"partial", ctx_->partial()}};
   out.update(eval::mapEvalJson(r));
+  if (r.masked) out["own_mask"] = eval::mapEvalJson(own);
   io::AtomicFile file(out_path_);
   file.write(out.dump(2) + "\n");
   file.commit();

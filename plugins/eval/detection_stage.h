@@ -6,6 +6,12 @@
 //
 // Contract
 // - Input `map` (OccupancyGrid2D, required): only the last map received is scored, at finish().
+// - Input `mask` (OccupancyGrid2D, optional): the cells counted are those known in the last mask
+//   received, not those known in `map` (map_eval.h: the map's unknown cells inside the mask score
+//   as "not an obstacle"). Table 1 compares the maps of one run over the same cells: wire the
+//   fused map here. The JSON's top-level figures are then the masked ones, and "own_mask" holds
+//   the figures over the map's own known cells. Wired but nothing received: a warning, and the
+//   map's own known cells are used.
 // - Param `ground_truth` (required): a map_server YAML (e.g. a simulated dataset's
 //   ground_truth.yaml), read in configure(): a missing or malformed file is an InputError.
 // - Param `path` (optional): a JSON file (through ctx.outputPath()) written atomically at
@@ -35,11 +41,13 @@ class DetectionEval : public Stage {
  private:
   StageContext* ctx_ = nullptr;
   InputPort<msg::OccupancyGrid2D> map_in_;
+  InputPort<msg::OccupancyGrid2D> mask_in_;
   msg::OccupancyGrid2D truth_;
   std::string truth_path_;
   std::filesystem::path out_path_;
   std::string label_;
   Ptr<msg::OccupancyGrid2D> map_;
+  Ptr<msg::OccupancyGrid2D> mask_;
 };
 
 }  // namespace strata::evalstage

@@ -14,6 +14,9 @@ StageSpec DetectionEval::spec() {
       "truth (paper Table 1)";
   s.inputs = {
       {"map", msg::OccupancyGrid2D::kTypeName, true, "the map to score (the last one received)"},
+      {"mask", msg::OccupancyGrid2D::kTypeName, false,
+       "count the cells known in this map instead of the map's own (e.g. the fused map, to rank "
+       "the maps of one run over the same cells)"},
   };
   s.params_schema = strata_schemas::eval_detection;
   return s;

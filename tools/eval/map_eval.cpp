@@ -98,10 +98,13 @@ T yamlValue(const YAML::Node& root, const char* key, const std::string& path) {
 
 }  // namespace
 
-MapEvalResult evaluateMap(const msg::OccupancyGrid2D& map, const msg::OccupancyGrid2D& truth) {
+MapEvalResult evaluateMap(const msg::OccupancyGrid2D& map, const msg::OccupancyGrid2D& truth,
+                          const msg::OccupancyGrid2D* mask) {
   checkGrid(map, "the evaluated map");
   checkGrid(truth, "the ground truth");
+  if (mask != nullptr) checkGrid(*mask, "the mask map");
   MapEvalResult r;
+  r.masked = mask != nullptr;
   const double c = std::cos(truth.origin.theta), s = std::sin(truth.origin.theta);
   for (std::uint32_t row = 0; row < truth.height; ++row) {
     for (std::uint32_t col = 0; col < truth.width; ++col) {
@@ -113,12 +116,14 @@ MapEvalResult evaluateMap(const msg::OccupancyGrid2D& map, const msg::OccupancyG
       const double u = (col + 0.5) * truth.resolution, v = (row + 0.5) * truth.resolution;
       const double x = truth.origin.x + c * u - s * v, y = truth.origin.y + s * u + c * v;
       const float p = sampleAt(map, x, y);
-      if (p < 0.f) {
+      const float known = mask != nullptr ? sampleAt(*mask, x, y) : p;
+      if (known < 0.f) {
         ++r.undiscovered_cells;
         continue;
       }
       ++r.evaluated_cells;
-      const bool marked = obstacle(p);
+      if (p < 0.f) ++r.unknown_in_mask_cells;
+      const bool marked = p >= 0.f && obstacle(p);
       if (gt_obstacle) {
         ++r.true_obstacle_cells;
         ++(marked ? r.detected_obstacle_cells : r.missed_obstacle_cells);
@@ -232,6 +237,8 @@ nlohmann::json mapEvalJson(const MapEvalResult& r) {
           {"false_obstacle_cells", r.false_obstacle_cells},
           {"evaluated_cells", r.evaluated_cells},
           {"undiscovered_cells", r.undiscovered_cells},
+          {"mask", r.masked ? "mask map" : "own known cells"},
+          {"unknown_in_mask_cells", r.unknown_in_mask_cells},
           {"ground_truth_cells", r.ground_truth_cells},
           {"ground_truth_obstacle_cells", r.ground_truth_obstacle_cells}};
 }

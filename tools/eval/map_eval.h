@@ -10,6 +10,14 @@
 // - Counted only where the evaluated map is not unknown (the paper: "discovered" cells): a GT
 //   cell whose centre falls on an unknown map cell, or outside the map, is left out and counted
 //   as undiscovered.
+// - With a mask map (evaluateMap()'s third argument), the counted cells are instead those the
+//   mask is not unknown at; the evaluated map's own unknown cells inside them are scored as
+//   "not an obstacle" (a missed obstacle, or a correctly free cell) and counted in
+//   unknown_in_mask_cells. Maps of one run are compared this way over the same cells: give the
+//   fused map as the mask, whose known cells are the union of what every sensor discovered.
+//   Without it each map is scored over its own known cells, so two maps are ranked on two
+//   different sets of cells (a map that abstains where it is unsure scores high on a small
+//   mask).
 // - The map marks an obstacle where P > 0.5 (the paper's rule, section 2.2).
 // - detection_rate = TP / (TP + FN): true obstacle cells marked obstacle, over true obstacle
 //   cells (evaluated). false_obstacle_rate = FP / (FP + TN): free GT cells marked obstacle, over
@@ -45,8 +53,10 @@ namespace strata::eval {
 struct MapEvalResult {
   std::size_t ground_truth_cells = 0;           // known GT cells
   std::size_t ground_truth_obstacle_cells = 0;  // all GT obstacles, discovered or not
-  std::size_t evaluated_cells = 0;              // known GT cells over a known map cell
-  std::size_t undiscovered_cells = 0;           // known GT cells over unknown map
+  std::size_t evaluated_cells = 0;              // known GT cells over a known map (mask) cell
+  std::size_t undiscovered_cells = 0;           // known GT cells over unknown map (mask)
+  std::size_t unknown_in_mask_cells = 0;        // evaluated, but unknown in the map (mask only)
+  bool masked = false;                          // counted over a mask map's known cells
   std::size_t true_obstacle_cells = 0;          // TP + FN
   std::size_t true_free_cells = 0;              // FP + TN
   std::size_t detected_obstacle_cells = 0;      // TP
@@ -58,8 +68,10 @@ struct MapEvalResult {
 };
 
 // `map`: probabilities, kUnknown where unknown. `truth`: the same (1 occupied, 0 free), e.g. from
-// loadMapServerMap(); a GT cell is an obstacle where P > 0.5.
-MapEvalResult evaluateMap(const msg::OccupancyGrid2D& map, const msg::OccupancyGrid2D& truth);
+// loadMapServerMap(); a GT cell is an obstacle where P > 0.5. `mask` (optional): count the cells
+// known in it instead of those known in `map` (see the rules above).
+MapEvalResult evaluateMap(const msg::OccupancyGrid2D& map, const msg::OccupancyGrid2D& truth,
+                          const msg::OccupancyGrid2D* mask = nullptr);
 
 // Reads a map_server YAML and its PGM into a grid (1 occupied, 0 free, kUnknown); the header's
 // frame_id is "map".

@@ -184,3 +184,31 @@ TEST_F(EvalCli, MapDetectionRateAsJsonAndAsATable) {
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_NE(missing.err.find("no such file"), std::string::npos) << missing.err;
 }
+
+TEST_F(EvalCli, MapWithAMaskCountsTheMasksKnownCells) {
+  write("gt.pgm", std::string("P5\n2 2\n255\n\xfe\xfe\x00\x00", 15));
+  write("gt.yaml", "image: gt.pgm\nresolution: 0.5\norigin: [0.0, 0.0, 0.0]\n");
+  // The map: one obstacle found, one free cell marked, the other free cell unknown.
+  write("map.pgm", std::string("P5\n2 2\n255\n\x00\xcd\x00\xfe", 15));
+  write("map.yaml", "image: map.pgm\nresolution: 0.5\norigin: [0.0, 0.0, 0.0]\n");
+  // The mask knows all four cells: the map's unknown free cell now counts, as correctly free.
+  const Result r = strata("eval map map.yaml gt.yaml --mask gt.yaml --json", dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["mask"], "mask map");
+  EXPECT_EQ(j["evaluated_cells"], 4);
+  EXPECT_EQ(j["unknown_in_mask_cells"], 1);
+  EXPECT_DOUBLE_EQ(j["detection_rate"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(j["false_obstacle_rate"].get<double>(), 0.5);
+  const Result table = strata("eval map map.yaml gt.yaml --mask gt.pgm", dir_);
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_NE(table.out.find("known in the mask"), std::string::npos) << table.out;
+
+  const Result missing = strata("eval map map.yaml gt.yaml --mask nothere.yaml", dir_);
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("nothere.yaml"), std::string::npos) << missing.err;
+  write("a.tum", "0 0 0 0 0 0 0 1\n");
+  const Result traj = strata("eval traj a.tum a.tum --mask gt.yaml", dir_);
+  EXPECT_EQ(traj.exit_code, 2);
+  EXPECT_NE(traj.err.find("--mask applies to maps"), std::string::npos) << traj.err;
+}

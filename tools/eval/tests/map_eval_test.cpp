@@ -74,6 +74,43 @@ TEST(MapEval, UnknownCellsAreExcluded) {
   EXPECT_EQ(gt_unknown.ground_truth_cells, 0u);
 }
 
+TEST(MapEval, AMaskMapSetsTheCountedCellsAndTheMapsUnknownCellsScoreAsNoObstacle) {
+  // GT 5 x 1: obstacles in cells 0-2, free in 3-4.
+  const auto gt = grid(0, 0, 1.0, 5, 1, {1, 1, 1, 0, 0});
+  // The map abstains on cells 1 and 3 and knows the rest: 2 of 2 known obstacles found, 0 of 1
+  // known free cells marked (own cells: 100 %).
+  const auto map = grid(0, 0, 1.0, 5, 1, {0.9f, kU, 0.8f, kU, 0.1f});
+  const MapEvalResult own = evaluateMap(map, gt);
+  EXPECT_FALSE(own.masked);
+  EXPECT_EQ(own.evaluated_cells, 3u);
+  EXPECT_DOUBLE_EQ(own.detection_rate, 1.0);
+  // The mask knows cells 0-3 (cell 4 unknown; at 0.5 m resolution): cell 1 is now a
+  // missed obstacle, cell 3 a correctly free one; cell 4, known in the map, is left out.
+  std::vector<float> row = {0.2f, 0.2f, 0.7f, 0.7f, 0.1f, 0.1f, 0.3f, 0.3f, kU, kU};
+  row.insert(row.end(), row.begin(), row.end());  // two rows: [0, 1) m in y
+  const auto mask = grid(0, 0, 0.5, 10, 2, row);
+  const MapEvalResult r = evaluateMap(map, gt, &mask);
+  EXPECT_TRUE(r.masked);
+  EXPECT_EQ(r.evaluated_cells, 4u);
+  EXPECT_EQ(r.undiscovered_cells, 1u);
+  EXPECT_EQ(r.unknown_in_mask_cells, 2u);
+  EXPECT_EQ(r.true_obstacle_cells, 3u);
+  EXPECT_EQ(r.detected_obstacle_cells, 2u);
+  EXPECT_EQ(r.missed_obstacle_cells, 1u);
+  EXPECT_EQ(r.true_free_cells, 1u);
+  EXPECT_EQ(r.false_obstacle_cells, 0u);
+  EXPECT_DOUBLE_EQ(r.detection_rate, 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(r.false_obstacle_rate, 0.0);
+  // The mask's own values do not matter, only whether it knows a cell.
+  EXPECT_EQ(mapEvalJson(r)["mask"], "mask map");
+  EXPECT_EQ(mapEvalJson(r)["unknown_in_mask_cells"], 2);
+  EXPECT_EQ(mapEvalJson(own)["mask"], "own known cells");
+  // A malformed mask is refused like a malformed map.
+  auto bad = mask;
+  bad.probability.pop_back();
+  EXPECT_THROW(evaluateMap(map, gt, &bad), InputError);
+}
+
 TEST(MapEval, GridsAreAlignedByWorldCoordinates) {
   // GT: 2 x 1 cells of 1 m at x in [10, 12). The map, at 0.5 m from x = 9, covers [9, 12) and
   // is an obstacle only over [11, 12): the second GT cell's centre (11.5) falls there.
