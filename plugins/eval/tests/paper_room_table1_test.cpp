@@ -49,11 +49,15 @@ Scores read(const std::filesystem::path& json) {
           own.at("detection_rate").get<double>()};
 }
 
-TEST(PaperRoomTable1, LaserBelowStereoBelowFusedAtNinetyPercentWithFewFalseObstacles) {
-  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
-  const strata::testing::TempDir tmp("strata_table1");
+struct Table {
+  Scores laser, stereo, fused;
+};
+
+// Renders `scene` and runs pipelines/paper_2p5d.yaml on it; fails the test (ASSERT) on a non-zero
+// exit.
+void runRoom(const std::string& scene, const strata::testing::TempDir& tmp, Table* t) {
   const std::string room = (tmp / "room").string();
-  ASSERT_EQ(strata("sim '" STRATA_SOURCE_DIR "/scenes/paper_room.yaml' '" + room + "'", tmp.path()),
+  ASSERT_EQ(strata("sim '" STRATA_SOURCE_DIR "/scenes/" + scene + "' '" + room + "'", tmp.path()),
             0)
       << strata::testing::readFile(tmp / "stderr.txt");
   const std::string out = (tmp / "run").string();
@@ -64,22 +68,31 @@ TEST(PaperRoomTable1, LaserBelowStereoBelowFusedAtNinetyPercentWithFewFalseObsta
     args += std::string(" --set '") + stage + ".ground_truth=" + gt + "'";
   }
   ASSERT_EQ(strata(args, tmp.path()), 0) << strata::testing::readFile(tmp / "stderr.txt");
-
-  const Scores laser = read(tmp / "run" / "laser_eval.json");
-  const Scores stereo = read(tmp / "run" / "stereo_eval.json");
-  const Scores fused = read(tmp / "run" / "fused_eval.json");
-  std::printf("Table 1 (paper: laser 48.45 %%, stereo 78.71 %%, fused 80.12 %%)\n");
-  for (const auto& [name, s] : {std::pair{"laser", laser}, {"stereo", stereo}, {"fused", fused}}) {
+  t->laser = read(tmp / "run" / "laser_eval.json");
+  t->stereo = read(tmp / "run" / "stereo_eval.json");
+  t->fused = read(tmp / "run" / "fused_eval.json");
+  for (const auto& [name, s] :
+       {std::pair{"laser", t->laser}, {"stereo", t->stereo}, {"fused", t->fused}}) {
     std::printf(
         "  %-6s detection %6.2f %%  false obstacles %5.2f %%  IoU %6.2f %%  (own cells: %6.2f "
         "%%)\n",
         name, 100 * s.detection, 100 * s.false_obstacle, 100 * s.iou, 100 * s.own_detection);
   }
   // One set of cells for all three: the fused map's known cells.
-  EXPECT_EQ(laser.mask, "mask map");
-  EXPECT_EQ(stereo.mask, "mask map");
-  EXPECT_EQ(laser.evaluated, fused.evaluated);
-  EXPECT_EQ(stereo.evaluated, fused.evaluated);
+  EXPECT_EQ(t->laser.mask, "mask map");
+  EXPECT_EQ(t->stereo.mask, "mask map");
+  EXPECT_EQ(t->laser.evaluated, t->fused.evaluated);
+  EXPECT_EQ(t->stereo.evaluated, t->fused.evaluated);
+}
+
+TEST(PaperRoomTable1, LaserBelowStereoBelowFusedAtNinetyPercentWithFewFalseObstacles) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  const strata::testing::TempDir tmp("strata_table1");
+  std::printf("Table 1 (paper: laser 48.45 %%, stereo 78.71 %%, fused 80.12 %%)\n");
+  Table t;
+  runRoom("paper_room.yaml", tmp, &t);
+  if (HasFatalFailure()) return;
+  const Scores &laser = t.laser, &stereo = t.stereo, &fused = t.fused;
   EXPECT_LT(laser.detection, 0.60) << "the laser plane passes under the table tops";
   EXPECT_LT(laser.own_detection, 0.60) << "also over the laser map's own known cells";
   EXPECT_GE(fused.detection, 0.90);
@@ -88,6 +101,25 @@ TEST(PaperRoomTable1, LaserBelowStereoBelowFusedAtNinetyPercentWithFewFalseObsta
   EXPECT_LE(stereo.detection, fused.detection) << "max-fuse keeps every stereo obstacle";
   // The fused map is the one to navigate by: its overlap with the truth beats the laser's.
   EXPECT_GT(fused.iou, laser.iou);
+}
+
+// scenes/office_room.yaml: a room no parameter was tuned on (another layout, a desk with a chair
+// beside it, a coffee table at the camera's height, another path). Its coverage is poorer (the
+// path passes close beside the desk and never faces it), so the bar for the fused map is lower;
+// the ranking and the false-obstacle bound are the paper room's.
+TEST(OfficeRoom, TheRankingAndTheFalseObstacleBoundHoldOnAnUntunedRoom) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  const strata::testing::TempDir tmp("strata_office");
+  std::printf("office room\n");
+  Table t;
+  runRoom("office_room.yaml", tmp, &t);
+  if (HasFatalFailure()) return;
+  EXPECT_LT(t.laser.detection, 0.50);
+  EXPECT_GT(t.stereo.detection, t.laser.detection + 0.3);
+  EXPECT_LE(t.stereo.detection, t.fused.detection);
+  EXPECT_GE(t.fused.detection, 0.80);
+  EXPECT_LE(t.fused.false_obstacle, 0.05);
+  EXPECT_GT(t.fused.iou, t.laser.iou);
 }
 
 }  // namespace
