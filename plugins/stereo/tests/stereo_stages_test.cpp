@@ -27,6 +27,18 @@ void declareDepth(FakeStageContext& ctx, bool points = false) {
   if (points) ctx.declareOutput("points", msg::PointCloud::kTypeName, true);
 }
 
+// A w x h depth image of 2 m everywhere, calibrated for cal_w x cal_h (the paper's camera).
+Ptr<msg::DepthImage> flatDepth(std::uint32_t w, std::uint32_t h, std::uint32_t cal_w,
+                               std::uint32_t cal_h) {
+  auto d = std::make_shared<msg::DepthImage>();
+  d->width = w;
+  d->height = h;
+  d->depth.assign(static_cast<std::size_t>(w) * h, 2.f);
+  d->calibration = testing::paperCalibration(cal_w, cal_h);
+  d->intrinsics = d->calibration.left;
+  return d;
+}
+
 template <class S>
 void expectConfigureError(nlohmann::json params, const std::string& param) {
   FakeStageContext ctx(std::move(params));
@@ -116,13 +128,7 @@ TEST(StereoStages, AColourFrameIsAClearError) {
 }
 
 TEST(StereoStages, MismatchedDepthImagesAreDroppedAndCounted) {
-  msg::DepthImage d;
-  d.width = 64;
-  d.height = 48;
-  d.depth.assign(64 * 48, 2.f);
-  d.calibration = testing::paperCalibration(640, 480);
-  d.intrinsics = d.calibration.left;  // for 640 x 480: wrong
-  auto bad = std::make_shared<msg::DepthImage>(d);
+  const auto bad = flatDepth(64, 48, 640, 480);  // intrinsics for 640 x 480: wrong
   for (int which = 0; which < 2; ++which) {
     FakeStageContext ctx;
     declareDepth(ctx, which == 1);
@@ -146,13 +152,7 @@ TEST(StereoStages, ADepthImageSmallerThanOneSquareIsDroppedAndCounted) {
   declareDepth(ctx);
   MedianDownsampleStage med;
   med.configure(ctx);
-  msg::DepthImage d;
-  d.width = 7;
-  d.height = 20;
-  d.depth.assign(140, 2.f);
-  d.calibration = testing::paperCalibration(7, 20);
-  d.intrinsics = d.calibration.left;
-  med.process(Input(0, std::make_shared<msg::DepthImage>(d)));
+  med.process(Input(0, flatDepth(7, 20, 7, 20)));
   EXPECT_TRUE(ctx.emitted.empty());
   EXPECT_EQ(ctx.counterValue("frames_rejected"), 1);
   EXPECT_NE(ctx.logText().find("smaller than one 8 x 8 square"), std::string::npos)
@@ -198,13 +198,7 @@ TEST(StereoStages, PointsAreOnlyBuiltWhenWired) {
   ctx.declareOutput("points", msg::PointCloud::kTypeName, false);
   HeightFilterStage hf;
   hf.configure(ctx);
-  msg::DepthImage d;
-  d.width = 8;
-  d.height = 6;
-  d.depth.assign(48, 2.f);
-  d.calibration = testing::paperCalibration(8, 6);
-  d.intrinsics = d.calibration.left;
-  hf.process(Input(0, std::make_shared<msg::DepthImage>(d)));
+  hf.process(Input(0, flatDepth(8, 6, 8, 6)));
   EXPECT_EQ(ctx.count("depth"), 1u);
   EXPECT_EQ(ctx.count("points"), 0u);
 }
