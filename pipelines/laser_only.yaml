@@ -1,5 +1,8 @@
 # Ablation of pipelines/paper_2p5d.yaml: the laser grid alone (paper Table 1,
-# "laser"). The table tops, above the 20 cm laser plane, are missed.
+# "laser"). The table tops, above the 20 cm laser plane, are missed. Without a
+# camera the run discovers only what the laser grid knows, so it is scored over
+# its own known cells (paper_2p5d.yaml's Table 1 row, over the cells laser and
+# stereo discovered together, is lower: 20.4 against 24.9 %).
 #   build/bin/strata run pipelines/laser_only.yaml --out out/laser_only
 pipeline: laser-only
 version: 1

@@ -1,5 +1,9 @@
 # Ablation of pipelines/paper_2p5d.yaml: the stereo grid alone (paper Table 1,
-# "stereo"). The laser still gives the poses and the per-beam filter.
+# "stereo"). The laser still gives the poses and the per-beam filter. The grid is
+# scored as paper_2p5d.yaml scores it: over the cells the run discovered, those
+# the laser grid or the stereo grid knows (`discovered`, the two max-fused, is
+# only the eval's mask); the JSON's own_mask holds the figures over the stereo
+# grid's own known cells.
 #   build/bin/strata run pipelines/stereo_only.yaml --out out/stereo_only
 #   BM vs SGBM: --set depth.type=stereo.sgbm
 pipeline: stereo-only
@@ -34,11 +38,18 @@ stages:
     # from 3-6 m. laser_explains (default): no band in front of a surface the laser measured.
     params: {resolution: 0.05, disparity_sigma: 0.5, bound_sigmas: 2, beam_quantiles: [0.25, 0.75],
              clear_free: true, l_free: -2.0, l_min: -4.0, max_depth: 6.0}
+  - id: laser_map
+    type: map.grid2d
+    in: {scan: log.scan, pose: slam.pose}
+    params: {resolution: 0.05}
+  - id: discovered
+    type: map.max_fuse
+    in: {a: laser_map.map, b: stereo_map.map}
   - id: save
     type: io.map_writer
     in: {map: stereo_map.map}
     params: {path: stereo_map}
   - id: eval
     type: eval.detection
-    in: {map: stereo_map.map}
+    in: {map: stereo_map.map, mask: discovered.map}
     params: {ground_truth: out/paper_room/ground_truth.yaml, path: stereo_eval.json, label: stereo}

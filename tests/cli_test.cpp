@@ -136,6 +136,19 @@ TEST_F(CliTest, ValidateAcceptsGoodPipeline) {
   EXPECT_NE(r.out.find("ok (3 stages, 2 wires)"), std::string::npos) << r.out;
 }
 
+TEST_F(CliTest, EveryShippedPipelineValidates) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  std::size_t n = 0;
+  for (const auto& e : fs::directory_iterator(STRATA_SOURCE_DIR "/pipelines")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    const auto r = strata({"validate", e.path().string()});
+    EXPECT_EQ(r.exit_code, 0) << e.path() << ": " << r.err;
+    EXPECT_NE(r.out.find(": ok ("), std::string::npos) << r.out;
+  }
+  EXPECT_GE(n, 6u) << "pipelines/ holds the paper's pipelines";
+}
+
 TEST_F(CliTest, RunWritesOutputsUnderOut) {
   const auto p = write("chain.yaml", kChain);
   const auto r = strata({"run", p.string(), "--out", "results"});
