@@ -50,4 +50,12 @@ if(STRATA_BUILD_TESTS)
                          PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED stereo_paper_room)
   endif()
   gtest_discover_tests(stereo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+  # The matchers on the Middlebury pairs of ../shared/data (skipped where the data is absent).
+  find_package(OpenCV REQUIRED COMPONENTS imgcodecs)
+  add_executable(stereo_middlebury_tests tests/middlebury_test.cpp)
+  target_link_libraries(stereo_middlebury_tests PRIVATE strata_stereo_core opencv_imgcodecs
+                        GTest::gtest_main)
+  target_compile_definitions(stereo_middlebury_tests PRIVATE
+    STRATA_MIDDLEBURY_DIR="${PROJECT_SOURCE_DIR}/../shared/data/middlebury")
+  gtest_discover_tests(stereo_middlebury_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 endif()
