@@ -9,11 +9,13 @@
 #include <nlohmann/json.hpp>
 
 #include "fake_stage_context.h"
+#include "mapping_test_util.h"
 
 namespace strata::mapping {
 namespace {
 
 using strata::testing::FakeStageContext;
+using testing::poseInput;
 constexpr Time kSec = kNanosPerSecond;
 
 std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params = nlohmann::json::object()) {
@@ -33,14 +35,6 @@ Input scanInput(const FakeStageContext& ctx, Time stamp, float range) {
   s->range_max = 20.f;
   s->ranges = {range};
   return Input(ctx.inputIndex("scan"), std::move(s));
-}
-
-Input poseInput(const FakeStageContext& ctx, Time stamp, Pose2d pose) {
-  auto p = std::make_shared<msg::Pose2D>();
-  p->header.stamp = stamp;
-  p->header.frame_id = "map";
-  p->pose = pose;
-  return Input(ctx.inputIndex("pose"), std::move(p));
 }
 
 TEST(Grid2DMapperSchema, DefaultsMatchTheGridOptions) {

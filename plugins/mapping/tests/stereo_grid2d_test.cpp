@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fake_stage_context.h"
+#include "mapping_test_util.h"
 #include "stereo_grid2d_mapper.h"
 #include "stereo_inserter_2d.h"
 
@@ -14,6 +15,7 @@ namespace strata::mapping {
 namespace {
 
 using strata::testing::FakeStageContext;
+using testing::poseInput;
 constexpr Time kSec = kNanosPerSecond;
 constexpr double kFocal = 554.256;  // the paper's camera: 640 px, 60 deg
 constexpr double kBaseline = 0.12;
@@ -199,7 +201,7 @@ TEST(BeamFilter, PointsTheLaserExplainsHaveNoBandInFrontOfTheReturn) {
   EXPECT_NEAR(kept[0].band_floor, 4.0 + 2 * 0.01, 1e-6);  // 2 x laser_range_sigma behind it
   LogOddsGrid2D grid(LogOddsGrid2D::Options{});
   insertStereoPoints(kept, Pose2d{0.0, 0.01, 0}, 2.0, false, &grid);
-  EXPECT_FALSE(grid.known(grid.cellAt(3.9, 0.01)));  // in front of the wall: no fringe
+  EXPECT_FALSE(grid.known(grid.cellAt(3.9, 0.01)));    // in front of the wall: no fringe
   EXPECT_TRUE(grid.obstacle(grid.cellAt(4.1, 0.01)));  // its depth behind the face
   // Without the rule, eq. (8)'s band reaches 0.15 m in front of the wall.
   BeamFilterOptions off;
@@ -286,13 +288,6 @@ std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params = nlohmann::
   return ctx;
 }
 
-Input poseInput(const FakeStageContext& ctx, Time stamp, Pose2d pose) {
-  auto p = std::make_shared<msg::Pose2D>();
-  p->header.stamp = stamp;
-  p->header.frame_id = "map";
-  p->pose = pose;
-  return Input(ctx.inputIndex("pose"), std::move(p));
-}
 Input scanInput(const FakeStageContext& ctx, Time stamp, float range) {
   auto s = std::make_shared<msg::LaserScan>(scanOf(range));
   s->header.stamp = stamp;
