@@ -6,7 +6,6 @@
 #include <vector>
 
 #include "grid_params.h"
-
 #include "laser_scan_inserter_2d.h"
 
 namespace strata::mapping {

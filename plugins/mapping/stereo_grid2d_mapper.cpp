@@ -40,6 +40,7 @@ void StereoGrid2DMapper::configure(StageContext& ctx) {
   filter_.min_group = static_cast<std::size_t>(p.get<int>("min_group", 4));
   filter_.bound_sigmas = model_.bound_sigmas;
   clear_free_ = p.get<bool>("clear_free", false);
+  free_min_range_ = p.get<double>("free_min_range", 0.0);
   filter_.laser_explains = p.get<bool>("laser_explains", true);
   filter_.laser_range_sigma = p.get<double>("laser_range_sigma", 0.01);
 
@@ -140,8 +141,8 @@ void StereoGrid2DMapper::insert(const msg::DepthImage& depth, const Pose2d& robo
   const std::vector<StereoPoint> points = projectDepth(depth, model_);
   BeamFilterStats fs;
   const std::vector<StereoPoint> kept = filterByLaserBeams(points, *scan, filter_, &fs);
-  const StereoInsertStats is =
-      insertStereoPoints(kept, robot * laser_pose_, model_.bound_sigmas, clear_free_, grid_.get());
+  const StereoInsertStats is = insertStereoPoints(kept, robot * laser_pose_, model_.bound_sigmas,
+                                                  clear_free_, grid_.get(), free_min_range_);
   points_projected_->add(static_cast<std::int64_t>(points.size()));
   points_beyond_laser_->add(static_cast<std::int64_t>(fs.beyond_laser));
   points_quantile_->add(static_cast<std::int64_t>(fs.quantile));

@@ -26,7 +26,7 @@
 //   points, in the laser frame by calibration.laser_to_camera, go to the map by
 //   pose * laser_pose.
 // - Params (schemas/map.stereo_grid2d.json): resolution, disparity_sigma, bound_sigmas,
-//   beam_quantiles [lo, hi], min_group, max_depth, clear_free, laser_explains,
+//   beam_quantiles [lo, hi], min_group, max_depth, clear_free, free_min_range, laser_explains,
 //   laser_range_sigma, l_occ, l_free, l_min, l_max,
 //   laser_pose, max_scan_dt, scan_history, publish_every. configure() rejects what the schema
 //   cannot express (quantiles out of order, l_free <= l_min, l_occ >= l_max) with an InputError
@@ -81,6 +81,7 @@ class StereoGrid2DMapper : public Stage {
   StereoModel model_;
   BeamFilterOptions filter_;
   bool clear_free_ = false;
+  double free_min_range_ = 0.0;
   Pose2d laser_pose_;
   Time max_scan_dt_ = 0;
   Time scan_history_ = 0;

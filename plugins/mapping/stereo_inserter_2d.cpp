@@ -160,11 +160,11 @@ std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& poin
 
 StereoInsertStats insertStereoPoints(const std::vector<StereoPoint>& points,
                                      const Pose2d& laser_in_map, double bound_sigmas,
-                                     bool clear_free, LogOddsGrid2D* grid) {
+                                     bool clear_free, LogOddsGrid2D* grid, double free_min_range) {
   StereoInsertStats stats;
   grid->beginRound();
   struct Ray {
-    Eigen::Vector2d origin, free_end, band_start, band_end;
+    Eigen::Vector2d free_start, free_end, band_start, band_end;
   };
   std::vector<Ray> rays;
   rays.reserve(points.size());
@@ -180,9 +180,10 @@ StereoInsertStats insertStereoPoints(const std::vector<StereoPoint>& points,
     // The band never reaches behind the camera, nor in front of the return that explains it.
     const double s_band = std::max({0.0, r - half, p.band_floor + to_ray});
     const double s_free = std::clamp(p.free_until + to_ray, 0.0, s_band);
-    rays.push_back({laser_in_map * p.origin, laser_in_map * (p.origin + s_free * dir),
-                    laser_in_map * (p.origin + s_band * dir),
-                    laser_in_map * (p.origin + (r + half) * dir)});
+    const double s_free_start = std::min(std::max(free_min_range, 0.0), s_free);
+    rays.push_back(
+        {laser_in_map * (p.origin + s_free_start * dir), laser_in_map * (p.origin + s_free * dir),
+         laser_in_map * (p.origin + s_band * dir), laser_in_map * (p.origin + (r + half) * dir)});
   }
   stats.points = rays.size();
   // Hits first: a cell in any point's band stays occupied for this frame even when another
@@ -194,8 +195,8 @@ StereoInsertStats insertStereoPoints(const std::vector<StereoPoint>& points,
   }
   if (clear_free) {
     for (const Ray& ray : rays) {
-      if ((ray.free_end - ray.origin).squaredNorm() == 0.0) continue;
-      traverseRay(*grid, ray.origin, ray.free_end, [&](CellIndex c) {
+      if ((ray.free_end - ray.free_start).squaredNorm() == 0.0) continue;
+      traverseRay(*grid, ray.free_start, ray.free_end, [&](CellIndex c) {
         if (grid->updateMiss(c)) ++stats.free_cells;
       });
     }

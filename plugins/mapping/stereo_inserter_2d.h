@@ -56,6 +56,12 @@
 //      passing under an overhang proves nothing about the column, and a ray to the far part of
 //      a table top's underside passes, in projection, over the table's near part. Only in front
 //      of the nearest thing the beam's whole image column saw is the column known empty.
+//      free_min_range (default 0): no free updates closer than this to the camera. Close to
+//      the camera its vertical field of view does not reach up to a table top (level camera
+//      0.43 m up, +-23.4 deg: a 0.75 m top only from 0.74 m, the 1.2 m band top from 1.78 m),
+//      so a column there is not seen whole and clearing it can erase a table the robot passes
+//      beside. Off by default: a larger value also keeps the false band hits that close views
+//      would have cleared (README, Table 1).
 #pragma once
 
 #include <Eigen/Core>
@@ -104,14 +110,14 @@ struct BeamFilterOptions {
   double q_lo = 0.25;
   double q_hi = 0.75;
   std::size_t min_group = 4;
-  double bound_sigmas = 2.0;  // margin behind the laser return, in planar sigmas
+  double bound_sigmas = 2.0;        // margin behind the laser return, in planar sigmas
   bool laser_explains = true;       // step 3 (b)
   double laser_range_sigma = 0.01;  // the laser's range noise, metres (step 3 (b))
 };
 
 struct BeamFilterStats {
-  std::size_t beyond_laser = 0;  // dropped by (a)
-  std::size_t quantile = 0;      // dropped by (c)
+  std::size_t beyond_laser = 0;     // dropped by (a)
+  std::size_t quantile = 0;         // dropped by (c)
   std::size_t laser_explained = 0;  // (b): within bound_sigmas x sigma of their beam's return
 };
 
@@ -131,9 +137,12 @@ struct StereoInsertStats {
   std::size_t free_cells = 0;      // cells updated with l_free (clear_free only)
 };
 
-// Step 4: the points (laser frame) inserted with the laser at `laser_in_map`.
+// Step 4: the points (laser frame) inserted with the laser at `laser_in_map`. free_min_range
+// (clear_free only): the free updates of each ray start this far (planar metres) from the
+// camera's projected origin.
 StereoInsertStats insertStereoPoints(const std::vector<StereoPoint>& points,
                                      const Pose2d& laser_in_map, double bound_sigmas,
-                                     bool clear_free, LogOddsGrid2D* grid);
+                                     bool clear_free, LogOddsGrid2D* grid,
+                                     double free_min_range = 0.0);
 
 }  // namespace strata::mapping

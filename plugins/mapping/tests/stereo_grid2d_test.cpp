@@ -143,6 +143,28 @@ TEST(StereoInsert, OnlyTheBandIsUpdatedUnlessClearFree) {
   EXPECT_TRUE(cleared.obstacle(cleared.cellAt(3.0, 0.01)));
 }
 
+TEST(StereoInsert, FreeMinRangeKeepsTheCellsCloseToTheCameraUntouched) {
+  const auto points = projectDepth(*depthImage(1, 1, 3.0f), StereoModel{});
+  LogOddsGrid2D::Options o;
+  o.l_free = -2.0f;  // one free update outweighs a hit, as in pipelines/paper_2p5d.yaml
+  o.l_min = -4.0f;
+  LogOddsGrid2D grid(o);
+  grid.updateHit(grid.cellAt(0.6, 0.01));  // e.g. a table the robot passes beside
+  const StereoInsertStats s =
+      insertStereoPoints(points, Pose2d{0.0, 0.01, 0}, 2.0, true, &grid, 1.5);
+  EXPECT_GT(s.free_cells, 0u);
+  EXPECT_TRUE(grid.obstacle(grid.cellAt(0.6, 0.01))) << "within free_min_range: not cleared";
+  EXPECT_FALSE(grid.known(grid.cellAt(1.2, 0.01)));
+  EXPECT_TRUE(grid.known(grid.cellAt(2.0, 0.01)));
+  EXPECT_FALSE(grid.obstacle(grid.cellAt(2.0, 0.01)));
+  EXPECT_TRUE(grid.obstacle(grid.cellAt(3.0, 0.01)));
+  // Without it the same frame clears the near cell.
+  LogOddsGrid2D plain(o);
+  plain.updateHit(plain.cellAt(0.6, 0.01));
+  insertStereoPoints(points, Pose2d{0.0, 0.01, 0}, 2.0, true, &plain);
+  EXPECT_FALSE(plain.obstacle(plain.cellAt(0.6, 0.01)));
+}
+
 TEST(BeamFilter, PointsBeyondTheLaserReturnAreDropped) {
   // The laser hits a wall at 2 m; stereo "sees" 3 m (a reflection) and 1.5 m (a table top).
   std::vector<StereoPoint> pts = {pointAt(3.0, 0.0), pointAt(1.5, 0.0), pointAt(2.01, 0.0)};
