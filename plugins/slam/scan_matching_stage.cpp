@@ -135,7 +135,19 @@ void ScanMatchingStage::process(const Input& input) {
   }
 }
 
-void ScanMatchingStage::finish() { drain(true); }
+void ScanMatchingStage::finish() {
+  drain(true);
+  if (options_.odom_lookup != OdomLookup::kStamp || ctx_ == nullptr) return;
+  const std::int64_t scans = scans_->value();
+  const std::int64_t out_of_step = jitter_->value() + odom_out_of_order_->value();
+  if (out_of_step >= 5 && out_of_step * 100 >= scans) {
+    ctx_->log().warn(
+        "{} of {} scans had jittered stamps and {} odometry messages arrived out of stamp "
+        "order: if the log's message order is true and its stamps are not, set odom_lookup: "
+        "arrival (each scan then takes the last odometry received before it)",
+        jitter_->value(), scans, odom_out_of_order_->value());
+  }
+}
 
 void ScanMatchingStage::drain(bool force) {
   while (!pending_.empty()) {

@@ -37,6 +37,10 @@
 //   its odometry message within a millisecond): the odometry of a scan is the last odometry
 //   message received before it, whatever the stamps say; no scan waits, and none of the
 //   stamp rules above applies. The pose is still stamped with the scan's own stamp.
+//   With odom_lookup "stamp", a run in which at least 1 % of the scans (and 5 or more) had
+//   jittered stamps or odometry arrived out of stamp order ends with a warning that names
+//   odom_lookup "arrival" (on Intel, where it fires: 0.126 m on the relations with "stamp", 0.119 m
+//   with "arrival").
 // - Stale odometry (counter "odometry_stale"): a scan whose odometry pose is bit for bit the
 //   previous scan's (MIT CSAIL's freezes for up to five scans mid-turn, then jumps; a robot
 //   standing still reads the same) is predicted at the previous pose. The first fresh reading
@@ -127,8 +131,9 @@ class ScanMatchingStage : public Stage {
   std::deque<Pending> pending_;
   std::optional<Pose2d> last_pose_, last_odom_;
   std::optional<Pose2d> arrived_odom_;
-  std::optional<Pose2d> ref_pose_, ref_odom_;  // pose and odometry of the last fresh reading's scan  // odom_lookup arrival: the last odometry received
-  std::optional<Time> last_lookup_;  // odometry lookup time of the previous scan
+  std::optional<Pose2d> ref_pose_, ref_odom_;  // pose and odometry of the last fresh reading's scan
+                                               // // odom_lookup arrival: the last odometry received
+  std::optional<Time> last_lookup_;            // odometry lookup time of the previous scan
   Pose2d unaccounted_;  // motion matched on jittered scans beyond their odometry delta
   Ptr<msg::LaserScan> counted_jitter_;
 

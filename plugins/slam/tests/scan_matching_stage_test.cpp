@@ -145,9 +145,11 @@ TEST(ScanMatchingStage, ScansWaitForOdometryAndStampsMayGoBackwards) {
 // Intel's do) while the order is the true one: each scan takes the odometry that arrived last,
 // so the drive is followed as if the stamps were clean, and the scan that sees nothing is
 // placed by exactly that odometry's delta.
-TEST(ScanMatchingStage, ArrivalLookupIgnoresJitteredStampsAndUsesTheLastOdometry) {
+// 30 steps delivered as in Intel's bag: each scan's odometry arrives just before it, and both
+// stamps are shifted by -0.3 .. +0.3 s, out of order; scan 12 sees nothing. `stamps`: the
+// scans' shifted stamps, in delivery order.
+Drive jitteredDrive(std::vector<Time>* stamps) {
   Drive d = drive(30);
-  // As in Intel's bag, each scan's odometry arrives just before it; scan 12 sees nothing.
   for (std::size_t i = 0; i + 1 < d.deliveries.size(); i += 2) {
     std::swap(d.deliveries[i], d.deliveries[i + 1]);
   }
@@ -155,22 +157,29 @@ TEST(ScanMatchingStage, ArrivalLookupIgnoresJitteredStampsAndUsesTheLastOdometry
       *std::static_pointer_cast<const msg::LaserScan>(d.deliveries[25].message));
   std::fill(empty->ranges.begin(), empty->ranges.end(), empty->range_max);
   d.deliveries[25].message = empty;
-  std::vector<Time> stamps;
   for (std::size_t i = 0; i < d.deliveries.size(); ++i) {
     auto& m = d.deliveries[i].message;
     const Time shift = static_cast<Time>((i * 7919) % 13) * kNanosPerSecond / 20 -
                        3 * kNanosPerSecond / 10;  // -0.3 .. +0.3 s, out of order
     if (d.deliveries[i].port == "scan") {
-      auto scan = std::make_shared<msg::LaserScan>(*std::static_pointer_cast<const msg::LaserScan>(m));
+      auto scan =
+          std::make_shared<msg::LaserScan>(*std::static_pointer_cast<const msg::LaserScan>(m));
       scan->header.stamp += shift;
-      stamps.push_back(scan->header.stamp);
+      stamps->push_back(scan->header.stamp);
       m = scan;
     } else {
-      auto odom = std::make_shared<msg::Odometry>(*std::static_pointer_cast<const msg::Odometry>(m));
+      auto odom =
+          std::make_shared<msg::Odometry>(*std::static_pointer_cast<const msg::Odometry>(m));
       odom->header.stamp += shift;
       m = odom;
     }
   }
+  return d;
+}
+
+TEST(ScanMatchingStage, ArrivalLookupIgnoresJitteredStampsAndUsesTheLastOdometry) {
+  std::vector<Time> stamps;
+  Drive d = jitteredDrive(&stamps);
   auto ctx = stageContext(nlohmann::json{{"odom_lookup", "arrival"}});
   CorrelativeStage stage;
   const auto poses = runStage(stage, *ctx, d.deliveries);
@@ -187,6 +196,21 @@ TEST(ScanMatchingStage, ArrivalLookupIgnoresJitteredStampsAndUsesTheLastOdometry
   EXPECT_LT(maxError(poses, d.truth), 0.03);
 }
 
+TEST(ScanMatchingStage, StampLookupOnJitteredStampsWarnsAndNamesArrival) {
+  std::vector<Time> stamps;
+  const Drive jittered = jitteredDrive(&stamps);
+  auto ctx = stageContext(nlohmann::json::object());
+  CorrelativeStage stage;
+  ASSERT_EQ(runStage(stage, *ctx, jittered.deliveries).size(), 30u);
+  EXPECT_GE(ctx->counterValue("scan_stamps_jittered") + ctx->counterValue("odom_out_of_order"), 5);
+  EXPECT_NE(ctx->logText().find("set odom_lookup: arrival"), std::string::npos) << ctx->logText();
+  // Clean stamps: no such warning.
+  auto clean_ctx = stageContext(nlohmann::json::object());
+  CorrelativeStage clean;
+  ASSERT_EQ(runStage(clean, *clean_ctx, drive(30).deliveries).size(), 30u);
+  EXPECT_EQ(clean_ctx->logText().find("odom_lookup"), std::string::npos) << clean_ctx->logText();
+}
+
 // Odometry that stalls mid-turn (MIT CSAIL's freezes for up to five scans, then jumps): the
 // scans during the stall are matched from the previous pose, and the jump after it is applied
 // to the pose of the last fresh reading, not on top of the turn already matched.
@@ -195,7 +219,8 @@ void checkStalledOdometry() {
   Drive d = drive(70);
   const auto frozen = d.deliveries[2 * 44 + 1].message;
   for (int i = 45; i <= 48; ++i) {
-    auto o = std::make_shared<msg::Odometry>(*std::static_pointer_cast<const msg::Odometry>(frozen));
+    auto o =
+        std::make_shared<msg::Odometry>(*std::static_pointer_cast<const msg::Odometry>(frozen));
     o->header.stamp = d.deliveries[2 * i + 1].message->header.stamp;
     d.deliveries[2 * i + 1].message = o;
   }
@@ -207,8 +232,8 @@ void checkStalledOdometry() {
   EXPECT_LT(maxError(poses, d.truth), 0.03);
   double worst_heading = 0.0;
   for (std::size_t i = 0; i < poses.size(); ++i) {
-    worst_heading = std::max(worst_heading,
-                             std::abs(normalizeAngle(poses[i]->pose.theta - d.truth[i].theta)));
+    worst_heading =
+        std::max(worst_heading, std::abs(normalizeAngle(poses[i]->pose.theta - d.truth[i].theta)));
   }
   EXPECT_LT(worst_heading, 0.02);
 }
