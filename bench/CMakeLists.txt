@@ -22,6 +22,7 @@ endif()
 if(TARGET stereo_bench)
   if(TARGET strata_stereo_core AND TARGET strata_mapping_core)
     target_link_libraries(stereo_bench PRIVATE strata_stereo_core strata_mapping_core)
+    target_include_directories(stereo_bench PRIVATE ${PROJECT_SOURCE_DIR}/plugins/stereo/tests)
     if(TARGET strata_drivers_core)
       target_link_libraries(stereo_bench PRIVATE strata_drivers_core)
       target_compile_definitions(stereo_bench PRIVATE STRATA_HAVE_DRIVERS=1

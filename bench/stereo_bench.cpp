@@ -17,11 +17,11 @@
 #include <filesystem>
 #include <memory>
 #include <opencv2/core.hpp>
-#include <random>
 #include <string>
 
 #include "depth_filters.h"
 #include "stereo_matcher.h"
+#include "stereo_test_util.h"  // the synthetic pair of the stereo tests
 
 // map.stereo_grid2d's steps (the mapping family's core library).
 #include "laser_scan_inserter_2d.h"
@@ -42,37 +42,6 @@ struct Frame {
   std::string source;
 };
 
-std::shared_ptr<msg::StereoFrame> syntheticFrame(std::uint32_t w, std::uint32_t h, int d) {
-  std::mt19937 rng(1);
-  std::uniform_int_distribution<int> grey(0, 255);
-  const std::uint32_t tw = w + static_cast<std::uint32_t>(d);
-  std::vector<std::uint8_t> tex(static_cast<std::size_t>(tw) * h);
-  for (auto& t : tex) t = static_cast<std::uint8_t>(grey(rng));
-  auto f = std::make_shared<msg::StereoFrame>();
-  for (msg::Image* img : {&f->left, &f->right}) {
-    img->width = w;
-    img->height = h;
-    img->encoding = "mono8";
-    img->step = w;
-    img->data.resize(static_cast<std::size_t>(w) * h);
-  }
-  for (std::uint32_t v = 0; v < h; ++v) {
-    for (std::uint32_t u = 0; u < w; ++u) {
-      f->left.data[v * w + u] = tex[v * tw + u];
-      f->right.data[v * w + u] = tex[v * tw + u + static_cast<std::uint32_t>(d)];
-    }
-  }
-  msg::StereoCalibration& c = f->calibration;
-  c.left = {554.256, 554.256, 319.5, 239.5, w, h};
-  c.baseline = 0.12;
-  Eigen::Matrix3d r;
-  r << 0, 0, 1, -1, 0, 0, 0, -1, 0;
-  c.laser_to_camera.linear() = r;
-  c.laser_to_camera.translation() = Eigen::Vector3d(0, 0, 0.23);
-  c.laser_height = 0.2;
-  return f;
-}
-
 const Frame& benchFrame() {
   static const Frame frame = [] {
 #ifdef STRATA_HAVE_DRIVERS
@@ -90,7 +59,7 @@ const Frame& benchFrame() {
       }
     }
 #endif
-    return Frame{syntheticFrame(640, 480, 20), "synthetic 640x480"};
+    return Frame{stereo::testing::texturedPair(640, 480, 20), "synthetic 640x480"};
   }();
   return frame;
 }
