@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,10 @@
 
 #include "strata/geometry.h"
 #include "strata/message.h"
+
+namespace octomap {
+class OcTree;
+}
 
 namespace strata::msg {
 
@@ -131,10 +136,14 @@ struct DisparityImage : Message {
   float at(std::uint32_t u, std::uint32_t v) const { return disparity[v * width + u]; }
 };
 
-// An unordered set of points in header.frame_id, metres.
+// An unordered set of points in header.frame_id, metres. sensor_origin is where the rays that
+// measured them start, in the same frame (as pcl::PointCloud's sensor_origin_): a mapper carves
+// free space from there to each point. A camera's cloud in its own optical frame has the origin
+// (0, 0, 0); the same cloud moved into the laser frame has the camera's position there.
 struct PointCloud : Message {
   STRATA_MESSAGE("PointCloud")
   std::vector<Eigen::Vector3f> points;
+  Eigen::Vector3f sensor_origin = Eigen::Vector3f::Zero();
 };
 
 // A 2D occupancy grid in header.frame_id. Cell (col, row) covers
@@ -152,6 +161,15 @@ struct OccupancyGrid2D : Message {
 
   float at(std::uint32_t col, std::uint32_t row) const { return probability[row * width + col]; }
   bool known(std::uint32_t col, std::uint32_t row) const { return at(col, row) >= 0.f; }
+};
+
+// A 3D occupancy map: an OctoMap octree (Hornung et al. 2013) in header.frame_id, shared and
+// never modified after it is emitted. The SDK only declares octomap::OcTree; a stage that reads
+// the tree includes <octomap/OcTree.h> and links OctoMap. The tree's own thresholds decide
+// occupied (P > occupancy threshold) and free; a node that is absent is unknown.
+struct OcTree : Message {
+  STRATA_MESSAGE("OcTree")
+  std::shared_ptr<const octomap::OcTree> tree;
 };
 
 }  // namespace strata::msg

@@ -23,14 +23,14 @@
 #include "strata/stage.h"
 
 #ifndef STRATA_PLUGIN_ABI_VERSION
-#define STRATA_PLUGIN_ABI_VERSION 1
+#define STRATA_PLUGIN_ABI_VERSION 2
 #endif
 
 namespace strata {
 
 // The ABI of the runtime that includes this header (plugins may override the
 // macro only to build test fixtures for the loader).
-constexpr std::uint32_t kPluginAbiVersion = 1;
+constexpr std::uint32_t kPluginAbiVersion = 2;
 
 struct StageFactory {
   StageSpec (*spec)();
