@@ -146,6 +146,7 @@ void HeightFilterStage::process(const Input& input) {
     cloud = std::make_shared<msg::PointCloud>();
     cloud->header.stamp = depth->header.stamp;
     cloud->header.frame_id = laser_frame_;
+    cloud->sensor_origin = depth->calibration.laser_to_camera.translation().cast<float>();
   }
   const HeightFilterStats s =
       heightFilter(*depth, options_, out.get(), cloud ? &cloud->points : nullptr);

@@ -182,6 +182,10 @@ TEST(StereoStages, TheDepthPathChains) {
   ASSERT_EQ(hf_ctx.count("points"), 1u);
   const auto cloud = hf_ctx.messages<msg::PointCloud>("points")[0];
   EXPECT_EQ(cloud->header.frame_id, "base_laser");
+  // The rays start at the camera, which the calibration puts in the laser frame.
+  EXPECT_TRUE(cloud->sensor_origin.isApprox(
+      small->calibration.laser_to_camera.translation().cast<float>()));
+  EXPECT_GT(cloud->sensor_origin.z(), 0.2f);
   ASSERT_GT(cloud->points.size(), 200u);
   const double truth = small->calibration.left.fx * 0.12 / 20;
   for (const auto& p : cloud->points) {
