@@ -1,0 +1,112 @@
+#include "depth_to_cloud.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <memory>
+#include <utility>
+
+namespace strata::cloud {
+
+std::optional<std::string> checkDepthImage(const msg::DepthImage& depth) {
+  const std::size_t n = static_cast<std::size_t>(depth.width) * depth.height;
+  if (depth.depth.size() != n) {
+    return "depth image of " + std::to_string(depth.width) + " x " + std::to_string(depth.height) +
+           " holds " + std::to_string(depth.depth.size()) + " values";
+  }
+  const msg::CameraIntrinsics& k = depth.intrinsics;
+  if (k.width != depth.width || k.height != depth.height) {
+    return "depth image is " + std::to_string(depth.width) + " x " + std::to_string(depth.height) +
+           " but its intrinsics are for " + std::to_string(k.width) + " x " +
+           std::to_string(k.height);
+  }
+  if (!(k.fx > 0.0) || !(k.fy > 0.0) || !std::isfinite(k.fx) || !std::isfinite(k.fy)) {
+    return "depth image intrinsics need finite fx, fy > 0 (fx " + std::to_string(k.fx) + ", fy " +
+           std::to_string(k.fy) + ")";
+  }
+  if (!std::isfinite(k.cx) || !std::isfinite(k.cy)) {
+    return std::string("depth image intrinsics need a finite principal point");
+  }
+  return std::nullopt;
+}
+
+msg::PointCloud depthToCloud(const msg::DepthImage& depth, const DepthToCloudOptions& options,
+                             DepthToCloudStats* stats) {
+  msg::PointCloud cloud;
+  cloud.header.stamp = depth.header.stamp;
+  const Eigen::Isometry3d& t = depth.calibration.laser_to_camera;
+  if (options.laser_frame) {
+    cloud.header.frame_id = options.laser_frame_id;
+    cloud.sensor_origin = t.translation().cast<float>();
+  } else {
+    cloud.header.frame_id =
+        depth.header.frame_id.empty() ? options.camera_frame : depth.header.frame_id;
+    cloud.sensor_origin = Eigen::Vector3f::Zero();
+  }
+  const msg::CameraIntrinsics& k = depth.intrinsics;
+  const bool limit = options.max_depth > 0.0;
+  DepthToCloudStats s;
+  cloud.points.reserve(depth.depth.size());
+  for (std::uint32_t v = 0; v < depth.height; ++v) {
+    const double yn = (v - k.cy) / k.fy;
+    for (std::uint32_t u = 0; u < depth.width; ++u) {
+      const double z = depth.at(u, v);
+      if (!std::isfinite(z) || !(z > 0.0)) {
+        ++s.without_depth;
+        continue;
+      }
+      if (limit && z > options.max_depth) {
+        ++s.beyond_max_depth;
+        continue;
+      }
+      const Eigen::Vector3d p((u - k.cx) / k.fx * z, yn * z, z);
+      cloud.points.push_back(options.laser_frame ? (t * p).cast<float>() : p.cast<float>());
+    }
+  }
+  if (stats != nullptr) *stats = s;
+  return cloud;
+}
+
+void DepthToCloudStage::configure(StageContext& ctx) {
+  ctx_ = &ctx;
+  in_ = ctx.input<msg::DepthImage>("depth");
+  out_ = ctx.output<msg::PointCloud>("cloud");
+  const Params& p = ctx.params();
+  const std::string frame = p.get<std::string>("frame", "camera");
+  if (frame != "camera" && frame != "laser") {
+    throw InputError("param 'frame' ('" + frame + "') must be 'camera' or 'laser'");
+  }
+  options_.laser_frame = frame == "laser";
+  options_.camera_frame = p.get<std::string>("camera_frame", options_.camera_frame);
+  options_.laser_frame_id = p.get<std::string>("laser_frame", options_.laser_frame_id);
+  options_.max_depth = p.get<double>("max_depth", options_.max_depth);
+  if (!(options_.max_depth >= 0.0)) {
+    throw InputError("param 'max_depth' (" + std::to_string(options_.max_depth) +
+                     ") must be >= 0 (0: no limit)");
+  }
+  without_depth_ = &ctx.counter("pixels_without_depth");
+  beyond_max_ = &ctx.counter("pixels_beyond_max_depth");
+  points_ = &ctx.counter("points");
+  rejected_ = &ctx.counter("frames_rejected");
+}
+
+void DepthToCloudStage::process(const Input& input) {
+  const Ptr<msg::DepthImage> depth = input.get(in_);
+  if (!depth) return;
+  if (const std::optional<std::string> why = checkDepthImage(*depth)) {
+    if (rejected_->value() == 0) {
+      ctx_->log().warn("{} (at {:.6f} s): frame dropped (warned once, counted in frames_rejected)",
+                       *why, toSeconds(depth->header.stamp));
+    }
+    rejected_->add();
+    return;
+  }
+  DepthToCloudStats s;
+  auto cloud = std::make_shared<msg::PointCloud>(depthToCloud(*depth, options_, &s));
+  without_depth_->add(static_cast<std::int64_t>(s.without_depth));
+  beyond_max_->add(static_cast<std::int64_t>(s.beyond_max_depth));
+  points_->add(static_cast<std::int64_t>(cloud->points.size()));
+  out_.emit(std::move(cloud));
+}
+
+}  // namespace strata::cloud
