@@ -29,40 +29,23 @@ void Grid2DMapper::configure(StageContext& ctx) {
   max_free_range_ = p.get<double>("max_free_range", 5.0);
   publish_every_ = p.get<int>("publish_every", 0);
 
+  sync_.emplace(ctx, "scans", kPoseHistory);
   scans_inserted_ = &ctx.counter("scans_inserted");
-  scans_too_old_ = &ctx.counter("scans_too_old");
-  poses_out_of_order_ = &ctx.counter("poses_out_of_order");
   beams_invalid_ = &ctx.counter("beams_invalid");
   beams_max_range_ = &ctx.counter("beams_max_range");
-  ctx.counter("scans_without_pose");
 }
 
 void Grid2DMapper::process(const Input& input) {
   if (const Ptr<msg::Pose2D> pose = input.get(pose_in_)) {
-    if (addPose(*pose, poses_, *poses_out_of_order_, map_frame_)) drain();
+    if (sync_->addPose(*pose)) drain();
   } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
-    pending_.push_back(scan);
+    sync_->push(scan);
     drain();
   }
 }
 
 void Grid2DMapper::drain() {
-  while (!pending_.empty()) {
-    const msg::LaserScan& scan = *pending_.front();
-    const PoseBuffer::Lookup l = poses_.lookup(scan.header.stamp);
-    if (l.status == PoseBuffer::Status::kNotYet) return;
-    if (l.status == PoseBuffer::Status::kTooOld) {
-      if (scans_too_old_->value() == 0) {
-        ctx_->log().warn(
-            "scan at {:.6f} s is older than every pose held (oldest {:.6f} s): skipped",
-            toSeconds(scan.header.stamp), toSeconds(poses_.oldest()));
-      }
-      scans_too_old_->add();
-    } else {
-      insert(scan, l.pose);
-    }
-    pending_.pop_front();
-  }
+  sync_->drain([this](const msg::LaserScan& scan, const Pose2d& robot) { insert(scan, robot); });
 }
 
 void Grid2DMapper::insert(const msg::LaserScan& scan, const Pose2d& robot) {
@@ -72,29 +55,19 @@ void Grid2DMapper::insert(const msg::LaserScan& scan, const Pose2d& robot) {
   scans_inserted_->add();
   ++inserted_;
   last_stamp_ = scan.header.stamp;
-  poses_.trimBefore(last_stamp_ - kPoseHistory);
   if (publish_every_ > 0 && inserted_ % publish_every_ == 0) publish();
 }
 
 void Grid2DMapper::publish() {
   std::shared_ptr<msg::OccupancyGrid2D> m = grid_->toMessage();
   m->header.stamp = last_stamp_;
-  m->header.frame_id = map_frame_;
+  m->header.frame_id = sync_->mapFrame();
   map_out_.emit(std::move(m));
 }
 
 void Grid2DMapper::finish() {
   if (ctx_ == nullptr) return;
-  if (!pending_.empty()) {
-    ctx_->counter("scans_without_pose").add(static_cast<std::int64_t>(pending_.size()));
-    ctx_->log().warn("{} scan(s) after the last pose ({}) were not inserted", pending_.size(),
-                     poses_.empty() ? std::string("no pose arrived")
-                                    : fmt::format("{:.6f} s", toSeconds(poses_.newest())));
-    pending_.clear();
-  }
-  if (scans_too_old_->value() > 0) {
-    ctx_->log().warn("{} scan(s) older than every pose were skipped", scans_too_old_->value());
-  }
+  sync_->finish([this](const msg::LaserScan& scan, const Pose2d& robot) { insert(scan, robot); });
   if (inserted_ == 0) {
     ctx_->log().warn("no scan was inserted (no pose covers any scan's stamp): no map emitted");
     return;

@@ -31,6 +31,8 @@
 //   beams_invalid, beams_max_range.
 #pragma once
 
+#include <optional>
+
 #include <deque>
 #include <memory>
 #include <optional>
@@ -38,7 +40,7 @@
 
 #include "log_odds_grid_2d.h"
 #include "strata/messages.h"
-#include "strata/pose_buffer.h"
+#include "strata/pose_sync.h"
 #include "strata/stage.h"
 
 namespace strata::mapping {
@@ -71,15 +73,11 @@ class Grid2DMapper : public Stage {
   double max_free_range_ = 5.0;
   int publish_every_ = 0;
 
-  PoseBuffer poses_;
-  std::string map_frame_ = "map";
-  std::deque<Ptr<msg::LaserScan>> pending_;
+  std::optional<PoseSync<msg::LaserScan>> sync_;
   std::int64_t inserted_ = 0;
   Time last_stamp_ = 0;
 
   Counter* scans_inserted_ = nullptr;
-  Counter* scans_too_old_ = nullptr;
-  Counter* poses_out_of_order_ = nullptr;
   Counter* beams_invalid_ = nullptr;
   Counter* beams_max_range_ = nullptr;
 };

@@ -41,14 +41,4 @@ Pose2d laserPoseFromParams(const Params& p) {
   return {lp[0], lp[1], normalizeAngle(lp[2])};
 }
 
-bool addPose(const msg::Pose2D& pose, PoseBuffer& poses, Counter& out_of_order,
-             std::string& map_frame) {
-  if (!poses.add(pose.header.stamp, pose.pose)) {
-    out_of_order.add();
-    return false;
-  }
-  if (!pose.header.frame_id.empty()) map_frame = pose.header.frame_id;
-  return true;
-}
-
 }  // namespace strata::mapping

@@ -1,7 +1,7 @@
 // What map.grid2d and map.stereo_grid2d read and take in alike: the log-odds grid params
 // (resolution, l_occ, l_free, l_min, l_max), read from validated Params and checked for what
-// their schemas cannot say, how the values relate; the laser's pose in base_link; and the
-// robot poses they insert at.
+// their schemas cannot say, how the values relate; and the laser's pose in base_link. (The robot
+// poses they insert at come through strata/pose_sync.h.)
 #pragma once
 
 #include <memory>
@@ -11,7 +11,6 @@
 #include "strata/geometry.h"
 #include "strata/messages.h"
 #include "strata/params.h"
-#include "strata/pose_buffer.h"
 #include "strata/stage.h"
 
 namespace strata::mapping {
@@ -21,10 +20,5 @@ std::unique_ptr<LogOddsGrid2D> makeGridFromParams(const Params& p, const std::st
 
 // Param laser_pose, [x, y, theta] (default the origin); throws InputError unless 3 numbers.
 Pose2d laserPoseFromParams(const Params& p);
-
-// A pose message for the buffer: false (and `out_of_order` counted) when it goes back in time;
-// otherwise added, and its frame_id, if any, becomes `map_frame`.
-bool addPose(const msg::Pose2D& pose, PoseBuffer& poses, Counter& out_of_order,
-             std::string& map_frame);
 
 }  // namespace strata::mapping

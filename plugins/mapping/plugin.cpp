@@ -4,6 +4,8 @@
 
 #include "grid2d_mapper.h"
 #include "max_fuse.h"
+#include "octomap3d_mapper.h"
+#include "octomap_project.h"
 #include "stereo_grid2d_mapper.h"
 #include "strata_mapping_schemas.h"
 
@@ -65,7 +67,44 @@ StageSpec MaxFuse::spec() {
   return s;
 }
 
+StageSpec Octomap3DMapper::spec() {
+  StageSpec s;
+  s.type = "map.octomap3d";
+  s.summary =
+      "3D occupancy octree (OctoMap) from laser scans and stereo depth, with the stereo grid's "
+      "sensor model (eq. (8) band, per-beam laser filter)";
+  s.inputs = {
+      {"scan", msg::LaserScan::kTypeName, true,
+       "laser scans: rays in the laser plane; the one nearest to each frame filters its points"},
+      {"pose", msg::Pose2D::kTypeName, true,
+       "robot pose in the map frame; interpolated at each scan's, frame's and cloud's stamp"},
+      {"depth", msg::DepthImage::kTypeName, false, "depth images (NaN = no depth)"},
+      {"cloud", msg::PointCloud::kTypeName, false,
+       "camera points with their sensor_origin, in the laser frame or a frame placed by tf"},
+      {"tf", msg::Transform::kTypeName, false,
+       "static poses of cloud frames in the laser frame (header.frame_id = laser_frame)"},
+  };
+  s.outputs = {
+      {"octree", msg::OcTree::kTypeName, false,
+       "the OcTree, z up from the floor; at finish (and every publish_every stereo inserts)"},
+  };
+  s.params_schema = strata_schemas::map_octomap3d;
+  return s;
+}
+
+StageSpec OctomapProject::spec() {
+  StageSpec s;
+  s.type = "map.octomap_project";
+  s.summary = "OcTree to a 2D occupancy grid over a height band (free only where seen free)";
+  s.inputs = {{"octree", msg::OcTree::kTypeName, true, "the 3D map"}};
+  s.outputs = {{"map", msg::OccupancyGrid2D::kTypeName, false,
+                "occupied / free / unknown per column of the band, one per tree"}};
+  s.params_schema = strata_schemas::map_octomap_project;
+  return s;
+}
+
 }  // namespace strata::mapping
 
 STRATA_PLUGIN("mapping", "0.1.0", strata::mapping::Grid2DMapper,
-              strata::mapping::StereoGrid2DMapper, strata::mapping::MaxFuse)
+              strata::mapping::StereoGrid2DMapper, strata::mapping::MaxFuse,
+              strata::mapping::Octomap3DMapper, strata::mapping::OctomapProject)

@@ -52,22 +52,20 @@ void StereoGrid2DMapper::configure(StageContext& ctx) {
   }
   publish_every_ = p.get<int>("publish_every", 0);
 
+  sync_.emplace(ctx, "frames", kPoseHistory);
   frames_inserted_ = &ctx.counter("frames_inserted");
-  frames_too_old_ = &ctx.counter("frames_too_old");
   frames_without_scan_ = &ctx.counter("frames_without_scan");
   frames_bad_image_ = &ctx.counter("frames_bad_image");
-  poses_out_of_order_ = &ctx.counter("poses_out_of_order");
   points_projected_ = &ctx.counter("points_projected");
   points_beyond_laser_ = &ctx.counter("points_beyond_laser");
   points_quantile_ = &ctx.counter("points_quantile");
   points_laser_explained_ = &ctx.counter("points_laser_explained");
   cells_occupied_ = &ctx.counter("cells_occupied");
-  ctx.counter("frames_without_pose");
 }
 
 void StereoGrid2DMapper::process(const Input& input) {
   if (const Ptr<msg::Pose2D> pose = input.get(pose_in_)) {
-    if (addPose(*pose, poses_, *poses_out_of_order_, map_frame_)) drain();
+    if (sync_->addPose(*pose)) drain();
   } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
     scans_.push_back(scan);
     // Keep the recent past only; the newest scan always stays.
@@ -85,7 +83,7 @@ void StereoGrid2DMapper::process(const Input& input) {
       frames_bad_image_->add();
       return;
     }
-    pending_.push_back(depth);
+    sync_->push(depth);
     drain();
   }
 }
@@ -104,28 +102,12 @@ const msg::LaserScan* StereoGrid2DMapper::nearestScan(Time stamp) const {
 }
 
 void StereoGrid2DMapper::drain() {
-  while (!pending_.empty()) {
-    const msg::DepthImage& depth = *pending_.front();
-    const PoseBuffer::Lookup l = poses_.lookup(depth.header.stamp);
-    if (l.status == PoseBuffer::Status::kNotYet) return;
-    // The nearest scan is known once one at or after the frame's stamp has arrived (or the
-    // inputs have ended): until then a later, nearer scan may still come.
-    if (l.status == PoseBuffer::Status::kOk && !finishing_ &&
-        (scans_.empty() || scans_.back()->header.stamp < depth.header.stamp)) {
-      return;
-    }
-    if (l.status == PoseBuffer::Status::kTooOld) {
-      if (frames_too_old_->value() == 0) {
-        ctx_->log().warn(
-            "depth frame at {:.6f} s is older than every pose held (oldest {:.6f} s): skipped",
-            toSeconds(depth.header.stamp), toSeconds(poses_.oldest()));
-      }
-      frames_too_old_->add();
-    } else {
-      insert(depth, l.pose);
-    }
-    pending_.pop_front();
-  }
+  // The nearest scan is known once one at or after the frame's stamp has arrived (or the inputs
+  // have ended): until then a later, nearer scan may still come.
+  sync_->drain([this](const msg::DepthImage& depth, const Pose2d& robot) { insert(depth, robot); },
+               [this](const msg::DepthImage& depth) {
+                 return !scans_.empty() && scans_.back()->header.stamp >= depth.header.stamp;
+               });
 }
 
 void StereoGrid2DMapper::insert(const msg::DepthImage& depth, const Pose2d& robot) {
@@ -152,31 +134,20 @@ void StereoGrid2DMapper::insert(const msg::DepthImage& depth, const Pose2d& robo
   frame_poses_.push_back(robot);
   ++inserted_;
   last_stamp_ = depth.header.stamp;
-  poses_.trimBefore(last_stamp_ - kPoseHistory);
   if (publish_every_ > 0 && inserted_ % publish_every_ == 0) publish();
 }
 
 void StereoGrid2DMapper::publish() {
   std::shared_ptr<msg::OccupancyGrid2D> m = grid_->toMessage();
   m->header.stamp = last_stamp_;
-  m->header.frame_id = map_frame_;
+  m->header.frame_id = sync_->mapFrame();
   map_out_.emit(std::move(m));
 }
 
 void StereoGrid2DMapper::finish() {
   if (ctx_ == nullptr) return;
   // Frames that have their pose but wait for a later scan take the nearest one held.
-  finishing_ = true;
-  drain();
-  if (!pending_.empty()) {
-    ctx_->counter("frames_without_pose").add(static_cast<std::int64_t>(pending_.size()));
-    ctx_->log().warn("{} depth frame(s) after the last pose were not inserted", pending_.size());
-    pending_.clear();
-  }
-  if (frames_too_old_->value() > 0) {
-    ctx_->log().warn("{} depth frame(s) older than every pose were skipped",
-                     frames_too_old_->value());
-  }
+  sync_->finish([this](const msg::DepthImage& depth, const Pose2d& robot) { insert(depth, robot); });
   if (inserted_ == 0) {
     ctx_->log().warn("no depth frame was inserted (no pose or scan covers any frame): no map");
     return;

@@ -41,12 +41,13 @@
 
 #include <deque>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "log_odds_grid_2d.h"
 #include "stereo_inserter_2d.h"
 #include "strata/messages.h"
-#include "strata/pose_buffer.h"
+#include "strata/pose_sync.h"
 #include "strata/stage.h"
 
 namespace strata::mapping {
@@ -87,20 +88,15 @@ class StereoGrid2DMapper : public Stage {
   Time scan_history_ = 0;
   int publish_every_ = 0;
 
-  PoseBuffer poses_;
-  std::string map_frame_ = "map";
-  std::deque<Ptr<msg::DepthImage>> pending_;
+  std::optional<PoseSync<msg::DepthImage>> sync_;
   std::deque<Ptr<msg::LaserScan>> scans_;
   std::int64_t inserted_ = 0;
   Time last_stamp_ = 0;
   std::vector<Pose2d> frame_poses_;
-  bool finishing_ = false;
 
   Counter* frames_inserted_ = nullptr;
-  Counter* frames_too_old_ = nullptr;
   Counter* frames_without_scan_ = nullptr;
   Counter* frames_bad_image_ = nullptr;
-  Counter* poses_out_of_order_ = nullptr;
   Counter* points_projected_ = nullptr;
   Counter* points_beyond_laser_ = nullptr;
   Counter* points_quantile_ = nullptr;

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <utility>
 
 #include "strata/error.h"
 
@@ -105,23 +106,47 @@ MapEvalResult evaluateMap(const msg::OccupancyGrid2D& map, const msg::OccupancyG
   if (mask != nullptr) checkGrid(*mask, "the mask map");
   MapEvalResult r;
   r.masked = mask != nullptr;
+  const msg::OccupancyGrid2D& counted = mask != nullptr ? *mask : map;
   const double c = std::cos(truth.origin.theta), s = std::sin(truth.origin.theta);
-  for (std::uint32_t row = 0; row < truth.height; ++row) {
-    for (std::uint32_t col = 0; col < truth.width; ++col) {
-      const float gt = truth.at(col, row);
-      if (gt < 0.f) continue;  // unknown in the ground truth: nothing to score
-      ++r.ground_truth_cells;
-      const bool gt_obstacle = obstacle(gt);
-      if (gt_obstacle) ++r.ground_truth_obstacle_cells;
+  // The GT lattice, extended to cover every cell of the counted grid: its four corners in the
+  // GT's axes give the range of GT-lattice columns and rows to visit.
+  long col_lo = 0, row_lo = 0, col_hi = static_cast<long>(truth.width) - 1,
+       row_hi = static_cast<long>(truth.height) - 1;
+  {
+    const double cc = std::cos(counted.origin.theta), cs = std::sin(counted.origin.theta);
+    const double w = counted.width * counted.resolution, h = counted.height * counted.resolution;
+    for (const auto& [a, b] : {std::pair{0.0, 0.0}, {w, 0.0}, {0.0, h}, {w, h}}) {
+      const double x = counted.origin.x + cc * a - cs * b, y = counted.origin.y + cs * a + cc * b;
+      const double dx = x - truth.origin.x, dy = y - truth.origin.y;
+      const double u = (c * dx + s * dy) / truth.resolution, v = (-s * dx + c * dy) / truth.resolution;
+      col_lo = std::min(col_lo, static_cast<long>(std::floor(u)) - 1);
+      col_hi = std::max(col_hi, static_cast<long>(std::ceil(u)) + 1);
+      row_lo = std::min(row_lo, static_cast<long>(std::floor(v)) - 1);
+      row_hi = std::max(row_hi, static_cast<long>(std::ceil(v)) + 1);
+    }
+  }
+  for (long row = row_lo; row <= row_hi; ++row) {
+    for (long col = col_lo; col <= col_hi; ++col) {
+      const bool inside = col >= 0 && row >= 0 && col < static_cast<long>(truth.width) &&
+                          row < static_cast<long>(truth.height);
       const double u = (col + 0.5) * truth.resolution, v = (row + 0.5) * truth.resolution;
       const double x = truth.origin.x + c * u - s * v, y = truth.origin.y + s * u + c * v;
+      float gt = 0.f;  // outside the GT's extent: no obstacle there
+      if (inside) {
+        gt = truth.at(static_cast<std::uint32_t>(col), static_cast<std::uint32_t>(row));
+        if (gt < 0.f) continue;  // unknown in the ground truth: nothing to score
+        ++r.ground_truth_cells;
+      }
+      const bool gt_obstacle = obstacle(gt);
+      if (gt_obstacle) ++r.ground_truth_obstacle_cells;
       const float p = sampleAt(map, x, y);
       const float known = mask != nullptr ? sampleAt(*mask, x, y) : p;
       if (known < 0.f) {
-        ++r.undiscovered_cells;
+        if (inside) ++r.undiscovered_cells;
         continue;
       }
       ++r.evaluated_cells;
+      if (!inside) ++r.outside_truth_cells;
       if (p < 0.f) ++r.unknown_in_mask_cells;
       const bool marked = p >= 0.f && obstacle(p);
       if (gt_obstacle) {
@@ -129,7 +154,10 @@ MapEvalResult evaluateMap(const msg::OccupancyGrid2D& map, const msg::OccupancyG
         ++(marked ? r.detected_obstacle_cells : r.missed_obstacle_cells);
       } else {
         ++r.true_free_cells;
-        if (marked) ++r.false_obstacle_cells;
+        if (marked) {
+          ++r.false_obstacle_cells;
+          if (!inside) ++r.false_obstacle_outside_cells;
+        }
       }
     }
   }
@@ -237,6 +265,8 @@ nlohmann::json mapEvalJson(const MapEvalResult& r) {
           {"false_obstacle_cells", r.false_obstacle_cells},
           {"evaluated_cells", r.evaluated_cells},
           {"undiscovered_cells", r.undiscovered_cells},
+          {"outside_truth_cells", r.outside_truth_cells},
+          {"false_obstacle_outside_cells", r.false_obstacle_outside_cells},
           {"mask", r.masked ? "mask map" : "own known cells"},
           {"unknown_in_mask_cells", r.unknown_in_mask_cells},
           {"ground_truth_cells", r.ground_truth_cells},

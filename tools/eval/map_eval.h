@@ -7,6 +7,10 @@
 //   (unknown GT cells are skipped) is looked up in the evaluated map at the GT cell's centre, in
 //   world coordinates (both grids' origins, resolutions and yaws honoured). Counting in GT cells
 //   makes "true obstacle cells" what the words say, whatever the map's resolution.
+// - Every known cell of the evaluated map counts, also outside the GT's extent: the GT lattice is
+//   extended over the whole counted map (or mask), and a cell outside the GT's extent holds no
+//   obstacle (DESIGN.md, Table 1). An obstacle a map paints behind a room's walls is a false
+//   obstacle (outside_truth_cells, false_obstacle_outside_cells), not silently ignored.
 // - Counted only where the evaluated map is not unknown (the paper: "discovered" cells): a GT
 //   cell whose centre falls on an unknown map cell, or outside the map, is left out and counted
 //   as undiscovered.
@@ -56,6 +60,8 @@ struct MapEvalResult {
   std::size_t evaluated_cells = 0;              // known GT cells over a known map (mask) cell
   std::size_t undiscovered_cells = 0;           // known GT cells over unknown map (mask)
   std::size_t unknown_in_mask_cells = 0;        // evaluated, but unknown in the map (mask only)
+  std::size_t outside_truth_cells = 0;          // evaluated, outside the GT's extent (free)
+  std::size_t false_obstacle_outside_cells = 0; // FP among those
   bool masked = false;                          // counted over a mask map's known cells
   std::size_t true_obstacle_cells = 0;          // TP + FN
   std::size_t true_free_cells = 0;              // FP + TN

@@ -212,7 +212,7 @@ TEST(BeamFilter, QuantilesDropTheCeilingLampsNearOutliers) {
   EXPECT_EQ(near, 2);  // the middle half of that beam's own four
 }
 
-TEST(BeamFilter, PointsTheLaserExplainsHaveNoBandInFrontOfTheReturn) {
+TEST(BeamFilter, PointsTheLaserExplainsHaveNoBandInFrontOfTheReturnNorBehindIt) {
   // The laser hits a wall at 4 m; a stereo point of it lands 5 cm behind, sigma' 0.1 m: within
   // 2 sigma' of the return, so it is the wall the laser measured.
   const std::vector<StereoPoint> pts = {pointAt(4.05, 0.0, 0.1)};
@@ -220,11 +220,15 @@ TEST(BeamFilter, PointsTheLaserExplainsHaveNoBandInFrontOfTheReturn) {
   const auto kept = filterByLaserBeams(pts, scanOf(4.0f), BeamFilterOptions{}, &stats);
   ASSERT_EQ(kept.size(), 1u);
   EXPECT_EQ(stats.laser_explained, 1u);
-  EXPECT_NEAR(kept[0].band_floor, 4.0 + 2 * 0.01, 1e-6);  // 2 x laser_range_sigma behind it
+  EXPECT_NEAR(kept[0].band_floor, 4.0 - 2 * 0.01, 1e-6);  // the return, +- 2 laser sigmas
+  EXPECT_NEAR(kept[0].band_ceil, 4.0 + 2 * 0.01, 1e-6);
   LogOddsGrid2D grid(LogOddsGrid2D::Options{});
   insertStereoPoints(kept, Pose2d{0.0, 0.01, 0}, 2.0, false, &grid);
-  EXPECT_FALSE(grid.known(grid.cellAt(3.9, 0.01)));    // in front of the wall: no fringe
-  EXPECT_TRUE(grid.obstacle(grid.cellAt(4.1, 0.01)));  // its depth behind the face
+  EXPECT_FALSE(grid.known(grid.cellAt(3.9, 0.01)));     // in front of the wall: no fringe
+  EXPECT_TRUE(grid.obstacle(grid.cellAt(4.01, 0.01)));  // the face the laser measured
+  // Behind the face nothing was seen: eq. (8)'s band would reach 4.25 m there.
+  EXPECT_FALSE(grid.known(grid.cellAt(4.12, 0.01)));
+  EXPECT_FALSE(grid.known(grid.cellAt(4.22, 0.01)));
   // Without the rule, eq. (8)'s band reaches 0.15 m in front of the wall.
   BeamFilterOptions off;
   off.laser_explains = false;
@@ -280,7 +284,8 @@ TEST(StereoInsert, FreeUpdatesStopAtTheNearestBandOfTheBeam) {
   EXPECT_FALSE(grid.obstacle(grid.cellAt(1.0, 0.01)));  // in front of the table: free
   EXPECT_FALSE(grid.known(grid.cellAt(2.2, 0.01)));     // under the table top: not cleared
   EXPECT_TRUE(grid.obstacle(grid.cellAt(1.5, 0.01)));
-  EXPECT_TRUE(grid.obstacle(grid.cellAt(3.05, 0.01)));
+  EXPECT_TRUE(grid.obstacle(grid.cellAt(3.01, 0.01)));  // the wall the laser explains
+  EXPECT_FALSE(grid.known(grid.cellAt(3.07, 0.01)));    // and nothing behind it
   // A point inserted without a beam filter clears up to its own band, as before.
   LogOddsGrid2D own(LogOddsGrid2D::Options{});
   insertStereoPoints({pointAt(3.0, 0.0, 0.05)}, Pose2d{0.0, 0.01, 0}, 2.0, true, &own);

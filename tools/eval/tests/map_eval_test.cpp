@@ -118,11 +118,44 @@ TEST(MapEval, GridsAreAlignedByWorldCoordinates) {
   const auto map = grid(9, 0, 0.5, 6, 2,
                         {0.1f, 0.1f, 0.1f, 0.1f, 0.9f, 0.9f, 0.1f, 0.1f, 0.1f, 0.1f, 0.9f, 0.9f});
   const MapEvalResult r = evaluateMap(map, gt);
-  EXPECT_EQ(r.evaluated_cells, 2u);
+  // The two GT cells, and the map's free part left of the GT ([9, 10), centre 9.5): no obstacle.
+  EXPECT_EQ(r.evaluated_cells, 3u);
+  EXPECT_EQ(r.outside_truth_cells, 1u);
   EXPECT_EQ(r.detected_obstacle_cells, 1u);
+  EXPECT_EQ(r.false_obstacle_cells, 0u);
   EXPECT_DOUBLE_EQ(r.detection_rate, 0.5);
-  // A map that does not reach the GT: everything undiscovered.
-  EXPECT_EQ(evaluateMap(grid(0, 0, 1.0, 2, 1, {1, 1}), gt).evaluated_cells, 0u);
+  // A map that does not reach the GT: the GT is undiscovered, and its own two obstacles lie
+  // where the GT says nothing is.
+  const MapEvalResult apart = evaluateMap(grid(0, 0, 1.0, 2, 1, {1, 1}), gt);
+  EXPECT_EQ(apart.undiscovered_cells, 2u);
+  EXPECT_EQ(apart.evaluated_cells, 2u);
+  EXPECT_EQ(apart.false_obstacle_cells, 2u);
+  EXPECT_EQ(apart.false_obstacle_outside_cells, 2u);
+}
+
+TEST(MapEval, KnownCellsOutsideTheGroundTruthAreFreeAndCounted) {
+  // GT: a 2 x 2 room at [0, 2)^2 with one obstacle. The map covers [-1, 3) x [0, 2): it finds the
+  // obstacle and paints two obstacles outside the room (x in [-1, 0) and [2, 3)), one of them
+  // unknown in a mask.
+  const auto gt = grid(0, 0, 1.0, 2, 2, {1, 0, 0, 0});
+  const auto map = grid(-1, 0, 1.0, 4, 2, {0.9f, 0.9f, 0.1f, 0.1f, kU, 0.1f, 0.1f, 0.9f});
+  const MapEvalResult r = evaluateMap(map, gt);
+  EXPECT_EQ(r.ground_truth_cells, 4u);
+  EXPECT_EQ(r.evaluated_cells, 7u);  // 4 in the room, 3 known outside it
+  EXPECT_EQ(r.outside_truth_cells, 3u);
+  EXPECT_EQ(r.true_obstacle_cells, 1u);
+  EXPECT_EQ(r.detected_obstacle_cells, 1u);
+  EXPECT_EQ(r.true_free_cells, 6u);
+  EXPECT_EQ(r.false_obstacle_cells, 2u);
+  EXPECT_EQ(r.false_obstacle_outside_cells, 2u);
+  EXPECT_DOUBLE_EQ(r.false_obstacle_rate, 2.0 / 6.0);
+  EXPECT_EQ(mapEvalJson(r)["false_obstacle_outside_cells"], 2);
+  // With a mask, the mask's known cells outside the GT count, the map's value there decides.
+  const auto mask = grid(-1, 0, 1.0, 4, 2, {0, 0, 0, 0, 0, 0, 0, kU});
+  const MapEvalResult m = evaluateMap(map, gt, &mask);
+  EXPECT_EQ(m.outside_truth_cells, 3u);  // (-1, 0), (2, 0), (-1, 1); (2, 1) unknown in the mask
+  EXPECT_EQ(m.false_obstacle_outside_cells, 1u);
+  EXPECT_EQ(m.unknown_in_mask_cells, 1u);
 }
 
 class MapServerFiles : public ::testing::Test {

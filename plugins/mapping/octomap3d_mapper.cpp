@@ -1,0 +1,385 @@
+#include "octomap3d_mapper.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <utility>
+
+#include "grid_params.h"
+#include "strata/error.h"
+
+namespace strata::mapping {
+namespace {
+
+constexpr Time kPoseHistory = 10 * kNanosPerSecond;
+
+octomap::point3d toWorld(const Pose2d& laser_in_map, double laser_height,
+                         const Eigen::Vector3d& p) {
+  const Eigen::Vector2d xy = laser_in_map * Eigen::Vector2d(p.head<2>());
+  return octomap::point3d(static_cast<float>(xy.x()), static_cast<float>(xy.y()),
+                          static_cast<float>(p.z() + laser_height));
+}
+
+}  // namespace
+
+void Octomap3DMapper::configure(StageContext& ctx) {
+  ctx_ = &ctx;
+  scan_in_ = ctx.input<msg::LaserScan>("scan");
+  pose_in_ = ctx.input<msg::Pose2D>("pose");
+  depth_in_ = ctx.input<msg::DepthImage>("depth");
+  cloud_in_ = ctx.input<msg::PointCloud>("cloud");
+  tf_in_ = ctx.input<msg::Transform>("tf");
+  octree_out_ = ctx.output<msg::OcTree>("octree");
+  const Params& p = ctx.params();
+
+  const double resolution = p.get<double>("resolution", 0.05);
+  if (!(resolution > 0.0)) throw InputError("param 'resolution' must be positive");
+  tree_ = std::make_unique<octomap::OcTree>(resolution);
+  const double hit = p.get<double>("prob_hit", 0.7), miss = p.get<double>("prob_miss", 0.4);
+  const double cmin = p.get<double>("clamping_thres_min", 0.1192);
+  const double cmax = p.get<double>("clamping_thres_max", 0.971);
+  const double occ = p.get<double>("occupancy_thres", 0.5);
+  if (!(hit > 0.5)) throw InputError("param 'prob_hit' must be above 0.5 (a hit is evidence)");
+  if (!(miss < 0.5)) throw InputError("param 'prob_miss' must be below 0.5 (a miss is evidence)");
+  if (!(cmin < occ && occ < cmax)) {
+    throw InputError(
+        "params 'clamping_thres_min' < 'occupancy_thres' < 'clamping_thres_max' must hold");
+  }
+  tree_->setProbHit(hit);
+  tree_->setProbMiss(miss);
+  tree_->setClampingThresMin(cmin);
+  tree_->setClampingThresMax(cmax);
+  tree_->setOccupancyThres(occ);
+
+  stereo_.model.disparity_sigma = p.get<double>("disparity_sigma", 0.5);
+  stereo_.model.bound_sigmas = p.get<double>("bound_sigmas", 2.0);
+  stereo_.model.max_depth = p.get<double>("max_depth", 0.0);
+  const auto q = p.get<std::vector<double>>("beam_quantiles", {0.25, 0.75});
+  if (q.size() != 2 || !(q[0] >= 0.0) || !(q[1] <= 1.0) || !(q[0] < q[1])) {
+    throw InputError("param 'beam_quantiles' must be [lo, hi] with 0 <= lo < hi <= 1");
+  }
+  stereo_.filter.q_lo = q[0];
+  stereo_.filter.q_hi = q[1];
+  stereo_.filter.min_group = static_cast<std::size_t>(p.get<int>("min_group", 4));
+  stereo_.filter.bound_sigmas = stereo_.model.bound_sigmas;
+  stereo_.filter.laser_explains = p.get<bool>("laser_explains", true);
+  stereo_.filter.laser_range_sigma = p.get<double>("laser_range_sigma", 0.01);
+  stereo_.paper_band = p.get<std::string>("stereo_band", "paper") == "paper";
+  stereo_.floor_clearance = p.get<double>("floor_clearance", 0.05);
+  stereo_.robot_height = p.get<double>("robot_height", 1.2);
+  if (!(stereo_.floor_clearance < stereo_.robot_height)) {
+    throw InputError("param 'floor_clearance' must be below 'robot_height'");
+  }
+  stereo_.max_range = p.get<double>("max_range", -1.0);
+  laser_max_range_ = p.get<double>("laser_max_range", -1.0);
+  stereo_.laser_height = p.get<double>("laser_height", -1.0);
+  laser_height_known_ = stereo_.laser_height >= 0.0;
+  if (!laser_height_known_ && !depth_in_.connected()) {
+    throw InputError(
+        "param 'laser_height' must be set (metres above the floor) when input 'depth' is not "
+        "wired: only depth frames carry it in their calibration");
+  }
+  laser_pose_ = laserPoseFromParams(p);
+  laser_frame_ = p.get<std::string>("laser_frame", "base_laser");
+  cloud_focal_ = p.get<double>("cloud_focal", 0.0);
+  cloud_baseline_ = p.get<double>("cloud_baseline", 0.0);
+  if (cloud_in_.connected() && stereo_.paper_band &&
+      !(cloud_focal_ > 0.0 && cloud_baseline_ > 0.0)) {
+    throw InputError(
+        "params 'cloud_focal' and 'cloud_baseline' must be positive for input 'cloud' with "
+        "stereo_band 'paper' (eq. (8) needs the stereo pair's focal length and baseline)");
+  }
+  max_scan_dt_ = fromSeconds(p.get<double>("max_scan_dt", 0.5));
+  scan_history_ = fromSeconds(p.get<double>("scan_history", 2.0));
+  if (scan_history_ < max_scan_dt_) {
+    throw InputError("param 'scan_history' must be at least 'max_scan_dt'");
+  }
+  publish_every_ = p.get<int>("publish_every", 0);
+
+  scan_sync_.emplace(ctx, "scans", kPoseHistory);
+  depth_sync_.emplace(ctx, "frames", kPoseHistory);
+  cloud_sync_.emplace(ctx, "clouds", kPoseHistory);
+  scans_inserted_ = &ctx.counter("scans_inserted");
+  frames_inserted_ = &ctx.counter("frames_inserted");
+  clouds_inserted_ = &ctx.counter("clouds_inserted");
+  frames_bad_image_ = &ctx.counter("frames_bad_image");
+  frames_without_scan_ = &ctx.counter("frames_without_scan");
+  clouds_unknown_frame_ = &ctx.counter("clouds_unknown_frame");
+  points_not_finite_ = &ctx.counter("points_not_finite");
+  points_projected_ = &ctx.counter("points_projected");
+  points_floor_ = &ctx.counter("points_floor");
+  points_above_ = &ctx.counter("points_above");
+  points_beyond_laser_ = &ctx.counter("points_beyond_laser");
+  points_quantile_ = &ctx.counter("points_quantile");
+  points_laser_explained_ = &ctx.counter("points_laser_explained");
+  voxel_updates_free_ = &ctx.counter("voxel_updates_free");
+  voxel_updates_occupied_ = &ctx.counter("voxel_updates_occupied");
+}
+
+void Octomap3DMapper::process(const Input& input) {
+  if (const Ptr<msg::Pose2D> pose = input.get(pose_in_)) {
+    const bool ok = scan_sync_->addPose(*pose);
+    depth_sync_->addPose(*pose, false);
+    cloud_sync_->addPose(*pose, false);
+    if (ok) drainAll();
+  } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
+    scans_.push_back(scan);
+    while (scans_.size() > 1 && scans_.front()->header.stamp < scan->header.stamp - scan_history_) {
+      scans_.pop_front();
+    }
+    scan_sync_->push(scan);
+    drainAll();
+  } else if (const Ptr<msg::DepthImage> depth = input.get(depth_in_)) {
+    const std::string problem = checkDepthImage(*depth);
+    if (!problem.empty()) {
+      if (frames_bad_image_->value() == 0) {
+        ctx_->log().warn("depth frame at {:.6f} s skipped: {}", toSeconds(depth->header.stamp),
+                         problem);
+      }
+      frames_bad_image_->add();
+      return;
+    }
+    if (!laser_height_known_) {
+      stereo_.laser_height = depth->calibration.laser_height;
+      laser_height_known_ = true;
+    }
+    depth_sync_->push(depth);
+    drainAll();
+  } else if (const Ptr<msg::PointCloud> cloud = input.get(cloud_in_)) {
+    cloud_sync_->push(cloud);
+    drainAll();
+  } else if (const Ptr<msg::Transform> tf = input.get(tf_in_)) {
+    if (tf->header.frame_id == laser_frame_ && !tf->child_frame_id.empty()) {
+      frames_[tf->child_frame_id] = tf->transform;
+    }
+  }
+}
+
+const msg::LaserScan* Octomap3DMapper::nearestScan(Time stamp) const {
+  const msg::LaserScan* best = nullptr;
+  Time best_dt = 0;
+  for (const Ptr<msg::LaserScan>& s : scans_) {
+    const Time dt = std::llabs(s->header.stamp - stamp);
+    if (best == nullptr || dt < best_dt) {
+      best = s.get();
+      best_dt = dt;
+    }
+  }
+  return best != nullptr && best_dt <= max_scan_dt_ ? best : nullptr;
+}
+
+bool Octomap3DMapper::scanReady(Time stamp) const {
+  return !scans_.empty() && scans_.back()->header.stamp >= stamp;
+}
+
+void Octomap3DMapper::drainAll() {
+  scan_sync_->drain(
+      [this](const msg::LaserScan& s, const Pose2d& robot) { insertScan(s, robot); },
+      [this](const msg::LaserScan&) { return laser_height_known_; });
+  depth_sync_->drain(
+      [this](const msg::DepthImage& d, const Pose2d& robot) { insertDepth(d, robot); },
+      [this](const msg::DepthImage& d) { return scanReady(d.header.stamp); });
+  cloud_sync_->drain(
+      [this](const msg::PointCloud& c, const Pose2d& robot) { insertCloud(c, robot); },
+      [this](const msg::PointCloud& c) { return scanReady(c.header.stamp); });
+}
+
+void Octomap3DMapper::insertScan(const msg::LaserScan& scan, const Pose2d& robot) {
+  const Pose2d laser = robot * laser_pose_;
+  const octomap::point3d origin(static_cast<float>(laser.x), static_cast<float>(laser.y),
+                                static_cast<float>(stereo_.laser_height));
+  FrameUpdate update(*tree_, laser_max_range_);
+  for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
+    if (!scan.valid(i)) continue;
+    const double a = laser.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
+    const double r = scan.ranges[i];
+    update.addEndpointRay(origin, octomap::point3d(static_cast<float>(laser.x + r * std::cos(a)),
+                                                   static_cast<float>(laser.y + r * std::sin(a)),
+                                                   origin.z()));
+  }
+  const FrameUpdateStats s = update.apply(tree_.get());
+  voxel_updates_free_->add(static_cast<std::int64_t>(s.free_voxels));
+  voxel_updates_occupied_->add(static_cast<std::int64_t>(s.occupied_voxels));
+  scans_inserted_->add();
+  ++inserted_;
+  last_stamp_ = std::max(last_stamp_, scan.header.stamp);
+}
+
+Octomap3DMapper::StereoStats Octomap3DMapper::insertStereo(const std::vector<StereoPoint>& points,
+                                                           const msg::LaserScan& scan,
+                                                           const Pose2d& laser_in_map,
+                                                           const StereoOptions& o,
+                                                           octomap::OcTree* tree) {
+  StereoStats stats;
+  FrameUpdate update(*tree, o.max_range);
+  const double k = o.model.bound_sigmas;
+  auto ray = [&](const StereoPoint& p) {
+    const octomap::point3d origin = toWorld(laser_in_map, o.laser_height, p.origin3);
+    const octomap::point3d end = toWorld(laser_in_map, o.laser_height, p.point3);
+    if (!o.paper_band) {
+      update.addEndpointRay(origin, end);
+      return;
+    }
+    const double length = (p.point3 - p.origin3).norm();
+    // eq. (8)'s depth error along the optical axis, carried along the ray: |p - o| / Z per metre.
+    const double half = p.depth > 0.0 ? k * p.sigma * length / p.depth : 0.0;
+    double lo = 0.0, hi = -1.0;
+    if (p.band_floor > 0.0 || std::isfinite(p.band_ceil)) {
+      // The laser's return bounds the band (planar ranges from the laser origin); along the
+      // planar ray from the camera's projected origin they lie `to_ray` further, and the 3D ray
+      // is longer than its projection by length / planar.
+      const double planar = (p.xy - p.origin).norm();
+      if (planar > 1e-6) {
+        const double to_ray = planar - p.xy.norm();
+        lo = std::max(0.0, (p.band_floor + to_ray) * length / planar);
+        if (std::isfinite(p.band_ceil)) hi = (p.band_ceil + to_ray) * length / planar;
+      }
+    }
+    update.addBandRay(origin, end, half, lo, hi);
+  };
+  std::vector<StereoPoint> in_band;
+  in_band.reserve(points.size());
+  for (const StereoPoint& p : points) {
+    const double h = p.point3.z() + o.laser_height;
+    if (h < o.floor_clearance) {
+      ++stats.floor;
+      update.addFreeRay(toWorld(laser_in_map, o.laser_height, p.origin3),
+                        toWorld(laser_in_map, o.laser_height, p.point3));
+    } else if (h > o.robot_height) {
+      ++stats.above;
+      ray(p);
+    } else {
+      in_band.push_back(p);
+    }
+  }
+  for (const StereoPoint& p : filterByLaserBeams(in_band, scan, o.filter, &stats.filter)) ray(p);
+  stats.update = update.apply(tree);
+  return stats;
+}
+
+void Octomap3DMapper::insertPoints(const std::vector<StereoPoint>& points, Time stamp,
+                                   const Pose2d& robot) {
+  const msg::LaserScan* scan = nearestScan(stamp);
+  if (scan == nullptr) {
+    if (frames_without_scan_->value() == 0) {
+      ctx_->log().warn("stereo frame at {:.6f} s has no scan within {:.3f} s: skipped",
+                       toSeconds(stamp), toSeconds(max_scan_dt_));
+    }
+    frames_without_scan_->add();
+    return;
+  }
+  const StereoStats s = insertStereo(points, *scan, robot * laser_pose_, stereo_, tree_.get());
+  points_projected_->add(static_cast<std::int64_t>(points.size()));
+  points_floor_->add(static_cast<std::int64_t>(s.floor));
+  points_above_->add(static_cast<std::int64_t>(s.above));
+  points_beyond_laser_->add(static_cast<std::int64_t>(s.filter.beyond_laser));
+  points_quantile_->add(static_cast<std::int64_t>(s.filter.quantile));
+  points_laser_explained_->add(static_cast<std::int64_t>(s.filter.laser_explained));
+  voxel_updates_free_->add(static_cast<std::int64_t>(s.update.free_voxels));
+  voxel_updates_occupied_->add(static_cast<std::int64_t>(s.update.occupied_voxels));
+  ++inserted_;
+  ++stereo_inserted_;
+  last_stamp_ = std::max(last_stamp_, stamp);
+  if (publish_every_ > 0 && stereo_inserted_ % publish_every_ == 0) publish(true);
+}
+
+void Octomap3DMapper::insertDepth(const msg::DepthImage& depth, const Pose2d& robot) {
+  const std::int64_t before = inserted_;
+  insertPoints(projectDepth(depth, stereo_.model), depth.header.stamp, robot);
+  if (inserted_ > before) frames_inserted_->add();
+}
+
+void Octomap3DMapper::insertCloud(const msg::PointCloud& cloud, const Pose2d& robot) {
+  Eigen::Isometry3d to_laser = Eigen::Isometry3d::Identity();
+  if (cloud.header.frame_id != laser_frame_) {
+    const auto it = frames_.find(cloud.header.frame_id);
+    if (it == frames_.end()) {
+      if (clouds_unknown_frame_->value() == 0) {
+        ctx_->log().warn(
+            "cloud at {:.6f} s is in frame '{}', which is neither the laser frame '{}' nor placed "
+            "in it by input 'tf': skipped",
+            toSeconds(cloud.header.stamp), cloud.header.frame_id, laser_frame_);
+      }
+      clouds_unknown_frame_->add();
+      return;
+    }
+    to_laser = it->second;
+  }
+  const Eigen::Vector3d origin = to_laser * cloud.sensor_origin.cast<double>();
+  std::vector<StereoPoint> points;
+  points.reserve(cloud.points.size());
+  std::int64_t not_finite = 0;
+  for (const Eigen::Vector3f& q : cloud.points) {
+    if (!q.allFinite()) {
+      ++not_finite;
+      continue;
+    }
+    StereoPoint p;
+    p.point3 = to_laser * q.cast<double>();
+    p.origin3 = origin;
+    p.xy = p.point3.head<2>();
+    p.origin = origin.head<2>();
+    const double range = (p.point3 - origin).norm();
+    if (!(range > 0.0)) continue;
+    if (stereo_.model.max_depth > 0.0 && range > stereo_.model.max_depth) continue;
+    // A cloud has no optical axis: its range stands for the depth (a little larger, so the
+    // band is a little wider than eq. (8)'s).
+    p.depth = range;
+    p.sigma = cloud_focal_ > 0.0 && cloud_baseline_ > 0.0
+                  ? depthSigma(range, stereo_.model.disparity_sigma, cloud_focal_, cloud_baseline_)
+                  : 0.0;
+    p.sigma_plane = p.sigma * (p.xy - p.origin).norm() / range;
+    points.push_back(p);
+  }
+  if (not_finite > 0) {
+    if (points_not_finite_->value() == 0) {
+      ctx_->log().warn("cloud at {:.6f} s has {} NaN or infinite points: skipped",
+                       toSeconds(cloud.header.stamp), not_finite);
+    }
+    points_not_finite_->add(not_finite);
+  }
+  const std::int64_t before = inserted_;
+  insertPoints(points, cloud.header.stamp, robot);
+  if (inserted_ > before) clouds_inserted_->add();
+}
+
+void Octomap3DMapper::publish(bool copy) {
+  auto m = std::make_shared<msg::OcTree>();
+  m->header.stamp = last_stamp_;
+  m->header.frame_id = scan_sync_->mapFrame();
+  if (copy) {
+    m->tree = std::make_shared<const octomap::OcTree>(*tree_);
+  } else {
+    m->tree = std::shared_ptr<const octomap::OcTree>(std::move(tree_));
+  }
+  octree_out_.emit(std::move(m));
+}
+
+void Octomap3DMapper::finish() {
+  if (ctx_ == nullptr) return;
+  if (!laser_height_known_) {
+    ctx_->log().warn("no depth frame gave the laser's height: scans are inserted at 0 m");
+    laser_height_known_ = true;
+    stereo_.laser_height = 0.0;
+  }
+  scan_sync_->finish([this](const msg::LaserScan& s, const Pose2d& r) { insertScan(s, r); });
+  depth_sync_->finish([this](const msg::DepthImage& d, const Pose2d& r) { insertDepth(d, r); });
+  cloud_sync_->finish([this](const msg::PointCloud& c, const Pose2d& r) { insertCloud(c, r); });
+  if (inserted_ == 0) {
+    ctx_->log().warn("nothing was inserted (no pose covers any scan, frame or cloud): no octree");
+    return;
+  }
+  const std::size_t nodes = tree_->size();
+  const std::size_t bytes = tree_->memoryUsage();
+  double x0, y0, z0, x1, y1, z1;
+  tree_->getMetricMin(x0, y0, z0);
+  tree_->getMetricMax(x1, y1, z1);
+  ctx_->log().info(
+      "octree from {} scans, {} frames, {} clouds: {} nodes, {:.1f} kB, {:.2f} x {:.2f} x {:.2f} m",
+      scans_inserted_->value(), frames_inserted_->value(), clouds_inserted_->value(), nodes,
+      bytes / 1024.0, x1 - x0, y1 - y0, z1 - z0);
+  publish(false);
+}
+
+}  // namespace strata::mapping

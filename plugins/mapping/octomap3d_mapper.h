@@ -1,0 +1,160 @@
+// map.octomap3d: the paper's proposed extension from 2.5D to 3D (Lin et al., JISE 2012, section
+// 5): laser scans and stereo depth into one octomap::OcTree, with the same sensor model as the
+// 2D stereo grid (stereo_model.h: eq. (8), the per-beam laser filter) and OctoMap's store
+// (octree_inserter_3d.h). map.octomap_project turns the tree into the 2D grid that eval.detection,
+// map.max_fuse and io.map_writer take.
+//
+// Contract
+// - Inputs: `scan` (LaserScan, required), `pose` (Pose2D, required: base_link in the map frame),
+//   `depth` (DepthImage, optional: depth along the optical axis, NaN = none), `cloud`
+//   (PointCloud, optional: camera points with their sensor_origin), `tf` (Transform, optional:
+//   the pose of a cloud's frame in the laser frame). Output: `octree` (OcTree in the poses'
+//   frame; z up from the floor).
+// - Poses: every scan, frame and cloud is placed at the robot pose interpolated at its own stamp
+//   (strata/pose_sync.h: held until covered; too old or after the last pose: skipped and
+//   counted, scans_/frames_/clouds_too_old, _without_pose). The laser sits at `laser_pose`
+//   [x, y, theta] in base_link, `laser_height` above the floor (negative: the laser_height of the
+//   depth frames' calibration; scans wait for the first frame, and a pipeline without `depth`
+//   must set it).
+// - Laser scans: each valid beam is a ray in the laser plane from the laser's origin, free up to
+//   the return, the return's voxel occupied (OctoMap's model); rays over `laser_max_range` (> 0)
+//   are cut and free only. Invalid and max-range beams add nothing.
+// - Stereo (depth frames, and clouds): the points in the laser frame, by height above the floor
+//   h (metres):
+//     h < floor_clearance: the floor. Its rays carve free space, nothing is occupied.
+//     floor_clearance <= h <= robot_height: filtered with the scan nearest in time (within
+//       `max_scan_dt`; none: the frame is skipped, "frames_without_scan") by the per-beam rules of
+//       section 3.3 (stereo_model.h: behind the return dropped, the beam's 25-75 % quantiles, the
+//       points the laser explains), as in 2D.
+//     h > robot_height: no laser beam can judge them; inserted as they are.
+//   `stereo_band`: paper (default): each point is a ray from the camera's optical centre whose
+//   voxels before |p - o| - k s are free and whose voxels within +- k s of the point are
+//   occupied, s = eq. (8)'s depth error carried along the ray (sigma_Z |p - o| / Z), k =
+//   bound_sigmas; a point the laser explains is occupied only at the return (+- k
+//   laser_range_sigma). endpoint: OctoMap's plain model, free up to the point, its voxel
+//   occupied. Rays over `max_range` (> 0) are cut there and only carve free space.
+//   Depth frames: pixels deeper than max_depth (> 0) are skipped. A malformed image is skipped
+//   and counted ("frames_bad_image", first one warned). Clouds: in the laser frame
+//   (`laser_frame`) or in a frame the `tf` input placed in it; any other frame: skipped, counted
+//   ("clouds_unknown_frame", first one warned). Their points' eq. (8) uses `cloud_focal` and
+//   `cloud_baseline` and the range from the sensor origin as the depth; NaN and infinite points
+//   are skipped and counted ("points_not_finite").
+// - One update round per scan, frame or cloud: a voxel takes at most one update, occupied over
+//   free (OctoMap's insertPointCloud rule).
+// - Params with OctoMap's meaning and defaults: resolution (0.1 in OctoMap; 0.05 here, the 2D
+//   grids'), prob_hit 0.7, prob_miss 0.4, clamping_thres_min 0.1192, clamping_thres_max 0.971,
+//   occupancy_thres 0.5, max_range -1 (none). configure() refuses what a schema cannot say:
+//   prob_miss >= 0.5 or prob_hit <= 0.5, clamping bounds out of order, quantiles out of order,
+//   floor_clearance >= robot_height, a cloud input with stereo_band paper and no cloud_focal /
+//   cloud_baseline, no depth input and no laser_height.
+// - `octree` is emitted by finish() (and after every `publish_every` stereo inserts, a copy);
+//   nothing inserted: nothing emitted, with a warning.
+// - Counters: scans_inserted, frames_inserted, clouds_inserted, frames_bad_image,
+//   frames_without_scan, clouds_unknown_frame, points_not_finite, points_projected, points_floor,
+//   points_above, points_beyond_laser, points_quantile, points_laser_explained,
+//   voxel_updates_free, voxel_updates_occupied, and PoseSync's.
+#pragma once
+
+#include <octomap/OcTree.h>
+
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "octree_inserter_3d.h"
+#include "stereo_model.h"
+#include "strata/messages.h"
+#include "strata/pose_sync.h"
+#include "strata/stage.h"
+
+namespace strata::mapping {
+
+class Octomap3DMapper : public Stage {
+ public:
+  static StageSpec spec();
+
+  void configure(StageContext& ctx) override;
+  void process(const Input& input) override;
+  void finish() override;
+
+  const octomap::OcTree* tree() const { return tree_.get(); }
+
+  // The laser-frame points of one frame or cloud into the tree at the laser's map pose: the
+  // height split, the beam filter with `scan`, the rays (see the contract). Public for the bench.
+  struct StereoOptions {
+    StereoModel model;
+    BeamFilterOptions filter;
+    bool paper_band = true;
+    double floor_clearance = 0.05;
+    double robot_height = 1.2;
+    double laser_height = 0.0;
+    double max_range = -1.0;
+  };
+  struct StereoStats {
+    std::size_t floor = 0, above = 0;
+    BeamFilterStats filter;
+    FrameUpdateStats update;
+  };
+  static StereoStats insertStereo(const std::vector<StereoPoint>& points,
+                                  const msg::LaserScan& scan, const Pose2d& laser_in_map,
+                                  const StereoOptions& options, octomap::OcTree* tree);
+
+ private:
+  void drainAll();
+  const msg::LaserScan* nearestScan(Time stamp) const;
+  bool scanReady(Time stamp) const;
+  void insertScan(const msg::LaserScan& scan, const Pose2d& robot);
+  void insertDepth(const msg::DepthImage& depth, const Pose2d& robot);
+  void insertCloud(const msg::PointCloud& cloud, const Pose2d& robot);
+  void insertPoints(const std::vector<StereoPoint>& points, Time stamp, const Pose2d& robot);
+  void publish(bool copy);
+
+  StageContext* ctx_ = nullptr;
+  InputPort<msg::LaserScan> scan_in_;
+  InputPort<msg::Pose2D> pose_in_;
+  InputPort<msg::DepthImage> depth_in_;
+  InputPort<msg::PointCloud> cloud_in_;
+  InputPort<msg::Transform> tf_in_;
+  OutputPort<msg::OcTree> octree_out_;
+
+  std::unique_ptr<octomap::OcTree> tree_;
+  StereoOptions stereo_;
+  bool laser_height_known_ = false;
+  Pose2d laser_pose_;
+  double laser_max_range_ = -1.0;
+  Time max_scan_dt_ = 0;
+  Time scan_history_ = 0;
+  int publish_every_ = 0;
+  std::string laser_frame_;
+  double cloud_focal_ = 0.0, cloud_baseline_ = 0.0;
+  std::map<std::string, Eigen::Isometry3d> frames_;  // cloud frame -> its pose in the laser frame
+
+  std::optional<PoseSync<msg::LaserScan>> scan_sync_;
+  std::optional<PoseSync<msg::DepthImage>> depth_sync_;
+  std::optional<PoseSync<msg::PointCloud>> cloud_sync_;
+  std::deque<Ptr<msg::LaserScan>> scans_;  // recent scans, for the beam filter
+  std::int64_t stereo_inserted_ = 0;
+  std::int64_t inserted_ = 0;
+  Time last_stamp_ = 0;
+
+  Counter* scans_inserted_ = nullptr;
+  Counter* frames_inserted_ = nullptr;
+  Counter* clouds_inserted_ = nullptr;
+  Counter* frames_bad_image_ = nullptr;
+  Counter* frames_without_scan_ = nullptr;
+  Counter* clouds_unknown_frame_ = nullptr;
+  Counter* points_not_finite_ = nullptr;
+  Counter* points_projected_ = nullptr;
+  Counter* points_floor_ = nullptr;
+  Counter* points_above_ = nullptr;
+  Counter* points_beyond_laser_ = nullptr;
+  Counter* points_quantile_ = nullptr;
+  Counter* points_laser_explained_ = nullptr;
+  Counter* voxel_updates_free_ = nullptr;
+  Counter* voxel_updates_occupied_ = nullptr;
+};
+
+}  // namespace strata::mapping

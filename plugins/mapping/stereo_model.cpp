@@ -1,0 +1,157 @@
+#include "stereo_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+
+namespace strata::mapping {
+std::string checkDepthImage(const msg::DepthImage& image) {
+  const std::size_t cells = static_cast<std::size_t>(image.width) * image.height;
+  if (image.depth.size() != cells) {
+    return "depth buffer holds " + std::to_string(image.depth.size()) + " values, width x height " +
+           std::to_string(image.width) + " x " + std::to_string(image.height) + " needs " +
+           std::to_string(cells);
+  }
+  const msg::CameraIntrinsics& k = image.intrinsics;
+  if (k.width != image.width || k.height != image.height) {
+    return "image is " + std::to_string(image.width) + " x " + std::to_string(image.height) +
+           " but its intrinsics are for " + std::to_string(k.width) + " x " +
+           std::to_string(k.height) + " (a resize that did not scale them?)";
+  }
+  if (!(k.fx > 0.0) || !(k.fy > 0.0)) return "intrinsics have a non-positive focal length";
+  if (!(image.calibration.baseline > 0.0)) return "calibration has a non-positive baseline";
+  return {};
+}
+
+std::vector<StereoPoint> projectDepth(const msg::DepthImage& image, const StereoModel& model) {
+  const msg::CameraIntrinsics& k = image.intrinsics;
+  const Eigen::Matrix3d r = image.calibration.laser_to_camera.linear();
+  const Eigen::Vector3d t = image.calibration.laser_to_camera.translation();
+  // Disparity noise is in pixels of the matched (full-resolution) pair; see the header.
+  const double focal = image.calibration.left.fx > 0.0 ? image.calibration.left.fx : k.fx;
+  const double baseline = image.calibration.baseline;
+  std::vector<StereoPoint> points;
+  points.reserve(image.depth.size() / 4);
+  for (std::uint32_t v = 0; v < image.height; ++v) {
+    for (std::uint32_t u = 0; u < image.width; ++u) {
+      const double z = image.at(u, v);
+      if (!std::isfinite(z) || z <= 0.0) continue;
+      if (model.max_depth > 0.0 && z > model.max_depth) continue;
+      const Eigen::Vector3d ray((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+      const Eigen::Vector3d ray_laser = r * ray;  // per metre of depth, in the laser frame
+      const double planar = ray_laser.head<2>().norm();
+      StereoPoint p;
+      p.point3 = t + z * ray_laser;
+      p.origin3 = t;
+      p.xy = p.point3.head<2>();
+      p.origin = t.head<2>();
+      p.depth = z;
+      p.sigma = depthSigma(z, model.disparity_sigma, focal, baseline);
+      p.sigma_plane = p.sigma * planar;
+      points.push_back(p);
+    }
+  }
+  return points;
+}
+
+double quantile(std::vector<double>* values, double q) {
+  if (values->empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(values->begin(), values->end());
+  const double h = std::clamp(q, 0.0, 1.0) * static_cast<double>(values->size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(std::floor(h));
+  const std::size_t hi = std::min(lo + 1, values->size() - 1);
+  return (*values)[lo] + (h - static_cast<double>(lo)) * ((*values)[hi] - (*values)[lo]);
+}
+
+std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& points,
+                                            const msg::LaserScan& scan,
+                                            const BeamFilterOptions& options,
+                                            BeamFilterStats* stats) {
+  BeamFilterStats local;
+  BeamFilterStats& s = stats != nullptr ? *stats : local;
+  const double inc = scan.angle_increment;
+  const long beams = static_cast<long>(scan.ranges.size());
+  const double laser_margin = options.bound_sigmas * options.laser_range_sigma;
+  // Per point: its beam, and the beam's return when the laser explains the point (else NaN).
+  std::vector<long> beam_of(points.size(), 0);
+  std::vector<double> explained_by(points.size(), std::numeric_limits<double>::quiet_NaN());
+  // (a) behind the laser return, (b) explained by it, and grouping by beam.
+  std::unordered_map<long, std::vector<std::size_t>> groups;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const StereoPoint& p = points[i];
+    const double bearing = std::atan2(p.xy.y(), p.xy.x());
+    // A scan without an angular step has one beam: everything is one group.
+    const long beam =
+        inc != 0.0 ? static_cast<long>(std::floor((bearing - scan.angle_min) / inc + 0.5)) : 0;
+    beam_of[i] = beam;
+    if (beam >= 0 && beam < beams && scan.valid(static_cast<std::size_t>(beam))) {
+      const double ret = scan.ranges[static_cast<std::size_t>(beam)];
+      const double margin = options.bound_sigmas * p.sigma_plane;
+      const double r = p.xy.norm();
+      if (r > ret + margin) {
+        ++s.beyond_laser;
+        continue;
+      }
+      if (options.laser_explains && r >= ret - margin) {
+        explained_by[i] = ret;
+        ++s.laser_explained;
+      }
+    }
+    groups[beam].push_back(i);
+  }
+  // (c) the quantile band of each group's planar ranges; (d) where its free evidence ends.
+  std::vector<char> keep(points.size(), 0);
+  std::unordered_map<long, double> free_until;
+  std::vector<std::size_t> judged;
+  std::vector<double> ranges, sorted;
+  for (const auto& [beam, members] : groups) {
+    double nearest = std::numeric_limits<double>::infinity();
+    judged.clear();
+    for (std::size_t i : members) {
+      const bool explained = !std::isnan(explained_by[i]);
+      const double band_start =
+          explained ? explained_by[i]
+                    : points[i].xy.norm() - options.bound_sigmas * points[i].sigma_plane;
+      nearest = std::min(nearest, band_start);
+      if (explained) {
+        keep[i] = 1;  // the laser's surface: not judged against the obstacles in front of it
+      } else {
+        judged.push_back(i);
+      }
+    }
+    free_until[beam] = std::max(0.0, nearest);
+    if (judged.size() < options.min_group) {
+      for (std::size_t i : judged) keep[i] = 1;
+      continue;
+    }
+    ranges.clear();
+    for (std::size_t i : judged) ranges.push_back(points[i].xy.norm());
+    sorted = ranges;
+    const double lo = quantile(&sorted, options.q_lo);
+    const double hi = quantile(&sorted, options.q_hi);
+    for (std::size_t j = 0; j < judged.size(); ++j) {
+      if (ranges[j] >= lo && ranges[j] <= hi) {
+        keep[judged[j]] = 1;
+      } else {
+        ++s.quantile;
+      }
+    }
+  }
+  std::vector<StereoPoint> out;
+  out.reserve(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!keep[i]) continue;
+    StereoPoint p = points[i];
+    p.free_until = free_until[beam_of[i]];
+    if (!std::isnan(explained_by[i])) {
+      p.band_floor = explained_by[i] - laser_margin;
+      p.band_ceil = explained_by[i] + laser_margin;
+    }
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace strata::mapping

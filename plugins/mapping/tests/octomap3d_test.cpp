@@ -1,0 +1,278 @@
+// The 3D backend: the octree inserter against OctoMap's own insertPointCloud, the projection's
+// column rules, and map.octomap3d placing laser and stereo rays (table top occupied, the space
+// under it free, the unobserved unknown; bad input counted).
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+
+#include <cmath>
+#include <random>
+
+#include "fake_stage_context.h"
+#include "mapping_test_util.h"
+#include "octomap3d_mapper.h"
+#include "octomap_project.h"
+#include "octree_inserter_3d.h"
+#include "strata/error.h"
+
+namespace strata::mapping {
+namespace {
+
+using strata::testing::FakeStageContext;
+using testing::poseInput;
+
+// Known voxels of a and b that agree in state, over the union of both trees' known voxels.
+double agreement(const octomap::OcTree& a, const octomap::OcTree& b) {
+  std::size_t known = 0, same = 0;
+  auto count = [&](const octomap::OcTree& x, const octomap::OcTree& y, bool both_counted) {
+    for (auto it = x.begin_leafs(x.getTreeDepth()), end = x.end_leafs(); it != end; ++it) {
+      const octomap::OcTreeNode* n = y.search(it.getKey());
+      if (n != nullptr && both_counted) continue;  // counted from the other side
+      ++known;
+      if (n != nullptr && x.isNodeOccupied(*it) == y.isNodeOccupied(n)) ++same;
+    }
+  };
+  count(a, b, false);
+  count(b, a, true);
+  return known == 0 ? 1.0 : static_cast<double>(same) / known;
+}
+
+octomap::Pointcloud randomCloud(std::mt19937& rng, int n) {
+  std::uniform_real_distribution<float> u(-1.f, 1.f), r(1.f, 6.f);
+  octomap::Pointcloud pc;
+  for (int i = 0; i < n; ++i) {
+    octomap::point3d d(1.f, 0.6f * u(rng), 0.4f * u(rng));
+    pc.push_back(d.normalized() * r(rng) + octomap::point3d(0.f, 0.f, 0.43f));
+  }
+  return pc;
+}
+
+TEST(FrameUpdate, EndpointRaysBuildTheTreeOfOctomapsInsertPointCloud) {
+  std::mt19937 rng(7);
+  octomap::OcTree raw(0.05), ours(0.05);
+  for (int frame = 0; frame < 5; ++frame) {
+    const octomap::point3d origin(0.1f * frame, 0.05f * frame, 0.43f);
+    octomap::Pointcloud pc = randomCloud(rng, 800);
+    for (auto& p : pc) p += octomap::point3d(0.1f * frame, 0.05f * frame, 0.f);
+    raw.insertPointCloud(pc, origin, 4.5);
+    FrameUpdate update(ours, 4.5);
+    for (const auto& p : pc) update.addEndpointRay(origin, p);
+    const FrameUpdateStats s = update.apply(&ours);
+    EXPECT_EQ(s.rays, 800u);
+    EXPECT_GT(s.free_voxels, 1000u);
+  }
+  EXPECT_EQ(raw.size(), ours.size());
+  EXPECT_DOUBLE_EQ(agreement(raw, ours), 1.0);
+  // The same values, not only the same states.
+  for (auto it = raw.begin_leafs(), end = raw.end_leafs(); it != end; ++it) {
+    const octomap::OcTreeNode* n = ours.search(it.getKey(), it.getDepth());
+    ASSERT_NE(n, nullptr);
+    ASSERT_FLOAT_EQ(n->getLogOdds(), it->getLogOdds());
+  }
+}
+
+TEST(FrameUpdate, BandRaysMarkTheBandOccupiedAndOnlyTheSpaceBeforeItFree) {
+  octomap::OcTree tree(0.05);
+  FrameUpdate update(tree);
+  const octomap::point3d o(0.01f, 0.01f, 0.51f);
+  update.addBandRay(o, octomap::point3d(3.01f, 0.01f, 0.51f), 0.2);
+  update.apply(&tree);
+  auto occ = [&](double x) {
+    const octomap::OcTreeNode* n = tree.search(x, 0.01, 0.51);
+    return n == nullptr ? -1 : tree.isNodeOccupied(n) ? 1 : 0;
+  };
+  EXPECT_EQ(occ(1.0), 0);
+  EXPECT_EQ(occ(2.75), 0);
+  EXPECT_EQ(occ(2.85), 1);  // 3.01 - 0.2 = 2.81
+  EXPECT_EQ(occ(3.0), 1);
+  EXPECT_EQ(occ(3.18), 1);
+  EXPECT_EQ(occ(3.3), -1);  // past the band: never observed
+  // Clipped to the laser's return: only [2.99, 3.03] of the ray.
+  octomap::OcTree clipped(0.05);
+  FrameUpdate u2(clipped);
+  u2.addBandRay(o, octomap::point3d(3.01f, 0.01f, 0.51f), 0.2, 2.98, 3.02);
+  u2.apply(&clipped);
+  EXPECT_EQ(clipped.search(3.18, 0.01, 0.51), nullptr);
+  ASSERT_NE(clipped.search(3.0, 0.01, 0.51), nullptr);
+  EXPECT_TRUE(clipped.isNodeOccupied(clipped.search(3.0, 0.01, 0.51)));
+  EXPECT_FALSE(clipped.isNodeOccupied(clipped.search(2.85, 0.01, 0.51)));
+}
+
+TEST(FlatKeySet, InsertsEachKeyOnceAndClears) {
+  FlatKeySet s;
+  for (int round = 0; round < 2; ++round) {
+    for (std::uint64_t k = 0; k < 20000; ++k) EXPECT_TRUE(s.insert(k * 7919));
+    for (std::uint64_t k = 0; k < 20000; ++k) EXPECT_FALSE(s.insert(k * 7919));
+    EXPECT_TRUE(s.contains(7919 * 5));
+    EXPECT_FALSE(s.contains(3));
+    EXPECT_EQ(s.size(), 20000u);
+    s.clear();
+    EXPECT_FALSE(s.contains(7919 * 5));
+  }
+  const octomap::OcTreeKey k(1, 65535, 32768);
+  EXPECT_EQ(FlatKeySet::unpack(FlatKeySet::pack(k)), k);
+}
+
+// A tree of four adjacent columns: A (x = 0.025) free over the band but for a voxel at 0.775
+// occupied; B (x = 0.075) free over the whole band; C (x = 0.125) free only at the laser's height;
+// D (x = 0.175) free over 9 of the band's 23 voxels, and occupied at 1.5 m.
+octomap::OcTree columns() {
+  octomap::OcTree t(0.05);
+  for (double z = 0.075; z < 1.2; z += 0.05) {
+    t.updateNode(0.025, 0.025, z, false);
+    t.updateNode(0.075, 0.025, z, false);
+  }
+  t.updateNode(0.025, 0.025, 0.775, true);
+  t.updateNode(0.025, 0.025, 0.775, true);
+  t.updateNode(0.125, 0.025, 0.225, false);
+  for (int i = 0; i < 9; ++i) t.updateNode(0.175, 0.025, 0.075 + 0.05 * i, false);
+  t.updateNode(0.175, 0.025, 1.525, true);  // above the band: not an obstacle for the robot
+  return t;
+}
+
+TEST(OctomapProject, AColumnIsFreeOnlyWhereMostOfTheBandWasSeenFree) {
+  const octomap::OcTree t = columns();
+  const auto g = projectOctree(t, ProjectOptions{});
+  ASSERT_EQ(g->width, 4u);
+  ASSERT_EQ(g->height, 1u);
+  EXPECT_NEAR(g->origin.x, 0.0, 1e-9);
+  EXPECT_GT(g->at(0, 0), 0.5f);   // the table top
+  EXPECT_GE(g->at(1, 0), 0.f);    // seen free from floor to robot height
+  EXPECT_LT(g->at(1, 0), 0.5f);
+  EXPECT_LT(g->at(2, 0), 0.f);    // the laser's plane alone: unknown
+  EXPECT_LT(g->at(3, 0), 0.f);    // 9 of 23 band voxels: unknown at 50 %
+  ProjectOptions lenient;
+  lenient.min_free_fraction = 0.35;
+  const auto g2 = projectOctree(t, lenient);
+  EXPECT_GE(g2->at(3, 0), 0.f);
+  EXPECT_LT(g2->at(3, 0), 0.5f);  // the voxel at 1.5 m is above the band
+  ProjectOptions high;
+  high.z_max = 2.0;
+  EXPECT_GT(projectOctree(t, high)->at(3, 0), 0.5f);
+}
+
+TEST(OctomapProject, TheStageRefusesAnEmptyBand) {
+  FakeStageContext ctx(nlohmann::json{{"z_min", 1.0}, {"z_max", 0.5}});
+  ctx.declareInput("octree", msg::OcTree::kTypeName, true);
+  ctx.declareOutput("map", msg::OccupancyGrid2D::kTypeName);
+  OctomapProject stage;
+  EXPECT_THROW(stage.configure(ctx), InputError);
+}
+
+// A laser scan of 181 beams over +-90 deg, every beam at `range`.
+std::shared_ptr<msg::LaserScan> scanAt(Time stamp, float range) {
+  auto s = std::make_shared<msg::LaserScan>();
+  s->header.stamp = stamp;
+  s->header.frame_id = "base_laser";
+  s->angle_min = static_cast<float>(-M_PI / 2);
+  s->angle_increment = static_cast<float>(M_PI / 180);
+  s->range_min = 0.1f;
+  s->range_max = 30.f;
+  s->ranges.assign(181, range);
+  return s;
+}
+
+class Octomap3DStage : public ::testing::Test {
+ protected:
+  void make(nlohmann::json params) {
+    params["laser_height"] = 0.2;
+    if (!params.contains("cloud_focal")) {
+      params["cloud_focal"] = 400.0;
+      params["cloud_baseline"] = 0.12;
+    }
+    ctx = std::make_unique<FakeStageContext>(params);
+    ctx->declareInput("scan", msg::LaserScan::kTypeName, true);
+    ctx->declareInput("pose", msg::Pose2D::kTypeName, true);
+    ctx->declareInput("depth", msg::DepthImage::kTypeName, false);
+    ctx->declareInput("cloud", msg::PointCloud::kTypeName, true);
+    ctx->declareInput("tf", msg::Transform::kTypeName, true);
+    ctx->declareOutput("octree", msg::OcTree::kTypeName);
+    stage.configure(*ctx);
+  }
+  Input scan(Time t, float r) { return Input(ctx->inputIndex("scan"), scanAt(t, r)); }
+  // A table top 0.55 m above the laser (0.75 m above the floor), 1.5-2.5 m ahead, seen from the
+  // camera 0.23 m above the laser: a grid of points on its underside.
+  Input table(Time t, std::string frame = "base_laser") {
+    auto c = std::make_shared<msg::PointCloud>();
+    c->header.stamp = t;
+    c->header.frame_id = std::move(frame);
+    c->sensor_origin = Eigen::Vector3f(0.f, 0.f, 0.23f);
+    for (float x = 1.5f; x <= 2.5f; x += 0.02f) {
+      for (float y = -0.3f; y <= 0.3f; y += 0.02f) c->points.emplace_back(x, y, 0.55f);
+    }
+    return Input(ctx->inputIndex("cloud"), std::move(c));
+  }
+  int state(double x, double y, double z) const {
+    const octomap::OcTree* t = stage.tree();
+    const octomap::OcTreeNode* n = t->search(x, y, z);
+    return n == nullptr ? -1 : t->isNodeOccupied(n) ? 1 : 0;
+  }
+  std::unique_ptr<FakeStageContext> ctx;
+  Octomap3DMapper stage;
+};
+
+TEST_F(Octomap3DStage, TableTopOccupiedSpaceUnderItFreeUnobservedUnknown) {
+  make({});
+  stage.process(poseInput(*ctx, 0, Pose2d{}));
+  stage.process(scan(50'000'000, 4.01f));  // a wall 4 m around, in the laser plane
+  for (int i = 0; i < 3; ++i) stage.process(table(100'000'000 + i * 1'000'000));
+  stage.process(scan(200'000'000, 4.01f));
+  stage.process(poseInput(*ctx, 300'000'000, Pose2d{}));
+  EXPECT_EQ(ctx->counterValue("scans_inserted"), 2);
+  EXPECT_EQ(ctx->counterValue("clouds_inserted"), 3);
+  EXPECT_EQ(state(2.0, 0.0, 0.775), 1);   // inside the table top (0.75 m)
+  EXPECT_EQ(state(1.0, 0.0, 0.6), 0);     // on the rays, before the table
+  EXPECT_EQ(state(2.0, 0.0, 0.225), 0);   // under it, in the laser's plane
+  // The wall the laser hit (the beam at 0 deg ends at y = +-1e-8: either voxel row).
+  EXPECT_EQ(std::max(state(4.025, 0.001, 0.225), state(4.025, -0.001, 0.225)), 1);
+  EXPECT_EQ(state(2.0, 0.0, 1.5), -1);    // above the table: never observed
+  EXPECT_EQ(state(-2.0, 0.0, 0.6), -1);   // behind the camera
+}
+
+TEST_F(Octomap3DStage, BadInputIsSkippedAndCounted) {
+  make({});
+  stage.process(poseInput(*ctx, 1'000'000'000, Pose2d{}));
+  stage.process(scan(1'000'000'000, 4.f));
+  // Older than every pose.
+  stage.process(table(500'000'000));
+  // In a frame nothing placed.
+  stage.process(table(1'000'000'000, "camera"));
+  // NaN and infinite points among good ones.
+  auto c = std::make_shared<msg::PointCloud>();
+  c->header.stamp = 1'000'000'000;
+  c->header.frame_id = "base_laser";
+  c->sensor_origin = Eigen::Vector3f(0.f, 0.f, 0.23f);
+  c->points = {Eigen::Vector3f(2.f, 0.f, 0.55f), Eigen::Vector3f(NAN, 0.f, 0.5f),
+               Eigen::Vector3f(INFINITY, 1.f, 0.5f)};
+  stage.process(Input(ctx->inputIndex("cloud"), c));
+  stage.process(poseInput(*ctx, 2'000'000'000, Pose2d{}));
+  EXPECT_EQ(ctx->counterValue("clouds_too_old"), 1);
+  EXPECT_EQ(ctx->counterValue("clouds_unknown_frame"), 1);
+  EXPECT_EQ(ctx->counterValue("points_not_finite"), 2);
+  EXPECT_EQ(ctx->counterValue("clouds_inserted"), 1);
+  EXPECT_NE(ctx->logText().find("older than every pose"), std::string::npos);
+  EXPECT_NE(ctx->logText().find("frame 'camera'"), std::string::npos);
+  // The camera frame, once tf places it, is accepted.
+  auto tf = std::make_shared<msg::Transform>();
+  tf->header.frame_id = "base_laser";
+  tf->child_frame_id = "camera";
+  stage.process(Input(ctx->inputIndex("tf"), tf));
+  stage.process(table(1'500'000'000, "camera"));
+  stage.process(scan(1'600'000'000, 4.f));
+  EXPECT_EQ(ctx->counterValue("clouds_inserted"), 2);
+}
+
+TEST_F(Octomap3DStage, ConfigureRefusesWhatTheSchemaCannotSay) {
+  EXPECT_THROW(make({{"floor_clearance", 1.5}, {"robot_height", 1.2}}), InputError);
+  Octomap3DMapper fresh;
+  FakeStageContext c(nlohmann::json{{"laser_height", 0.2}});
+  c.declareInput("scan", msg::LaserScan::kTypeName, true);
+  c.declareInput("pose", msg::Pose2D::kTypeName, true);
+  c.declareInput("depth", msg::DepthImage::kTypeName, false);
+  c.declareInput("cloud", msg::PointCloud::kTypeName, true);  // paper band, no focal length
+  c.declareInput("tf", msg::Transform::kTypeName, false);
+  c.declareOutput("octree", msg::OcTree::kTypeName);
+  EXPECT_THROW(fresh.configure(c), InputError);
+}
+
+}  // namespace
+}  // namespace strata::mapping
