@@ -18,7 +18,8 @@
 //   any point is not finite, which PCD keeps and PCL's PLY writer skips) and the cloud's
 //   sensor_origin as pcl::PointCloud::sensor_origin_ (orientation identity): PCD's VIEWPOINT
 //   line, which PCL writes with 6 significant digits, and PLY's camera element (view_px..pz,
-//   floats). An empty cloud is written too (POINTS 0), so file indices stay every-th clouds.
+//   floats; PCL 1.13's PLY reader parses it but returns (0, 0, 0): PCL issue #5761, fixed in
+//   1.14). An empty cloud is written too (POINTS 0), so file indices stay every-th clouds.
 //   frame_id and stamp are not stored (neither format has a field for them).
 // - Counters: clouds_written, points_written.
 #pragma once

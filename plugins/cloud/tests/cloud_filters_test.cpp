@@ -23,15 +23,14 @@ using testing::makeCloud;
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-template <class S>
-struct Run {
+struct Outcome {
   std::unique_ptr<FakeStageContext> ctx;
   std::vector<Ptr<msg::PointCloud>> clouds;
 };
 
 template <class S>
-Run<S> run(nlohmann::json params, const std::vector<std::shared_ptr<msg::PointCloud>>& in) {
-  Run<S> r;
+Outcome run(nlohmann::json params, const std::vector<std::shared_ptr<msg::PointCloud>>& in) {
+  Outcome r;
   r.ctx = std::make_unique<FakeStageContext>(std::move(params));
   r.ctx->declareInput("cloud", msg::PointCloud::kTypeName, true);
   r.ctx->declareOutput("cloud", msg::PointCloud::kTypeName);

@@ -6,12 +6,16 @@
 #include <gtest/gtest.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
+#include <pcl/pcl_config.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -73,6 +77,78 @@ void expectSameOrigin(const pcl::PointCloud<pcl::PointXYZ>& read, const msg::Poi
   EXPECT_EQ(read.sensor_origin_.head<3>(), want.sensor_origin) << read.sensor_origin_.transpose();
 }
 
+// view_px, view_py, view_pz of the camera element of a PLY file written by PCL (ASCII or binary
+// little endian, fixed-size properties); empty if there is none.
+std::vector<float> plyCameraViewpoint(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string end = "end_header\n";
+  const auto header_end = text.find(end);
+  if (header_end == std::string::npos) return {};
+  struct Element {
+    std::string name;
+    std::size_t count = 0;
+    std::vector<std::pair<std::string, std::string>> properties;  // type, name
+  };
+  std::vector<Element> elements;
+  bool binary = false;
+  std::istringstream header(text.substr(0, header_end));
+  for (std::string line; std::getline(header, line);) {
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    if (key == "format") {
+      std::string f;
+      words >> f;
+      binary = f == "binary_little_endian";
+    } else if (key == "element") {
+      Element e;
+      words >> e.name >> e.count;
+      elements.push_back(e);
+    } else if (key == "property" && !elements.empty()) {
+      std::string type, name;
+      words >> type >> name;
+      elements.back().properties.emplace_back(type, name);
+    }
+  }
+  const auto size = [](const std::string& t) -> std::size_t {
+    if (t == "float32" || t == "float" || t == "int32" || t == "int" || t == "uint32") return 4;
+    if (t == "float64" || t == "double") return 8;
+    if (t == "int16" || t == "uint16") return 2;
+    return 1;
+  };
+  std::size_t offset = header_end + end.size();
+  std::istringstream ascii(text.substr(offset));
+  for (const Element& e : elements) {
+    std::size_t row = 0;
+    for (const auto& p : e.properties) row += size(p.first);
+    if (e.name != "camera") {
+      if (binary) {
+        offset += row * e.count;
+      } else {
+        for (std::size_t i = 0; i < e.count; ++i) {
+          std::string skipped;
+          std::getline(ascii, skipped);
+        }
+      }
+      continue;
+    }
+    std::vector<float> view;
+    for (std::size_t i = 0; i < 3; ++i) {
+      float v = 0.f;
+      if (binary) {
+        std::memcpy(&v, text.data() + offset + 4 * i, 4);
+      } else {
+        ascii >> v;
+      }
+      view.push_back(v);
+    }
+    if (e.properties.size() < 3 || e.properties[0].second != "view_px") return {};
+    return view;
+  }
+  return {};
+}
+
 TEST(CloudWriter, BinaryPcdReadsBackBitwiseWithItsSensorOrigin) {
   TestDir dir;
   const auto cloud = randomCloud(1000, 1);
@@ -128,7 +204,14 @@ TEST(CloudWriter, PlyReadsBackTheSamePoints) {
     pcl::PointCloud<pcl::PointXYZ> read;
     ASSERT_EQ(pcl::io::loadPLYFile(file.string(), read), 0);
     expectSamePoints(read, *cloud);
+    // The sensor origin is the camera element's view point. PCL's PLY reader before 1.14 parses
+    // it and then returns (0, 0, 0) (PCL issue #5761), so read it from the file here.
+    const std::vector<float> view = plyCameraViewpoint(file);
+    ASSERT_EQ(view.size(), 3u);
+    EXPECT_EQ(Eigen::Vector3f(view[0], view[1], view[2]), cloud->sensor_origin);
+#if PCL_MAJOR_VERSION > 1 || PCL_MINOR_VERSION >= 14
     expectSameOrigin(read, *cloud);
+#endif
   }
 }
 
@@ -185,7 +268,7 @@ TEST(CloudWriter, UnusableFolderIsAnInputErrorNamingIt) {
   TestDir dir;
   { std::ofstream(dir.path() / "a_file") << "x"; }
   for (const std::string path : {"a_file", "a_file/sub"}) {
-    FakeStageContext ctx({{"path", path}});
+    FakeStageContext ctx(nlohmann::json{{"path", path}});
     ctx.out_dir = dir.path();
     ctx.declareInput("cloud", msg::PointCloud::kTypeName, true);
     CloudWriterStage stage;

@@ -49,13 +49,13 @@ std::shared_ptr<msg::DepthImage> makeImage() {
   return d;
 }
 
-struct Run {
+struct Outcome {
   std::unique_ptr<FakeStageContext> ctx;
   std::vector<Ptr<msg::PointCloud>> clouds;
 };
 
-Run run(nlohmann::json params, const std::vector<std::shared_ptr<msg::DepthImage>>& images) {
-  Run r;
+Outcome run(nlohmann::json params, const std::vector<std::shared_ptr<msg::DepthImage>>& images) {
+  Outcome r;
   r.ctx = std::make_unique<FakeStageContext>(std::move(params));
   r.ctx->declareInput("depth", msg::DepthImage::kTypeName, true);
   r.ctx->declareOutput("cloud", msg::PointCloud::kTypeName);
@@ -72,7 +72,7 @@ Eigen::Vector3d pinhole(double u, double v, double z) {
 }
 
 TEST(DepthToCloud, CameraFramePointsFollowThePinholeModel) {
-  const Run r = run({}, {makeImage()});
+  const Outcome r = run({}, {makeImage()});
   ASSERT_EQ(r.clouds.size(), 1u);
   const msg::PointCloud& c = *r.clouds[0];
   EXPECT_EQ(c.header.frame_id, "left_camera");
@@ -102,7 +102,7 @@ TEST(DepthToCloud, CameraFramePointsFollowThePinholeModel) {
 }
 
 TEST(DepthToCloud, LaserFramePointsAreMovedByTheCalibration) {
-  const Run r = run({{"frame", "laser"}}, {makeImage()});
+  const Outcome r = run({{"frame", "laser"}}, {makeImage()});
   ASSERT_EQ(r.clouds.size(), 1u);
   const msg::PointCloud& c = *r.clouds[0];
   EXPECT_EQ(c.header.frame_id, "base_laser");
@@ -123,7 +123,7 @@ TEST(DepthToCloud, LaserFramePointsAreMovedByTheCalibration) {
   }
   EXPECT_EQ(r.ctx->counterValue("pixels_without_depth"), 4);
 
-  const Run named = run({{"frame", "laser"}, {"laser_frame", "laser"}}, {makeImage()});
+  const Outcome named = run({{"frame", "laser"}, {"laser_frame", "laser"}}, {makeImage()});
   ASSERT_EQ(named.clouds.size(), 1u);
   EXPECT_EQ(named.clouds[0]->header.frame_id, "laser");
 }
@@ -140,7 +140,7 @@ TEST(DepthToCloud, PixelsWithoutDepthAreCountedAndNeverPoints) {
   image->depth[5] = kNaN;   // (1, 1)
   image->depth[6] = -kInf;  // (2, 1)
   image->depth[11] = 0.f;   // (3, 2)
-  const Run r = run({}, {image, image});
+  const Outcome r = run({}, {image, image});
   ASSERT_EQ(r.clouds.size(), 2u);
   EXPECT_EQ(r.clouds[1]->points.size(), 5u);
   for (const auto& p : r.clouds[1]->points) {
@@ -153,7 +153,7 @@ TEST(DepthToCloud, PixelsWithoutDepthAreCountedAndNeverPoints) {
   // No depth at all: an empty cloud, still emitted with its header.
   auto none = makeImage();
   none->depth.assign(12, kNaN);
-  const Run empty = run({{"frame", "laser"}}, {none});
+  const Outcome empty = run({{"frame", "laser"}}, {none});
   ASSERT_EQ(empty.clouds.size(), 1u);
   EXPECT_TRUE(empty.clouds[0]->points.empty());
   EXPECT_EQ(empty.clouds[0]->sensor_origin, Eigen::Vector3f(0.1f, -0.05f, 0.3f));
@@ -162,7 +162,7 @@ TEST(DepthToCloud, PixelsWithoutDepthAreCountedAndNeverPoints) {
 
 TEST(DepthToCloud, MaxDepthDropsDeeperPixels) {
   // Depths of rows 1 and 2: 1.5 1.75 2 2.25 / 2 2.25 2.5 2.75; at most 2 m keeps four.
-  const Run r = run({{"max_depth", 2.0}}, {makeImage()});
+  const Outcome r = run({{"max_depth", 2.0}}, {makeImage()});
   ASSERT_EQ(r.clouds.size(), 1u);
   ASSERT_EQ(r.clouds[0]->points.size(), 4u);
   for (const auto& p : r.clouds[0]->points) EXPECT_LE(p.z(), 2.f);
@@ -181,7 +181,7 @@ TEST(DepthToCloud, MalformedImagesAreCountedAndEmitNothing) {
   negative_fy->intrinsics.fy = -120.0;
   auto nan_fx = makeImage();
   nan_fx->intrinsics.fx = std::nan("");
-  const Run r = run({}, {short_buffer, wrong_size, zero_fx, negative_fy, nan_fx});
+  const Outcome r = run({}, {short_buffer, wrong_size, zero_fx, negative_fy, nan_fx});
   EXPECT_TRUE(r.clouds.empty());
   EXPECT_EQ(r.ctx->counterValue("frames_rejected"), 5);
   EXPECT_EQ(r.ctx->counterValue("points"), 0);
@@ -200,7 +200,7 @@ TEST(DepthToCloud, MalformedImagesAreCountedAndEmitNothing) {
   EXPECT_FALSE(checkDepthImage(*makeImage()).has_value());
 
   // A good image after the bad ones still gets through.
-  const Run mixed = run({}, {zero_fx, makeImage()});
+  const Outcome mixed = run({}, {zero_fx, makeImage()});
   EXPECT_EQ(mixed.clouds.size(), 1u);
   EXPECT_EQ(mixed.ctx->counterValue("frames_rejected"), 1);
 }
