@@ -1,5 +1,6 @@
 # strata_sim: the simulator behind `strata sim` (scene files -> dataset folders).
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+find_package(octomap REQUIRED)  # ground_truth.bt
 
 set(scene_schema_header ${CMAKE_CURRENT_BINARY_DIR}/generated/scene_schema.h)
 add_custom_command(
@@ -18,6 +19,9 @@ target_include_directories(strata_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(strata_sim PUBLIC strata_runtime opencv_core opencv_imgcodecs
                                         Threads::Threads)
 target_include_directories(strata_sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+# OctoMap writes ground_truth.bt; public because the tests read it back with it.
+target_include_directories(strata_sim SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(strata_sim PUBLIC ${OCTOMAP_LIBRARIES})
 
 if(STRATA_BUILD_TESTS)
   find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc calib3d)

@@ -1,5 +1,6 @@
 #include "writer.h"
 
+#include <octomap/OcTree.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,6 +14,8 @@
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "laser.h"
 #include "path.h"
@@ -172,6 +175,71 @@ void writeGroundTruth(const Scene& scene, const fs::path& dir) {
   yaml.close();
 }
 
+// Voxel indices i of the lattice cubes [i * res, (i + 1) * res) that overlap [lo, hi] with
+// positive length: the 1e-9 slack (in voxels) keeps a face on a lattice plane from reaching
+// into the next voxel, as groundTruth() does for cells.
+std::pair<long, long> voxelSpan(double lo, double hi, double res) {
+  return {static_cast<long>(std::floor(lo / res + 1e-9)),
+          static_cast<long>(std::ceil(hi / res - 1e-9)) - 1};
+}
+
+void writeGroundTruthTree(const Scene& scene, const fs::path& path) {
+  const double res = scene.ground_truth.resolution;
+  const auto b = scene.bounds();
+  double top = 0.0;
+  for (const Box& box : scene.boxes) top = std::max(top, box.max.z());
+  const auto [x0, x1] = voxelSpan(b[0], b[2], res);
+  const auto [y0, y1] = voxelSpan(b[1], b[3], res);
+  const long z0 = 0, z1 = voxelSpan(0.0, top, res).second;  // from the floor up
+  octomap::OcTree tree(res);
+  // OctoMap's keys span +-32768 voxels around the origin.
+  for (double c : {b[0], b[1], b[2], b[3], top}) {
+    octomap::OcTreeKey k;
+    if (!tree.coordToKeyChecked(octomap::point3d(c, c, c), k)) {
+      throw InputError("scene " + scene.name + " reaches " + std::to_string(c) +
+                       " m, beyond the +-" + std::to_string(32768 * res) +
+                       " m an OctoMap tree holds at resolution " + std::to_string(res));
+    }
+  }
+  const long nx = std::max(0L, x1 - x0 + 1), ny = std::max(0L, y1 - y0 + 1),
+             nz = std::max(0L, z1 - z0 + 1);
+  std::vector<std::uint8_t> occupied(static_cast<std::size_t>(nx * ny * nz), 0);
+  for (const Box& box : scene.boxes) {
+    const auto [bx0, bx1] = voxelSpan(box.min.x(), box.max.x(), res);
+    const auto [by0, by1] = voxelSpan(box.min.y(), box.max.y(), res);
+    const auto [bz0, bz1] = voxelSpan(box.min.z(), box.max.z(), res);
+    for (long z = std::max(bz0, z0); z <= std::min(bz1, z1); ++z) {
+      for (long y = std::max(by0, y0); y <= std::min(by1, y1); ++y) {
+        for (long x = std::max(bx0, x0); x <= std::min(bx1, x1); ++x) {
+          occupied[static_cast<std::size_t>(((z - z0) * ny + (y - y0)) * nx + (x - x0))] = 1;
+        }
+      }
+    }
+  }
+  const float occ = tree.getClampingThresMaxLog(), free = tree.getClampingThresMinLog();
+  auto key = [&](long i) { return tree.coordToKey((static_cast<double>(i) + 0.5) * res); };
+  std::size_t i = 0;
+  for (long z = z0; z <= z1; ++z) {
+    for (long y = y0; y <= y1; ++y) {
+      for (long x = x0; x <= x1; ++x, ++i) {
+        tree.setNodeValue(octomap::OcTreeKey(key(x), key(y), key(z)), occupied[i] ? occ : free,
+                          true);
+      }
+    }
+  }
+  tree.updateInnerOccupancy();
+  tree.toMaxLikelihood();
+  tree.prune();
+  // The file OcTree::writeBinaryConst() writes, without the " done." it prints on stderr.
+  std::ofstream out(path, std::ios::binary);
+  out << "# Octomap OcTree binary file\n# (feel free to add / change comments, but leave the first "
+         "line as it is!)\n#\nid "
+      << tree.getTreeType() << "\nsize " << tree.size() << "\nres " << tree.getResolution()
+      << "\ndata\n";
+  tree.writeBinaryData(out);
+  if (!out.flush()) throw RuntimeError("error writing " + path.string());
+}
+
 void writeCalibration(const Scene& scene, const fs::path& path) {
   const CameraConfig& c = scene.camera;
   const Eigen::Isometry3d t = laserToCamera(c);
@@ -205,13 +273,33 @@ void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir
   const fs::path stereo = dir / "stereo";
   fs::create_directories(stereo / "disparity");
   const auto times = traj.sampleTimes(scene.camera.rate_hz);
+  // The left camera of each frame: rendered from, and written to camera_trajectory.txt.
+  std::vector<Pose2d> robot(times.size());
+  std::vector<Eigen::Isometry3d> left_camera(times.size());
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    robot[k] = traj.at(times[k]);
+    left_camera[k] = cameraPose(scene, robot[k], false);
+  }
   {
     TextFile t(stereo / "times.txt");
+    TextFile c(dir / "camera_trajectory.txt");
+    std::fprintf(c.get(),
+                 "# pose of the left camera's optical frame (z forward, x right, y down) in the "
+                 "world at each stereo frame: t x y z qx qy qz qw\n");
+    auto num = [](double v) { return std::abs(v) < 5e-10 ? 0.0 : v; };  // no "-0.000000000"
     for (std::size_t k = 0; k < times.size(); ++k) {
       const std::int64_t ns = kEpochSeconds * 1000000000 + sampleNs(k, scene.camera.rate_hz);
-      std::fprintf(t.get(), "%s\n", formatStamp(ns).c_str());
+      const std::string stamp = formatStamp(ns);
+      std::fprintf(t.get(), "%s\n", stamp.c_str());
+      const Eigen::Vector3d p = left_camera[k].translation();
+      Eigen::Quaterniond q(left_camera[k].linear());
+      q.normalize();
+      if (q.w() < 0) q.coeffs() *= -1.0;  // one of the two signs, always the same
+      std::fprintf(c.get(), "%s %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", stamp.c_str(), num(p.x()),
+                   num(p.y()), num(p.z()), num(q.x()), num(q.y()), num(q.z()), num(q.w()));
     }
     t.close();
+    c.close();
   }
 
   const Renderer renderer(scene);
@@ -228,12 +316,11 @@ void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir
         if (error) return;
       }
       try {
-        const Pose2d pose = traj.at(times[k]);
         // One noise stream per image, so a frame does not depend on the others.
         Gaussian noise_l(mixSeed(scene.seed, kPixelStream + 2 * k));
         Gaussian noise_r(mixSeed(scene.seed, kPixelStream + 2 * k + 1));
-        renderer.render(cameraPose(scene, pose, false), &noise_l, left, &depth, nullptr);
-        renderer.render(cameraPose(scene, pose, true), &noise_r, right, nullptr, nullptr);
+        renderer.render(left_camera[k], &noise_l, left, &depth, nullptr);
+        renderer.render(cameraPose(scene, robot[k], true), &noise_r, right, nullptr, nullptr);
         const cv::Mat disp = renderer.disparity(depth);
         for (int v = 0; v < disp.rows; ++v) {
           const float* d = disp.ptr<float>(v);
@@ -344,6 +431,7 @@ WriteSummary writeDataset(const Scene& scene, const fs::path& out_dir,
     if (options.progress) options.progress("scans", 0, 1);
     writeScanLog(scene, traj, tmp, summary.scans);
     writeGroundTruth(scene, tmp);
+    writeGroundTruthTree(scene, tmp / "ground_truth.bt");
     writeCalibration(scene, tmp / "calibration.yaml");
     writeStereo(scene, traj, tmp, options, summary.frames);
     {

@@ -14,6 +14,21 @@
 //     ground_truth.pgm  map_server trinary map over the boxes' x-y bounds: a cell is occupied
 //     ground_truth.yaml (0) when a box overlaps the cell's footprint and the height band
 //                       (z_min, z_max), else free (254); PGM row 0 is the largest y.
+//     ground_truth.bt   the scene in 3D: an OctoMap OcTree (max-likelihood binary file,
+//                       OcTree::writeBinary) at ground_truth.resolution, on OctoMap's lattice
+//                       (voxel k spans [k * res, (k + 1) * res), centre (k + 0.5) * res, key
+//                       from coordToKey). A voxel is occupied when a box overlaps its cube with
+//                       positive volume (overlap, not centre-in-box: a 3 cm table top fills every
+//                       voxel it passes through), else free; only voxels of the scene's extent are
+//                       in the tree: x-y the boxes' bounds, z from the floor (0) to the highest
+//                       box top; below the floor, above that top and beyond the bounds is unknown
+//                       (no node). Occupied voxels hold the tree's clamping max, free ones its
+//                       clamping min; the tree is pruned (toMaxLikelihood + prune) before writing.
+//     camera_trajectory.txt
+//                       TUM line per stereo frame (stamp as in times.txt): the pose in the world
+//                       of the left camera's optical frame (z forward, x right, y down) that
+//                       rendered the frame (cameraPose()), position with 9 decimals, quaternion
+//                       normalised with qw >= 0.
 //     scene.yaml        the scene file as read, for provenance.
 //     .strata-sim       marks the folder as strata sim output (scene name and the seed used,
 //                       which differs from scene.yaml's after `--seed`).

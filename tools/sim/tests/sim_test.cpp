@@ -1,7 +1,9 @@
 // Tests of the simulator: laser ranges against hand-computed distances, stereo images that
-// OpenCV's block matcher reads correctly, determinism, scene-file errors, ground truth, and
-// the CARMEN log read back with the drivers' reader.
+// OpenCV's block matcher reads correctly, determinism, scene-file errors, ground truth (the grid
+// and the OctoMap tree), the camera trajectory, and the CARMEN log read back with the drivers'
+// reader.
 #include <gtest/gtest.h>
+#include <octomap/OcTree.h>
 #include <sys/wait.h>
 
 #include <cmath>
@@ -346,9 +348,10 @@ fs::path* SimDataset::dir_ = nullptr;
 WriteSummary SimDataset::summary_;
 
 TEST_F(SimDataset, HasEveryFile) {
-  for (const char* f : {"scan.clf", "calibration.yaml", "trajectory.txt", "ground_truth.pgm",
-                        "ground_truth.yaml", "stereo/times.txt", "stereo/000000_left.png",
-                        "stereo/000000_right.png", "stereo/disparity/000000.png", "scene.yaml"}) {
+  for (const char* f :
+       {"scan.clf", "calibration.yaml", "trajectory.txt", "ground_truth.pgm", "ground_truth.yaml",
+        "ground_truth.bt", "camera_trajectory.txt", "stereo/times.txt", "stereo/000000_left.png",
+        "stereo/000000_right.png", "stereo/disparity/000000.png", "scene.yaml"}) {
     EXPECT_TRUE(fs::is_regular_file(*dir_ / f)) << f;
   }
   EXPECT_EQ(summary_.frames, 10u);  // 94.3 s at 0.1 Hz: t = 0, 10, ..., 90
@@ -420,7 +423,7 @@ TEST_F(SimDataset, SameSeedSameBytes) {
     EXPECT_TRUE(readFile(e.path()) == readFile(again / rel)) << rel << " differs";
     ++files;
   }
-  EXPECT_EQ(files, 8 + 3 * 10u);  // 7 files, times.txt, 10 frames of 3 images
+  EXPECT_EQ(files, 10 + 3 * 10u);  // 9 files, times.txt, 10 frames of 3 images
   // Another seed: other noise.
   Scene other = *scene_;
   other.seed = 8;
@@ -428,6 +431,114 @@ TEST_F(SimDataset, SameSeedSameBytes) {
   EXPECT_NE(readFile(*dir_ / "scan.clf"), readFile(again / "scan.clf"));
   EXPECT_NE(readFile(*dir_ / "stereo/000003_left.png"), readFile(again / "stereo/000003_left.png"));
   fs::remove_all(again);
+}
+
+// The occupancy of the voxel whose cube holds (x, y, z): 1 occupied, 0 free, -1 not in the tree.
+int voxelAt(const octomap::OcTree& tree, double x, double y, double z) {
+  const octomap::OcTreeNode* n = tree.search(x, y, z);
+  if (n == nullptr) return -1;
+  return tree.isNodeOccupied(n) ? 1 : 0;
+}
+
+TEST_F(SimDataset, GroundTruthTreeHoldsEveryVoxelOfTheRoom) {
+  const fs::path file = *dir_ / "ground_truth.bt";
+  octomap::OcTree tree(0.1);
+  ASSERT_TRUE(tree.readBinary(file.string()));
+  EXPECT_DOUBLE_EQ(tree.getResolution(), 0.05);
+  EXPECT_EQ(voxelAt(tree, 2.3, 2.2, 0.72), 1);    // inside table 1's top (0.70-0.74 m)
+  EXPECT_EQ(voxelAt(tree, 2.3, 2.2, 0.77), 0);    // just above it
+  EXPECT_EQ(voxelAt(tree, 2.3, 2.2, 0.40), 0);    // under it
+  EXPECT_EQ(voxelAt(tree, 1.57, 1.87, 0.3), 1);   // table 1's leg
+  EXPECT_EQ(voxelAt(tree, 2.2, 3.0, 0.45), 1);    // chair 1's seat
+  EXPECT_EQ(voxelAt(tree, 0.05, 4.0, 2.45), 1);   // the west wall, at its top
+  EXPECT_EQ(voxelAt(tree, 4.2, 4.2, 1.5), 0);     // open air in the middle of the room
+  EXPECT_EQ(voxelAt(tree, 4.2, 4.2, 0.01), 0);    // just above the floor
+  EXPECT_EQ(voxelAt(tree, 4.2, 4.2, -0.01), -1);  // below the floor
+  EXPECT_EQ(voxelAt(tree, 4.2, 4.2, 2.51), -1);   // above the highest box top (2.5 m)
+  EXPECT_EQ(voxelAt(tree, 8.45, 4.2, 1.0), -1);   // outside the walls' x-y bounds
+  EXPECT_EQ(voxelAt(tree, 4.2, -0.01, 1.0), -1);
+  // The leaves tile the extent exactly: 168 x 168 x 50 voxels, each once.
+  double volume = 0;
+  std::size_t occupied_leaves = 0;
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+    const double n = std::pow(2.0, 16 - static_cast<int>(it.getDepth()));
+    volume += n * n * n;
+    occupied_leaves += tree.isNodeOccupied(*it);
+    // Max likelihood: every leaf at one of the two clamping values.
+    EXPECT_TRUE(it->getLogOdds() == tree.getClampingThresMaxLog() ||
+                it->getLogOdds() == tree.getClampingThresMinLog());
+  }
+  EXPECT_EQ(volume, 168.0 * 168.0 * 50.0);
+  EXPECT_GT(occupied_leaves, 0u);
+  double x0, y0, z0, x1, y1, z1;
+  tree.getMetricMin(x0, y0, z0);
+  tree.getMetricMax(x1, y1, z1);
+  EXPECT_NEAR(x0, 0.0, 1e-5);
+  EXPECT_NEAR(y0, 0.0, 1e-5);
+  EXPECT_NEAR(z0, 0.0, 1e-5);
+  EXPECT_NEAR(x1, 8.4, 1e-5);
+  EXPECT_NEAR(y1, 8.4, 1e-5);
+  EXPECT_NEAR(z1, 2.5, 1e-5);
+  // Pruned: far fewer nodes than voxels.
+  EXPECT_LT(fs::file_size(file), 400000u) << "ground_truth.bt is " << fs::file_size(file) << " B";
+  // The same file through OctoMap's file constructor; and byte for byte what OctoMap writes.
+  const octomap::OcTree again(file.string());
+  EXPECT_EQ(again.size(), tree.size());
+  std::ostringstream octomap_bytes;
+  ASSERT_TRUE(again.writeBinaryConst(octomap_bytes));
+  EXPECT_TRUE(octomap_bytes.str() == readFile(file));
+}
+
+TEST(SimGroundTruthTree, ABoxFillsEveryVoxelItOverlaps) {
+  // A 3 cm top at 0.73-0.76 m crosses the voxel boundary at 0.75 m and holds neither voxel's
+  // centre (0.725, 0.775): both voxels are occupied. `top` (0.70-0.74 m) fills one voxel only.
+  const Scene scene = parseScene(
+      smallScene("  - {name: thin, min: [1.0, 1.5, 0.73], max: [3.0, 2.5, 0.76]}\n"), "s.yaml");
+  const fs::path dir = tempDir("thin");
+  writeDataset(scene, dir);
+  const octomap::OcTree tree((dir / "ground_truth.bt").string());
+  EXPECT_EQ(voxelAt(tree, 2.0, 2.0, 0.725), 1);
+  EXPECT_EQ(voxelAt(tree, 2.0, 2.0, 0.775), 1);
+  EXPECT_EQ(voxelAt(tree, 2.0, 2.0, 0.675), 0);
+  EXPECT_EQ(voxelAt(tree, 2.0, 2.0, 0.825), 0);
+  EXPECT_EQ(voxelAt(tree, 2.0, -1.5, 0.725), 1);
+  EXPECT_EQ(voxelAt(tree, 2.0, -1.5, 0.675), 0);  // top's lower face lies on 0.70 m
+  EXPECT_EQ(voxelAt(tree, 2.0, -1.5, 0.775), 0);
+  // The x-y edges of a box work the same way: `leg` (2.0-2.05, 1.0-1.05) is one voxel column.
+  EXPECT_EQ(voxelAt(tree, 2.025, 1.025, 0.3), 1);
+  EXPECT_EQ(voxelAt(tree, 1.975, 1.025, 0.3), 0);
+  EXPECT_EQ(voxelAt(tree, 2.075, 1.025, 0.3), 0);
+  fs::remove_all(dir);
+}
+
+TEST_F(SimDataset, CameraTrajectoryIsTheRenderedLeftCamera) {
+  const std::string text = readFile(*dir_ / "camera_trajectory.txt");
+  const std::string times = readFile(*dir_ / "stereo/times.txt");
+  std::istringstream in(text), stamps(times);
+  std::string line, stamp;
+  const Trajectory traj(scene_->path);
+  const std::vector<double> frame_times = traj.sampleTimes(scene_->camera.rate_hz);
+  std::size_t k = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream f(line);
+    std::string t;
+    double x, y, z, qx, qy, qz, qw;
+    ASSERT_TRUE(f >> t >> x >> y >> z >> qx >> qy >> qz >> qw) << line;
+    ASSERT_TRUE(std::getline(stamps, stamp));
+    EXPECT_EQ(t, stamp) << "frame " << k;
+    // Laser height + the camera above it.
+    EXPECT_NEAR(z, scene_->laser.height + scene_->camera.above_laser, 1e-9) << line;
+    ASSERT_LT(k, frame_times.size());
+    const Eigen::Isometry3d truth = cameraPose(*scene_, traj.at(frame_times[k]), false);
+    EXPECT_NEAR(x, truth.translation().x(), 1e-9) << line;
+    EXPECT_NEAR(y, truth.translation().y(), 1e-9) << line;
+    const Eigen::Quaterniond q(qw, qx, qy, qz);
+    EXPECT_NEAR(q.norm(), 1.0, 1e-8);
+    EXPECT_TRUE(q.toRotationMatrix().isApprox(truth.linear(), 1e-8)) << line;
+    ++k;
+  }
+  EXPECT_EQ(k, summary_.frames);  // one line per stereo frame
 }
 
 TEST_F(SimDataset, RefusesToOverwriteOtherFolders) {
