@@ -10,6 +10,8 @@
 #include "map_eval.h"
 #include "strata/error.h"
 #include "trajectory_eval.h"
+#include "tum_format.h"
+#include "voxel_eval.h"
 
 namespace strata::cli {
 namespace {
@@ -27,6 +29,8 @@ const char* kindName(EvalFileKind k) {
       return "trajectory";
     case EvalFileKind::kMap:
       return "map";
+    case EvalFileKind::kOcTree:
+      return "OctoMap tree";
     case EvalFileKind::kUnknown:
       break;
   }
@@ -108,9 +112,19 @@ int evalAte(const std::string& est_path, const std::string& gt_path, const EvalA
   return 0;
 }
 
+// --camera-path and --tolerance belong to `eval voxels`.
+void noVoxelOptions(const EvalArgs& args, const char* what) {
+  if (!args.camera_path.empty() || args.tolerance != 1) {
+    throw InputError(std::string("--camera-path and --tolerance apply to voxel maps (strata eval "
+                                 "voxels), not ") +
+                     what);
+  }
+}
+
 int evalTrajectory(const std::string& est, const std::string& gt, const EvalArgs& args) {
   if (!args.mask.empty())
     throw InputError("--mask applies to maps (strata eval map), not trajectories");
+  noVoxelOptions(args, "trajectories");
   requireFile(est);
   requireFile(gt);
   if (evalFileKind(est) == EvalFileKind::kRelations) {
@@ -146,6 +160,7 @@ std::string percent(double v) {
 }
 
 int evalMap(const std::string& map_arg, const std::string& gt_arg, const EvalArgs& args) {
+  noVoxelOptions(args, "2D maps");
   const std::string map_path = mapYaml(map_arg), gt_path = mapYaml(gt_arg);
   const msg::OccupancyGrid2D map = eval::loadMapServerMap(map_path);
   const msg::OccupancyGrid2D truth = eval::loadMapServerMap(gt_path);
@@ -192,6 +207,70 @@ int evalMap(const std::string& map_arg, const std::string& gt_arg, const EvalArg
   return 0;
 }
 
+int evalVoxels(const std::string& map_path, const std::string& gt_path, const EvalArgs& args) {
+  if (!args.mask.empty()) {
+    throw InputError("--mask applies to 2D maps (strata eval map), not voxel maps");
+  }
+  requireFile(map_path);
+  requireFile(gt_path);
+  const auto map = eval::loadOcTree(map_path);
+  const auto truth = eval::loadOcTree(gt_path);
+  eval::checkSameResolution(*map, *truth, "'" + map_path + "'", "'" + gt_path + "'");
+  // The camera path: given, or the simulator's beside the ground truth.
+  std::string camera_path = args.camera_path;
+  const fs::path beside = fs::path(gt_path).parent_path() / "camera_trajectory.txt";
+  std::error_code ec;
+  if (camera_path.empty() && fs::is_regular_file(beside, ec)) camera_path = beside.string();
+  std::vector<Eigen::Vector3d> cameras;
+  if (!camera_path.empty()) {
+    requireFile(camera_path);
+    for (const auto& p : io::loadTumTrajectory(camera_path)) cameras.push_back(p.position);
+    if (cameras.empty()) throw InputError("'" + camera_path + "' holds no camera poses");
+  }
+  const eval::VoxelEvalResult r =
+      eval::evaluateVoxels(*map, *truth, args.tolerance, camera_path.empty() ? nullptr : &cameras);
+  if (args.json) {
+    json out = {{"metric", "voxels"}, {"map", map_path}, {"ground_truth", gt_path}};
+    out["camera_path"] = camera_path.empty() ? json(nullptr) : json(camera_path);
+    out.update(eval::voxelEvalJson(r));
+    std::printf("%s\n", out.dump().c_str());
+    return 0;
+  }
+  std::printf("voxel map evaluation (occupied voxels matched within %d voxel%s, Chebyshev)\n",
+              r.tolerance_voxels, r.tolerance_voxels == 1 ? "" : "s");
+  std::printf("  map            %s (%zu occupied voxels, %g m)\n", map_path.c_str(),
+              r.counts.map_occupied, r.resolution);
+  std::printf("  ground truth   %s (%zu occupied voxels)\n", gt_path.c_str(), r.gt_occupied);
+  if (camera_path.empty()) {
+    std::printf(
+        "  camera path    none: no range split (no camera_trajectory.txt beside the ground "
+        "truth; give --camera-path)\n");
+  } else {
+    std::printf("  camera path    %s (%zu positions): range = distance to the nearest\n",
+                camera_path.c_str(), cameras.size());
+  }
+  std::printf("  %-8s %10s %22s %10s %22s %12s\n", "range", "precision", "true / map-occupied",
+              "recall", "found / GT observed", "GT unobserved");
+  auto row = [](const std::string& label, const eval::VoxelCounts& c) {
+    const std::string tp = std::to_string(c.true_positive) + " / " + std::to_string(c.map_occupied);
+    const std::string found =
+        std::to_string(c.gt_found) + " / " + std::to_string(c.gt_occupied_observed);
+    std::printf("  %-8s %10s %22s %10s %22s %12zu\n", label.c_str(), percent(c.precision()).c_str(),
+                tp.c_str(), percent(c.recall()).c_str(), found.c_str(), c.gt_occupied_unobserved);
+  };
+  row("all", r.counts);
+  for (const eval::VoxelBin& b : r.bins) {
+    char label[32];
+    if (std::isinf(b.range_max)) {
+      std::snprintf(label, sizeof label, "%g+ m", b.range_min);
+    } else {
+      std::snprintf(label, sizeof label, "%g-%g m", b.range_min, b.range_max);
+    }
+    row(label, b.counts);
+  }
+  return 0;
+}
+
 }  // namespace
 
 EvalFileKind evalFileKind(const std::string& path) {
@@ -200,6 +279,7 @@ EvalFileKind evalFileKind(const std::string& path) {
   if (ext == ".relations") return EvalFileKind::kRelations;
   if (ext == ".tum" || ext == ".txt") return EvalFileKind::kTrajectory;
   if (ext == ".pgm" || ext == ".yaml" || ext == ".yml") return EvalFileKind::kMap;
+  if (ext == ".bt") return EvalFileKind::kOcTree;
   return EvalFileKind::kUnknown;
 }
 
@@ -208,8 +288,9 @@ CLI::App* addEvalCommand(CLI::App& app, EvalArgs& args) {
       "eval",
       "score a result against ground truth: `eval traj EST GT` (trajectories; GT a TUM "
       "file or a .relations file), `eval map MAP GT` (map_server maps: detection rate, "
-      "false-obstacle rate, IoU), `eval A B` picks the kind from the file names");
-  cmd->add_option("OPERANDS", args.operands, "[traj|map] RESULT GROUND_TRUTH")
+      "false-obstacle rate, IoU), `eval voxels MAP.bt GT.bt` (OctoMap trees: precision and "
+      "recall of occupied voxels by range), `eval A B` picks the kind from the file names");
+  cmd->add_option("OPERANDS", args.operands, "[traj|map|voxels] RESULT GROUND_TRUTH")
       ->required()
       ->expected(2, 3);
   cmd->add_option("--max-dt", args.max_dt,
@@ -222,6 +303,14 @@ CLI::App* addEvalCommand(CLI::App& app, EvalArgs& args) {
                   "map: count only the cells known in this map (e.g. the fused map of the same "
                   "run, so that its laser and stereo maps are ranked over the same cells); the "
                   "map's own unknown cells there score as not an obstacle");
+  cmd->add_option("--camera-path", args.camera_path,
+                  "voxels: TUM file of camera poses; voxels are binned by their distance to the "
+                  "nearest position (default: camera_trajectory.txt beside GROUND_TRUTH.bt)");
+  cmd->add_option("--tolerance", args.tolerance,
+                  "voxels: an occupied voxel matches one of the other tree within N voxels "
+                  "(Chebyshev; 0: the same voxel)")
+      ->check(CLI::Range(0, 16))
+      ->capture_default_str();
   cmd->add_flag("--json", args.json, "print one JSON object instead of the table");
   return cmd;
 }
@@ -231,14 +320,18 @@ int runEval(const EvalArgs& args) {
   if (ops.size() == 3) {
     if (ops[0] == "traj") return evalTrajectory(ops[1], ops[2], args);
     if (ops[0] == "map") return evalMap(ops[1], ops[2], args);
-    throw InputError("unknown evaluation kind '" + ops[0] + "' (expected traj or map)");
+    if (ops[0] == "voxels") return evalVoxels(ops[1], ops[2], args);
+    throw InputError("unknown evaluation kind '" + ops[0] + "' (expected traj, map or voxels)");
   }
   if (ops.size() != 2) throw InputError("strata eval needs a result and a ground truth");
-  if (ops[0] == "traj" || ops[0] == "map") {
+  if (ops[0] == "traj" || ops[0] == "map" || ops[0] == "voxels") {
     throw InputError("strata eval " + ops[0] + " needs a result and a ground truth file");
   }
   const EvalFileKind a = evalFileKind(ops[0]), b = evalFileKind(ops[1]);
   if (a == EvalFileKind::kMap && b == EvalFileKind::kMap) return evalMap(ops[0], ops[1], args);
+  if (a == EvalFileKind::kOcTree && b == EvalFileKind::kOcTree) {
+    return evalVoxels(ops[0], ops[1], args);
+  }
   if (a == EvalFileKind::kTrajectory &&
       (b == EvalFileKind::kTrajectory || b == EvalFileKind::kRelations)) {
     return evalTrajectory(ops[0], ops[1], args);
@@ -246,7 +339,8 @@ int runEval(const EvalArgs& args) {
   throw InputError("cannot tell what to compare: '" + ops[0] + "' looks like " + kindName(a) +
                    ", '" + ops[1] + "' like " + kindName(b) +
                    "; expected a trajectory (.tum, .txt) and a trajectory or .relations file, two "
-                   "maps (.yaml), or say `strata eval traj EST GT` / `strata eval map MAP GT`");
+                   "maps (.yaml), two OctoMap trees (.bt), or say `strata eval traj EST GT` / "
+                   "`strata eval map MAP GT` / `strata eval voxels MAP GT`");
 }
 
 }  // namespace strata::cli

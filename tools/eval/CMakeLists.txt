@@ -1,18 +1,22 @@
 # strata_eval: the metrics behind `strata eval` (trajectory: relations metric, ATE; map: detection
-# rate, false-obstacle rate, IoU, and the map_server reader). A plain library: the CLI and the
-# eval plugin (eval.detection, hence position-independent) link it, the tests use it directly.
+# rate, false-obstacle rate, IoU, and the map_server reader; voxels: precision and recall of
+# OctoMap trees). A plain library: the CLI and the eval plugin (eval.detection, hence
+# position-independent) link it, the tests use it directly.
 # The TUM reader is plugins/io's, compiled in here from source so that the CLI does not depend on
 # the plugins being built.
-add_library(strata_eval STATIC trajectory_eval.cpp map_eval.cpp
+find_package(octomap REQUIRED)  # voxel_eval: .bt trees
+add_library(strata_eval STATIC trajectory_eval.cpp map_eval.cpp voxel_eval.cpp
                                ${PROJECT_SOURCE_DIR}/plugins/io/tum_format.cpp)
 set_target_properties(strata_eval PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(strata_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                               ${PROJECT_SOURCE_DIR}/plugins/io)
-target_link_libraries(strata_eval PUBLIC strata::sdk PRIVATE yaml-cpp)
+target_link_libraries(strata_eval PUBLIC strata::sdk ${OCTOMAP_LIBRARIES} PRIVATE yaml-cpp)
+# Public: voxel_eval.h only declares octomap::OcTree, but its users (the CLI, the tests) build trees.
+target_include_directories(strata_eval SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 
 if(STRATA_BUILD_TESTS)
   add_executable(eval_tests tests/trajectory_eval_test.cpp tests/eval_cli_test.cpp
-                            tests/map_eval_test.cpp)
+                            tests/map_eval_test.cpp tests/voxel_eval_test.cpp)
   # The map tests write map_server files with io.map_writer's renderers and read them back.
   target_link_libraries(eval_tests PRIVATE strata_eval GTest::gtest_main)
   target_include_directories(eval_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

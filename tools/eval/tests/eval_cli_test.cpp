@@ -1,6 +1,7 @@
 // `strata eval` as a user runs it: dispatch on file kinds, JSON output, exit codes, and the
 // relations metric of MIT CSAIL's odometry from `strata run pipelines/carmen_odometry.yaml`.
 #include <gtest/gtest.h>
+#include <octomap/OcTree.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -211,4 +212,98 @@ TEST_F(EvalCli, MapWithAMaskCountsTheMasksKnownCells) {
   const Result traj = strata("eval traj a.tum a.tum --mask gt.yaml", dir_);
   EXPECT_EQ(traj.exit_code, 2);
   EXPECT_NE(traj.err.find("--mask applies to maps"), std::string::npos) << traj.err;
+}
+
+namespace {
+
+// A ground truth of two occupied voxels, (0, 0, 0) and (40, 0, 0) (2 m apart), with free voxels
+// between them; and a map that finds the first, sees the second free and invents one at 1 m.
+void writeVoxelTrees(const fs::path& dir, double map_resolution) {
+  octomap::OcTree gt(0.05), map(map_resolution);
+  auto set = [](octomap::OcTree& t, int i, bool occupied) {
+    const double r = t.getResolution();
+    t.setNodeValue(t.coordToKey((i + 0.5) * r, 0.5 * r, 0.5 * r),
+                   occupied ? t.getClampingThresMaxLog() : t.getClampingThresMinLog());
+  };
+  for (int i = 0; i <= 40; ++i) set(gt, i, i == 0 || i == 40);
+  set(map, 0, true);
+  set(map, 40, false);
+  set(map, 20, true);
+  ASSERT_TRUE(gt.writeBinary((dir / "gt.bt").string()));
+  ASSERT_TRUE(map.writeBinary((dir / "map.bt").string()));
+}
+
+}  // namespace
+
+TEST_F(EvalCli, VoxelsAsJsonAndAsATable) {
+  writeVoxelTrees(dir_, 0.05);
+  // Without a camera path: no range split, and the table says so.
+  const Result plain = strata("eval voxels map.bt gt.bt", dir_);
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_NE(plain.out.find("no range split"), std::string::npos) << plain.out;
+  EXPECT_NE(plain.out.find("50.00 %"), std::string::npos) << plain.out;
+  const Result j0 = strata("eval voxels map.bt gt.bt --json", dir_);
+  ASSERT_EQ(j0.exit_code, 0) << j0.err;
+  const auto a = nlohmann::json::parse(j0.out);
+  EXPECT_TRUE(a["camera_path"].is_null());
+  EXPECT_TRUE(a["bins"].empty());
+
+  // camera_trajectory.txt beside the ground truth is the default camera path.
+  write("camera_trajectory.txt", "1 0.025 0.025 0.025 0 0 0 1\n2 0.525 0.025 0.025 0 0 0 1\n");
+  for (const std::string cmd : {"eval voxels map.bt gt.bt --json", "eval map.bt gt.bt --json",
+                                "eval voxels map.bt gt.bt --json --camera-path "
+                                "camera_trajectory.txt"}) {
+    const Result r = strata(cmd, dir_);
+    ASSERT_EQ(r.exit_code, 0) << cmd << ": " << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    for (const char* k :
+         {"metric", "map", "ground_truth", "camera_path", "resolution", "tolerance_voxels",
+          "precision", "recall", "map_occupied", "true_positive", "gt_occupied_observed",
+          "gt_found", "gt_occupied_unobserved", "bins"}) {
+      EXPECT_TRUE(j.contains(k)) << k << " in " << r.out;
+    }
+    EXPECT_EQ(j["metric"], "voxels");
+    EXPECT_DOUBLE_EQ(j["resolution"].get<double>(), 0.05);
+    EXPECT_EQ(j["tolerance_voxels"], 1);
+    EXPECT_EQ(j["map_occupied"], 2);
+    EXPECT_EQ(j["true_positive"], 1);
+    EXPECT_EQ(j["gt_occupied_observed"], 2);
+    EXPECT_EQ(j["gt_found"], 1);
+    EXPECT_EQ(j["gt_occupied_unobserved"], 0);
+    EXPECT_DOUBLE_EQ(j["precision"].get<double>(), 0.5);
+    EXPECT_DOUBLE_EQ(j["recall"].get<double>(), 0.5);
+    ASSERT_EQ(j["bins"].size(), 4u);
+    // The voxel at 2 m is 1.5 m from the second camera: everything lies in [0, 2).
+    EXPECT_EQ(j["bins"][0]["map_occupied"], 2);
+    EXPECT_EQ(j["bins"][0]["gt_occupied_observed"], 2);
+    EXPECT_TRUE(j["bins"][1]["precision"].is_null());
+    EXPECT_TRUE(j["bins"][3]["range_max"].is_null());
+  }
+  const Result table = strata("eval voxels map.bt gt.bt --tolerance 0", dir_);
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_NE(table.out.find("within 0 voxels"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("0-2 m"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("6+ m"), std::string::npos) << table.out;
+}
+
+TEST_F(EvalCli, VoxelsRefuseMismatchedResolutionsAndMissingFiles) {
+  writeVoxelTrees(dir_, 0.1);
+  const Result mismatch = strata("eval voxels map.bt gt.bt", dir_);
+  EXPECT_EQ(mismatch.exit_code, 2);
+  EXPECT_NE(mismatch.err.find("'map.bt' has resolution 0.1 m, 'gt.bt' 0.05 m"), std::string::npos)
+      << mismatch.err;
+  const Result missing = strata("eval voxels map.bt nothere.bt", dir_);
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("nothere.bt"), std::string::npos) << missing.err;
+  write("corrupt.bt", "# Octomap OcTree binary file\nid OcTree\nsize 9\nres 0.05\ndata\n");
+  const Result corrupt = strata("eval voxels corrupt.bt gt.bt", dir_);
+  EXPECT_EQ(corrupt.exit_code, 2);
+  EXPECT_NE(corrupt.err.find("corrupt.bt"), std::string::npos) << corrupt.err;
+  const Result camera = strata("eval voxels gt.bt gt.bt --camera-path nothere.txt", dir_);
+  EXPECT_EQ(camera.exit_code, 2);
+  EXPECT_NE(camera.err.find("nothere.txt"), std::string::npos) << camera.err;
+  write("a.tum", "0 0 0 0 0 0 0 1\n");
+  const Result traj = strata("eval traj a.tum a.tum --tolerance 2", dir_);
+  EXPECT_EQ(traj.exit_code, 2);
+  EXPECT_NE(traj.err.find("apply to voxel maps"), std::string::npos) << traj.err;
 }
