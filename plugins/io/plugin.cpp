@@ -2,6 +2,7 @@
 #include "strata/plugin.h"
 
 #include "map_writer.h"
+#include "octomap_writer.h"
 #include "strata_io_schemas.h"
 #include "trajectory_writer.h"
 
@@ -32,6 +33,16 @@ StageSpec MapWriter::spec() {
   return s;
 }
 
+StageSpec OctomapWriter::spec() {
+  StageSpec s;
+  s.type = "io.octomap_writer";
+  s.summary = "Writes an OcTree as an OctoMap .bt (binary) or .ot (full) file";
+  s.inputs = {{"octree", msg::OcTree::kTypeName, true, "the tree to write (the last received)"}};
+  s.params_schema = strata_schemas::io_octomap_writer;
+  return s;
+}
+
 }  // namespace strata::io
 
-STRATA_PLUGIN("io", "0.1.0", strata::io::TrajectoryWriter, strata::io::MapWriter)
+STRATA_PLUGIN("io", "0.1.0", strata::io::TrajectoryWriter, strata::io::MapWriter,
+              strata::io::OctomapWriter)

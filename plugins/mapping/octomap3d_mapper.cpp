@@ -66,6 +66,7 @@ void Octomap3DMapper::configure(StageContext& ctx) {
   stereo_.filter.laser_explains = p.get<bool>("laser_explains", true);
   stereo_.filter.laser_range_sigma = p.get<double>("laser_range_sigma", 0.01);
   stereo_.paper_band = p.get<std::string>("stereo_band", "paper") == "paper";
+  stereo_.gaussian_band = p.get<bool>("gaussian_band", true);
   stereo_.floor_clearance = p.get<double>("floor_clearance", 0.05);
   stereo_.robot_height = p.get<double>("robot_height", 1.2);
   if (!(stereo_.floor_clearance < stereo_.robot_height)) {
@@ -236,12 +237,18 @@ Octomap3DMapper::StereoStats Octomap3DMapper::insertStereo(const std::vector<Ste
         if (std::isfinite(p.band_ceil)) hi = (p.band_ceil + to_ray) * length / planar;
       }
     }
-    update.addBandRay(origin, end, half, lo, hi);
+    update.addBandRay(origin, end, half, lo, hi, o.gaussian_band ? half / k : 0.0);
   };
   std::vector<StereoPoint> in_band;
   in_band.reserve(points.size());
   for (const StereoPoint& p : points) {
     const double h = p.point3.z() + o.laser_height;
+    // Out of the band the beam quantiles do not judge, but a point behind the wall the laser
+    // measured is a mismatch at any height: its ray would carve through the wall.
+    if ((h < o.floor_clearance || h > o.robot_height) && beyondLaserReturn(p, scan, k)) {
+      ++stats.filter.beyond_laser;
+      continue;
+    }
     if (h < o.floor_clearance) {
       ++stats.floor;
       update.addFreeRay(toWorld(laser_in_map, o.laser_height, p.origin3),

@@ -26,7 +26,9 @@
 //       `max_scan_dt`; none: the frame is skipped, "frames_without_scan") by the per-beam rules of
 //       section 3.3 (stereo_model.h: behind the return dropped, the beam's 25-75 % quantiles, the
 //       points the laser explains), as in 2D.
-//     h > robot_height: no laser beam can judge them; inserted as they are.
+//     h > robot_height: inserted without the beam quantiles.
+//     Below and above the band, a point farther than its beam's valid return (by more than
+//     bound_sigmas x its planar sigma) is dropped as in the band: a mismatch behind a wall.
 //   `stereo_band`: paper (default): each point is a ray from the camera's optical centre whose
 //   voxels before |p - o| - k s are free and whose voxels within +- k s of the point are
 //   occupied, s = eq. (8)'s depth error carried along the ray (sigma_Z |p - o| / Z), k =
@@ -88,6 +90,7 @@ class Octomap3DMapper : public Stage {
     StereoModel model;
     BeamFilterOptions filter;
     bool paper_band = true;
+    bool gaussian_band = true;
     double floor_clearance = 0.05;
     double robot_height = 1.2;
     double laser_height = 0.0;

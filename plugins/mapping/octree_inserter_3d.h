@@ -35,7 +35,8 @@
 
 namespace strata::mapping {
 
-// A set of OcTree keys packed into 64-bit integers (open addressing, linear probing).
+// A set of OcTree keys packed into 64-bit integers (open addressing, linear probing), each with a
+// float value (the largest given).
 class FlatKeySet {
  public:
   static std::uint64_t pack(const octomap::OcTreeKey& k) {
@@ -49,15 +50,16 @@ class FlatKeySet {
   }
 
   FlatKeySet() { slots_.assign(1u << 12, kEmpty); }
-  // True if the key was not in the set.
-  bool insert(std::uint64_t key);
+  // True if the key was not in the set; its value becomes the larger of the two.
+  bool insert(std::uint64_t key, float value = 0.f);
   bool contains(std::uint64_t key) const;
   void clear();
   const std::vector<std::uint64_t>& keys() const { return keys_; }  // in insertion order
+  const std::vector<float>& values() const { return values_; }      // the keys' values
   std::size_t size() const { return keys_.size(); }
 
  private:
-  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+  static constexpr std::uint32_t kEmpty = ~std::uint32_t{0};
   static std::size_t hash(std::uint64_t k) {
     k ^= k >> 29;
     k *= 0xbf58476d1ce4e5b9ULL;
@@ -65,8 +67,9 @@ class FlatKeySet {
     return static_cast<std::size_t>(k);
   }
   void grow();
-  std::vector<std::uint64_t> slots_;
+  std::vector<std::uint32_t> slots_;  // index into keys_, or kEmpty
   std::vector<std::uint64_t> keys_;
+  std::vector<float> values_;
 };
 
 struct FrameUpdateStats {
@@ -82,8 +85,11 @@ class FrameUpdate {
       : tree_(&tree), max_range_(max_range) {}
 
   void addEndpointRay(const octomap::point3d& origin, const octomap::point3d& end);
+  // sigma > 0: a band voxel at distance d from the point along the ray takes the hit weighted by
+  // exp(-d^2 / (2 sigma^2)) (eq. (8)'s Gaussian depth error as the inverse sensor model; the
+  // point's own voxel the full hit); sigma <= 0: every band voxel the full hit.
   void addBandRay(const octomap::point3d& origin, const octomap::point3d& point, double half,
-                  double band_lo = 0.0, double band_hi = -1.0);
+                  double band_lo = 0.0, double band_hi = -1.0, double sigma = 0.0);
   void addFreeRay(const octomap::point3d& origin, const octomap::point3d& end);
 
   // Applies the round to `tree` (the one given to the constructor), occupied over free, and
@@ -92,7 +98,8 @@ class FrameUpdate {
 
  private:
   void addFree(const octomap::point3d& from, const octomap::point3d& to);
-  void addOccupiedSegment(const octomap::point3d& from, const octomap::point3d& to);
+  void addOccupiedSegment(const octomap::point3d& from, const octomap::point3d& to,
+                          const octomap::point3d& point, double sigma);
 
   const octomap::OcTree* tree_;
   double max_range_;

@@ -56,6 +56,16 @@ std::vector<StereoPoint> projectDepth(const msg::DepthImage& image, const Stereo
   return points;
 }
 
+bool beyondLaserReturn(const StereoPoint& p, const msg::LaserScan& scan, double bound_sigmas) {
+  const double inc = scan.angle_increment;
+  const long beams = static_cast<long>(scan.ranges.size());
+  const double bearing = std::atan2(p.xy.y(), p.xy.x());
+  const long beam =
+      inc != 0.0 ? static_cast<long>(std::floor((bearing - scan.angle_min) / inc + 0.5)) : 0;
+  if (beam < 0 || beam >= beams || !scan.valid(static_cast<std::size_t>(beam))) return false;
+  return p.xy.norm() > scan.ranges[static_cast<std::size_t>(beam)] + bound_sigmas * p.sigma_plane;
+}
+
 double quantile(std::vector<double>* values, double q) {
   if (values->empty()) return std::numeric_limits<double>::quiet_NaN();
   std::sort(values->begin(), values->end());
@@ -146,7 +156,7 @@ std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& poin
     StereoPoint p = points[i];
     p.free_until = free_until[beam_of[i]];
     if (!std::isnan(explained_by[i])) {
-      p.band_floor = explained_by[i] - laser_margin;
+      p.band_floor = explained_by[i];
       p.band_ceil = explained_by[i] + laser_margin;
     }
     out.push_back(p);

@@ -117,6 +117,11 @@ std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& poin
                                             const BeamFilterOptions& options,
                                             BeamFilterStats* stats = nullptr);
 
+// Step 3 (a) alone: whether `p` lies farther from the laser than its beam's valid return, by more
+// than bound_sigmas x its planar sigma (a point behind a wall). The 3D mapper asks this of the
+// points above and below the band that the full filter judges.
+bool beyondLaserReturn(const StereoPoint& p, const msg::LaserScan& scan, double bound_sigmas);
+
 // The q-quantile (0..1) of `values` with linear interpolation between order statistics (type 7
 // of Hyndman and Fan 1996, numpy's default). `values` is reordered. Empty input: NaN.
 double quantile(std::vector<double>* values, double q);

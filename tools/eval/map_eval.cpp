@@ -270,6 +270,10 @@ nlohmann::json mapEvalJson(const MapEvalResult& r) {
           {"mask", r.masked ? "mask map" : "own known cells"},
           {"unknown_in_mask_cells", r.unknown_in_mask_cells},
           {"ground_truth_cells", r.ground_truth_cells},
+          // The share of the ground truth's known cells the map (mask) knows: a map that
+          // abstains where it saw little must not score well unnoticed.
+          {"ground_truth_known_fraction",
+           rate(ratio(r.evaluated_cells - r.outside_truth_cells, r.ground_truth_cells))},
           {"ground_truth_obstacle_cells", r.ground_truth_obstacle_cells}};
 }
 

@@ -1,0 +1,58 @@
+#include "octomap_writer.h"
+
+#include <octomap/OcTree.h>
+#include <spdlog/spdlog.h>
+
+#include <sstream>
+
+#include "atomic_file.h"
+#include "strata/error.h"
+
+namespace strata::io {
+
+void OctomapWriter::configure(StageContext& ctx) {
+  ctx_ = &ctx;
+  in_ = ctx.input<msg::OcTree>("octree");
+  const std::string path = ctx.params().get<std::string>("path", "");
+  path_ = ctx.outputPath(path);
+  const std::string ext = path_.extension().string();
+  if (ext == ".bt") {
+    binary_ = true;
+  } else if (ext == ".ot") {
+    binary_ = false;
+  } else {
+    throw InputError("param 'path' ('" + path +
+                     "') must end in .bt (binary, maximum likelihood) or .ot (full log-odds)");
+  }
+  received_ = &ctx.counter("trees_received");
+  bytes_ = &ctx.counter("bytes_written");
+}
+
+void OctomapWriter::process(const Input& input) {
+  if (const Ptr<msg::OcTree> m = input.get(in_)) {
+    if (m->tree) {
+      last_ = m;
+      received_->add();
+    }
+  }
+}
+
+void OctomapWriter::finish() {
+  if (ctx_ == nullptr) return;
+  if (!last_) {
+    ctx_->log().warn("no octree arrived: {} not written", path_.string());
+    return;
+  }
+  std::ostringstream out(std::ios::binary);
+  const bool ok = binary_ ? last_->tree->writeBinaryConst(out) : last_->tree->write(out);
+  if (!ok) throw RuntimeError("OctoMap could not serialise the tree for " + path_.string());
+  const std::string bytes = out.str();
+  AtomicFile file(path_);
+  file.write(bytes);
+  file.commit();
+  bytes_->add(static_cast<std::int64_t>(bytes.size()));
+  ctx_->log().info("wrote {} ({:.1f} kB, {} nodes{})", path_.string(), bytes.size() / 1024.0,
+                   last_->tree->size(), ctx_->partial() ? ", partial run" : "");
+}
+
+}  // namespace strata::io
