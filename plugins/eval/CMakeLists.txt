@@ -28,8 +28,10 @@ if(STRATA_BUILD_TESTS)
   # eval JSON read back (about a minute: render, SLAM, stereo).
   add_executable(paper_room_table1_test tests/paper_room_table1_test.cpp)
   target_include_directories(paper_room_table1_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+  find_package(octomap REQUIRED)
+  target_include_directories(paper_room_table1_test SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
   target_link_libraries(paper_room_table1_test PRIVATE nlohmann_json::nlohmann_json
-                                                       GTest::gtest_main)
+                                                       GTest::gtest_main ${OCTOMAP_LIBRARIES})
   target_compile_definitions(paper_room_table1_test PRIVATE
     STRATA_BINARY="$<TARGET_FILE:strata>"
     STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -68,10 +68,6 @@ void Octomap3DMapper::configure(StageContext& ctx) {
   stereo_.paper_band = p.get<std::string>("stereo_band", "paper") == "paper";
   stereo_.gaussian_band = p.get<bool>("gaussian_band", true);
   stereo_.floor_clearance = p.get<double>("floor_clearance", 0.05);
-  stereo_.robot_height = p.get<double>("robot_height", 1.2);
-  if (!(stereo_.floor_clearance < stereo_.robot_height)) {
-    throw InputError("param 'floor_clearance' must be below 'robot_height'");
-  }
   stereo_.max_range = p.get<double>("max_range", -1.0);
   laser_max_range_ = p.get<double>("laser_max_range", -1.0);
   stereo_.laser_height = p.get<double>("laser_height", -1.0);
@@ -110,7 +106,6 @@ void Octomap3DMapper::configure(StageContext& ctx) {
   points_not_finite_ = &ctx.counter("points_not_finite");
   points_projected_ = &ctx.counter("points_projected");
   points_floor_ = &ctx.counter("points_floor");
-  points_above_ = &ctx.counter("points_above");
   points_beyond_laser_ = &ctx.counter("points_beyond_laser");
   points_quantile_ = &ctx.counter("points_quantile");
   points_laser_explained_ = &ctx.counter("points_laser_explained");
@@ -239,28 +234,24 @@ Octomap3DMapper::StereoStats Octomap3DMapper::insertStereo(const std::vector<Ste
     }
     update.addBandRay(origin, end, half, lo, hi, o.gaussian_band ? half / k : 0.0);
   };
-  std::vector<StereoPoint> in_band;
-  in_band.reserve(points.size());
+  std::vector<StereoPoint> above;
+  above.reserve(points.size());
   for (const StereoPoint& p : points) {
-    const double h = p.point3.z() + o.laser_height;
-    // Out of the band the beam quantiles do not judge, but a point behind the wall the laser
-    // measured is a mismatch at any height: its ray would carve through the wall.
-    if ((h < o.floor_clearance || h > o.robot_height) && beyondLaserReturn(p, scan, k)) {
+    if (p.point3.z() + o.laser_height >= o.floor_clearance) {
+      above.push_back(p);
+      continue;
+    }
+    // The floor: a point behind the wall the laser measured is a mismatch, and its ray would
+    // carve through the wall; the others prove the space above the floor empty.
+    ++stats.floor;
+    if (beyondLaserReturn(p, scan, k)) {
       ++stats.filter.beyond_laser;
       continue;
     }
-    if (h < o.floor_clearance) {
-      ++stats.floor;
-      update.addFreeRay(toWorld(laser_in_map, o.laser_height, p.origin3),
-                        toWorld(laser_in_map, o.laser_height, p.point3));
-    } else if (h > o.robot_height) {
-      ++stats.above;
-      ray(p);
-    } else {
-      in_band.push_back(p);
-    }
+    update.addFreeRay(toWorld(laser_in_map, o.laser_height, p.origin3),
+                      toWorld(laser_in_map, o.laser_height, p.point3));
   }
-  for (const StereoPoint& p : filterByLaserBeams(in_band, scan, o.filter, &stats.filter)) ray(p);
+  for (const StereoPoint& p : filterByLaserBeams(above, scan, o.filter, &stats.filter)) ray(p);
   stats.update = update.apply(tree);
   return stats;
 }
@@ -279,7 +270,6 @@ void Octomap3DMapper::insertPoints(const std::vector<StereoPoint>& points, Time 
   const StereoStats s = insertStereo(points, *scan, robot * laser_pose_, stereo_, tree_.get());
   points_projected_->add(static_cast<std::int64_t>(points.size()));
   points_floor_->add(static_cast<std::int64_t>(s.floor));
-  points_above_->add(static_cast<std::int64_t>(s.above));
   points_beyond_laser_->add(static_cast<std::int64_t>(s.filter.beyond_laser));
   points_quantile_->add(static_cast<std::int64_t>(s.filter.quantile));
   points_laser_explained_->add(static_cast<std::int64_t>(s.filter.laser_explained));

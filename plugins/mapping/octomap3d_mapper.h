@@ -19,16 +19,13 @@
 // - Laser scans: each valid beam is a ray in the laser plane from the laser's origin, free up to
 //   the return, the return's voxel occupied (OctoMap's model); rays over `laser_max_range` (> 0)
 //   are cut and free only. Invalid and max-range beams add nothing.
-// - Stereo (depth frames, and clouds): the points in the laser frame, by height above the floor
-//   h (metres):
-//     h < floor_clearance: the floor. Its rays carve free space, nothing is occupied.
-//     floor_clearance <= h <= robot_height: filtered with the scan nearest in time (within
-//       `max_scan_dt`; none: the frame is skipped, "frames_without_scan") by the per-beam rules of
-//       section 3.3 (stereo_model.h: behind the return dropped, the beam's 25-75 % quantiles, the
-//       points the laser explains), as in 2D.
-//     h > robot_height: inserted without the beam quantiles.
-//     Below and above the band, a point farther than its beam's valid return (by more than
-//     bound_sigmas x its planar sigma) is dropped as in the band: a mismatch behind a wall.
+// - Stereo (depth frames, and clouds): the points in the laser frame. Those lower than
+//   `floor_clearance` above the floor are the floor: their rays carve free space, nothing is
+//   occupied (one behind the laser's return is dropped: a mismatch behind a wall). All others,
+//   at any height, are filtered with the scan nearest in time (within `max_scan_dt`; none: the
+//   frame is skipped, "frames_without_scan") by the per-beam rules of section 3.3 as in 2D
+//   (stereo_model.h: behind the return dropped, the points the laser explains, the beam's
+//   25-75 % quantiles); in 3D the wall above a laser return is explained by it, like its foot.
 //   `stereo_band`: paper (default): each point is a ray from the camera's optical centre whose
 //   voxels before |p - o| - k s are free and whose voxels within +- k s of the point are
 //   occupied, s = eq. (8)'s depth error carried along the ray (sigma_Z |p - o| / Z), k =
@@ -47,13 +44,13 @@
 //   grids'), prob_hit 0.7, prob_miss 0.4, clamping_thres_min 0.1192, clamping_thres_max 0.971,
 //   occupancy_thres 0.5, max_range -1 (none). configure() refuses what a schema cannot say:
 //   prob_miss >= 0.5 or prob_hit <= 0.5, clamping bounds out of order, quantiles out of order,
-//   floor_clearance >= robot_height, a cloud input with stereo_band paper and no cloud_focal /
+//   a cloud input with stereo_band paper and no cloud_focal /
 //   cloud_baseline, no depth input and no laser_height.
 // - `octree` is emitted by finish() (and after every `publish_every` stereo inserts, a copy);
 //   nothing inserted: nothing emitted, with a warning.
 // - Counters: scans_inserted, frames_inserted, clouds_inserted, frames_bad_image,
 //   frames_without_scan, clouds_unknown_frame, points_not_finite, points_projected, points_floor,
-//   points_above, points_beyond_laser, points_quantile, points_laser_explained,
+//   points_beyond_laser, points_quantile, points_laser_explained,
 //   voxel_updates_free, voxel_updates_occupied, and PoseSync's.
 #pragma once
 
@@ -92,12 +89,11 @@ class Octomap3DMapper : public Stage {
     bool paper_band = true;
     bool gaussian_band = true;
     double floor_clearance = 0.05;
-    double robot_height = 1.2;
     double laser_height = 0.0;
     double max_range = -1.0;
   };
   struct StereoStats {
-    std::size_t floor = 0, above = 0;
+    std::size_t floor = 0;
     BeamFilterStats filter;
     FrameUpdateStats update;
   };
@@ -152,7 +148,6 @@ class Octomap3DMapper : public Stage {
   Counter* points_not_finite_ = nullptr;
   Counter* points_projected_ = nullptr;
   Counter* points_floor_ = nullptr;
-  Counter* points_above_ = nullptr;
   Counter* points_beyond_laser_ = nullptr;
   Counter* points_quantile_ = nullptr;
   Counter* points_laser_explained_ = nullptr;

@@ -7,8 +7,8 @@
 //
 //   4. insertStereoPoints(): one update round per frame (a cell takes at most one update per
 //      frame). For every kept point at planar range r along its planar ray with planar sigma
-//      s, the cells the ray crosses within [r - k s, r + k s] (k = bound_sigmas; the return
-//      +- k laser_range_sigma for laser-explained points) take the occupied update of eq. (2),
+//      s, the cells the ray crosses within [r - k s, r + k s] (k = bound_sigmas; from the return
+//      to k laser_range_sigma behind it for laser-explained points) take the occupied update of eq. (2),
 //      l_occ, and only those (paper: "update only the cells within 2 sigma' of the point"). Option clear_free
 //      (default off; the paper does not clear with stereo) also gives l_free to the cells from
 //      the camera's projected origin up to the nearest band start of the point's beam group,

@@ -28,9 +28,9 @@
 //          the very wall the laser hit, whose depth noise puts half of them behind it.
 //      (b) Laser-explained points (not in the paper; param laser_explains, default on): a point
 //          within bound_sigmas x its planar sigma of its beam's valid return is taken to be the
-//          surface the laser hit. Its band is the return itself, +- bound_sigmas x
-//          laser_range_sigma, instead of r +- k s: the laser measured that surface to a
-//          centimetre, so the stereo error of eq. (8) must neither smear it into the free space
+//          surface the laser hit. Its band is the return itself, from the return to
+//          bound_sigmas x laser_range_sigma behind it (the laser's own noise), instead of
+//          r +- k s: the laser measured that surface to a centimetre, so the stereo error of eq. (8) must neither smear it into the free space
 //          in front of it (at 4 m the band is +-0.24 m: every wall would grow a false-obstacle
 //          fringe) nor paint obstacles behind it, where no sensor saw anything (a wall's far side,
 //          the next room).

@@ -262,7 +262,6 @@ TEST_F(Octomap3DStage, BadInputIsSkippedAndCounted) {
 }
 
 TEST_F(Octomap3DStage, ConfigureRefusesWhatTheSchemaCannotSay) {
-  EXPECT_THROW(make({{"floor_clearance", 1.5}, {"robot_height", 1.2}}), InputError);
   Octomap3DMapper fresh;
   FakeStageContext c(nlohmann::json{{"laser_height", 0.2}});
   c.declareInput("scan", msg::LaserScan::kTypeName, true);

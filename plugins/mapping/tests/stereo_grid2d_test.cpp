@@ -220,7 +220,7 @@ TEST(BeamFilter, PointsTheLaserExplainsHaveNoBandInFrontOfTheReturnNorBehindIt) 
   const auto kept = filterByLaserBeams(pts, scanOf(4.0f), BeamFilterOptions{}, &stats);
   ASSERT_EQ(kept.size(), 1u);
   EXPECT_EQ(stats.laser_explained, 1u);
-  EXPECT_NEAR(kept[0].band_floor, 4.0 - 2 * 0.01, 1e-6);  // the return, +- 2 laser sigmas
+  EXPECT_NEAR(kept[0].band_floor, 4.0, 1e-6);  // from the return to 2 laser sigmas behind it
   EXPECT_NEAR(kept[0].band_ceil, 4.0 + 2 * 0.01, 1e-6);
   LogOddsGrid2D grid(LogOddsGrid2D::Options{});
   insertStereoPoints(kept, Pose2d{0.0, 0.01, 0}, 2.0, false, &grid);
