@@ -93,6 +93,7 @@ void Octomap3DMapper::configure(StageContext& ctx) {
     throw InputError("param 'scan_history' must be at least 'max_scan_dt'");
   }
   publish_every_ = p.get<int>("publish_every", 0);
+  scans_.configure(scan_history_, max_scan_dt_);
 
   scan_sync_.emplace(ctx, "scans", kPoseHistory);
   depth_sync_.emplace(ctx, "frames", kPoseHistory);
@@ -120,10 +121,7 @@ void Octomap3DMapper::process(const Input& input) {
     cloud_sync_->addPose(*pose, false);
     if (ok) drainAll();
   } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
-    scans_.push_back(scan);
-    while (scans_.size() > 1 && scans_.front()->header.stamp < scan->header.stamp - scan_history_) {
-      scans_.pop_front();
-    }
+    scans_.add(scan);
     scan_sync_->push(scan);
     drainAll();
   } else if (const Ptr<msg::DepthImage> depth = input.get(depth_in_)) {
@@ -152,33 +150,16 @@ void Octomap3DMapper::process(const Input& input) {
   }
 }
 
-const msg::LaserScan* Octomap3DMapper::nearestScan(Time stamp) const {
-  const msg::LaserScan* best = nullptr;
-  Time best_dt = 0;
-  for (const Ptr<msg::LaserScan>& s : scans_) {
-    const Time dt = std::llabs(s->header.stamp - stamp);
-    if (best == nullptr || dt < best_dt) {
-      best = s.get();
-      best_dt = dt;
-    }
-  }
-  return best != nullptr && best_dt <= max_scan_dt_ ? best : nullptr;
-}
-
-bool Octomap3DMapper::scanReady(Time stamp) const {
-  return !scans_.empty() && scans_.back()->header.stamp >= stamp;
-}
-
 void Octomap3DMapper::drainAll() {
   scan_sync_->drain(
       [this](const msg::LaserScan& s, const Pose2d& robot) { insertScan(s, robot); },
       [this](const msg::LaserScan&) { return laser_height_known_; });
   depth_sync_->drain(
       [this](const msg::DepthImage& d, const Pose2d& robot) { insertDepth(d, robot); },
-      [this](const msg::DepthImage& d) { return scanReady(d.header.stamp); });
+      [this](const msg::DepthImage& d) { return scans_.covers(d.header.stamp); });
   cloud_sync_->drain(
       [this](const msg::PointCloud& c, const Pose2d& robot) { insertCloud(c, robot); },
-      [this](const msg::PointCloud& c) { return scanReady(c.header.stamp); });
+      [this](const msg::PointCloud& c) { return scans_.covers(c.header.stamp); });
 }
 
 void Octomap3DMapper::insertScan(const msg::LaserScan& scan, const Pose2d& robot) {
@@ -258,7 +239,7 @@ Octomap3DMapper::StereoStats Octomap3DMapper::insertStereo(const std::vector<Ste
 
 void Octomap3DMapper::insertPoints(const std::vector<StereoPoint>& points, Time stamp,
                                    const Pose2d& robot) {
-  const msg::LaserScan* scan = nearestScan(stamp);
+  const msg::LaserScan* scan = scans_.nearest(stamp);
   if (scan == nullptr) {
     if (frames_without_scan_->value() == 0) {
       ctx_->log().warn("stereo frame at {:.6f} s has no scan within {:.3f} s: skipped",

@@ -103,8 +103,6 @@ class Octomap3DMapper : public Stage {
 
  private:
   void drainAll();
-  const msg::LaserScan* nearestScan(Time stamp) const;
-  bool scanReady(Time stamp) const;
   void insertScan(const msg::LaserScan& scan, const Pose2d& robot);
   void insertDepth(const msg::DepthImage& depth, const Pose2d& robot);
   void insertCloud(const msg::PointCloud& cloud, const Pose2d& robot);
@@ -134,7 +132,7 @@ class Octomap3DMapper : public Stage {
   std::optional<PoseSync<msg::LaserScan>> scan_sync_;
   std::optional<PoseSync<msg::DepthImage>> depth_sync_;
   std::optional<PoseSync<msg::PointCloud>> cloud_sync_;
-  std::deque<Ptr<msg::LaserScan>> scans_;  // recent scans, for the beam filter
+  RecentScans scans_;  // for the beam filter
   std::int64_t stereo_inserted_ = 0;
   std::int64_t inserted_ = 0;
   Time last_stamp_ = 0;

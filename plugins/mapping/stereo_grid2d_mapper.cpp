@@ -51,6 +51,7 @@ void StereoGrid2DMapper::configure(StageContext& ctx) {
     throw InputError("param 'scan_history' must be at least 'max_scan_dt'");
   }
   publish_every_ = p.get<int>("publish_every", 0);
+  scans_.configure(scan_history_, max_scan_dt_);
 
   sync_.emplace(ctx, "frames", kPoseHistory);
   frames_inserted_ = &ctx.counter("frames_inserted");
@@ -67,11 +68,7 @@ void StereoGrid2DMapper::process(const Input& input) {
   if (const Ptr<msg::Pose2D> pose = input.get(pose_in_)) {
     if (sync_->addPose(*pose)) drain();
   } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
-    scans_.push_back(scan);
-    // Keep the recent past only; the newest scan always stays.
-    while (scans_.size() > 1 && scans_.front()->header.stamp < scan->header.stamp - scan_history_) {
-      scans_.pop_front();
-    }
+    scans_.add(scan);
     drain();
   } else if (const Ptr<msg::DepthImage> depth = input.get(depth_in_)) {
     const std::string problem = checkDepthImage(*depth);
@@ -88,30 +85,17 @@ void StereoGrid2DMapper::process(const Input& input) {
   }
 }
 
-const msg::LaserScan* StereoGrid2DMapper::nearestScan(Time stamp) const {
-  const msg::LaserScan* best = nullptr;
-  Time best_dt = 0;
-  for (const Ptr<msg::LaserScan>& s : scans_) {
-    const Time dt = std::llabs(s->header.stamp - stamp);
-    if (best == nullptr || dt < best_dt) {
-      best = s.get();
-      best_dt = dt;
-    }
-  }
-  return best != nullptr && best_dt <= max_scan_dt_ ? best : nullptr;
-}
-
 void StereoGrid2DMapper::drain() {
   // The nearest scan is known once one at or after the frame's stamp has arrived (or the inputs
   // have ended): until then a later, nearer scan may still come.
   sync_->drain([this](const msg::DepthImage& depth, const Pose2d& robot) { insert(depth, robot); },
                [this](const msg::DepthImage& depth) {
-                 return !scans_.empty() && scans_.back()->header.stamp >= depth.header.stamp;
+                 return scans_.covers(depth.header.stamp);
                });
 }
 
 void StereoGrid2DMapper::insert(const msg::DepthImage& depth, const Pose2d& robot) {
-  const msg::LaserScan* scan = nearestScan(depth.header.stamp);
+  const msg::LaserScan* scan = scans_.nearest(depth.header.stamp);
   if (scan == nullptr) {
     if (frames_without_scan_->value() == 0) {
       ctx_->log().warn("depth frame at {:.6f} s has no scan within {:.3f} s: skipped",

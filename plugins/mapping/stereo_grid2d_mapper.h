@@ -67,8 +67,6 @@ class StereoGrid2DMapper : public Stage {
 
  private:
   void drain();
-  // The held scan nearest in time to `stamp`, or null if none is within max_scan_dt.
-  const msg::LaserScan* nearestScan(Time stamp) const;
   void insert(const msg::DepthImage& depth, const Pose2d& robot);
   void publish();
 
@@ -89,7 +87,7 @@ class StereoGrid2DMapper : public Stage {
   int publish_every_ = 0;
 
   std::optional<PoseSync<msg::DepthImage>> sync_;
-  std::deque<Ptr<msg::LaserScan>> scans_;
+  RecentScans scans_;
   std::int64_t inserted_ = 0;
   Time last_stamp_ = 0;
   std::vector<Pose2d> frame_poses_;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <unordered_map>
 
@@ -64,6 +65,26 @@ bool beyondLaserReturn(const StereoPoint& p, const msg::LaserScan& scan, double 
       inc != 0.0 ? static_cast<long>(std::floor((bearing - scan.angle_min) / inc + 0.5)) : 0;
   if (beam < 0 || beam >= beams || !scan.valid(static_cast<std::size_t>(beam))) return false;
   return p.xy.norm() > scan.ranges[static_cast<std::size_t>(beam)] + bound_sigmas * p.sigma_plane;
+}
+
+void RecentScans::add(Ptr<msg::LaserScan> scan) {
+  const Time newest = scan->header.stamp;
+  scans_.push_back(std::move(scan));
+  // Keep the recent past only; the newest scan always stays.
+  while (scans_.size() > 1 && scans_.front()->header.stamp < newest - history_) scans_.pop_front();
+}
+
+const msg::LaserScan* RecentScans::nearest(Time stamp) const {
+  const msg::LaserScan* best = nullptr;
+  Time best_dt = 0;
+  for (const Ptr<msg::LaserScan>& s : scans_) {
+    const Time dt = std::llabs(s->header.stamp - stamp);
+    if (best == nullptr || dt < best_dt) {
+      best = s.get();
+      best_dt = dt;
+    }
+  }
+  return best != nullptr && best_dt <= max_dt_ ? best : nullptr;
 }
 
 double quantile(std::vector<double>* values, double q) {

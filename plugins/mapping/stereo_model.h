@@ -54,6 +54,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <deque>
 #include <limits>
 #include <string>
 #include <vector>
@@ -121,6 +122,25 @@ std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& poin
 // than bound_sigmas x its planar sigma (a point behind a wall). The 3D mapper asks this of the
 // points above and below the band that the full filter judges.
 bool beyondLaserReturn(const StereoPoint& p, const msg::LaserScan& scan, double bound_sigmas);
+
+// The scans a stereo frame is filtered with (step 3): those of the last `history` before the
+// newest; a frame takes the one nearest to its stamp, if within `max_dt`.
+class RecentScans {
+ public:
+  void configure(Time history, Time max_dt) {
+    history_ = history;
+    max_dt_ = max_dt;
+  }
+  void add(Ptr<msg::LaserScan> scan);
+  // The held scan nearest in time to `stamp`, or null if none is within max_dt.
+  const msg::LaserScan* nearest(Time stamp) const;
+  // Whether a scan at or after `stamp` has arrived: no later scan can then be nearer.
+  bool covers(Time stamp) const { return !scans_.empty() && scans_.back()->header.stamp >= stamp; }
+
+ private:
+  Time history_ = 0, max_dt_ = 0;
+  std::deque<Ptr<msg::LaserScan>> scans_;
+};
 
 // The q-quantile (0..1) of `values` with linear interpolation between order statistics (type 7
 // of Hyndman and Fan 1996, numpy's default). `values` is reordered. Empty input: NaN.
