@@ -66,9 +66,9 @@ void Octomap3DMapper::configure(StageContext& ctx) {
   stereo_.filter.laser_explains = p.get<bool>("laser_explains", true);
   stereo_.filter.laser_range_sigma = p.get<double>("laser_range_sigma", 0.01);
   stereo_.paper_band = p.get<std::string>("stereo_band", "paper") == "paper";
-  stereo_.gaussian_band = p.get<bool>("gaussian_band", true);
   stereo_.floor_clearance = p.get<double>("floor_clearance", 0.05);
   stereo_.max_range = p.get<double>("max_range", -1.0);
+  stereo_.max_hit_sigma = p.get<double>("max_hit_sigma", 0.1);
   laser_max_range_ = p.get<double>("laser_max_range", -1.0);
   stereo_.laser_height = p.get<double>("laser_height", -1.0);
   laser_height_known_ = stereo_.laser_height >= 0.0;
@@ -200,20 +200,21 @@ Octomap3DMapper::StereoStats Octomap3DMapper::insertStereo(const std::vector<Ste
     }
     const double length = (p.point3 - p.origin3).norm();
     // eq. (8)'s depth error along the optical axis, carried along the ray: |p - o| / Z per metre.
-    const double half = p.depth > 0.0 ? k * p.sigma * length / p.depth : 0.0;
-    double lo = 0.0, hi = -1.0;
-    if (p.band_floor > 0.0 || std::isfinite(p.band_ceil)) {
-      // The laser's return bounds the band (planar ranges from the laser origin); along the
-      // planar ray from the camera's projected origin they lie `to_ray` further, and the 3D ray
-      // is longer than its projection by length / planar.
+    double surface = length;
+    double sigma = p.depth > 0.0 ? p.sigma * length / p.depth : 0.0;
+    if (std::isfinite(p.band_ceil)) {
+      // The laser explains the point: the surface is its return (a planar range from the laser
+      // origin; along the planar ray from the camera's projected origin it lies `to_ray`
+      // further, and the 3D ray is longer than its projection by length / planar), known to the
+      // laser's noise.
       const double planar = (p.xy - p.origin).norm();
       if (planar > 1e-6) {
         const double to_ray = planar - p.xy.norm();
-        lo = std::max(0.0, (p.band_floor + to_ray) * length / planar);
-        if (std::isfinite(p.band_ceil)) hi = (p.band_ceil + to_ray) * length / planar;
+        surface = (p.band_floor + to_ray) * length / planar;
+        sigma = o.filter.laser_range_sigma * length / planar;
       }
     }
-    update.addBandRay(origin, end, half, lo, hi, o.gaussian_band ? half / k : 0.0);
+    update.addGaussianRay(origin, end, surface, sigma, k, o.max_hit_sigma);
   };
   std::vector<StereoPoint> above;
   above.reserve(points.size());

@@ -26,11 +26,13 @@
 //   frame is skipped, "frames_without_scan") by the per-beam rules of section 3.3 as in 2D
 //   (stereo_model.h: behind the return dropped, the points the laser explains, the beam's
 //   25-75 % quantiles); in 3D the wall above a laser return is explained by it, like its foot.
-//   `stereo_band`: paper (default): each point is a ray from the camera's optical centre whose
-//   voxels before |p - o| - k s are free and whose voxels within +- k s of the point are
-//   occupied, s = eq. (8)'s depth error carried along the ray (sigma_Z |p - o| / Z), k =
-//   bound_sigmas; a point the laser explains is occupied only at the return (+- k
-//   laser_range_sigma). endpoint: OctoMap's plain model, free up to the point, its voxel
+//   `stereo_band`: paper (default): each point is a ray from the camera's optical centre, its
+//   voxels before |p - o| - k s free, those within +- k s of the point updated by eq. (8)'s
+//   Gaussian error as the inverse sensor model (octree_inserter_3d.h: P(surface in the voxel)
+//   l_hit + P(surface beyond it) l_miss), s = eq. (8)'s depth error carried along the ray
+//   (sigma_Z |p - o| / Z), k = bound_sigmas; a point the laser explains has its surface at the
+//   return, with the laser's noise. A point whose s exceeds `max_hit_sigma` (default 0.1 m, two
+//   voxels; 3.6 m deep for the paper's camera) only frees the voxels before its band. endpoint: OctoMap's plain model, free up to the point, its voxel
 //   occupied. Rays over `max_range` (> 0) are cut there and only carve free space.
 //   Depth frames: pixels deeper than max_depth (> 0) are skipped. A malformed image is skipped
 //   and counted ("frames_bad_image", first one warned). Clouds: in the laser frame
@@ -87,10 +89,10 @@ class Octomap3DMapper : public Stage {
     StereoModel model;
     BeamFilterOptions filter;
     bool paper_band = true;
-    bool gaussian_band = true;
     double floor_clearance = 0.05;
     double laser_height = 0.0;
     double max_range = -1.0;
+    double max_hit_sigma = 0.1;
   };
   struct StereoStats {
     std::size_t floor = 0;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "strata/error.h"
@@ -36,6 +37,7 @@ std::shared_ptr<msg::OccupancyGrid2D> projectOctree(const octomap::OcTree& tree,
   const std::size_t cells = static_cast<std::size_t>(w) * h;
   std::vector<float> occupied(cells, -1.f), free_max(cells, -1.f);
   std::vector<int> free_count(cells, 0);
+  std::vector<std::uint64_t> free_levels(cells, 0);  // bit i: band level i seen free (64 at most)
   if (levels > 0) {
     const octomap::point3d lo(static_cast<float>(x0), static_cast<float>(y0),
                               static_cast<float>(o.z_min));
@@ -62,6 +64,7 @@ std::shared_ptr<msg::OccupancyGrid2D> projectOctree(const octomap::OcTree& tree,
             } else {
               ++free_count[c];
               free_max[c] = std::max(free_max[c], p);
+              if (kz - kz_lo < 64) free_levels[c] |= std::uint64_t{1} << (kz - kz_lo);
             }
           }
         }
@@ -74,7 +77,12 @@ std::shared_ptr<msg::OccupancyGrid2D> projectOctree(const octomap::OcTree& tree,
     if (occupied[c] >= 0.f) {
       grid->probability[c] = occupied[c];
     } else if (levels > 0 && free_count[c] >= std::max(needed, 1)) {
-      grid->probability[c] = free_max[c];
+      // Unseen levels between seen-free ones: the rays went below and above something thin that
+      // no ray hit or crossed (a table top seen edge-on); the column is not known free.
+      const std::uint64_t b = free_levels[c];
+      const int lo = __builtin_ctzll(b), hi = 63 - __builtin_clzll(b);
+      const int holes = (hi - lo + 1) - __builtin_popcountll(b);
+      if (holes <= o.max_holes) grid->probability[c] = free_max[c];
     }
   }
   return grid;
@@ -88,6 +96,7 @@ void OctomapProject::configure(StageContext& ctx) {
   options_.z_min = p.get<double>("z_min", 0.05);
   options_.z_max = p.get<double>("z_max", 1.2);
   options_.min_free_fraction = p.get<double>("min_free_fraction", 0.5);
+  options_.max_holes = p.get<int>("max_holes", 0);
   if (!(options_.z_min < options_.z_max)) {
     throw InputError("param 'z_min' (" + std::to_string(options_.z_min) +
                      ") must be below 'z_max' (" + std::to_string(options_.z_max) + ")");

@@ -9,8 +9,11 @@
 //   in it):
 //     occupied: some voxel of the band is occupied (P above the tree's occupancy threshold);
 //       the cell holds the highest such P;
-//     free: no voxel of the band is occupied, and at least `min_free_fraction` (default 0.5) of
-//       the band's voxels were observed free; the cell holds the highest P among them;
+//     free: no voxel of the band is occupied, at least `min_free_fraction` (default 0.5) of the
+//       band's voxels were observed free, and at most `max_holes` (default 0) unobserved voxels
+//       lie between observed-free ones: rays that passed below and above a level no ray hit or
+//       crossed went around something thin there (a table top seen edge-on, whose hits were too
+//       far to count); the cell holds the highest P among them;
 //     unknown otherwise. A column the laser's plane crossed but nothing else saw is one voxel
 //       of the band: it says nothing about a table top above it, and stays unknown.
 // - configure() refuses z_min >= z_max (InputError naming both params).
@@ -32,6 +35,7 @@ struct ProjectOptions {
   double z_min = 0.05;
   double z_max = 1.2;
   double min_free_fraction = 0.5;
+  int max_holes = 0;
 };
 
 // The projection of the contract; the grid is empty (0 x 0) for an empty tree.

@@ -92,28 +92,7 @@ void FrameUpdate::addFree(const octomap::point3d& from, const octomap::point3d& 
     ++stats_.out_of_bounds;
     return;
   }
-  for (const octomap::OcTreeKey& k : ray_) free_.insert(FlatKeySet::pack(k));
-}
-
-void FrameUpdate::addOccupiedSegment(const octomap::point3d& from, const octomap::point3d& to,
-                                     const octomap::point3d& point, double sigma) {
-  octomap::OcTreeKey end;
-  if (!tree_->coordToKeyChecked(to, end) || !tree_->computeRayKeys(from, to, ray_)) {
-    ++stats_.out_of_bounds;
-    return;
-  }
-  auto weight = [&](const octomap::OcTreeKey& k) {
-    if (!(sigma > 0.0)) return 1.f;
-    const double d = (tree_->keyToCoord(k) - point).norm();
-    return static_cast<float>(std::exp(-0.5 * d * d / (sigma * sigma)));
-  };
-  octomap::OcTreeKey own;
-  const bool has_own = tree_->coordToKeyChecked(point, own);
-  for (const octomap::OcTreeKey& k : ray_) {
-    occupied_.insert(FlatKeySet::pack(k), has_own && k == own ? 1.f : weight(k));
-  }
-  occupied_.insert(FlatKeySet::pack(end), has_own && end == own ? 1.f : weight(end));
-  if (has_own && sigma > 0.0) occupied_.insert(FlatKeySet::pack(own), 1.f);
+  for (const octomap::OcTreeKey& k : ray_) updates_.insert(FlatKeySet::pack(k), l_miss_);
 }
 
 void FrameUpdate::addEndpointRay(const octomap::point3d& origin, const octomap::point3d& end) {
@@ -126,30 +105,47 @@ void FrameUpdate::addEndpointRay(const octomap::point3d& origin, const octomap::
   addFree(origin, end);
   octomap::OcTreeKey key;
   if (tree_->coordToKeyChecked(end, key)) {
-    occupied_.insert(FlatKeySet::pack(key), 1.f);
+    updates_.insert(FlatKeySet::pack(key), l_hit_);
   } else {
     ++stats_.out_of_bounds;
   }
 }
 
-void FrameUpdate::addBandRay(const octomap::point3d& origin, const octomap::point3d& point,
-                             double half, double band_lo, double band_hi, double sigma) {
+void FrameUpdate::addGaussianRay(const octomap::point3d& origin, const octomap::point3d& toward,
+                                 double surface, double sigma, double k,
+                                 double max_hit_sigma) {
   ++stats_.rays;
-  const double length = (point - origin).norm();
-  if (!(length > 0.0)) return;
-  const octomap::point3d dir = (point - origin) * static_cast<float>(1.0 / length);
-  double lo = std::max({0.0, length - half, band_lo});
-  double hi = length + half;
-  if (band_hi >= 0.0) hi = std::min(hi, band_hi);
-  if (max_range_ > 0.0 && lo > max_range_) {
+  const double reach = (toward - origin).norm();
+  if (!(reach > 0.0) || !(surface > 0.0)) return;
+  const octomap::point3d dir = (toward - origin) * static_cast<float>(1.0 / reach);
+  if (max_range_ > 0.0 && surface > max_range_) {
     addFree(origin, origin + dir * static_cast<float>(max_range_));
     return;
   }
-  if (max_range_ > 0.0) hi = std::min(hi, max_range_);
+  sigma = std::max(sigma, 1e-6);
+  const double lo = std::max(0.0, surface - k * sigma), hi = surface + k * sigma;
+  if (max_hit_sigma > 0.0 && sigma > max_hit_sigma) {
+    if (lo > 0.0) addFree(origin, origin + dir * static_cast<float>(lo));
+    return;
+  }
   const octomap::point3d band_start = origin + dir * static_cast<float>(lo);
   if (lo > 0.0) addFree(origin, band_start);
-  if (hi >= lo) {
-    addOccupiedSegment(band_start, origin + dir * static_cast<float>(hi), point, sigma);
+  const octomap::point3d band_end = origin + dir * static_cast<float>(hi);
+  octomap::OcTreeKey end;
+  if (!tree_->coordToKeyChecked(band_end, end) ||
+      !tree_->computeRayKeys(band_start, band_end, ray_)) {
+    ++stats_.out_of_bounds;
+    return;
+  }
+  ray_.addKey(end);
+  const double h = 0.5 * tree_->getResolution();
+  const double inv = 1.0 / (sigma * std::sqrt(2.0));
+  auto phi = [&](double x) { return 0.5 * std::erfc(-x * inv); };  // Phi(x / sigma)
+  for (const octomap::OcTreeKey& key : ray_) {
+    const double t = (tree_->keyToCoord(key) - origin).dot(dir) - surface;
+    const double beyond = 1.0 - phi(t + h);
+    const double inside = phi(t + h) - phi(t - h);
+    updates_.insert(FlatKeySet::pack(key), static_cast<float>(inside * l_hit_ + beyond * l_miss_));
   }
 }
 
@@ -164,36 +160,22 @@ void FrameUpdate::addFreeRay(const octomap::point3d& origin, const octomap::poin
 }
 
 FrameUpdateStats FrameUpdate::apply(octomap::OcTree* tree) {
-  std::vector<std::uint64_t> order;
-  order.reserve(std::max(free_.size(), occupied_.size()));
-  for (std::uint64_t k : free_.keys()) {
-    if (!occupied_.contains(k)) order.push_back(morton(FlatKeySet::unpack(k)));
+  std::vector<std::pair<std::uint64_t, float>> order;
+  order.reserve(updates_.size());
+  const std::vector<std::uint64_t>& keys = updates_.keys();
+  const std::vector<float>& values = updates_.values();
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    order.emplace_back(morton(FlatKeySet::unpack(keys[i])), values[i]);
   }
   std::sort(order.begin(), order.end());
-  for (std::uint64_t m : order) tree->updateNode(fromMorton(m), false, false);
-  stats_.free_voxels = order.size();
-  // Occupied voxels with their weights (1: OctoMap's hit), in Morton order too.
-  std::vector<std::pair<std::uint64_t, float>> hits;
-  hits.reserve(occupied_.size());
-  const std::vector<std::uint64_t>& keys = occupied_.keys();
-  const std::vector<float>& weights = occupied_.values();
-  for (std::size_t i = 0; i < keys.size(); ++i) {
-    hits.emplace_back(morton(FlatKeySet::unpack(keys[i])), weights[i]);
+  for (const auto& [m, l] : order) {
+    if (l == 0.f) continue;
+    tree->updateNode(fromMorton(m), l, false);
+    ++(l > 0.f ? stats_.occupied_voxels : stats_.free_voxels);
   }
-  std::sort(hits.begin(), hits.end());
-  const float l_hit = tree->getProbHitLog();
-  for (const auto& [m, w] : hits) {
-    if (w >= 1.f) {
-      tree->updateNode(fromMorton(m), true, false);
-    } else {
-      tree->updateNode(fromMorton(m), w * l_hit, false);
-    }
-  }
-  stats_.occupied_voxels = hits.size();
   const FrameUpdateStats s = stats_;
   stats_ = {};
-  free_.clear();
-  occupied_.clear();
+  updates_.clear();
   return s;
 }
 

@@ -3,28 +3,32 @@
 // 34, 2013): the 3D store of map.octomap3d. The sensor model is stereo_model.h's, the same one the
 // 2D stereo grid uses; this file only decides which voxels of each ray take which update.
 //
-// One update round per frame or scan (FrameUpdate), with OctoMap's own rules (as
-// OccupancyOcTreeBase::insertPointCloud / computeUpdate):
-//   - a ray marks the voxels it crosses from its origin to its end free, the end voxel itself
-//     excluded (OcTreeBaseImpl::computeRayKeys, Amanatides and Woo's traversal);
-//   - a voxel takes at most one update per round, and an occupied update wins over a free one;
-//   - rays longer than max_range (> 0) are cut there and mark only free space.
-// It is faster than insertPointCloud for the same result: the round's keys are gathered in flat
-// open-addressing sets of packed 48-bit keys instead of std::unordered_set nodes, and applied in
+// One update round per frame or scan (FrameUpdate). Each voxel a ray touches is given a log-odds
+// update, and a voxel takes one update per round, the largest it was given (so an occupied update
+// wins over a free one: OctoMap's insertPointCloud / computeUpdate rule):
+//   - addEndpointRay(o, p): OctoMap's plain model (map.octomap3d stereo_band: endpoint, laser
+//     scans): the voxels from o to p, p's excluded (OcTreeBaseImpl::computeRayKeys, Amanatides
+//     and Woo's traversal), take l_miss, p's voxel l_hit. Rays longer than max_range (> 0) are cut
+//     there and take only l_miss.
+//   - addGaussianRay(o, p, s, sigma, k): the paper's eq. (8) carried into 3D (stereo_band: paper):
+//     the surface lies at distance s along the ray, with the Gaussian error sigma of eq. (8)
+//     along it. A voxel whose centre lies t from the surface (t < 0: in front) takes
+//       m(t) l_hit + f(t) l_miss,  m(t) = P(surface inside the voxel) = Phi((t + h) / sigma) -
+//       Phi((t - h) / sigma), f(t) = P(surface beyond it) = 1 - Phi((t + h) / sigma),
+//     h = half a voxel: the inverse sensor model of a range with Gaussian noise. Voxels before
+//     t = -k sigma take l_miss, those after t = k sigma nothing. As sigma shrinks below a voxel
+//     this is the endpoint model; a far, noisy point is weak evidence spread over the voxels it
+//     may lie in, and the voxels in front of it are mostly free, not painted occupied. A ray
+//     whose sigma exceeds max_hit_sigma (> 0) only frees the voxels before its band: the
+//     occupancy such a point could add is spread over more voxels than a 1-voxel map can hold,
+//     and summed over many frames it would build a shell of false voxels behind each surface.
+//   - addFreeRay(o, p): l_miss from o to p, nothing occupied (floor points: they prove the space
+//     above the floor empty, but the floor is not an obstacle).
+// It is faster than insertPointCloud for the same result: the round's keys are gathered in a flat
+// open-addressing set of packed 48-bit keys instead of std::unordered_set nodes, and applied in
 // Morton (z-order) order, so that consecutive tree descents share their upper nodes in cache.
 // updateNode() is called with lazy_eval off, as insertPointCloud's default, so the tree holds the
 // same values, pruned the same way (bench/octomap_bench measures both).
-//
-// What each ray is:
-//   - addEndpointRay(o, p): OctoMap's plain model (map.octomap3d stereo_band: endpoint, laser
-//     scans): free from o to p, p's voxel occupied.
-//   - addBandRay(o, p, half, ...): the paper's eq. (8) carried into 3D (stereo_band: paper): the
-//     ray's voxels from o up to |p - o| - half are free, those within [|p - o| - half,
-//     |p - o| + half] occupied (the whole band, as the 2D grid marks the cells within 2 sigma' of
-//     the point); [band_lo, band_hi] (ray lengths) clips the band further (a point the laser
-//     explains keeps only the return's own voxels).
-//   - addFreeRay(o, p): free from o to p, nothing occupied (floor points: they prove the space
-//     above the floor empty, but the floor is not an obstacle).
 #pragma once
 
 #include <octomap/OcTree.h>
@@ -74,37 +78,37 @@ class FlatKeySet {
 
 struct FrameUpdateStats {
   std::size_t rays = 0;
-  std::size_t free_voxels = 0;      // free updates applied
-  std::size_t occupied_voxels = 0;  // occupied updates applied
+  std::size_t free_voxels = 0;      // negative updates applied
+  std::size_t occupied_voxels = 0;  // positive updates applied
   std::size_t out_of_bounds = 0;    // rays whose ends lie outside the tree's key range
 };
 
 class FrameUpdate {
  public:
   explicit FrameUpdate(const octomap::OcTree& tree, double max_range = -1.0)
-      : tree_(&tree), max_range_(max_range) {}
+      : tree_(&tree),
+        max_range_(max_range),
+        l_hit_(tree.getProbHitLog()),
+        l_miss_(tree.getProbMissLog()) {}
 
   void addEndpointRay(const octomap::point3d& origin, const octomap::point3d& end);
-  // sigma > 0: a band voxel at distance d from the point along the ray takes the hit weighted by
-  // exp(-d^2 / (2 sigma^2)) (eq. (8)'s Gaussian depth error as the inverse sensor model; the
-  // point's own voxel the full hit); sigma <= 0: every band voxel the full hit.
-  void addBandRay(const octomap::point3d& origin, const octomap::point3d& point, double half,
-                  double band_lo = 0.0, double band_hi = -1.0, double sigma = 0.0);
+  // `toward`: any point on the ray beyond the origin; `surface`, `sigma`: metres along it.
+  // max_hit_sigma > 0: a ray whose sigma exceeds it only frees the voxels before the band.
+  void addGaussianRay(const octomap::point3d& origin, const octomap::point3d& toward,
+                      double surface, double sigma, double k, double max_hit_sigma = 0.0);
   void addFreeRay(const octomap::point3d& origin, const octomap::point3d& end);
 
-  // Applies the round to `tree` (the one given to the constructor), occupied over free, and
-  // clears it for the next round.
+  // Applies the round to `tree` (the one given to the constructor) and clears it for the next.
   FrameUpdateStats apply(octomap::OcTree* tree);
 
  private:
   void addFree(const octomap::point3d& from, const octomap::point3d& to);
-  void addOccupiedSegment(const octomap::point3d& from, const octomap::point3d& to,
-                          const octomap::point3d& point, double sigma);
 
   const octomap::OcTree* tree_;
   double max_range_;
+  float l_hit_, l_miss_;
   octomap::KeyRay ray_;
-  FlatKeySet free_, occupied_;
+  FlatKeySet updates_;  // key -> the largest log-odds update of the round
   FrameUpdateStats stats_;
 };
 

@@ -188,6 +188,8 @@ void writeGroundTruthTree(const Scene& scene, const fs::path& path) {
   const auto b = scene.bounds();
   double top = 0.0;
   for (const Box& box : scene.boxes) top = std::max(top, box.max.z());
+  // The ceiling, a plane the camera sees from below, fills the voxel layer just above it.
+  if (scene.ceiling.present) top = std::max(top, scene.ceiling.height + res);
   const auto [x0, x1] = voxelSpan(b[0], b[2], res);
   const auto [y0, y1] = voxelSpan(b[1], b[3], res);
   const long z0 = 0, z1 = voxelSpan(0.0, top, res).second;  // from the floor up
@@ -214,6 +216,13 @@ void writeGroundTruthTree(const Scene& scene, const fs::path& path) {
           occupied[static_cast<std::size_t>(((z - z0) * ny + (y - y0)) * nx + (x - x0))] = 1;
         }
       }
+    }
+  }
+  if (scene.ceiling.present) {
+    const long cz = voxelSpan(scene.ceiling.height, scene.ceiling.height + res, res).first;
+    if (cz >= z0 && cz <= z1) {
+      std::fill(occupied.begin() + (cz - z0) * ny * nx, occupied.begin() + (cz - z0 + 1) * ny * nx,
+                1);
     }
   }
   const float occ = tree.getClampingThresMaxLog(), free = tree.getClampingThresMinLog();

@@ -21,7 +21,8 @@
 //                       positive volume (overlap, not centre-in-box: a 3 cm table top fills every
 //                       voxel it passes through), else free; only voxels of the scene's extent are
 //                       in the tree: x-y the boxes' bounds, z from the floor (0) to the highest
-//                       box top; below the floor, above that top and beyond the bounds is unknown
+//                       box top (or the ceiling's voxel layer, occupied: the voxels just above
+//                       its height); below the floor, above that top and beyond the bounds is unknown
 //                       (no node). Occupied voxels hold the tree's clamping max, free ones its
 //                       clamping min; the tree is pruned (toMaxLikelihood + prune) before writing.
 //     camera_trajectory.txt

@@ -70,31 +70,54 @@ TEST(FrameUpdate, EndpointRaysBuildTheTreeOfOctomapsInsertPointCloud) {
   }
 }
 
-TEST(FrameUpdate, BandRaysMarkTheBandOccupiedAndOnlyTheSpaceBeforeItFree) {
+TEST(FrameUpdate, GaussianRaysFreeTheSpaceBeforeTheSurfaceAndWeighItsVoxels) {
+  const octomap::point3d o(0.01f, 0.01f, 0.51f), toward(3.01f, 0.01f, 0.51f);
+  auto value = [](const octomap::OcTree& t, double x) {
+    const octomap::OcTreeNode* n = t.search(x, 0.01, 0.51);
+    return n == nullptr ? std::nan("") : static_cast<double>(n->getLogOdds());
+  };
+  // eq. (8)'s sigma 0.1 m along the ray, the surface 3.0 m from the origin (x = 3.01).
+  octomap::OcTree tree(0.05);
+  FrameUpdate update(tree);
+  update.addGaussianRay(o, toward, 3.0, 0.1, 2.0);
+  update.apply(&tree);
+  const float l_miss = tree.getProbMissLog(), l_hit = tree.getProbHitLog();
+  EXPECT_FLOAT_EQ(value(tree, 1.0), l_miss);  // before the band
+  EXPECT_LT(value(tree, 2.9), 0.0);           // in front of the surface: mostly free
+  // The voxel [3.0, 3.05): P(inside) = Phi(0.4) - Phi(-0.1), P(beyond) = 1 - Phi(0.4).
+  auto phi = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+  EXPECT_NEAR(value(tree, 3.025),
+              (phi(0.4) - phi(-0.1)) * l_hit + (1 - phi(0.4)) * l_miss, 1e-5);
+  EXPECT_GT(value(tree, 3.025), 0.0);
+  EXPECT_GT(value(tree, 3.125), 0.0);    // behind it: where the surface may be, nothing proves free
+  EXPECT_TRUE(std::isnan(value(tree, 3.3)));  // past the band: never observed
+  // A precise range (the laser's 5 mm) is OctoMap's endpoint model: the surface's voxel l_hit.
+  octomap::OcTree sharp(0.05);
+  FrameUpdate u2(sharp);
+  u2.addGaussianRay(o, toward, 3.01, 0.005, 2.0);
+  u2.apply(&sharp);
+  EXPECT_NEAR(value(sharp, 3.025), l_hit, 1e-4);
+  EXPECT_FLOAT_EQ(value(sharp, 2.975), l_miss);
+  EXPECT_TRUE(std::isnan(value(sharp, 3.075)));
+  // A voxel that another ray of the round sees free keeps the occupied update (hits win).
+  octomap::OcTree both(0.05);
+  FrameUpdate u3(both);
+  u3.addEndpointRay(o, octomap::point3d(3.01f, 0.01f, 0.51f));
+  u3.addEndpointRay(o, octomap::point3d(5.01f, 0.01f, 0.51f));
+  u3.apply(&both);
+  EXPECT_FLOAT_EQ(value(both, 3.025), l_hit);
+  EXPECT_FLOAT_EQ(value(both, 4.0), l_miss);
+}
+
+TEST(FrameUpdate, ATooNoisyRayOnlyFreesTheSpaceBeforeItsBand) {
   octomap::OcTree tree(0.05);
   FrameUpdate update(tree);
   const octomap::point3d o(0.01f, 0.01f, 0.51f);
-  update.addBandRay(o, octomap::point3d(3.01f, 0.01f, 0.51f), 0.2);
+  update.addGaussianRay(o, octomap::point3d(5.01f, 0.01f, 0.51f), 5.0, 0.2, 2.0, 0.1);
   update.apply(&tree);
-  auto occ = [&](double x) {
-    const octomap::OcTreeNode* n = tree.search(x, 0.01, 0.51);
-    return n == nullptr ? -1 : tree.isNodeOccupied(n) ? 1 : 0;
-  };
-  EXPECT_EQ(occ(1.0), 0);
-  EXPECT_EQ(occ(2.75), 0);
-  EXPECT_EQ(occ(2.85), 1);  // 3.01 - 0.2 = 2.81
-  EXPECT_EQ(occ(3.0), 1);
-  EXPECT_EQ(occ(3.18), 1);
-  EXPECT_EQ(occ(3.3), -1);  // past the band: never observed
-  // Clipped to the laser's return: only [2.99, 3.03] of the ray.
-  octomap::OcTree clipped(0.05);
-  FrameUpdate u2(clipped);
-  u2.addBandRay(o, octomap::point3d(3.01f, 0.01f, 0.51f), 0.2, 2.98, 3.02);
-  u2.apply(&clipped);
-  EXPECT_EQ(clipped.search(3.18, 0.01, 0.51), nullptr);
-  ASSERT_NE(clipped.search(3.0, 0.01, 0.51), nullptr);
-  EXPECT_TRUE(clipped.isNodeOccupied(clipped.search(3.0, 0.01, 0.51)));
-  EXPECT_FALSE(clipped.isNodeOccupied(clipped.search(2.85, 0.01, 0.51)));
+  EXPECT_FALSE(tree.isNodeOccupied(tree.search(4.5, 0.01, 0.51)));  // before 5 - 2 x 0.2
+  EXPECT_EQ(tree.search(4.7, 0.01, 0.51), nullptr);                 // the band: no update
+  EXPECT_EQ(tree.search(5.025, 0.01, 0.51), nullptr);
 }
 
 TEST(FlatKeySet, InsertsEachKeyOnceAndClears) {
@@ -148,6 +171,19 @@ TEST(OctomapProject, AColumnIsFreeOnlyWhereMostOfTheBandWasSeenFree) {
   ProjectOptions high;
   high.z_max = 2.0;
   EXPECT_GT(projectOctree(t, high)->at(3, 0), 0.5f);
+}
+
+TEST(OctomapProject, AnUnseenLevelBetweenSeenFreeOnesIsNotFree) {
+  // Seen free from 0.05 to 1.2 m but for the level of a table top (0.70-0.75 m) that no ray hit
+  // or crossed: the rays went under and over it.
+  octomap::OcTree t(0.05);
+  for (double z = 0.075; z < 1.2; z += 0.05) {
+    if (std::fabs(z - 0.725) > 0.01) t.updateNode(0.025, 0.025, z, false);
+  }
+  EXPECT_LT(projectOctree(t, ProjectOptions{})->at(0, 0), 0.f);
+  ProjectOptions one;
+  one.max_holes = 1;
+  EXPECT_GE(projectOctree(t, one)->at(0, 0), 0.f);
 }
 
 TEST(OctomapProject, TheStageRefusesAnEmptyBand) {

@@ -454,10 +454,13 @@ TEST_F(SimDataset, GroundTruthTreeHoldsEveryVoxelOfTheRoom) {
   EXPECT_EQ(voxelAt(tree, 4.2, 4.2, 1.5), 0);     // open air in the middle of the room
   EXPECT_EQ(voxelAt(tree, 4.2, 4.2, 0.01), 0);    // just above the floor
   EXPECT_EQ(voxelAt(tree, 4.2, 4.2, -0.01), -1);  // below the floor
-  EXPECT_EQ(voxelAt(tree, 4.2, 4.2, 2.51), -1);   // above the highest box top (2.5 m)
+  EXPECT_EQ(voxelAt(tree, 4.2, 4.2, 2.45), 0);    // under the ceiling (2.5 m)
+  EXPECT_EQ(voxelAt(tree, 4.2, 4.2, 2.51), 1);    // the ceiling's voxel layer, just above it
+  EXPECT_EQ(voxelAt(tree, 4.2, 4.2, 2.56), -1);   // above it
   EXPECT_EQ(voxelAt(tree, 8.45, 4.2, 1.0), -1);   // outside the walls' x-y bounds
   EXPECT_EQ(voxelAt(tree, 4.2, -0.01, 1.0), -1);
-  // The leaves tile the extent exactly: 168 x 168 x 50 voxels, each once.
+  // The leaves tile the extent exactly: 168 x 168 x 51 voxels (50 to the walls' top, and the
+  // ceiling's layer), each once.
   double volume = 0;
   std::size_t occupied_leaves = 0;
   for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
@@ -468,7 +471,7 @@ TEST_F(SimDataset, GroundTruthTreeHoldsEveryVoxelOfTheRoom) {
     EXPECT_TRUE(it->getLogOdds() == tree.getClampingThresMaxLog() ||
                 it->getLogOdds() == tree.getClampingThresMinLog());
   }
-  EXPECT_EQ(volume, 168.0 * 168.0 * 50.0);
+  EXPECT_EQ(volume, 168.0 * 168.0 * 51.0);
   EXPECT_GT(occupied_leaves, 0u);
   double x0, y0, z0, x1, y1, z1;
   tree.getMetricMin(x0, y0, z0);
@@ -478,7 +481,7 @@ TEST_F(SimDataset, GroundTruthTreeHoldsEveryVoxelOfTheRoom) {
   EXPECT_NEAR(z0, 0.0, 1e-5);
   EXPECT_NEAR(x1, 8.4, 1e-5);
   EXPECT_NEAR(y1, 8.4, 1e-5);
-  EXPECT_NEAR(z1, 2.5, 1e-5);
+  EXPECT_NEAR(z1, 2.55, 1e-5);
   // Pruned: far fewer nodes than voxels.
   EXPECT_LT(fs::file_size(file), 400000u) << "ground_truth.bt is " << fs::file_size(file) << " B";
   // The same file through OctoMap's file constructor; and byte for byte what OctoMap writes.
