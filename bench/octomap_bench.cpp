@@ -100,9 +100,10 @@ void insertStrata(octomap::OcTree* tree) {
   for (std::size_t k = 0; k < r.stereo.size(); ++k) {
     for (const Frame* f : {&r.laser[k], &r.stereo[k]}) {
       for (const auto& p : f->points) update.addEndpointRay(f->origin, p);
-      update.apply(tree);
+      update.apply(tree, true);
     }
   }
+  strata::mapping::finishLazyUpdates(tree);  // as map.octomap3d does before it publishes
 }
 
 double agreement(const octomap::OcTree& a, const octomap::OcTree& b) {

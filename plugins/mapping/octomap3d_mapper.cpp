@@ -175,7 +175,7 @@ void Octomap3DMapper::insertScan(const msg::LaserScan& scan, const Pose2d& robot
                                                    static_cast<float>(laser.y + r * std::sin(a)),
                                                    origin.z()));
   }
-  const FrameUpdateStats s = update.apply(tree_.get());
+  const FrameUpdateStats s = update.apply(tree_.get(), true);
   voxel_updates_free_->add(static_cast<std::int64_t>(s.free_voxels));
   voxel_updates_occupied_->add(static_cast<std::int64_t>(s.occupied_voxels));
   scans_inserted_->add();
@@ -234,7 +234,7 @@ Octomap3DMapper::StereoStats Octomap3DMapper::insertStereo(const std::vector<Ste
                       toWorld(laser_in_map, o.laser_height, p.point3));
   }
   for (const StereoPoint& p : filterByLaserBeams(above, scan, o.filter, &stats.filter)) ray(p);
-  stats.update = update.apply(tree);
+  stats.update = update.apply(tree, true);
   return stats;
 }
 
@@ -324,6 +324,7 @@ void Octomap3DMapper::insertCloud(const msg::PointCloud& cloud, const Pose2d& ro
 }
 
 void Octomap3DMapper::publish(bool copy) {
+  finishLazyUpdates(tree_.get());
   auto m = std::make_shared<msg::OcTree>();
   m->header.stamp = last_stamp_;
   m->header.frame_id = scan_sync_->mapFrame();
@@ -349,6 +350,7 @@ void Octomap3DMapper::finish() {
     ctx_->log().warn("nothing was inserted (no pose covers any scan, frame or cloud): no octree");
     return;
   }
+  finishLazyUpdates(tree_.get());
   const std::size_t nodes = tree_->size();
   const std::size_t bytes = tree_->memoryUsage();
   double x0, y0, z0, x1, y1, z1;

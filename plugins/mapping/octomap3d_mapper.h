@@ -84,7 +84,8 @@ class Octomap3DMapper : public Stage {
   const octomap::OcTree* tree() const { return tree_.get(); }
 
   // The laser-frame points of one frame or cloud into the tree at the laser's map pose: the
-  // height split, the beam filter with `scan`, the rays (see the contract). Public for the bench.
+  // height split, the beam filter with `scan`, the rays (see the contract). Leaves only: call
+  // finishLazyUpdates() before reading the tree's inner nodes. Public for the bench.
   struct StereoOptions {
     StereoModel model;
     BeamFilterOptions filter;

@@ -159,7 +159,7 @@ void FrameUpdate::addFreeRay(const octomap::point3d& origin, const octomap::poin
   }
 }
 
-FrameUpdateStats FrameUpdate::apply(octomap::OcTree* tree) {
+FrameUpdateStats FrameUpdate::apply(octomap::OcTree* tree, bool lazy) {
   std::vector<std::pair<std::uint64_t, float>> order;
   order.reserve(updates_.size());
   const std::vector<std::uint64_t>& keys = updates_.keys();
@@ -170,13 +170,18 @@ FrameUpdateStats FrameUpdate::apply(octomap::OcTree* tree) {
   std::sort(order.begin(), order.end());
   for (const auto& [m, l] : order) {
     if (l == 0.f) continue;
-    tree->updateNode(fromMorton(m), l, false);
+    tree->updateNode(fromMorton(m), l, lazy);
     ++(l > 0.f ? stats_.occupied_voxels : stats_.free_voxels);
   }
   const FrameUpdateStats s = stats_;
   stats_ = {};
   updates_.clear();
   return s;
+}
+
+void finishLazyUpdates(octomap::OcTree* tree) {
+  tree->updateInnerOccupancy();
+  tree->prune();
 }
 
 }  // namespace strata::mapping

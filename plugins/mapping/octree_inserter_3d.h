@@ -27,8 +27,11 @@
 // It is faster than insertPointCloud for the same result: the round's keys are gathered in a flat
 // open-addressing set of packed 48-bit keys instead of std::unordered_set nodes, and applied in
 // Morton (z-order) order, so that consecutive tree descents share their upper nodes in cache.
-// updateNode() is called with lazy_eval off, as insertPointCloud's default, so the tree holds the
-// same values, pruned the same way (bench/octomap_bench measures both).
+// apply(tree, lazy = true) updates the leaves only (updateNode's lazy_eval): the inner nodes'
+// occupancy and the pruning wait for finishLazyUpdates(), once before the tree is read as a whole
+// (published, written). The leaves hold the same values as insertPointCloud's with its default
+// lazy_eval off, and after finishLazyUpdates() the tree is the same, pruned the same way
+// (bench/octomap_bench measures both).
 #pragma once
 
 #include <octomap/OcTree.h>
@@ -99,7 +102,8 @@ class FrameUpdate {
   void addFreeRay(const octomap::point3d& origin, const octomap::point3d& end);
 
   // Applies the round to `tree` (the one given to the constructor) and clears it for the next.
-  FrameUpdateStats apply(octomap::OcTree* tree);
+  // lazy: leaves only; call finishLazyUpdates() before the inner nodes are read.
+  FrameUpdateStats apply(octomap::OcTree* tree, bool lazy = false);
 
  private:
   void addFree(const octomap::point3d& from, const octomap::point3d& to);
@@ -111,5 +115,8 @@ class FrameUpdate {
   FlatKeySet updates_;  // key -> the largest log-odds update of the round
   FrameUpdateStats stats_;
 };
+
+// The inner nodes' occupancy and the pruning that apply(tree, true) left out, for the whole tree.
+void finishLazyUpdates(octomap::OcTree* tree);
 
 }  // namespace strata::mapping

@@ -48,7 +48,7 @@ octomap::Pointcloud randomCloud(std::mt19937& rng, int n) {
 
 TEST(FrameUpdate, EndpointRaysBuildTheTreeOfOctomapsInsertPointCloud) {
   std::mt19937 rng(7);
-  octomap::OcTree raw(0.05), ours(0.05);
+  octomap::OcTree raw(0.05), ours(0.05), lazy(0.05);
   for (int frame = 0; frame < 5; ++frame) {
     const octomap::point3d origin(0.1f * frame, 0.05f * frame, 0.43f);
     octomap::Pointcloud pc = randomCloud(rng, 800);
@@ -59,9 +59,17 @@ TEST(FrameUpdate, EndpointRaysBuildTheTreeOfOctomapsInsertPointCloud) {
     const FrameUpdateStats s = update.apply(&ours);
     EXPECT_EQ(s.rays, 800u);
     EXPECT_GT(s.free_voxels, 1000u);
+    FrameUpdate later(lazy, 4.5);
+    for (const auto& p : pc) later.addEndpointRay(origin, p);
+    later.apply(&lazy, true);
   }
   EXPECT_EQ(raw.size(), ours.size());
   EXPECT_DOUBLE_EQ(agreement(raw, ours), 1.0);
+  // Leaves only, then the inner nodes and the pruning once: the same tree.
+  finishLazyUpdates(&lazy);
+  EXPECT_EQ(raw.size(), lazy.size());
+  EXPECT_DOUBLE_EQ(agreement(raw, lazy), 1.0);
+  EXPECT_EQ(raw.memoryUsage(), lazy.memoryUsage());
   // The same values, not only the same states.
   for (auto it = raw.begin_leafs(), end = raw.end_leafs(); it != end; ++it) {
     const octomap::OcTreeNode* n = ours.search(it.getKey(), it.getDepth());
