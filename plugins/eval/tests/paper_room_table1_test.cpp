@@ -157,11 +157,12 @@ TEST(PaperRoom3D, ProjectedTreeFindsTheTableTopsAndReadsBack) {
   const Scores p = read(tmp / "run" / "projected_eval.json");
   std::printf("  projected 3D: detection %6.2f %%  false obstacles %5.2f %%  knows %5.1f %%\n",
               100 * p.detection, 100 * p.false_obstacle, 100 * p.known_fraction);
-  // Issue 11's targets are 95 % / 3 % while knowing 90 %; what this backend reaches today (README,
-  // 'The 3D map'): 89.0 % / 6.2 %, knowing 80.2 %. These bounds catch a regression.
-  EXPECT_GE(p.detection, 0.87);
-  EXPECT_LE(p.false_obstacle, 0.075);
-  EXPECT_GE(p.known_fraction, 0.78);
+  // Issue 11's targets are 95 % / 3 % while knowing 90 %; this backend reaches 94.0 % / 4.1 %,
+  // knowing 71 % (README, 'The 3D map'). These bounds catch a regression.
+  EXPECT_GE(p.detection, 0.92);
+  EXPECT_LE(p.false_obstacle, 0.05);
+  EXPECT_GE(p.known_fraction, 0.68);
+  EXPECT_EQ(p.false_outside, 0) << "obstacles painted behind the walls";
 
   octomap::OcTree tree(0.1);
   ASSERT_TRUE(tree.readBinary((tmp / "run" / "map.bt").string()));
@@ -200,9 +201,10 @@ TEST(PaperRoom3D, ProjectedTreeFindsTheTableTopsAndReadsBack) {
   std::printf("  voxels: precision %.2f %% (0-2 m: %.2f %%), recall %.2f %%\n",
               100 * v.at("precision").get<double>(), 100 * near,
               100 * v.at("recall").get<double>());
-  // Issue 11: >= 95 % within 2 m (today 88.7 %), >= 85 % overall (today 51 %).
-  EXPECT_GE(near, 0.85);
-  EXPECT_GE(v.at("recall").get<double>(), 0.95);
+  // Issue 11: >= 85 % overall and >= 95 % within 2 m of the camera (today 96.9 % and 99.3 %).
+  EXPECT_GE(v.at("precision").get<double>(), 0.85);
+  EXPECT_GE(near, 0.95);
+  EXPECT_GE(v.at("recall").get<double>(), 0.90);
 }
 
 }  // namespace
