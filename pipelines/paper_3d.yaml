@@ -36,8 +36,9 @@ stages:
   - id: map3d
     type: map.octomap3d
     in: {depth: squares.depth, scan: log.scan, pose: slam.pose}
-    params: {resolution: 0.05, disparity_sigma: 0.5, bound_sigmas: 2, beam_quantiles: [0.25, 0.75],
-             max_depth: 6.0}
+    # No max_depth: in 3D a far point still proves the space in front of its band free (a point
+    # noisier than max_hit_sigma adds no occupancy), and the room's middle is seen only from afar.
+    params: {resolution: 0.05, disparity_sigma: 0.5, bound_sigmas: 2, beam_quantiles: [0.25, 0.75]}
   - id: projected
     type: map.octomap_project
     in: {octree: map3d.octree}

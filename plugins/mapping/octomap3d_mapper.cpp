@@ -214,7 +214,13 @@ Octomap3DMapper::StereoStats Octomap3DMapper::insertStereo(const std::vector<Ste
         sigma = o.filter.laser_range_sigma * length / planar;
       }
     }
-    update.addGaussianRay(origin, end, surface, sigma, k, o.max_hit_sigma);
+    // At a depth edge only the space in front of the nearest neighbour's band is known free.
+    double free_until = -1.0;
+    if (p.near_depth > 0.0 && p.near_depth < p.depth) {
+      const double near_sigma = p.sigma * (p.near_depth / p.depth) * (p.near_depth / p.depth);
+      free_until = std::max(0.0, (p.near_depth - k * near_sigma) * length / p.depth);
+    }
+    update.addGaussianRay(origin, end, surface, sigma, k, o.max_hit_sigma, free_until);
   };
   std::vector<StereoPoint> above;
   above.reserve(points.size());

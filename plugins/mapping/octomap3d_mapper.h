@@ -32,7 +32,10 @@
 //   l_hit + P(surface beyond it) l_miss), s = eq. (8)'s depth error carried along the ray
 //   (sigma_Z |p - o| / Z), k = bound_sigmas; a point the laser explains has its surface at the
 //   return, with the laser's noise. A point whose s exceeds `max_hit_sigma` (default 0.1 m, two
-//   voxels; 3.6 m deep for the paper's camera) only frees the voxels before its band. endpoint: OctoMap's plain model, free up to the point, its voxel
+//   voxels; 3.6 m deep for the paper's camera) only frees the voxels before its band. At a depth
+//   edge a ray frees only the space in front of the nearest depth of its 3 x 3 neighbourhood (less
+//   that depth's band): a downsampled pixel is a square, and its ray may graze the nearer object
+//   (a table's edge in front of the wall it measured). endpoint: OctoMap's plain model, free up to the point, its voxel
 //   occupied. Rays over `max_range` (> 0) are cut there and only carve free space.
 //   Depth frames: pixels deeper than max_depth (> 0) are skipped. A malformed image is skipped
 //   and counted ("frames_bad_image", first one warned). Clouds: in the laser frame

@@ -113,23 +113,22 @@ void FrameUpdate::addEndpointRay(const octomap::point3d& origin, const octomap::
 
 void FrameUpdate::addGaussianRay(const octomap::point3d& origin, const octomap::point3d& toward,
                                  double surface, double sigma, double k,
-                                 double max_hit_sigma) {
+                                 double max_hit_sigma, double free_until) {
   ++stats_.rays;
   const double reach = (toward - origin).norm();
   if (!(reach > 0.0) || !(surface > 0.0)) return;
   const octomap::point3d dir = (toward - origin) * static_cast<float>(1.0 / reach);
   if (max_range_ > 0.0 && surface > max_range_) {
-    addFree(origin, origin + dir * static_cast<float>(max_range_));
+    const double free_end = free_until >= 0.0 ? std::min(max_range_, free_until) : max_range_;
+    if (free_end > 0.0) addFree(origin, origin + dir * static_cast<float>(free_end));
     return;
   }
   sigma = std::max(sigma, 1e-6);
   const double lo = std::max(0.0, surface - k * sigma), hi = surface + k * sigma;
-  if (max_hit_sigma > 0.0 && sigma > max_hit_sigma) {
-    if (lo > 0.0) addFree(origin, origin + dir * static_cast<float>(lo));
-    return;
-  }
+  const double free_end = free_until >= 0.0 ? std::min(lo, free_until) : lo;
+  if (free_end > 0.0) addFree(origin, origin + dir * static_cast<float>(free_end));
+  if (max_hit_sigma > 0.0 && sigma > max_hit_sigma) return;
   const octomap::point3d band_start = origin + dir * static_cast<float>(lo);
-  if (lo > 0.0) addFree(origin, band_start);
   const octomap::point3d band_end = origin + dir * static_cast<float>(hi);
   octomap::OcTreeKey end;
   if (!tree_->coordToKeyChecked(band_end, end) ||

@@ -97,8 +97,11 @@ class FrameUpdate {
   void addEndpointRay(const octomap::point3d& origin, const octomap::point3d& end);
   // `toward`: any point on the ray beyond the origin; `surface`, `sigma`: metres along it.
   // max_hit_sigma > 0: a ray whose sigma exceeds it only frees the voxels before the band.
+  // free_until >= 0: no voxel beyond this ray length takes the plain free update (a ray at a depth
+  // edge, which may graze a nearer object); the band's own updates stay.
   void addGaussianRay(const octomap::point3d& origin, const octomap::point3d& toward,
-                      double surface, double sigma, double k, double max_hit_sigma = 0.0);
+                      double surface, double sigma, double k, double max_hit_sigma = 0.0,
+                      double free_until = -1.0);
   void addFreeRay(const octomap::point3d& origin, const octomap::point3d& end);
 
   // Applies the round to `tree` (the one given to the constructor) and clears it for the next.

@@ -49,6 +49,13 @@ std::vector<StereoPoint> projectDepth(const msg::DepthImage& image, const Stereo
       p.xy = p.point3.head<2>();
       p.origin = t.head<2>();
       p.depth = z;
+      p.near_depth = z;
+      for (std::uint32_t nv = v > 0 ? v - 1 : 0; nv <= std::min(v + 1, image.height - 1); ++nv) {
+        for (std::uint32_t nu = u > 0 ? u - 1 : 0; nu <= std::min(u + 1, image.width - 1); ++nu) {
+          const double n = image.at(nu, nv);
+          if (std::isfinite(n) && n > 0.0) p.near_depth = std::min(p.near_depth, n);
+        }
+      }
       p.sigma = depthSigma(z, model.disparity_sigma, focal, baseline);
       p.sigma_plane = p.sigma * planar;
       points.push_back(p);

@@ -71,6 +71,10 @@ struct StereoPoint {
   Eigen::Vector3d point3;    // the point in the laser frame, 3D (z up from the laser plane)
   Eigen::Vector3d origin3;   // the camera's optical centre in the laser frame: the 3D ray's start
   double depth = 0.0;        // Z along the optical axis
+  // The smallest depth of the pixel's 3 x 3 neighbourhood (projectDepth(); else `depth`): at a
+  // depth edge the pixel's ray may graze the nearer object, so only the space in front of that
+  // depth is known free along it (the 3D store's free space; a downsampled pixel is a square).
+  double near_depth = 0.0;
   double sigma = 0.0;        // eq. (8): depth standard deviation, metres
   double sigma_plane = 0.0;  // the same error along the planar ray, metres
   // Set by filterByLaserBeams(), planar ranges from the laser origin (step 3 (b), (d)):
