@@ -1,8 +1,7 @@
 # Ablation of pipelines/paper_3d.yaml (issue #11): the depth image's noise filter swapped, one
 # file per variant, the rest unchanged: median squares (paper_3d.yaml itself:
 # depth.median_downsample, a = 8) or, here, depth.to_cloud on the full-resolution depth and
-# cloud.voxel_grid with 5 cm leaves. (cloud.outlier_removal needs its own file: --set cannot yet
-# drop the voxel grid's leaf_size when the type is swapped.)
+# cloud.voxel_grid with 5 cm leaves; paper_3d_outlier_removal.yaml is the third variant.
 # The cloud reaches map.octomap3d's `cloud` input in the laser frame; eq. (8) needs the pair's focal
 # length and baseline there (the paper room's calibration.yaml).
 pipeline: paper-3d-voxel-grid
@@ -25,7 +24,7 @@ stages:
   - id: cloud
     type: depth.to_cloud
     in: {depth: depth.depth}
-    params: {frame: laser, max_depth: 6.0}
+    params: {frame: laser}
   - id: filter
     type: cloud.voxel_grid
     in: {cloud: cloud.cloud}
@@ -34,7 +33,7 @@ stages:
     type: map.octomap3d
     in: {cloud: filter.cloud, scan: log.scan, pose: slam.pose}
     params: {resolution: 0.05, disparity_sigma: 0.5, bound_sigmas: 2, beam_quantiles: [0.25, 0.75],
-             max_depth: 6.0, laser_height: 0.2, cloud_focal: 554.256258422, cloud_baseline: 0.12}
+             laser_height: 0.2, cloud_focal: 554.256258422, cloud_baseline: 0.12}
   - id: projected
     type: map.octomap_project
     in: {octree: map3d.octree}
