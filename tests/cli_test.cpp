@@ -149,6 +149,43 @@ TEST_F(CliTest, EveryShippedPipelineValidates) {
   EXPECT_GE(n, 6u) << "pipelines/ holds the paper's pipelines";
 }
 
+TEST_F(CliTest, TheThreeDBackendsBadParamsAreRefusedAtValidateWithTheirLine) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  const auto p = write("bad3d.yaml", R"(pipeline: bad-3d
+stages:
+  - id: log
+    type: driver.dataset
+    params: {path: room}
+  - id: map3d
+    type: map.octomap3d
+    in: {scan: log.scan, pose: log.truth}
+    params:
+      resolution: 0
+  - id: projected
+    type: map.octomap_project
+    in: {octree: map3d.octree}
+    params:
+      z_min: 1.0
+      z_max: 0.5
+)");
+  const auto r = strata({"validate", p.string()});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("2 errors"), std::string::npos) << r.err;
+  // A resolution <= 0 (the schema) and a band with min >= max (the stage's check_params), each at
+  // its own line.
+  EXPECT_NE(r.err.find("bad3d.yaml:10:7: error: map3d.resolution: must be > 0"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("bad3d.yaml:16:7: error: projected.z_max: must be above z_min"),
+            std::string::npos)
+      << r.err;
+  // The band's check runs on the schema-valid params only, with the defaults filled: a z_max
+  // below the default z_min is refused too.
+  const auto q = strata({"validate", p.string(), "--set", "map3d.resolution=0.05", "--set",
+                         "projected.z_min=0.05", "--set", "projected.z_max=0.01"});
+  EXPECT_EQ(q.exit_code, 2) << q.err;
+  EXPECT_NE(q.err.find("projected.z_max: must be above z_min"), std::string::npos) << q.err;
+}
+
 TEST_F(CliTest, RunWritesOutputsUnderOut) {
   const auto p = write("chain.yaml", kChain);
   const auto r = strata({"run", p.string(), "--out", "results"});

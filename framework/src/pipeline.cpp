@@ -442,6 +442,7 @@ ResolvedPipeline resolvePipeline(PipelineDoc doc, const PluginRegistry& registry
       continue;
     }
     out.types[i] = type;
+    const std::size_t before_params = diags.size();
     for (const auto& v : type->schema->validate(s.params)) {
       const auto [where, key] = paramLocation(s, v.path);
       std::string subject;
@@ -457,6 +458,12 @@ ResolvedPipeline resolvePipeline(PipelineDoc doc, const PluginRegistry& registry
       diags.push_back({where, subject + ": " + v.message});
     }
     type->schema->fillDefaults(s.params);
+    if (type->spec.check_params != nullptr && diags.size() == before_params) {
+      for (const auto& [key, message] : type->spec.check_params(s.params)) {
+        const auto [where, found] = paramLocation(s, split(key, '.'));
+        diags.push_back({where, s.id + "." + key + ": " + message});
+      }
+    }
   }
 
   // Wiring.

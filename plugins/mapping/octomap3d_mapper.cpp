@@ -23,6 +23,22 @@ octomap::point3d toWorld(const Pose2d& laser_in_map, double laser_height,
 
 }  // namespace
 
+StageSpec::ParamProblems checkOctomap3DParams(const nlohmann::json& p) {
+  StageSpec::ParamProblems problems;
+  const double cmin = p.value("clamping_thres_min", 0.1192), cmax = p.value("clamping_thres_max", 0.971);
+  const double occ = p.value("occupancy_thres", 0.5);
+  if (!(cmin < occ)) problems.push_back({"clamping_thres_min", "must be below occupancy_thres"});
+  if (!(occ < cmax)) problems.push_back({"clamping_thres_max", "must be above occupancy_thres"});
+  const auto q = p.value("beam_quantiles", std::vector<double>{0.25, 0.75});
+  if (q.size() == 2 && !(q[0] < q[1])) {
+    problems.push_back({"beam_quantiles", "must be [lo, hi] with lo < hi"});
+  }
+  if (!(p.value("scan_history", 2.0) >= p.value("max_scan_dt", 0.5))) {
+    problems.push_back({"scan_history", "must be at least max_scan_dt"});
+  }
+  return problems;
+}
+
 void Octomap3DMapper::configure(StageContext& ctx) {
   ctx_ = &ctx;
   scan_in_ = ctx.input<msg::LaserScan>("scan");

@@ -76,6 +76,10 @@
 
 namespace strata::mapping {
 
+// The params' relations a schema cannot say (clamping bounds around the occupancy threshold,
+// beam quantiles in order, scan_history >= max_scan_dt), for StageSpec::check_params.
+StageSpec::ParamProblems checkOctomap3DParams(const nlohmann::json& params);
+
 class Octomap3DMapper : public Stage {
  public:
   static StageSpec spec();

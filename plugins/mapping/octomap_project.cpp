@@ -88,6 +88,16 @@ std::shared_ptr<msg::OccupancyGrid2D> projectOctree(const octomap::OcTree& tree,
   return grid;
 }
 
+StageSpec::ParamProblems checkProjectParams(const nlohmann::json& params) {
+  StageSpec::ParamProblems problems;
+  const double lo = params.value("z_min", 0.05), hi = params.value("z_max", 1.2);
+  if (!(lo < hi)) {
+    problems.push_back({"z_max", "must be above z_min (" + std::to_string(lo) +
+                                     "): the band would hold no voxel"});
+  }
+  return problems;
+}
+
 void OctomapProject::configure(StageContext& ctx) {
   ctx_ = &ctx;
   in_ = ctx.input<msg::OcTree>("octree");

@@ -16,7 +16,8 @@
 //       far to count); the cell holds the highest P among them;
 //     unknown otherwise. A column the laser's plane crossed but nothing else saw is one voxel
 //       of the band: it says nothing about a table top above it, and stays unknown.
-// - configure() refuses z_min >= z_max (InputError naming both params).
+// - z_min >= z_max is refused by every load-time check (`strata validate`, exit 2, at the
+//   param's line: checkProjectParams) and by configure() (InputError naming both params).
 // - Counters: columns_occupied, columns_free, columns_unknown (of the grid's cells), trees.
 #pragma once
 
@@ -37,6 +38,9 @@ struct ProjectOptions {
   double min_free_fraction = 0.5;
   int max_holes = 0;
 };
+
+// The params' relations a schema cannot say (z_min below z_max), for StageSpec::check_params.
+StageSpec::ParamProblems checkProjectParams(const nlohmann::json& params);
 
 // The projection of the contract; the grid is empty (0 x 0) for an empty tree.
 std::shared_ptr<msg::OccupancyGrid2D> projectOctree(const octomap::OcTree& tree,

@@ -89,6 +89,7 @@ StageSpec Octomap3DMapper::spec() {
        "the OcTree, z up from the floor; at finish (and every publish_every stereo inserts)"},
   };
   s.params_schema = strata_schemas::map_octomap3d;
+  s.check_params = &checkOctomap3DParams;
   return s;
 }
 
@@ -100,6 +101,7 @@ StageSpec OctomapProject::spec() {
   s.outputs = {{"map", msg::OccupancyGrid2D::kTypeName, false,
                 "occupied / free / unknown per column of the band, one per tree"}};
   s.params_schema = strata_schemas::map_octomap_project;
+  s.check_params = &checkProjectParams;
   return s;
 }
 

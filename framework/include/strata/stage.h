@@ -36,6 +36,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "strata/error.h"
@@ -65,6 +66,12 @@ struct StageSpec {
   // JSON Schema (draft 7) of the params object, as JSON text. The runtime
   // rejects keys it does not list and fills in its defaults. Empty: no params.
   std::string params_schema;
+  // What a schema cannot say, how params relate ("z_min below z_max"): called with the
+  // schema-valid params, defaults filled, by every load-time check (`strata validate` too),
+  // before any stage is configured. Returns (dotted param key, message) per problem; the
+  // runtime reports each at the key's place in the pipeline file. Null: no such checks.
+  using ParamProblems = std::vector<std::pair<std::string, std::string>>;
+  ParamProblems (*check_params)(const nlohmann::json& params) = nullptr;
 };
 
 namespace detail {
