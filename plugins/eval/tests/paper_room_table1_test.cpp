@@ -157,11 +157,11 @@ TEST(PaperRoom3D, ProjectedTreeFindsTheTableTopsAndReadsBack) {
   const Scores p = read(tmp / "run" / "projected_eval.json");
   std::printf("  projected 3D: detection %6.2f %%  false obstacles %5.2f %%  knows %5.1f %%\n",
               100 * p.detection, 100 * p.false_obstacle, 100 * p.known_fraction);
-  // Issue 11's targets are 95 % / 3 % while knowing 90 %; this backend reaches 94.0 % / 4.1 %,
-  // knowing 71 % (README, 'The 3D map'). These bounds catch a regression.
-  EXPECT_GE(p.detection, 0.92);
+  // Issue 11's targets are 95 % / 3 % while knowing 90 %; this backend reaches 99.95 % / 4.31 %,
+  // knowing 74.3 % (README, 'The 3D map'; docs/mapping_3d.md). These bounds catch a regression.
+  EXPECT_GE(p.detection, 0.97);
   EXPECT_LE(p.false_obstacle, 0.05);
-  EXPECT_GE(p.known_fraction, 0.68);
+  EXPECT_GE(p.known_fraction, 0.70);
   EXPECT_EQ(p.false_outside, 0) << "obstacles painted behind the walls";
 
   octomap::OcTree tree(0.1);
@@ -201,10 +201,55 @@ TEST(PaperRoom3D, ProjectedTreeFindsTheTableTopsAndReadsBack) {
   std::printf("  voxels: precision %.2f %% (0-2 m: %.2f %%), recall %.2f %%\n",
               100 * v.at("precision").get<double>(), 100 * near,
               100 * v.at("recall").get<double>());
-  // Issue 11: >= 85 % overall and >= 95 % within 2 m of the camera (today 96.9 % and 99.3 %).
+  // Issue 11: >= 85 % overall and >= 95 % within 2 m of the camera (today 96.4 % and 99.2 %).
   EXPECT_GE(v.at("precision").get<double>(), 0.85);
   EXPECT_GE(near, 0.95);
   EXPECT_GE(v.at("recall").get<double>(), 0.90);
+}
+
+// pipelines/paper_3d.yaml on `scene` rendered with `seed_args`: the projected map's scores.
+Scores run3d(const std::string& scene, const std::string& seed_args,
+             const strata::testing::TempDir& tmp) {
+  const std::string room = (tmp / "room").string();
+  EXPECT_EQ(strata("sim '" STRATA_SOURCE_DIR "/scenes/" + scene + "' '" + room + "' " + seed_args,
+                   tmp.path()),
+            0);
+  const std::string gt = room + "/ground_truth.yaml";
+  EXPECT_EQ(strata("run '" STRATA_SOURCE_DIR "/pipelines/paper_3d.yaml' -q --out '" +
+                       (tmp / "run").string() + "' --set 'log.path=" + room +
+                       "' --set 'eval_projected.ground_truth=" + gt +
+                       "' --set 'eval_laser.ground_truth=" + gt + "'",
+                   tmp.path()),
+            0)
+      << strata::testing::readFile(tmp / "stderr.txt");
+  const Scores p = read(tmp / "run" / "projected_eval.json");
+  std::printf("  %s %s projected 3D: detection %6.2f %%  false obstacles %5.2f %%  knows %5.1f %%\n",
+              scene.c_str(), seed_args.c_str(), 100 * p.detection, 100 * p.false_obstacle,
+              100 * p.known_fraction);
+  return p;
+}
+
+// The office room, on which nothing was tuned: issue 11 asks >= 90 % / <= 3 % knowing 90 %; the
+// backend reaches 86.62 % / 3.03 %, knowing 90.0 % (the coffee table at the camera's height is
+// erased by eye-level rays). And seed 1 of the paper room: issue 11 asks >= 94 %.
+TEST(PaperRoom3D, OfficeRoomAndAnotherSeed) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  {
+    const strata::testing::TempDir tmp("strata_office3d");
+    const Scores p = run3d("office_room.yaml", "", tmp);
+    EXPECT_GE(p.detection, 0.84);
+    EXPECT_LE(p.false_obstacle, 0.035);
+    EXPECT_GE(p.known_fraction, 0.88);
+    // 7 cells today: wall voxels that SLAM's few centimetres of error put past the outer faces.
+    EXPECT_LE(p.false_outside, 20);
+  }
+  {
+    const strata::testing::TempDir tmp("strata_seed3d");
+    const Scores p = run3d("paper_room.yaml", "--seed 1", tmp);
+    EXPECT_GE(p.detection, 0.94);
+    EXPECT_LE(p.false_obstacle, 0.05);
+    EXPECT_GE(p.known_fraction, 0.70);
+  }
 }
 
 }  // namespace
