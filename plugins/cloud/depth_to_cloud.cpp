@@ -6,28 +6,14 @@
 #include <memory>
 #include <utility>
 
+#include "strata/depth_image.h"
+
 namespace strata::cloud {
 
 std::optional<std::string> checkDepthImage(const msg::DepthImage& depth) {
-  const std::size_t n = static_cast<std::size_t>(depth.width) * depth.height;
-  if (depth.depth.size() != n) {
-    return "depth image of " + std::to_string(depth.width) + " x " + std::to_string(depth.height) +
-           " holds " + std::to_string(depth.depth.size()) + " values";
-  }
-  const msg::CameraIntrinsics& k = depth.intrinsics;
-  if (k.width != depth.width || k.height != depth.height) {
-    return "depth image is " + std::to_string(depth.width) + " x " + std::to_string(depth.height) +
-           " but its intrinsics are for " + std::to_string(k.width) + " x " +
-           std::to_string(k.height);
-  }
-  if (!(k.fx > 0.0) || !(k.fy > 0.0) || !std::isfinite(k.fx) || !std::isfinite(k.fy)) {
-    return "depth image intrinsics need finite fx, fy > 0 (fx " + std::to_string(k.fx) + ", fy " +
-           std::to_string(k.fy) + ")";
-  }
-  if (!std::isfinite(k.cx) || !std::isfinite(k.cy)) {
-    return std::string("depth image intrinsics need a finite principal point");
-  }
-  return std::nullopt;
+  std::string problem = msg::depthImageProblem(depth);
+  if (problem.empty()) return std::nullopt;
+  return problem;
 }
 
 msg::PointCloud depthToCloud(const msg::DepthImage& depth, const DepthToCloudOptions& options,

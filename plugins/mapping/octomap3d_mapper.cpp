@@ -141,15 +141,7 @@ void Octomap3DMapper::process(const Input& input) {
     scan_sync_->push(scan);
     drainAll();
   } else if (const Ptr<msg::DepthImage> depth = input.get(depth_in_)) {
-    const std::string problem = checkDepthImage(*depth);
-    if (!problem.empty()) {
-      if (frames_bad_image_->value() == 0) {
-        ctx_->log().warn("depth frame at {:.6f} s skipped: {}", toSeconds(depth->header.stamp),
-                         problem);
-      }
-      frames_bad_image_->add();
-      return;
-    }
+    if (!usableDepthFrame(*depth, ctx_->log(), *frames_bad_image_)) return;
     if (!laser_height_known_) {
       stereo_.laser_height = depth->calibration.laser_height;
       laser_height_known_ = true;

@@ -71,15 +71,7 @@ void StereoGrid2DMapper::process(const Input& input) {
     scans_.add(scan);
     drain();
   } else if (const Ptr<msg::DepthImage> depth = input.get(depth_in_)) {
-    const std::string problem = checkDepthImage(*depth);
-    if (!problem.empty()) {
-      if (frames_bad_image_->value() == 0) {
-        ctx_->log().warn("depth frame at {:.6f} s skipped: {}", toSeconds(depth->header.stamp),
-                         problem);
-      }
-      frames_bad_image_->add();
-      return;
-    }
+    if (!usableDepthFrame(*depth, ctx_->log(), *frames_bad_image_)) return;
     sync_->push(depth);
     drain();
   }

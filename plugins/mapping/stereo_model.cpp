@@ -1,29 +1,33 @@
 #include "stereo_model.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <unordered_map>
 
+#include "strata/depth_image.h"
+
 
 namespace strata::mapping {
 std::string checkDepthImage(const msg::DepthImage& image) {
-  const std::size_t cells = static_cast<std::size_t>(image.width) * image.height;
-  if (image.depth.size() != cells) {
-    return "depth buffer holds " + std::to_string(image.depth.size()) + " values, width x height " +
-           std::to_string(image.width) + " x " + std::to_string(image.height) + " needs " +
-           std::to_string(cells);
+  std::string problem = msg::depthImageProblem(image);
+  if (problem.empty() && !(image.calibration.baseline > 0.0)) {
+    problem = "calibration has a non-positive baseline";
   }
-  const msg::CameraIntrinsics& k = image.intrinsics;
-  if (k.width != image.width || k.height != image.height) {
-    return "image is " + std::to_string(image.width) + " x " + std::to_string(image.height) +
-           " but its intrinsics are for " + std::to_string(k.width) + " x " +
-           std::to_string(k.height) + " (a resize that did not scale them?)";
+  return problem;
+}
+
+bool usableDepthFrame(const msg::DepthImage& image, spdlog::logger& log, Counter& bad) {
+  const std::string problem = checkDepthImage(image);
+  if (problem.empty()) return true;
+  if (bad.value() == 0) {
+    log.warn("depth frame at {:.6f} s skipped: {}", toSeconds(image.header.stamp), problem);
   }
-  if (!(k.fx > 0.0) || !(k.fy > 0.0)) return "intrinsics have a non-positive focal length";
-  if (!(image.calibration.baseline > 0.0)) return "calibration has a non-positive baseline";
-  return {};
+  bad.add();
+  return false;
 }
 
 std::vector<StereoPoint> projectDepth(const msg::DepthImage& image, const StereoModel& model) {

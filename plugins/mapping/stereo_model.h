@@ -61,6 +61,7 @@
 
 #include "strata/geometry.h"
 #include "strata/messages.h"
+#include "strata/stage.h"
 
 namespace strata::mapping {
 
@@ -94,9 +95,13 @@ inline double depthSigma(double depth, double disparity_sigma, double focal, dou
   return disparity_sigma * depth * depth / (focal * baseline);
 }
 
-// Why a frame cannot be used, or empty when it can: size mismatches between the image, its
-// buffer and its intrinsics, non-positive focal lengths or baseline.
+// Why a frame cannot be used, or empty when it can: msg::depthImageProblem()
+// (strata/depth_image.h), or a non-positive baseline (eq. (8) divides by it).
 std::string checkDepthImage(const msg::DepthImage& image);
+
+// checkDepthImage() for a stage: false for a frame that cannot be used, which is counted in
+// `bad`, the first one with a warning on `log` that says what is wrong.
+bool usableDepthFrame(const msg::DepthImage& image, spdlog::logger& log, Counter& bad);
 
 // Step 1 and 2. The image must pass checkDepthImage().
 std::vector<StereoPoint> projectDepth(const msg::DepthImage& image, const StereoModel& model);

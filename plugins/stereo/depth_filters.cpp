@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "strata/depth_image.h"
+
 namespace strata::stereo {
 namespace {
 
@@ -15,19 +17,9 @@ bool validDepth(float z) { return z > 0.f && z <= std::numeric_limits<float>::ma
 }  // namespace
 
 std::optional<std::string> checkDepthImage(const msg::DepthImage& depth) {
-  const std::size_t n = static_cast<std::size_t>(depth.width) * depth.height;
-  if (depth.depth.size() != n) {
-    return "depth image of " + std::to_string(depth.width) + " x " + std::to_string(depth.height) +
-           " holds " + std::to_string(depth.depth.size()) + " values";
-  }
-  const msg::CameraIntrinsics& k = depth.intrinsics;
-  if (k.width != depth.width || k.height != depth.height) {
-    return "depth image is " + std::to_string(depth.width) + " x " + std::to_string(depth.height) +
-           " but its intrinsics are for " + std::to_string(k.width) + " x " +
-           std::to_string(k.height);
-  }
-  if (!(k.fx > 0.0) || !(k.fy > 0.0)) return std::string("depth image intrinsics need fx, fy > 0");
-  return std::nullopt;
+  std::string problem = msg::depthImageProblem(depth);
+  if (problem.empty()) return std::nullopt;
+  return problem;
 }
 
 msg::CameraIntrinsics downsampleIntrinsics(const msg::CameraIntrinsics& in, int square) {

@@ -19,9 +19,9 @@
 
 namespace strata::stereo {
 
-// Why a depth image cannot be used, or nullopt when it can: depth.size() must be width * height
-// and the intrinsics must be for width x height with fx, fy > 0. A stage that gets an unusable
-// image drops it (a wrong-sized image would place every point wrongly).
+// Why a depth image cannot be used, or nullopt when it can: msg::depthImageProblem()
+// (strata/depth_image.h). A stage that gets an unusable image drops it (a wrong-sized image would
+// place every point wrongly).
 std::optional<std::string> checkDepthImage(const msg::DepthImage& depth);
 
 // Intrinsics of an image downsampled by `square` (see the convention above); width and height
