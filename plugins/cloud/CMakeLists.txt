@@ -34,7 +34,8 @@ if(STRATA_BUILD_TESTS)
   add_executable(cloud_tests tests/depth_to_cloud_test.cpp tests/cloud_filters_test.cpp
                              tests/cloud_writer_test.cpp tests/cloud_schemas_test.cpp)
   # The fake StageContext is shared with the drivers tests.
-  target_include_directories(cloud_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
+  target_include_directories(cloud_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests
+                                                 ${PROJECT_SOURCE_DIR}/tests/support)
   # pcl_io reads the written files back as any PCL user would; the runtime's schema validator
   # checks the schemas the way `strata run` applies them.
   target_include_directories(cloud_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "strata/messages.h"
+#include "test_support.h"
 
 namespace strata::cloud::testing {
 
@@ -36,24 +37,10 @@ inline std::vector<Eigen::Vector3f> uniformCube(std::size_t n, const Eigen::Vect
   return out;
 }
 
-// A fresh temporary directory per test, removed afterwards.
-class TestDir {
+// A fresh temporary directory per test, removed afterwards (tests/support's TempDir).
+class TestDir : public strata::testing::TempDir {
  public:
-  TestDir() {
-    static int n = 0;
-    path_ = std::filesystem::temp_directory_path() /
-            ("strata_cloud_test_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TestDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
+  TestDir() : TempDir("strata_cloud_test") {}
 };
 
 }  // namespace strata::cloud::testing
