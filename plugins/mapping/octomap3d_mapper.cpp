@@ -175,13 +175,14 @@ void Octomap3DMapper::insertScan(const msg::LaserScan& scan, const Pose2d& robot
   const octomap::point3d origin(static_cast<float>(laser.x), static_cast<float>(laser.y),
                                 static_cast<float>(stereo_.laser_height));
   FrameUpdate update(*tree_, laser_max_range_);
+  const double margin = stereo_.model.bound_sigmas * stereo_.filter.laser_range_sigma;
   for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
     if (!scan.valid(i)) continue;
     const double a = laser.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
     const double r = scan.ranges[i];
-    update.addEndpointRay(origin, octomap::point3d(static_cast<float>(laser.x + r * std::cos(a)),
-                                                   static_cast<float>(laser.y + r * std::sin(a)),
-                                                   origin.z()));
+    const octomap::point3d end(static_cast<float>(laser.x + r * std::cos(a)),
+                               static_cast<float>(laser.y + r * std::sin(a)), origin.z());
+    update.addRangeRay(origin, end, r, margin);
   }
   const FrameUpdateStats s = update.apply(tree_.get(), true);
   voxel_updates_free_->add(static_cast<std::int64_t>(s.free_voxels));
@@ -227,6 +228,10 @@ Octomap3DMapper::StereoStats Octomap3DMapper::insertStereo(const std::vector<Ste
     if (p.near_depth > 0.0 && p.near_depth < p.depth) {
       const double near_sigma = p.sigma * (p.near_depth / p.depth) * (p.near_depth / p.depth);
       free_until = std::max(0.0, (p.near_depth - k * near_sigma) * length / p.depth);
+    }
+    if (std::isfinite(p.band_ceil)) {  // the laser's surface, to its own noise
+      update.addRangeRay(origin, end, surface, k * sigma, free_until);
+      return;
     }
     update.addGaussianRay(origin, end, surface, sigma, k, o.max_hit_sigma, free_until);
   };

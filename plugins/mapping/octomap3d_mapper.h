@@ -16,9 +16,10 @@
 //   [x, y, theta] in base_link, `laser_height` above the floor (negative: the laser_height of the
 //   depth frames' calibration; scans wait for the first frame, and a pipeline without `depth`
 //   must set it).
-// - Laser scans: each valid beam is a ray in the laser plane from the laser's origin, free up to
-//   the return, the return's voxel occupied (OctoMap's model); rays over `laser_max_range` (> 0)
-//   are cut and free only. Invalid and max-range beams add nothing.
+// - Laser scans: each valid beam is a ray in the laser plane from the laser's origin, a precise
+//   range (octree_inserter_3d.h, addRangeRay): free up to the return less bound_sigmas x
+//   laser_range_sigma, the voxel that far behind the return occupied; rays over
+//   `laser_max_range` (> 0) are cut and free only. Invalid and max-range beams add nothing.
 // - Stereo (depth frames, and clouds): the points in the laser frame. Those lower than
 //   `floor_clearance` above the floor are the floor: their rays carve free space, nothing is
 //   occupied (one behind the laser's return is dropped: a mismatch behind a wall). All others,
@@ -30,8 +31,8 @@
 //   voxels before |p - o| - k s free, those within +- k s of the point updated by eq. (8)'s
 //   Gaussian error as the inverse sensor model (octree_inserter_3d.h: P(surface in the voxel)
 //   l_hit + P(surface beyond it) l_miss), s = eq. (8)'s depth error carried along the ray
-//   (sigma_Z |p - o| / Z), k = bound_sigmas; a point the laser explains has its surface at the
-//   return, with the laser's noise. A point whose s exceeds `max_hit_sigma` (default 0.1 m, two
+//   (sigma_Z |p - o| / Z), k = bound_sigmas; a point the laser explains is a precise range at the
+//   laser's return, as the laser's own rays. A point whose s exceeds `max_hit_sigma` (default 0.1 m, two
 //   voxels; 3.6 m deep for the paper's camera) only frees the voxels before its band. At a depth
 //   edge a ray frees only the space in front of the nearest depth of its 3 x 3 neighbourhood (less
 //   that depth's band): a downsampled pixel is a square, and its ray may graze the nearer object

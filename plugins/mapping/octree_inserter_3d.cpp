@@ -148,6 +148,28 @@ void FrameUpdate::addGaussianRay(const octomap::point3d& origin, const octomap::
   }
 }
 
+void FrameUpdate::addRangeRay(const octomap::point3d& origin, const octomap::point3d& toward,
+                              double r, double margin, double free_until) {
+  ++stats_.rays;
+  const double reach = (toward - origin).norm();
+  if (!(reach > 0.0) || !(r > 0.0)) return;
+  const octomap::point3d dir = (toward - origin) * static_cast<float>(1.0 / reach);
+  if (max_range_ > 0.0 && r > max_range_) {
+    addFree(origin, origin + dir * static_cast<float>(max_range_));
+    return;
+  }
+  double free_end = std::max(0.0, r - margin);
+  if (free_until >= 0.0) free_end = std::min(free_end, free_until);
+  const octomap::point3d far = origin + dir * static_cast<float>(r + margin);
+  if (free_end > 0.0) addFree(origin, origin + dir * static_cast<float>(free_end));
+  octomap::OcTreeKey key;
+  if (tree_->coordToKeyChecked(far, key)) {
+    updates_.insert(FlatKeySet::pack(key), l_hit_);
+  } else {
+    ++stats_.out_of_bounds;
+  }
+}
+
 void FrameUpdate::addFreeRay(const octomap::point3d& origin, const octomap::point3d& end) {
   ++stats_.rays;
   const double length = (end - origin).norm();

@@ -22,6 +22,11 @@
 //     whose sigma exceeds max_hit_sigma (> 0) only frees the voxels before its band: the
 //     occupancy such a point could add is spread over more voxels than a 1-voxel map can hold,
 //     and summed over many frames it would build a shell of false voxels behind each surface.
+//   - addRangeRay(o, p, r, margin): a precise range (the laser's; margin = 2 x its 1 cm noise):
+//     l_miss up to r - margin, l_hit on the voxel at r + margin, the voxels between untouched.
+//     The hit goes to the first voxel that lies at or behind the surface whatever the noise:
+//     with the endpoint model a wall face on a voxel border puts half of the returns in the free
+//     voxel in front of it, which OctoMap's hit / miss (+0.85 / -0.41) then calls occupied.
 //   - addFreeRay(o, p): l_miss from o to p, nothing occupied (floor points: they prove the space
 //     above the floor empty, but the floor is not an obstacle).
 // It is faster than insertPointCloud for the same result: the round's keys are gathered in a flat
@@ -103,6 +108,10 @@ class FrameUpdate {
                       double surface, double sigma, double k, double max_hit_sigma = 0.0,
                       double free_until = -1.0);
   void addFreeRay(const octomap::point3d& origin, const octomap::point3d& end);
+  // A precise range r (the laser's) along the ray towards `toward`: free up to r - margin (and
+  // free_until, >= 0), the voxel at r + margin occupied, nothing between (see the contract).
+  void addRangeRay(const octomap::point3d& origin, const octomap::point3d& toward, double r,
+                   double margin, double free_until = -1.0);
 
   // Applies the round to `tree` (the one given to the constructor) and clears it for the next.
   // lazy: leaves only; call finishLazyUpdates() before the inner nodes are read.

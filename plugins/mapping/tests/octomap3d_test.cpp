@@ -128,6 +128,34 @@ TEST(FrameUpdate, ATooNoisyRayOnlyFreesTheSpaceBeforeItsBand) {
   EXPECT_EQ(tree.search(5.025, 0.01, 0.51), nullptr);
 }
 
+TEST(FrameUpdate, ARangeRayHitsTheFirstVoxelBehindTheSurfaceWhateverItsNoise) {
+  // A wall face on a voxel border (x = 3.0), ranges 1 cm either side of it, from x = 0.01.
+  auto occupied = [](double range) {
+    octomap::OcTree t(0.05);
+    FrameUpdate u(t);
+    const octomap::point3d o(0.01f, 0.01f, 0.51f);
+    u.addRangeRay(o, octomap::point3d(3.5f, 0.01f, 0.51f), range, 0.02);
+    u.apply(&t);
+    const octomap::OcTreeNode* front = t.search(2.975, 0.01, 0.51);
+    const octomap::OcTreeNode* wall = t.search(3.025, 0.01, 0.51);
+    return std::pair<int, int>{front == nullptr ? -1 : t.isNodeOccupied(front),
+                               wall == nullptr ? -1 : t.isNodeOccupied(wall)};
+  };
+  // Measured 1 cm short or long of the face: the wall's voxel is hit, the one in front never.
+  for (double err : {-0.01, 0.0, 0.01}) {
+    const auto [front, wall] = occupied(2.99 + err);
+    EXPECT_NE(front, 1) << err;
+    EXPECT_EQ(wall, 1) << err;
+  }
+  // Far from the surface the free space is carved as before.
+  octomap::OcTree t(0.05);
+  FrameUpdate u(t);
+  u.addRangeRay(octomap::point3d(0.01f, 0.01f, 0.51f), octomap::point3d(3.0f, 0.01f, 0.51f),
+                2.99, 0.02);
+  u.apply(&t);
+  EXPECT_FALSE(t.isNodeOccupied(t.search(2.0, 0.01, 0.51)));
+}
+
 TEST(FlatKeySet, InsertsEachKeyOnceAndClears) {
   FlatKeySet s;
   for (int round = 0; round < 2; ++round) {
