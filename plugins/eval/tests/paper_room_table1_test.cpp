@@ -157,10 +157,10 @@ TEST(PaperRoom3D, ProjectedTreeFindsTheTableTopsAndReadsBack) {
   const Scores p = read(tmp / "run" / "projected_eval.json");
   std::printf("  projected 3D: detection %6.2f %%  false obstacles %5.2f %%  knows %5.1f %%\n",
               100 * p.detection, 100 * p.false_obstacle, 100 * p.known_fraction);
-  // Issue 11's targets are 95 % / 3 % while knowing 90 %; this backend reaches 99.95 % / 4.31 %,
-  // knowing 74.3 % (README, 'The 3D map'; docs/mapping_3d.md). These bounds catch a regression.
+  // Issue 11's targets are 95 % / 3 % while knowing 90 %; this backend reaches 99.91 % / 3.78 %,
+  // knowing 74.6 % (README, 'The 3D map'; docs/mapping_3d.md). These bounds catch a regression.
   EXPECT_GE(p.detection, 0.97);
-  EXPECT_LE(p.false_obstacle, 0.05);
+  EXPECT_LE(p.false_obstacle, 0.045);
   EXPECT_GE(p.known_fraction, 0.70);
   EXPECT_EQ(p.false_outside, 0) << "obstacles painted behind the walls";
 
@@ -201,7 +201,7 @@ TEST(PaperRoom3D, ProjectedTreeFindsTheTableTopsAndReadsBack) {
   std::printf("  voxels: precision %.2f %% (0-2 m: %.2f %%), recall %.2f %%\n",
               100 * v.at("precision").get<double>(), 100 * near,
               100 * v.at("recall").get<double>());
-  // Issue 11: >= 85 % overall and >= 95 % within 2 m of the camera (today 96.4 % and 99.2 %).
+  // Issue 11: >= 85 % overall and >= 95 % within 2 m of the camera (today 96.8 % and 99.1 %).
   EXPECT_GE(v.at("precision").get<double>(), 0.85);
   EXPECT_GE(near, 0.95);
   EXPECT_GE(v.at("recall").get<double>(), 0.90);
@@ -230,7 +230,7 @@ Scores run3d(const std::string& scene, const std::string& seed_args,
 }
 
 // The office room, on which nothing was tuned: issue 11 asks >= 90 % / <= 3 % knowing 90 %; the
-// backend reaches 86.62 % / 3.03 %, knowing 90.0 % (the coffee table at the camera's height is
+// backend reaches 87.06 % / 2.68 %, knowing 90.3 % (the coffee table at the camera's height is
 // erased by eye-level rays). And seed 1 of the paper room: issue 11 asks >= 94 %.
 TEST(PaperRoom3D, OfficeRoomAndAnotherSeed) {
   if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
@@ -238,8 +238,8 @@ TEST(PaperRoom3D, OfficeRoomAndAnotherSeed) {
     const strata::testing::TempDir tmp("strata_office3d");
     const Scores p = run3d("office_room.yaml", "", tmp);
     EXPECT_GE(p.detection, 0.84);
-    EXPECT_LE(p.false_obstacle, 0.035);
-    EXPECT_GE(p.known_fraction, 0.88);
+    EXPECT_LE(p.false_obstacle, 0.03);
+    EXPECT_GE(p.known_fraction, 0.89);
     // 7 cells today: wall voxels that SLAM's few centimetres of error put past the outer faces.
     EXPECT_LE(p.false_outside, 20);
   }
