@@ -68,19 +68,7 @@ void Octomap3DMapper::configure(StageContext& ctx) {
   tree_->setClampingThresMax(cmax);
   tree_->setOccupancyThres(occ);
 
-  stereo_.model.disparity_sigma = p.get<double>("disparity_sigma", 0.5);
-  stereo_.model.bound_sigmas = p.get<double>("bound_sigmas", 2.0);
-  stereo_.model.max_depth = p.get<double>("max_depth", 0.0);
-  const auto q = p.get<std::vector<double>>("beam_quantiles", {0.25, 0.75});
-  if (q.size() != 2 || !(q[0] >= 0.0) || !(q[1] <= 1.0) || !(q[0] < q[1])) {
-    throw InputError("param 'beam_quantiles' must be [lo, hi] with 0 <= lo < hi <= 1");
-  }
-  stereo_.filter.q_lo = q[0];
-  stereo_.filter.q_hi = q[1];
-  stereo_.filter.min_group = static_cast<std::size_t>(p.get<int>("min_group", 4));
-  stereo_.filter.bound_sigmas = stereo_.model.bound_sigmas;
-  stereo_.filter.laser_explains = p.get<bool>("laser_explains", true);
-  stereo_.filter.laser_range_sigma = p.get<double>("laser_range_sigma", 0.01);
+  stereoParamsFrom(p, &stereo_.model, &stereo_.filter);
   stereo_.paper_band = p.get<std::string>("stereo_band", "paper") == "paper";
   stereo_.floor_clearance = p.get<double>("floor_clearance", 0.05);
   stereo_.max_range = p.get<double>("max_range", -1.0);
@@ -103,13 +91,8 @@ void Octomap3DMapper::configure(StageContext& ctx) {
         "params 'cloud_focal' and 'cloud_baseline' must be positive for input 'cloud' with "
         "stereo_band 'paper' (eq. (8) needs the stereo pair's focal length and baseline)");
   }
-  max_scan_dt_ = fromSeconds(p.get<double>("max_scan_dt", 0.5));
-  scan_history_ = fromSeconds(p.get<double>("scan_history", 2.0));
-  if (scan_history_ < max_scan_dt_) {
-    throw InputError("param 'scan_history' must be at least 'max_scan_dt'");
-  }
+  scans_.configure(p);
   publish_every_ = p.get<int>("publish_every", 0);
-  scans_.configure(scan_history_, max_scan_dt_);
 
   scan_sync_.emplace(ctx, "scans", kPoseHistory);
   depth_sync_.emplace(ctx, "frames", kPoseHistory);
@@ -263,7 +246,7 @@ void Octomap3DMapper::insertPoints(const std::vector<StereoPoint>& points, Time 
   if (scan == nullptr) {
     if (frames_without_scan_->value() == 0) {
       ctx_->log().warn("stereo frame at {:.6f} s has no scan within {:.3f} s: skipped",
-                       toSeconds(stamp), toSeconds(max_scan_dt_));
+                       toSeconds(stamp), toSeconds(scans_.maxDt()));
     }
     frames_without_scan_->add();
     return;

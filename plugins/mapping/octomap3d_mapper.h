@@ -133,8 +133,6 @@ class Octomap3DMapper : public Stage {
   bool laser_height_known_ = false;
   Pose2d laser_pose_;
   double laser_max_range_ = -1.0;
-  Time max_scan_dt_ = 0;
-  Time scan_history_ = 0;
   int publish_every_ = 0;
   std::string laser_frame_;
   double cloud_focal_ = 0.0, cloud_baseline_ = 0.0;

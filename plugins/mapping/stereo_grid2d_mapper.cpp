@@ -26,32 +26,13 @@ void StereoGrid2DMapper::configure(StageContext& ctx) {
 
   grid_ = makeGridFromParams(p, "map.stereo_grid2d");
 
-  model_.disparity_sigma = p.get<double>("disparity_sigma", 0.5);
-  model_.bound_sigmas = p.get<double>("bound_sigmas", 2.0);
-  model_.max_depth = p.get<double>("max_depth", 0.0);
-  const auto q = p.get<std::vector<double>>("beam_quantiles", {0.25, 0.75});
-  if (q.size() != 2 || !(q[0] >= 0.0) || !(q[1] <= 1.0) || !(q[0] < q[1])) {
-    throw InputError(
-        "param 'beam_quantiles' must be [lo, hi] with 0 <= lo < hi <= 1 (the paper's [0.25, "
-        "0.75])");
-  }
-  filter_.q_lo = q[0];
-  filter_.q_hi = q[1];
-  filter_.min_group = static_cast<std::size_t>(p.get<int>("min_group", 4));
-  filter_.bound_sigmas = model_.bound_sigmas;
+  stereoParamsFrom(p, &model_, &filter_);
   clear_free_ = p.get<bool>("clear_free", false);
   free_min_range_ = p.get<double>("free_min_range", 0.0);
-  filter_.laser_explains = p.get<bool>("laser_explains", true);
-  filter_.laser_range_sigma = p.get<double>("laser_range_sigma", 0.01);
 
   laser_pose_ = laserPoseFromParams(p);
-  max_scan_dt_ = fromSeconds(p.get<double>("max_scan_dt", 0.5));
-  scan_history_ = fromSeconds(p.get<double>("scan_history", 2.0));
-  if (scan_history_ < max_scan_dt_) {
-    throw InputError("param 'scan_history' must be at least 'max_scan_dt'");
-  }
+  scans_.configure(p);
   publish_every_ = p.get<int>("publish_every", 0);
-  scans_.configure(scan_history_, max_scan_dt_);
 
   sync_.emplace(ctx, "frames", kPoseHistory);
   frames_inserted_ = &ctx.counter("frames_inserted");
@@ -91,7 +72,7 @@ void StereoGrid2DMapper::insert(const msg::DepthImage& depth, const Pose2d& robo
   if (scan == nullptr) {
     if (frames_without_scan_->value() == 0) {
       ctx_->log().warn("depth frame at {:.6f} s has no scan within {:.3f} s: skipped",
-                       toSeconds(depth.header.stamp), toSeconds(max_scan_dt_));
+                       toSeconds(depth.header.stamp), toSeconds(scans_.maxDt()));
     }
     frames_without_scan_->add();
     return;

@@ -82,8 +82,6 @@ class StereoGrid2DMapper : public Stage {
   bool clear_free_ = false;
   double free_min_range_ = 0.0;
   Pose2d laser_pose_;
-  Time max_scan_dt_ = 0;
-  Time scan_history_ = 0;
   int publish_every_ = 0;
 
   std::optional<PoseSync<msg::DepthImage>> sync_;

@@ -61,6 +61,7 @@
 
 #include "strata/geometry.h"
 #include "strata/messages.h"
+#include "strata/params.h"
 #include "strata/stage.h"
 
 namespace strata::mapping {
@@ -69,8 +70,8 @@ namespace strata::mapping {
 struct StereoPoint {
   Eigen::Vector2d xy;        // the point, projected into the laser's xy-plane
   Eigen::Vector2d origin;    // the camera's origin, projected likewise: the planar ray starts here
-  Eigen::Vector3d point3;    // the point in the laser frame, 3D (z up from the laser plane)
-  Eigen::Vector3d origin3;   // the camera's optical centre in the laser frame: the 3D ray's start
+  Eigen::Vector3d point3 = Eigen::Vector3d::Zero();   // the point in the laser frame, 3D (z up)
+  Eigen::Vector3d origin3 = Eigen::Vector3d::Zero();  // the camera centre there: the ray starts
   double depth = 0.0;        // Z along the optical axis
   // The smallest depth of the pixel's 3 x 3 neighbourhood (projectDepth(); else `depth`): at a
   // depth edge the pixel's ray may graze the nearer object, so only the space in front of that
@@ -115,6 +116,11 @@ struct BeamFilterOptions {
   double laser_range_sigma = 0.01;  // the laser's range noise, metres (step 3 (b))
 };
 
+// The sensor model's params as map.stereo_grid2d and map.octomap3d name them (disparity_sigma,
+// bound_sigmas, max_depth, beam_quantiles, min_group, laser_explains, laser_range_sigma); throws
+// InputError for quantiles out of order.
+void stereoParamsFrom(const Params& p, StereoModel* model, BeamFilterOptions* filter);
+
 struct BeamFilterStats {
   std::size_t beyond_laser = 0;     // dropped by (a)
   std::size_t quantile = 0;         // dropped by (c)
@@ -136,10 +142,10 @@ bool beyondLaserReturn(const StereoPoint& p, const msg::LaserScan& scan, double 
 // newest; a frame takes the one nearest to its stamp, if within `max_dt`.
 class RecentScans {
  public:
-  void configure(Time history, Time max_dt) {
-    history_ = history;
-    max_dt_ = max_dt;
-  }
+  // Params scan_history and max_scan_dt (seconds), as both stereo mappers name them; InputError
+  // unless scan_history >= max_scan_dt.
+  void configure(const Params& p);
+  Time maxDt() const { return max_dt_; }
   void add(Ptr<msg::LaserScan> scan);
   // The held scan nearest in time to `stamp`, or null if none is within max_dt.
   const msg::LaserScan* nearest(Time stamp) const;
