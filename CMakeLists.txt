@@ -60,6 +60,8 @@ if(STRATA_BUILD_TESTS)
 endif()
 
 add_subdirectory(framework)
+# The file formats (readers beside writers) that plugins, tools and tests share.
+add_subdirectory(formats)
 if(STRATA_BUILD_PLUGINS)
   add_subdirectory(plugins)
 endif()

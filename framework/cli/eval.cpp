@@ -1,5 +1,6 @@
-// strata eval: ground-truth comparisons. The metric code lives in tools/eval (a plain library,
-// tested on its own); this file is the command line: operands, dispatch on file kinds, output.
+// strata eval: ground-truth comparisons. The metric code lives in tools/eval and, for the
+// relations metric and the trajectory files, strata/formats (plain libraries, tested on their
+// own); this file is the command line: operands, dispatch on file kinds, output.
 #include "eval.h"
 
 #include <cmath>
@@ -9,8 +10,10 @@
 
 #include "map_eval.h"
 #include "strata/error.h"
+#include "strata/formats/relations.h"
+#include "strata/formats/relations_metric.h"
+#include "strata/formats/tum.h"
 #include "trajectory_eval.h"
-#include "tum_format.h"
 #include "voxel_eval.h"
 
 namespace strata::cli {
@@ -43,10 +46,10 @@ void requireFile(const std::string& path) {
 }
 
 int evalRelations(const std::string& est_path, const std::string& gt_path, const EvalArgs& args) {
-  const auto estimate = eval::loadTrajectory(est_path);
-  const auto relations = eval::loadRelations(gt_path);
+  const auto estimate = formats::loadSortedTrajectory(est_path);
+  const auto relations = formats::loadRelations(gt_path);
   if (relations.empty()) throw InputError("'" + gt_path + "' holds no relations");
-  const auto r = eval::evaluateRelations(estimate, relations, fromSeconds(args.stamp_tolerance));
+  const auto r = formats::evaluateRelations(estimate, relations, fromSeconds(args.stamp_tolerance));
   if (r.matched == 0) {
     throw InputError("no relation of '" + gt_path + "' matches two poses of '" + est_path +
                      "' within " + std::to_string(args.stamp_tolerance) +
@@ -78,8 +81,8 @@ int evalRelations(const std::string& est_path, const std::string& gt_path, const
 }
 
 int evalAte(const std::string& est_path, const std::string& gt_path, const EvalArgs& args) {
-  const auto estimate = eval::loadTrajectory(est_path);
-  const auto truth = eval::loadTrajectory(gt_path);
+  const auto estimate = formats::loadSortedTrajectory(est_path);
+  const auto truth = formats::loadSortedTrajectory(gt_path);
   const auto r = eval::evaluateAte(estimate, truth, fromSeconds(args.max_dt));
   const Eigen::Isometry3d& t = r.alignment.transform;
   const double yaw = std::atan2(t.linear()(1, 0), t.linear()(0, 0));
@@ -224,7 +227,7 @@ int evalVoxels(const std::string& map_path, const std::string& gt_path, const Ev
   std::vector<Eigen::Vector3d> cameras;
   if (!camera_path.empty()) {
     requireFile(camera_path);
-    for (const auto& p : io::loadTumTrajectory(camera_path)) cameras.push_back(p.position);
+    for (const auto& p : formats::loadTumTrajectory(camera_path)) cameras.push_back(p.position);
     if (cameras.empty()) throw InputError("'" + camera_path + "' holds no camera poses");
   }
   const eval::VoxelEvalResult r =

@@ -8,11 +8,12 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 # without the plugin loader; the plugin adds only its descriptor and embedded schema.
 add_library(strata_drivers_core STATIC carmen_reader.cpp carmen_driver.cpp
   calibration.cpp stereo_sequence.cpp stereo_sequence_driver.cpp
-  laser_odom_source.cpp tum_trajectory.cpp dataset_driver.cpp)
+  laser_odom_source.cpp dataset_driver.cpp)
 set_target_properties(strata_drivers_core PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(strata_drivers_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(strata_drivers_core PUBLIC strata::sdk ZLIB::ZLIB yaml-cpp
+# strata::formats: stamps, TUM (dataset_driver.h holds its poses).
+target_link_libraries(strata_drivers_core PUBLIC strata::sdk strata::formats ZLIB::ZLIB yaml-cpp
   opencv_core opencv_imgcodecs opencv_imgproc)
 # driver.rosbag: bz2 and lz4 chunks (ROS writes LZ4 frames), png/jpeg CompressedImage.
 find_package(BZip2 REQUIRED)

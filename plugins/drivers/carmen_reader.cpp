@@ -10,32 +10,13 @@
 #include <system_error>
 
 #include "strata/error.h"
+#include "strata/formats/field_lines.h"
+#include "strata/formats/time_text.h"
 
 namespace strata::drivers {
 namespace {
 
 gzFile asGz(void* p) { return static_cast<gzFile>(p); }
-
-// Splits on spaces and tabs. Views point into `line`.
-std::vector<std::string_view> splitFields(std::string_view line) {
-  std::vector<std::string_view> out;
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    const std::size_t start = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
-    if (i > start) out.push_back(line.substr(start, i - start));
-  }
-  return out;
-}
-
-bool parseDouble(std::string_view s, double& out) {
-  if (s.empty()) return false;
-  // from_chars rejects a leading '+', which some writers emit; accept it.
-  if (s.front() == '+') s.remove_prefix(1);
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
-  return r.ec == std::errc() && r.ptr == s.data() + s.size();
-}
 
 bool parseCount(std::string_view s, std::size_t& out) {
   // Counts are written as integers; a huge value cannot be right for one log line and would
@@ -52,10 +33,10 @@ class FieldCursor {
   FieldCursor(const std::vector<std::string_view>& f, const char* kind) : f_(f), kind_(kind) {}
 
   double number(const char* what) {
-    double v = 0.0;
-    if (error_.empty() && !parseDouble(f_[pos_], v)) fail(what, "is not a number");
+    std::optional<double> v;
+    if (error_.empty() && !(v = formats::parseNumber(f_[pos_]))) fail(what, "is not a number");
     ++pos_;
-    return v;
+    return v.value_or(0.0);
   }
   float value(const char* what) { return static_cast<float>(number(what)); }
   std::size_t count(const char* what) {
@@ -66,7 +47,9 @@ class FieldCursor {
   }
   Time stamp() {
     std::optional<Time> t;
-    if (error_.empty() && !(t = parseCarmenStamp(f_[pos_]))) fail("timestamp", "is not a number");
+    if (error_.empty() && !(t = formats::parseDecimalSeconds(f_[pos_]))) {
+      fail("timestamp", "is not a number");
+    }
     ++pos_;
     return t.value_or(0);
   }
@@ -126,53 +109,6 @@ CarmenLaserConfig guessFlaserGeometry(std::size_t n) {
   c.max_range = 80.0;
   c.accuracy = 0.01;
   return c;
-}
-
-std::optional<Time> parseCarmenStamp(std::string_view s) {
-  if (s.empty()) return std::nullopt;
-  std::string_view body = s;
-  bool negative = false;
-  if (body.front() == '-' || body.front() == '+') {
-    negative = body.front() == '-';
-    body.remove_prefix(1);
-  }
-  // Exact path: [digits][.digits] with at most 10 integer digits (fits int64 ns to year 2286).
-  std::size_t i = 0;
-  std::int64_t whole = 0;
-  while (i < body.size() && body[i] >= '0' && body[i] <= '9' && i < 11) {
-    whole = whole * 10 + (body[i] - '0');
-    ++i;
-  }
-  const std::size_t int_digits = i;
-  bool exact = int_digits <= 10;
-  std::int64_t frac = 0;
-  std::size_t frac_digits = 0;
-  bool round_up = false;
-  if (exact && i < body.size() && body[i] == '.') {
-    ++i;
-    const std::size_t frac_start = i;
-    while (i < body.size() && body[i] >= '0' && body[i] <= '9') {
-      if (frac_digits < 9) {
-        frac = frac * 10 + (body[i] - '0');
-        ++frac_digits;
-      } else if (i - frac_start == 9) {
-        round_up = body[i] >= '5';  // round half up at the tenth decimal
-      }
-      ++i;
-    }
-    if (int_digits == 0 && i == frac_start) exact = false;  // "." alone
-  } else if (int_digits == 0) {
-    exact = false;
-  }
-  if (exact && i == body.size()) {
-    for (std::size_t k = frac_digits; k < 9; ++k) frac *= 10;
-    std::int64_t ns = whole * kNanosPerSecond + frac + (round_up ? 1 : 0);
-    return negative ? -ns : ns;
-  }
-  // Anything else (exponents, very large values) goes through a double.
-  double v = 0.0;
-  if (!parseDouble(s, v) || !std::isfinite(v) || std::fabs(v) > 9.2e9) return std::nullopt;
-  return fromSeconds(v);
 }
 
 CarmenReader::CarmenReader(const std::filesystem::path& path, Options options)
@@ -258,7 +194,7 @@ void CarmenReader::reportMalformed(const std::string& reason) {
 
 bool CarmenReader::next(CarmenRecord& record) {
   while (readLine(buffer_)) {
-    const std::vector<std::string_view> fields = splitFields(buffer_);
+    const std::vector<std::string_view> fields = formats::splitFields(buffer_);
     if (fields.empty() || fields.front().front() == '#') continue;
     const std::string_view name = fields.front();
     CarmenKind kind;

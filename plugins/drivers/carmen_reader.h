@@ -23,9 +23,10 @@
 //   With Options::strict it throws strata::InputError with that text; otherwise it is handed
 //   to Options::warn (if set), counted in malformed(), and skipped.
 // - The stamp of a record is the IPC timestamp (third field from the end), converted from its
-//   decimal text to integer nanoseconds exactly, rounding at the ninth decimal, so that a
-//   relations file's "1134864645.90321" equals the log's "1134864645.903210" to the nanosecond.
-//   Exponent notation ("4.4e-38", seen in GMapping-corrected logs) goes through a double.
+//   decimal text to integer nanoseconds by strata/formats/time_text.h (exact decimals, so that
+//   a relations file's "1134864645.90321" equals the log's "1134864645.903210" to the
+//   nanosecond; exponents such as GMapping-corrected logs' "4.4e-38" through a double).
+//   Numbers are read by formats::parseNumber (a leading '+' accepted).
 #pragma once
 
 #include <cstdint>
@@ -87,10 +88,6 @@ CarmenLaserConfig guessFlaserGeometry(std::size_t num_readings);
 
 // The message name of a kind: "ODOM", "FLASER", "RLASER", "ROBOTLASER1".
 const char* carmenKindName(CarmenKind kind);
-
-// Parses a CARMEN decimal timestamp into nanoseconds (see the contract above); nullopt if
-// the text is not a number.
-std::optional<Time> parseCarmenStamp(std::string_view text);
 
 class CarmenReader {
  public:

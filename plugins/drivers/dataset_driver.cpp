@@ -98,7 +98,7 @@ void DatasetDriver::configure(StageContext& ctx) {
   // Ground truth.
   const fs::path trajectory = folder_ / "trajectory.txt";
   if (fs::exists(trajectory, ec)) {
-    truth_ = loadTumTrajectory(trajectory);
+    truth_ = formats::loadTumTrajectory(trajectory, formats::StampOrder::kNonDecreasing);
     has_truth_ = true;
   }
 }
@@ -175,7 +175,7 @@ void DatasetDriver::emit(Stream s) {
       break;
     }
     case kTruth: {
-      const TumPose& t = truth_[truth_next_++];
+      const formats::TumPose& t = truth_[truth_next_++];
       auto pose = std::make_shared<msg::Pose2D>();
       pose->header.stamp = t.stamp;
       pose->header.frame_id = "map";

@@ -12,7 +12,8 @@
 //   every frame stereo_stride-th frame from 0 is played. Without stereo/, or with
 //   `stereo: false`, the stereo port stays silent (logged once at configure). Problems in
 //   stereo/ or the calibration are InputErrors as for driver.stereo_sequence.
-// - trajectory.txt (optional, TUM) gives `truth` (Pose2D, frame "map", child "base_link").
+// - trajectory.txt (optional, TUM: strata/formats/tum.h, stamps in time order) gives `truth`
+//   (Pose2D, frame "map", child "base_link").
 // - Ports: scan (LaserScan), odom (Odometry), stereo (StereoFrame), truth (Pose2D). One
 //   message leaves per produce(): the one with the earliest stamp among the next message of
 //   each port; equal stamps leave in the order odom, scan, stereo, truth. Each port's
@@ -36,9 +37,9 @@
 #include "calibration.h"
 #include "laser_odom_source.h"
 #include "stereo_sequence.h"
+#include "strata/formats/tum.h"
 #include "strata/messages.h"
 #include "strata/stage.h"
-#include "tum_trajectory.h"
 
 namespace strata::drivers {
 
@@ -78,7 +79,7 @@ class DatasetDriver : public Source {
   std::vector<std::size_t> stereo_frames_;
   std::size_t stereo_next_ = 0;
 
-  std::vector<TumPose> truth_;
+  std::vector<formats::TumPose> truth_;
   std::size_t truth_next_ = 0;
   bool has_truth_ = false;
 

@@ -9,8 +9,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "carmen_reader.h"
 #include "strata/error.h"
+#include "strata/formats/time_text.h"
 
 namespace strata::drivers {
 namespace {
@@ -30,12 +30,6 @@ std::string trim(const std::string& s) {
   while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
   while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
   return s.substr(b, e - b);
-}
-
-std::string formatStamp(Time t) {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%.9f", toSeconds(t));
-  return buf;
 }
 
 // What the IHDR chunk of a PNG says. Reading 26 bytes per image lets the constructor check
@@ -156,11 +150,12 @@ StereoSequence::StereoSequence(const fs::path& folder) : folder_(folder) {
     if (text.find_first_of(" \t") != std::string::npos) {
       throw InputError(where + "expected one stamp in seconds, got '" + text + "'");
     }
-    const std::optional<Time> t = parseCarmenStamp(text);
+    const std::optional<Time> t = formats::parseDecimalSeconds(text);
     if (!t) throw InputError(where + "'" + text + "' is not a stamp in seconds");
     if (!stamps_.empty() && *t < stamps_.back()) {
-      throw InputError(where + "time goes backwards: " + formatStamp(*t) + " s after " +
-                       formatStamp(stamps_.back()) + " s on the line before");
+      throw InputError(where + "time goes backwards: " + formats::formatDecimalSeconds(*t) +
+                       " s after " + formats::formatDecimalSeconds(stamps_.back()) +
+                       " s on the line before");
     }
     stamps_.push_back(*t);
   }

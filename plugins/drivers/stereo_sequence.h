@@ -8,7 +8,7 @@
 //   - a times.txt line that is not one decimal stamp in seconds ("FILE:LINE: ..."); blank
 //     lines are allowed only after the last stamp; exponents ("1.037359e-01", as KITTI
 //     writes) are accepted; stamps become int64 ns with exact decimal rounding at the ninth
-//     decimal (parseCarmenStamp), so "0.1" is exactly 100000000 ns;
+//     decimal (strata/formats/time_text.h), so "0.1" is exactly 100000000 ns;
 //   - a stamp earlier than the line before (equal stamps are allowed);
 //   - a frame with a stamp but no left or right image, an image whose frame has no stamp,
 //     or a *_left.png / *_right.png whose name is not six digits;

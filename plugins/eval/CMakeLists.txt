@@ -1,6 +1,6 @@
 # The "eval" plugin: stages that score results against ground truth (eval.detection). The metric
 # and the map_server reader are tools/eval's strata_eval, shared with `strata eval map`; the
-# atomic writer is plugins/io's, compiled in from source as tools/eval does with its TUM reader.
+# atomic writer is plugins/io's, compiled in from source (issue #12 moves it to formats/).
 add_library(strata_eval_stages STATIC detection_stage.cpp
                                       ${PROJECT_SOURCE_DIR}/plugins/io/atomic_file.cpp)
 set_target_properties(strata_eval_stages PROPERTIES POSITION_INDEPENDENT_CODE ON

@@ -1,13 +1,14 @@
 # The "io" plugin: stages that write results (io.trajectory_writer, io.map_writer,
-# io.octomap_writer), and the
-# atomic-write and TUM helpers other writers share.
+# io.octomap_writer), and the atomic-write helper other writers share. The TUM format they
+# write is strata::formats' (formats/).
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
-add_library(strata_io_core STATIC atomic_file.cpp tum_format.cpp trajectory_writer.cpp
-                                  map_writer.cpp octomap_writer.cpp)
+add_library(strata_io_core STATIC atomic_file.cpp trajectory_writer.cpp map_writer.cpp
+                                  octomap_writer.cpp)
 set_target_properties(strata_io_core PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(strata_io_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(strata_io_core PUBLIC strata::sdk PRIVATE opencv_core opencv_imgcodecs)
+target_link_libraries(strata_io_core PUBLIC strata::sdk
+                                     PRIVATE strata::formats opencv_core opencv_imgcodecs)
 target_include_directories(strata_io_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 find_package(octomap REQUIRED)
 target_include_directories(strata_io_core SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
@@ -23,9 +24,8 @@ if(STRATA_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   enable_testing()
-  add_executable(io_tests tests/atomic_file_test.cpp tests/tum_format_test.cpp
-                          tests/trajectory_writer_test.cpp tests/map_writer_test.cpp
-                          tests/octomap_writer_test.cpp)
+  add_executable(io_tests tests/atomic_file_test.cpp tests/trajectory_writer_test.cpp
+                          tests/map_writer_test.cpp tests/octomap_writer_test.cpp)
   # The fake StageContext is shared with the drivers tests.
   target_include_directories(io_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
   # yaml-cpp and OpenCV read the written maps back as map_server and a viewer would.

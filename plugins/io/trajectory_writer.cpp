@@ -5,7 +5,7 @@
 #include <system_error>
 
 #include "atomic_file.h"
-#include "tum_format.h"
+#include "strata/formats/tum.h"
 
 namespace strata::io {
 
@@ -46,7 +46,7 @@ std::string TrajectoryWriter::render(const std::vector<std::pair<Time, Pose2d>>&
   out.reserve(poses.size() * 96 + 32);
   if (partial) out += "# partial: run ended early\n";
   for (const auto& [stamp, pose] : poses) {
-    out += formatTumLine(stamp, pose);
+    out += formats::formatTumLine(stamp, pose);
     out += '\n';
   }
   return out;

@@ -7,8 +7,9 @@
 //   directories so that an unusable output location fails before anything runs (InputError).
 // - Poses are kept in arrival order (the runtime's order; nothing is sorted or dropped) and
 //   written by finish(), once, atomically (temporary file + rename; see AtomicFile), one TUM
-//   line per pose (see tum_format.h). If the run ended early (ctx.partial()), the first line is
-//   the comment "# partial: run ended early", and the poses received so far follow.
+//   line per pose (strata/formats/tum.h: formatTumLine). If the run ended early (ctx.partial()),
+//   the first line is the comment "# partial: run ended early", and the poses received so far
+//   follow.
 // - Counter "poses": the number of poses written.
 #pragma once
 

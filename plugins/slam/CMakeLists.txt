@@ -23,10 +23,10 @@ if(STRATA_BUILD_TESTS)
   add_executable(slam_tests tests/scan_points_test.cpp tests/likelihood_field_2d_test.cpp
     tests/matcher_test.cpp tests/scan_matching_stage_test.cpp tests/real_log_test.cpp)
   # The fake StageContext is shared with the drivers tests; the real logs are read through the
-  # drivers' readers.
+  # drivers' readers and scored with strata::formats' relations metric (that of `strata eval`).
   target_include_directories(slam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests
                              ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
-  target_link_libraries(slam_tests PRIVATE strata_slam_core strata_drivers_core
+  target_link_libraries(slam_tests PRIVATE strata_slam_core strata_drivers_core strata::formats
                         GTest::gtest_main)
   set(data_dir ${PROJECT_SOURCE_DIR}/../shared/data)
   target_compile_definitions(slam_tests PRIVATE

@@ -1,16 +1,15 @@
-# strata_eval: the metrics behind `strata eval` (trajectory: relations metric, ATE; map: detection
-# rate, false-obstacle rate, IoU, and the map_server reader; voxels: precision and recall of
-# OctoMap trees). A plain library: the CLI and the eval plugin (eval.detection, hence
+# strata_eval: the metrics behind `strata eval` (trajectory: ATE; map: detection rate,
+# false-obstacle rate, IoU, and the map_server reader; voxels: precision and recall of OctoMap
+# trees). A plain library: the CLI and the eval plugin (eval.detection, hence
 # position-independent) link it, the tests use it directly.
-# The TUM reader is plugins/io's, compiled in here from source so that the CLI does not depend on
-# the plugins being built.
+# The TUM reader, the relations files and the relations metric are strata::formats' (formats/),
+# shared with the drivers, the io plugin and the SLAM tests.
 find_package(octomap REQUIRED)  # voxel_eval: .bt trees
-add_library(strata_eval STATIC trajectory_eval.cpp map_eval.cpp voxel_eval.cpp
-                               ${PROJECT_SOURCE_DIR}/plugins/io/tum_format.cpp)
+add_library(strata_eval STATIC trajectory_eval.cpp map_eval.cpp voxel_eval.cpp)
 set_target_properties(strata_eval PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_include_directories(strata_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                                              ${PROJECT_SOURCE_DIR}/plugins/io)
-target_link_libraries(strata_eval PUBLIC strata::sdk ${OCTOMAP_LIBRARIES} PRIVATE yaml-cpp)
+target_include_directories(strata_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(strata_eval PUBLIC strata::sdk strata::formats ${OCTOMAP_LIBRARIES}
+                                  PRIVATE yaml-cpp)
 # Public: voxel_eval.h only declares octomap::OcTree, but its users (the CLI, the tests) build trees.
 target_include_directories(strata_eval SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 

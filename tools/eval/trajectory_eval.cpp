@@ -4,119 +4,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <numeric>
-#include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <tuple>
 
 #include "strata/error.h"
-#include "tum_format.h"
 
 namespace strata::eval {
-namespace {
-
-// Mean and population standard deviation.
-void meanStd(const std::vector<double>& v, double* mean, double* stddev, double* max) {
-  *mean = *stddev = *max = 0.0;
-  if (v.empty()) return;
-  *mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-  double ss = 0.0;
-  for (const double x : v) ss += (x - *mean) * (x - *mean);
-  *stddev = std::sqrt(ss / static_cast<double>(v.size()));
-  *max = *std::max_element(v.begin(), v.end());
-}
-
-// Index of the pose whose stamp is nearest `t`, if within `tolerance`.
-std::optional<std::size_t> findStamp(const std::vector<StampedPose>& poses, Time t,
-                                     Time tolerance) {
-  const auto it = std::lower_bound(poses.begin(), poses.end(), t,
-                                   [](const StampedPose& p, Time s) { return p.stamp < s; });
-  std::optional<std::size_t> best;
-  Time best_dt = tolerance;
-  if (it != poses.end() && it->stamp - t <= best_dt) {
-    best = static_cast<std::size_t>(it - poses.begin());
-    best_dt = it->stamp - t;
-  }
-  if (it != poses.begin() && t - std::prev(it)->stamp <= best_dt) {
-    best = static_cast<std::size_t>(it - poses.begin()) - 1;
-  }
-  return best;
-}
-
-}  // namespace
-
-std::vector<StampedPose> loadTrajectory(const std::filesystem::path& path) {
-  const std::vector<io::TumPose> tum = io::loadTumTrajectory(path);
-  std::vector<StampedPose> out;
-  out.reserve(tum.size());
-  for (const io::TumPose& p : tum) {
-    StampedPose s;
-    s.stamp = p.stamp;
-    s.pose.linear() = p.orientation.toRotationMatrix();
-    s.pose.translation() = p.position;
-    out.push_back(s);
-  }
-  std::stable_sort(out.begin(), out.end(),
-                   [](const StampedPose& a, const StampedPose& b) { return a.stamp < b.stamp; });
-  return out;
-}
-
-Eigen::Isometry3d poseFromXyzRpy(double x, double y, double z, double roll, double pitch,
-                                 double yaw) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  t.translation() = Eigen::Vector3d(x, y, z);
-  return t;
-}
-
-std::vector<Relation> readRelations(std::istream& in, const std::string& name) {
-  std::vector<Relation> out;
-  io::FieldLineReader f(in, name, 8, "t1 t2 x y z roll pitch yaw");
-  while (f.next()) {
-    Relation r;
-    r.line = f.line();
-    r.t1 = f.stamp(0);
-    r.t2 = f.stamp(1);
-    double v[6];
-    for (int k = 0; k < 6; ++k) v[k] = f.number(k + 2);
-    r.delta = poseFromXyzRpy(v[0], v[1], v[2], v[3], v[4], v[5]);
-    out.push_back(r);
-  }
-  return out;
-}
-
-std::vector<Relation> loadRelations(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot open relations file '" + path.string() + "'");
-  return readRelations(in, path.string());
-}
-
-RelationsResult evaluateRelations(const std::vector<StampedPose>& estimate,
-                                  const std::vector<Relation>& relations, Time tolerance) {
-  RelationsResult r;
-  r.relations = relations.size();
-  for (const Relation& rel : relations) {
-    const std::optional<std::size_t> i1 = findStamp(estimate, rel.t1, tolerance);
-    const std::optional<std::size_t> i2 = findStamp(estimate, rel.t2, tolerance);
-    if (!i1 || !i2) {
-      ++r.unmatched;
-      continue;
-    }
-    const Eigen::Isometry3d est = estimate[*i1].pose.inverse() * estimate[*i2].pose;
-    const Eigen::Isometry3d err = rel.delta.inverse() * est;
-    r.trans_errors.push_back(err.translation().norm());
-    r.rot_errors.push_back(Eigen::AngleAxisd(err.rotation()).angle());
-  }
-  r.matched = r.trans_errors.size();
-  meanStd(r.trans_errors, &r.trans_mean, &r.trans_std, &r.trans_max);
-  meanStd(r.rot_errors, &r.rot_mean, &r.rot_std, &r.rot_max);
-  return r;
-}
 
 Alignment alignRigid(const std::vector<Eigen::Vector3d>& est,
                      const std::vector<Eigen::Vector3d>& gt) {

@@ -1,19 +1,9 @@
-// Trajectory metrics behind `strata eval traj`: the relations metric of Kümmerle et al., "On
-// measuring the accuracy of SLAM algorithms", Autonomous Robots 27(4), 2009, and the absolute
-// trajectory error (ATE) of Sturm et al., "A benchmark for the evaluation of RGB-D SLAM
-// systems", IROS 2012, after a closed-form rigid alignment.
-//
-// Relations metric, per relation (t1, t2, delta*) of a .relations file, delta* being the true
-// pose at t2 in the robot's frame at t1:
-//   1. find the estimated poses P1, P2 whose stamps match t1 and t2 within a tolerance (1 ms;
-//      every relation stamp is a scan stamp, so a pose per scan matches exactly); a relation
-//      with either stamp unmatched is counted and left out;
-//   2. estimated relation delta = P1^-1 * P2;
-//   3. error e = delta*^-1 * delta; translational error |t(e)| (m), rotational error the angle
-//      of R(e) (rad, in [0, pi]).
-// Reported: mean and standard deviation (population: divided by N) of both over the N matched
-// relations, and their maxima. Only relative motion enters, so no alignment is needed and the
-// estimate may live in any fixed frame.
+// Trajectory metrics behind `strata eval traj`: the absolute trajectory error (ATE) of Sturm et
+// al., "A benchmark for the evaluation of RGB-D SLAM systems", IROS 2012, after a closed-form
+// rigid alignment. The other trajectory metric, the relations metric of Kümmerle et al. 2009,
+// is strata/formats/relations_metric.h, beside the relations files it scores against, so that
+// the SLAM tests (plugins/slam/tests) run the same code as `strata eval traj EST GT.relations`;
+// both take trajectories as formats::loadSortedTrajectory() reads them.
 //
 // ATE: every estimated pose is paired with a ground-truth pose whose stamp is within max_dt
 // (greedily by |dt|, each pose used once, as TUM's associate.py); the estimate's positions are
@@ -29,52 +19,15 @@
 
 #include <Eigen/Geometry>
 #include <cstddef>
-#include <filesystem>
-#include <istream>
-#include <string>
 #include <utility>
 #include <vector>
 
+#include "strata/formats/tum.h"
 #include "strata/message.h"
 
 namespace strata::eval {
 
-struct StampedPose {
-  Time stamp = 0;
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-};
-
-// A trajectory from a TUM file (see plugins/io/tum_format.h), sorted by stamp (stable).
-std::vector<StampedPose> loadTrajectory(const std::filesystem::path& path);
-
-struct Relation {
-  Time t1 = 0;
-  Time t2 = 0;
-  Eigen::Isometry3d delta = Eigen::Isometry3d::Identity();  // true pose at t2 in the frame at t1
-  std::size_t line = 0;
-};
-
-// Rotation of roll, pitch, yaw as the relations files write it: R = Rz(yaw) Ry(pitch) Rx(roll).
-Eigen::Isometry3d poseFromXyzRpy(double x, double y, double z, double roll, double pitch,
-                                 double yaw);
-
-// Parses "t1 t2 x y z roll pitch yaw" lines (blank lines and '#' comments skipped); a bad line is
-// an InputError "NAME:LINE: reason". loadRelations() reads a file.
-std::vector<Relation> readRelations(std::istream& in, const std::string& name);
-std::vector<Relation> loadRelations(const std::filesystem::path& path);
-
-struct RelationsResult {
-  std::size_t relations = 0;                            // in the file
-  std::size_t matched = 0;                              // N: both stamps matched a pose
-  std::size_t unmatched = 0;                            // relations - matched
-  double trans_mean = 0, trans_std = 0, trans_max = 0;  // metres
-  double rot_mean = 0, rot_std = 0, rot_max = 0;        // radians
-  std::vector<double> trans_errors, rot_errors;         // per matched relation, file order
-};
-
-// `estimate` sorted by stamp. tolerance in ns (>= 0).
-RelationsResult evaluateRelations(const std::vector<StampedPose>& estimate,
-                                  const std::vector<Relation>& relations, Time tolerance);
+using formats::StampedPose;
 
 // A rigid alignment T with gt ~ T * est, and whether it was restricted to SE(2).
 struct Alignment {

@@ -17,7 +17,7 @@ add_library(strata_sim STATIC scene.cpp path.cpp laser.cpp render.cpp writer.cpp
 target_include_directories(strata_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                       PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(strata_sim PUBLIC strata_runtime opencv_core opencv_imgcodecs
-                                        Threads::Threads)
+                                        Threads::Threads PRIVATE strata::formats)
 target_include_directories(strata_sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 # OctoMap writes ground_truth.bt; public because the tests read it back with it.
 target_include_directories(strata_sim SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})

@@ -21,6 +21,7 @@
 #include "path.h"
 #include "render.h"
 #include "strata/error.h"
+#include "strata/formats/time_text.h"
 
 namespace strata::sim {
 namespace {
@@ -119,8 +120,8 @@ void writeScanLog(const Scene& scene, const Trajectory& traj, const fs::path& di
     const double rv = k == 0 ? 0.0 : rel.theta / dt;
     prev_odom = o;
     const std::int64_t rel_ns = sampleNs(k, lc.rate_hz);
-    const std::string stamp = formatStamp(kEpochSeconds * 1000000000 + rel_ns);
-    const std::string logger = formatStamp(rel_ns);
+    const std::string stamp = formats::formatDecimalSeconds(kEpochSeconds * 1000000000 + rel_ns);
+    const std::string logger = formats::formatDecimalSeconds(rel_ns);
 
     std::fprintf(f, "ODOM %.6f %.6f %.6f %.6f %.6f 0 %s sim %s\n", o.x, o.y, o.theta, tv, rv,
                  stamp.c_str(), logger.c_str());
@@ -298,7 +299,7 @@ void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir
     auto num = [](double v) { return std::abs(v) < 5e-10 ? 0.0 : v; };  // no "-0.000000000"
     for (std::size_t k = 0; k < times.size(); ++k) {
       const std::int64_t ns = kEpochSeconds * 1000000000 + sampleNs(k, scene.camera.rate_hz);
-      const std::string stamp = formatStamp(ns);
+      const std::string stamp = formats::formatDecimalSeconds(ns);
       std::fprintf(t.get(), "%s\n", stamp.c_str());
       const Eigen::Vector3d p = left_camera[k].translation();
       Eigen::Quaterniond q(left_camera[k].linear());
@@ -375,15 +376,6 @@ std::uintmax_t folderBytes(const fs::path& dir) {
 }
 
 }  // namespace
-
-std::string formatStamp(std::int64_t ns) {
-  char buf[40];
-  const char* sign = ns < 0 ? "-" : "";
-  const std::uint64_t a = ns < 0 ? static_cast<std::uint64_t>(-(ns + 1)) + 1 : ns;
-  std::snprintf(buf, sizeof buf, "%s%" PRIu64 ".%09" PRIu64, sign, a / 1000000000u,
-                a % 1000000000u);
-  return buf;
-}
 
 GroundTruthGrid groundTruth(const Scene& scene) {
   GroundTruthGrid g;

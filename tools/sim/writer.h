@@ -34,8 +34,9 @@
 //     .strata-sim       marks the folder as strata sim output (scene name and the seed used,
 //                       which differs from scene.yaml's after `--seed`).
 // - Time: stamp of sample k at rate f is kEpochSeconds + k / f, rounded to the nanosecond and
-//   written with nine decimals, so readers that convert decimal text exactly (CarmenReader,
-//   the stereo sequence reader) get the same integer nanoseconds on every stream.
+//   written with nine decimals (formats::formatDecimalSeconds), so the readers, which convert
+//   decimal text exactly by the same rules (strata/formats/time_text.h), get the same integer
+//   nanoseconds on every stream.
 // - Determinism: every random stream is seeded from scene.seed (laser noise, odometry noise,
 //   and one stream per camera image), frames are independent of the thread that renders them,
 //   and no file holds a wall-clock time: the same scene and seed give byte-identical files.
@@ -85,8 +86,5 @@ struct GroundTruthGrid {
   bool at(int col, int row) const { return occupied[static_cast<std::size_t>(row) * width + col]; }
 };
 GroundTruthGrid groundTruth(const Scene& scene);
-
-// Integer nanoseconds as seconds with nine decimals ("1000000000.100000000").
-std::string formatStamp(std::int64_t ns);
 
 }  // namespace strata::sim

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "strata/error.h"
+#include "strata/formats/relations.h"
 
 namespace strata::drivers {
 namespace {
@@ -78,27 +79,6 @@ Tally readAll(CarmenReader& reader, bool keep = false) {
   return t;
 }
 
-TEST(CarmenStamp, ParsesDecimalTextExactlyWithRounding) {
-  EXPECT_EQ(parseCarmenStamp("1121707553.943463"), 1121707553943463000);
-  EXPECT_EQ(parseCarmenStamp("1134864645.90321"), 1134864645903210000);
-  EXPECT_EQ(parseCarmenStamp("1134864629.895182"), 1134864629895182000);
-  EXPECT_EQ(parseCarmenStamp("0.000246"), 246000);
-  EXPECT_EQ(parseCarmenStamp("32"), 32000000000);
-  EXPECT_EQ(parseCarmenStamp("0.0000000005"), 1);  // rounds, not truncates
-  EXPECT_EQ(parseCarmenStamp("0.0000000004999"), 0);
-  EXPECT_EQ(parseCarmenStamp("1.9999999999"), 2000000000);
-  EXPECT_EQ(parseCarmenStamp("-0.0587938"), -58793800);
-  EXPECT_EQ(parseCarmenStamp(".5"), 500000000);
-  EXPECT_EQ(parseCarmenStamp("3.44361e-86"), 0);  // exponent form, seen in orebro-corrected
-  EXPECT_EQ(parseCarmenStamp("1.5e3"), 1500000000000);
-  EXPECT_FALSE(parseCarmenStamp(""));
-  EXPECT_FALSE(parseCarmenStamp("abc"));
-  EXPECT_FALSE(parseCarmenStamp("1.2.3"));
-  EXPECT_FALSE(parseCarmenStamp("."));
-  EXPECT_FALSE(parseCarmenStamp("12x"));
-  EXPECT_FALSE(parseCarmenStamp("nan"));
-}
-
 TEST(CarmenGeometry, FollowsCarmensSickConvention) {
   const double deg = M_PI / 180.0;
   const CarmenLaserConfig g180 = guessFlaserGeometry(180);
@@ -152,29 +132,23 @@ TEST(CarmenReader, EveryMitCsailRelationStampIsAScanStamp) {
   for (const auto& r : t.front_records) stamps.push_back(r.stamp);
   ASSERT_TRUE(std::is_sorted(stamps.begin(), stamps.end()));
 
-  std::ifstream in(kMitRelations);
-  std::string line;
+  // The relations file read as `strata eval traj` reads it: the same stamp rule as the log's.
+  const std::vector<formats::Relation> relations = formats::loadRelations(kMitRelations);
   std::set<Time> distinct;
-  std::size_t relations = 0;
   Time worst = 0;
-  while (std::getline(in, line)) {
-    std::istringstream fields(line);
-    std::string t1, t2;
-    if (!(fields >> t1 >> t2)) continue;
-    ++relations;
-    for (const std::string& text : {t1, t2}) {
-      const std::optional<Time> t = parseCarmenStamp(text);
-      ASSERT_TRUE(t) << text;
-      distinct.insert(*t);
-      const auto it = std::lower_bound(stamps.begin(), stamps.end(), *t);
+  for (const formats::Relation& r : relations) {
+    for (const Time t : {r.t1, r.t2}) {
+      distinct.insert(t);
+      const auto it = std::lower_bound(stamps.begin(), stamps.end(), t);
       Time best = INT64_MAX;
-      if (it != stamps.end()) best = *it - *t;
-      if (it != stamps.begin()) best = std::min(best, *t - *std::prev(it));
-      ASSERT_LE(best, 1'000'000) << "relation stamp " << text << " matches no scan to 1 ms";
+      if (it != stamps.end()) best = *it - t;
+      if (it != stamps.begin()) best = std::min(best, t - *std::prev(it));
+      ASSERT_LE(best, 1'000'000) << "relation stamp on line " << r.line
+                                 << " matches no scan to 1 ms";
       worst = std::max(worst, best);
     }
   }
-  EXPECT_EQ(relations, 1172u);
+  EXPECT_EQ(relations.size(), 1172u);
   EXPECT_EQ(distinct.size(), 1045u);
   // The relations round to 10 us; the match is far tighter than the 1 ms asked for.
   EXPECT_LE(worst, 5'000);

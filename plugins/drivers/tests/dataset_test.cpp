@@ -9,7 +9,6 @@
 #include "dataset_driver.h"
 #include "fake_stage_context.h"
 #include "stereo_fixtures.h"
-#include "tum_trajectory.h"
 
 namespace strata::drivers {
 namespace {
@@ -325,7 +324,7 @@ TEST(DatasetErrors, MissingLaserFileBagNotWiredAndBadParts) {
   writeText(d4 / "trajectory.txt", "# header\n100.0 0 0 0 0 0 0 1\n100.1 0 0 0 0 0 1\n");
   EXPECT_EQ(
       configureError({{"path", d4.path().string()}}),
-      (d4 / "trajectory.txt").string() + ":3: expected 8 fields 't x y z qx qy qz qw', got 7");
+      (d4 / "trajectory.txt").string() + ":3: expected 8 fields (t x y z qx qy qz qw), got 7");
 }
 
 TEST(DatasetDriver, IntelBagAsScanBag) {
@@ -361,23 +360,15 @@ TEST(DatasetDriver, IntelBagAsScanBag) {
   EXPECT_DOUBLE_EQ(driver.progress(), 1.0);
 }
 
-TEST(TumTrajectory, ParsesStampsPosesAndRejectsBackwards) {
-  TempDir dir("tum");
-  const fs::path file = dir / "t.txt";
-  writeText(file, "\n# comment\n1.5 1 2 3 0 0 0 2\n1.6\t1 2 3 0 0 1 0\n");
-  const auto poses = loadTumTrajectory(file);
-  ASSERT_EQ(poses.size(), 2u);
-  EXPECT_EQ(poses[0].stamp, 1'500'000'000);
-  EXPECT_EQ(poses[0].line, 3u);
-  EXPECT_NEAR(poses[0].planar().theta, 0.0, 1e-12);  // quaternion normalised
-  EXPECT_NEAR(std::fabs(poses[1].planar().theta), M_PI, 1e-12);
-  writeText(file, "2.0 0 0 0 0 0 0 1\n1.0 0 0 0 0 0 0 1\n");
-  try {
-    loadTumTrajectory(file);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()).rfind(file.string() + ":2: stamp goes backwards", 0), 0u);
-  }
+// driver.dataset plays truth in time order: trajectory.txt is read with
+// formats::StampOrder::kNonDecreasing (the format's own tests are formats/tests/tum_test.cpp).
+TEST(DatasetDriver, TruthGoingBackwardsIsAnError) {
+  TempDir dir("dataset");
+  writeDataset(dir.path());
+  writeText(dir / "trajectory.txt", "100.2 0 0 0 0 0 0 1\n100.1 0 0 0 0 0 0 1\n");
+  EXPECT_EQ(configureError({{"path", dir.path().string()}})
+                .rfind((dir / "trajectory.txt").string() + ":2: stamp goes backwards", 0),
+            0u);
 }
 
 }  // namespace

@@ -7,15 +7,18 @@
 // whole-log figure is sensitive to a handful of matches (ICP on Intel moved between 0.15 and
 // 0.39 m with map-thinning choices that leave the local error alone), so the bounds are the
 // targets themselves, and relations less than 60 s apart ("local": no loop between them) are
-// held to 1-3 cm.
+// held to 1-3 cm. The figures are formats::evaluateRelations' (slam_test_util.h: scoreRelations),
+// the code behind `strata eval traj EST GT.relations`, so they are the README's.
 // SLAM_TEST_PARAMS='{"key": value}' overrides stage params (for sweeps); SLAM_TEST_DUMP=DIR
 // writes each trajectory as "t x y theta" lines.
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <string>
 
 #include "scan_matching_stage.h"
 #include "slam_test_util.h"
@@ -47,8 +50,20 @@ const std::vector<Delivery>& intel() {
   return d;
 }
 
+constexpr double kDeg = 180.0 / M_PI;
+
+// "translation M +/- S m, rotation M +/- S deg (local N: M m)" of a score.
+std::string describe(const RelationsScore& e) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf,
+                "translation %.4f +/- %.4f m, rotation %.3f +/- %.3f deg (local %zu: %.4f m)",
+                e.all.trans_mean, e.all.trans_std, e.all.rot_mean * kDeg, e.all.rot_std * kDeg,
+                e.local.matched, e.local.trans_mean);
+  return buf;
+}
+
 template <class StageT>
-RelationsError runOnLog(const char* name, const std::vector<Delivery>& deliveries,
+RelationsScore runOnLog(const char* name, const std::vector<Delivery>& deliveries,
                         const std::string& rel, nlohmann::json params = nlohmann::json::object()) {
   auto ctx = stageContext(paramsWithOverrides(std::move(params)));
   StageT stage;
@@ -63,17 +78,15 @@ RelationsError runOnLog(const char* name, const std::vector<Delivery>& deliverie
           << p->pose.theta << "\n";
     }
   }
-  const RelationsError e = evaluateRelations(trajectoryOf(poses), loadRelations(rel));
+  const RelationsScore e = scoreRelations(trajectoryOf(poses), rel);
   std::printf(
-      "%s: %zu poses, relations %zu (missing %zu): translation %.4f +/- %.4f m, rotation "
-      "%.3f +/- %.3f deg (local %zu: %.4f m); %.2f s wall; too few points %lld, rejected %lld, "
-      "keyframes %lld\n",
-      name, poses.size(), e.used, e.missing, e.trans_mean, e.trans_std, e.rot_mean, e.rot_std,
-      e.local, e.local_trans_mean, wall,
+      "%s: %zu poses, relations %zu (missing %zu): %s; %.2f s wall; too few points %lld, "
+      "rejected %lld, keyframes %lld\n",
+      name, poses.size(), e.all.matched, e.all.unmatched, describe(e).c_str(), wall,
       static_cast<long long>(ctx->counterValue("scans_too_few_points")),
       static_cast<long long>(ctx->counterValue("matches_rejected")),
       static_cast<long long>(ctx->counterValue("keyframes")));
-  EXPECT_EQ(e.missing, 0u);
+  EXPECT_EQ(e.all.unmatched, 0u);
   return e;
 }
 
@@ -81,32 +94,29 @@ TEST(MitCsail, CorrelativeRelationsError) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
   const auto e = runOnLog<CorrelativeStage>("mit-csail slam.correlative", mitCsail(),
                                             STRATA_MIT_CSAIL_RELATIONS);
-  EXPECT_LT(e.local_trans_mean, 0.035);
-  EXPECT_LT(e.trans_mean, 0.106);
+  EXPECT_LT(e.local.trans_mean, 0.035);
+  EXPECT_LT(e.all.trans_mean, 0.106);
 }
 
 TEST(MitCsail, IcpRelationsError) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
   const auto e = runOnLog<IcpStage>("mit-csail slam.icp", mitCsail(), STRATA_MIT_CSAIL_RELATIONS);
-  EXPECT_LT(e.local_trans_mean, 0.035);
-  EXPECT_LT(e.trans_mean, 0.106);
+  EXPECT_LT(e.local.trans_mean, 0.035);
+  EXPECT_LT(e.all.trans_mean, 0.106);
 }
 
 TEST(MitCsail, OdometryAloneIsWorse) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
-  std::vector<std::pair<Time, Pose2d>> odom;
+  std::vector<formats::StampedPose> odom;
   for (const auto& d : readCarmen(STRATA_MIT_CSAIL_CLF)) {
     if (d.port == "odom") {
-      odom.emplace_back(d.message->header.stamp,
-                        std::static_pointer_cast<const msg::Odometry>(d.message)->pose);
+      odom.push_back(stampedPose(d.message->header.stamp,
+                                 std::static_pointer_cast<const msg::Odometry>(d.message)->pose));
     }
   }
-  const auto e = evaluateRelations(odom, loadRelations(STRATA_MIT_CSAIL_RELATIONS));
-  std::printf(
-      "mit-csail odometry: translation %.4f +/- %.4f m, rotation %.3f +/- %.3f deg (local %zu: "
-      "%.4f m)\n",
-      e.trans_mean, e.trans_std, e.rot_mean, e.rot_std, e.local, e.local_trans_mean);
-  EXPECT_GT(e.trans_mean, 0.106);
+  const RelationsScore e = scoreRelations(odom, STRATA_MIT_CSAIL_RELATIONS);
+  std::printf("mit-csail odometry: %s\n", describe(e).c_str());
+  EXPECT_GT(e.all.trans_mean, 0.106);
 }
 
 // Intel: 40 % of the relations span a loop, so this measures drift.
@@ -116,8 +126,8 @@ TEST(Intel, CorrelativeRelationsError) {
   const auto e =
       runOnLog<CorrelativeStage>("intel slam.correlative", intel(), STRATA_INTEL_RELATIONS,
                                  {{"odom_lookup", "arrival"}});  // as pipelines/intel_slam.yaml
-  EXPECT_LT(e.local_trans_mean, 0.02);
-  EXPECT_LT(e.trans_mean, 0.15);
+  EXPECT_LT(e.local.trans_mean, 0.02);
+  EXPECT_LT(e.all.trans_mean, 0.15);
 }
 
 TEST(Intel, IcpRelationsError) {
@@ -125,13 +135,13 @@ TEST(Intel, IcpRelationsError) {
   SKIP_IN_DEBUG();
   const auto e = runOnLog<IcpStage>("intel slam.icp", intel(), STRATA_INTEL_RELATIONS,
                                     {{"odom_lookup", "arrival"}});
-  EXPECT_LT(e.local_trans_mean, 0.02);
-  EXPECT_LT(e.trans_mean, 0.15);
+  EXPECT_LT(e.local.trans_mean, 0.02);
+  EXPECT_LT(e.all.trans_mean, 0.15);
 }
 
 TEST(Intel, OdometryAloneIsWorse) {
   SKIP_WITHOUT(STRATA_INTEL_BAG);
-  std::vector<std::pair<Time, Pose2d>> odom;
+  std::vector<formats::StampedPose> odom;
   PoseBuffer buffer;
   for (const auto& d : intel()) {
     if (d.port == "odom") {
@@ -142,15 +152,12 @@ TEST(Intel, OdometryAloneIsWorse) {
   for (const auto& d : intel()) {
     if (d.port == "scan") {
       if (auto p = buffer.at(d.message->header.stamp))
-        odom.emplace_back(d.message->header.stamp, *p);
+        odom.push_back(stampedPose(d.message->header.stamp, *p));
     }
   }
-  const auto e = evaluateRelations(odom, loadRelations(STRATA_INTEL_RELATIONS));
-  std::printf(
-      "intel odometry: translation %.4f +/- %.4f m, rotation %.3f +/- %.3f deg (local %zu: %.4f "
-      "m)\n",
-      e.trans_mean, e.trans_std, e.rot_mean, e.rot_std, e.local, e.local_trans_mean);
-  EXPECT_GT(e.trans_mean, 0.22);
+  const RelationsScore e = scoreRelations(odom, STRATA_INTEL_RELATIONS);
+  std::printf("intel odometry: %s\n", describe(e).c_str());
+  EXPECT_GT(e.all.trans_mean, 0.22);
 }
 
 }  // namespace

@@ -1,26 +1,26 @@
 // Helpers of the slam tests: a synthetic 2D world with ray-cast scans, running a stage on a
-// message sequence through FakeStageContext, and the relations metric of Kummerle et al.,
-// "On measuring the accuracy of SLAM algorithms", Autonomous Robots 27(4), 2009.
+// message sequence through FakeStageContext, and scoring a run with the relations metric of
+// Kummerle et al., "On measuring the accuracy of SLAM algorithms", Autonomous Robots 27(4),
+// 2009 (strata/formats/relations_metric.h: the same code as `strata eval traj`).
 #pragma once
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
+#include <iterator>
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
-#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "carmen_reader.h"
-#include "fake_stage_context.h"
 #include "carmen_driver.h"
+#include "fake_stage_context.h"
 #include "rosbag_driver.h"
+#include "strata/formats/relations.h"
+#include "strata/formats/relations_metric.h"
 #include "strata/geometry.h"
 #include "strata/messages.h"
 #include "strata/stage.h"
@@ -151,93 +151,37 @@ inline std::vector<Delivery> readRosbag(const std::string& path) {
       {{"image", msg::CameraImage::kTypeName}, {"tf", msg::Transform::kTypeName}});
 }
 
-struct Relation {
-  Time t1 = 0, t2 = 0;
-  Pose2d relation;
+// The relations metric of the SLAM figures: formats::evaluateRelations, the code behind
+// `strata eval traj EST GT.relations`, with the CLI's default 1 ms stamp tolerance, over every
+// relation and over those less than 60 s apart ("local": no loop between them).
+struct RelationsScore {
+  formats::RelationsResult all;
+  formats::RelationsResult local;
 };
 
-inline std::vector<Relation> loadRelations(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open " + path);
-  std::vector<Relation> out;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream s(line);
-    std::string t1, t2;
-    double x, y, z, roll, pitch, yaw;
-    if (!(s >> t1 >> t2 >> x >> y >> z >> roll >> pitch >> yaw)) continue;
-    out.push_back({*drivers::parseCarmenStamp(t1), *drivers::parseCarmenStamp(t2), {x, y, yaw}});
-  }
-  return out;
+constexpr Time kRelationsTolerance = kNanosPerSecond / 1000;
+constexpr Time kLocalSpan = 60 * kNanosPerSecond;
+
+inline formats::StampedPose stampedPose(Time stamp, const Pose2d& pose) {
+  return {stamp, formats::poseFromXyzRpy(pose.x, pose.y, 0.0, 0.0, 0.0, pose.theta)};
 }
 
-struct RelationsError {
-  double trans_mean = 0, trans_std = 0;  // metres
-  double rot_mean = 0, rot_std = 0;      // degrees
-  std::size_t used = 0, missing = 0;
-  double local_trans_mean = 0;  // over relations less than 60 s apart (no loop between them)
-  std::size_t local = 0;
-};
-
-// Kummerle et al.'s metric: for every relation, error = relation^-1 * (P(t1)^-1 * P(t2)), P
-// looked up by the scan stamp nearest to t (within `tolerance`; relations without both poses
-// are counted as missing); mean and standard deviation of |translation| and |rotation|.
-inline RelationsError evaluateRelations(std::vector<std::pair<Time, Pose2d>> trajectory,
-                                        const std::vector<Relation>& relations,
-                                        Time tolerance = 1'000'000) {
-  std::sort(trajectory.begin(), trajectory.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  auto find = [&](Time t) -> const Pose2d* {
-    auto it = std::lower_bound(trajectory.begin(), trajectory.end(), t,
-                               [](const auto& e, Time v) { return e.first < v; });
-    const Pose2d* best = nullptr;
-    Time best_dt = tolerance + 1;
-    for (auto c = it == trajectory.begin() ? it : std::prev(it); c != trajectory.end() && c <= it;
-         ++c) {
-      const Time dt = std::abs(c->first - t);
-      if (dt < best_dt) {
-        best_dt = dt;
-        best = &c->second;
-      }
-    }
-    return best;
-  };
-  std::vector<double> te, re;
-  RelationsError out;
-  for (const auto& r : relations) {
-    const Pose2d* a = find(r.t1);
-    const Pose2d* b = find(r.t2);
-    if (a == nullptr || b == nullptr) {
-      ++out.missing;
-      continue;
-    }
-    const Pose2d err = r.relation.inverse() * (a->inverse() * *b);
-    te.push_back(std::hypot(err.x, err.y));
-    if (std::abs(r.t2 - r.t1) < 60 * kNanosPerSecond) {
-      out.local_trans_mean += te.back();
-      ++out.local;
-    }
-    re.push_back(std::abs(normalizeAngle(err.theta)) * 180.0 / M_PI);
-  }
-  auto stats = [](const std::vector<double>& v, double& mean, double& sd) {
-    mean = sd = 0;
-    if (v.empty()) return;
-    for (double x : v) mean += x;
-    mean /= v.size();
-    for (double x : v) sd += (x - mean) * (x - mean);
-    sd = std::sqrt(sd / v.size());
-  };
-  stats(te, out.trans_mean, out.trans_std);
-  stats(re, out.rot_mean, out.rot_std);
-  out.used = te.size();
-  if (out.local > 0) out.local_trans_mean /= out.local;
-  return out;
+// `trajectory` in any order (sorted here, stably, as formats::loadSortedTrajectory sorts a file).
+inline RelationsScore scoreRelations(std::vector<formats::StampedPose> trajectory,
+                                     const std::string& relations_path) {
+  std::stable_sort(trajectory.begin(), trajectory.end(),
+                   [](const auto& a, const auto& b) { return a.stamp < b.stamp; });
+  const std::vector<formats::Relation> relations = formats::loadRelations(relations_path);
+  std::vector<formats::Relation> local;
+  std::copy_if(relations.begin(), relations.end(), std::back_inserter(local),
+               [](const formats::Relation& r) { return std::abs(r.t2 - r.t1) < kLocalSpan; });
+  return {formats::evaluateRelations(trajectory, relations, kRelationsTolerance),
+          formats::evaluateRelations(trajectory, local, kRelationsTolerance)};
 }
 
-inline std::vector<std::pair<Time, Pose2d>> trajectoryOf(
-    const std::vector<Ptr<msg::Pose2D>>& poses) {
-  std::vector<std::pair<Time, Pose2d>> out;
-  for (const auto& p : poses) out.emplace_back(p->header.stamp, p->pose);
+inline std::vector<formats::StampedPose> trajectoryOf(const std::vector<Ptr<msg::Pose2D>>& poses) {
+  std::vector<formats::StampedPose> out;
+  for (const auto& p : poses) out.push_back(stampedPose(p->header.stamp, p->pose));
   return out;
 }
 

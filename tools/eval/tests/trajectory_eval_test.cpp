@@ -1,15 +1,18 @@
-// The relations metric and ATE on synthetic trajectories with known answers.
+// ATE on synthetic trajectories with known answers (the relations metric's tests are
+// formats/tests/relations_metric_test.cpp).
 #include "trajectory_eval.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <sstream>
 
 #include "strata/error.h"
+#include "strata/formats/relations.h"
 
 namespace strata::eval {
 namespace {
+
+using formats::poseFromXyzRpy;
 
 constexpr Time kSec = kNanosPerSecond;
 
@@ -26,112 +29,6 @@ std::vector<StampedPose> groundTruth(int n = 200) {
                    planar(5 * std::cos(s), 3 * std::sin(s) + 0.3 * std::sin(7 * s), s + M_PI / 2)});
   }
   return out;
-}
-
-// Relations from a trajectory: consecutive poses and some far apart.
-std::vector<Relation> relationsOf(const std::vector<StampedPose>& truth) {
-  std::vector<Relation> out;
-  for (std::size_t i = 0; i + 1 < truth.size(); ++i) {
-    out.push_back(
-        {truth[i].stamp, truth[i + 1].stamp, truth[i].pose.inverse() * truth[i + 1].pose, i + 1});
-    if (i + 50 < truth.size()) {
-      out.push_back({truth[i].stamp, truth[i + 50].stamp,
-                     truth[i].pose.inverse() * truth[i + 50].pose, i + 1});
-    }
-  }
-  return out;
-}
-
-TEST(RelationsMetric, PerfectEstimateInAnyFrameScoresZero) {
-  const auto truth = groundTruth();
-  const auto relations = relationsOf(truth);
-  // Another fixed frame: the relations metric needs no alignment.
-  const Eigen::Isometry3d frame = poseFromXyzRpy(12.0, -7.0, 0.0, 0.0, 0.0, 2.1);
-  std::vector<StampedPose> estimate = truth;
-  for (auto& p : estimate) p.pose = frame * p.pose;
-  const RelationsResult r = evaluateRelations(estimate, relations, kSec / 1000);
-  EXPECT_EQ(r.relations, relations.size());
-  EXPECT_EQ(r.matched, relations.size());
-  EXPECT_EQ(r.unmatched, 0u);
-  EXPECT_LT(r.trans_mean, 1e-9);
-  EXPECT_LT(r.trans_max, 1e-9);
-  EXPECT_LT(r.rot_mean, 1e-9);
-}
-
-TEST(RelationsMetric, ConstantDriftGivesItsSize) {
-  // True: 1 m forward per step, straight. Estimate: 1.1 m and 1 deg left per step.
-  std::vector<StampedPose> truth, trans_drift, rot_drift;
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity(), d = t, r = t;
-  for (int i = 0; i < 100; ++i) {
-    truth.push_back({i * kSec, t});
-    trans_drift.push_back({i * kSec, d});
-    rot_drift.push_back({i * kSec, r});
-    t = t * planar(1.0, 0.0, 0.0);
-    d = d * planar(1.1, 0.0, 0.0);
-    r = r * planar(1.0, 0.0, M_PI / 180);
-  }
-  std::vector<Relation> consecutive;
-  for (int i = 0; i + 1 < 100; ++i) {
-    consecutive.push_back({i * kSec, (i + 1) * kSec, planar(1.0, 0.0, 0.0), 0});
-  }
-  const RelationsResult a = evaluateRelations(trans_drift, consecutive, 0);
-  EXPECT_EQ(a.matched, 99u);
-  EXPECT_NEAR(a.trans_mean, 0.1, 1e-9);
-  EXPECT_NEAR(a.trans_std, 0.0, 1e-9);
-  EXPECT_NEAR(a.rot_mean, 0.0, 1e-9);
-  const RelationsResult b = evaluateRelations(rot_drift, consecutive, 0);
-  EXPECT_NEAR(b.rot_mean, M_PI / 180, 1e-9);
-  EXPECT_NEAR(b.rot_std, 0.0, 1e-9);
-  EXPECT_NEAR(b.trans_mean, 0.0, 1e-9);  // the rotation comes after the step
-
-  // Relations over 1 and 3 steps: errors 0.1 and 0.3 m, mean 0.2, population std 0.1.
-  const std::vector<Relation> mixed = {{0, 1 * kSec, planar(1.0, 0.0, 0.0), 0},
-                                       {10 * kSec, 13 * kSec, planar(3.0, 0.0, 0.0), 0}};
-  const RelationsResult c = evaluateRelations(trans_drift, mixed, 0);
-  EXPECT_NEAR(c.trans_mean, 0.2, 1e-9);
-  EXPECT_NEAR(c.trans_std, 0.1, 1e-9);
-  EXPECT_NEAR(c.trans_max, 0.3, 1e-9);
-}
-
-TEST(RelationsMetric, UnmatchedStampsAreCounted) {
-  const auto truth = groundTruth(20);
-  std::vector<Relation> relations = relationsOf(truth);
-  const std::size_t good = relations.size();
-  Relation off_by_half_ms = relations[0];
-  off_by_half_ms.t1 += kSec / 2000;  // within 1 ms: still matched
-  Relation off_by_5ms = relations[1];
-  off_by_5ms.t2 -= kSec / 200;
-  Relation before_start = relations[2];
-  before_start.t1 = truth.front().stamp - kSec;
-  Relation after_end = relations[3];
-  after_end.t2 = truth.back().stamp + kSec;
-  relations.insert(relations.end(), {off_by_half_ms, off_by_5ms, before_start, after_end});
-  const RelationsResult r = evaluateRelations(truth, relations, kSec / 1000);
-  EXPECT_EQ(r.relations, good + 4);
-  EXPECT_EQ(r.matched, good + 1);
-  EXPECT_EQ(r.unmatched, 3u);
-  EXPECT_LT(r.trans_max, 1e-9);
-}
-
-TEST(RelationsFile, ParsesLinesLikeTheBenchmarkFiles) {
-  std::stringstream in(
-      "1134864645.90321 1134864646.32420 0.31293 0.02935 0.00000  0.00000 0.00000 0.24198\n"
-      "# comment\n\n"
-      "1 2 0 0 0 0 0 -3.0\n");
-  const auto rel = readRelations(in, "x.relations");
-  ASSERT_EQ(rel.size(), 2u);
-  EXPECT_EQ(rel[0].t1, 1134864645903210000);
-  EXPECT_EQ(rel[0].t2, 1134864646324200000);
-  EXPECT_DOUBLE_EQ(rel[0].delta.translation().x(), 0.31293);
-  EXPECT_NEAR(Eigen::AngleAxisd(rel[0].delta.rotation()).angle(), 0.24198, 1e-12);
-  EXPECT_EQ(rel[1].line, 4u);
-  std::stringstream bad("1 2 0 0 0\n");
-  try {
-    readRelations(bad, "x.relations");
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("x.relations:1: expected 8 fields", 0), 0u) << e.what();
-  }
 }
 
 TEST(Ate, AlignmentRecoversARotatedTranslatedCopy) {

@@ -566,7 +566,6 @@ TEST_F(SimDataset, RefusesToOverwriteOtherFolders) {
 }
 
 TEST_F(SimDataset, TimesAreExactNanoseconds) {
-  EXPECT_EQ(formatStamp(1000000000100000000), "1000000000.100000000");
   const std::string times = readFile(*dir_ / "stereo/times.txt");
   EXPECT_EQ(times.substr(0, 42), "1000000000.000000000\n1000000010.000000000\n");
 }
