@@ -1,10 +1,18 @@
 # strata_add_plugin(<name> SOURCES <src>... [SCHEMAS <file.json>...] [LIBRARIES <lib>...]
-#                   [OUTPUT_DIRECTORY <dir>] [NO_INSTALL])
+#                   [OUTPUT_DIRECTORY <dir>] [NO_INSTALL] [NO_MANIFEST] [SKIP_SCHEMA_CHECK])
 #
 # Builds a Strata plugin: a shared library loaded at run time by `strata`.
-# Each JSON Schema file in SCHEMAS is embedded into the library; a source file
-# of the plugin includes "<name>_schemas.h" and reads the file `stereo.bm.json`
-# as `strata_schemas::stereo_bm` (non-alphanumerics become underscores).
+# Each JSON Schema file in SCHEMAS is checked (strict JSON, and compiled as the runtime compiles
+# it: an error names the file and line) and embedded into the library; a source file of the
+# plugin includes "<name>_schemas.h" and reads the file `stereo.bm.json` as
+# `strata_schemas::stereo_bm` (non-alphanumerics become underscores).
+#
+# After linking, the plugin's manifest (its stage specs as JSON, from its own
+# strata_plugin_manifest()) is checked and stored in the library's `strata_manifest` section
+# (strata-plugin-manifest, then objcopy): `strata plugins`, `describe`, `validate` and `graph`
+# read it from there without loading the library. NO_MANIFEST and SKIP_SCHEMA_CHECK exist for
+# the loader's test fixtures (a library without a manifest, one with a schema the runtime must
+# refuse); a real plugin needs neither.
 #
 # In the Strata build the library lands in the build's plugin directory and is
 # installed to the install's; out of tree (find_package(strata CONFIG)) it lands
@@ -14,7 +22,14 @@
 set(_STRATA_PLUGIN_MODULE_DIR "${CMAKE_CURRENT_LIST_DIR}")
 
 function(strata_add_plugin name)
-  cmake_parse_arguments(P "NO_INSTALL" "OUTPUT_DIRECTORY" "SOURCES;SCHEMAS;LIBRARIES" ${ARGN})
+  cmake_parse_arguments(P "NO_INSTALL;NO_MANIFEST;SKIP_SCHEMA_CHECK" "OUTPUT_DIRECTORY"
+                        "SOURCES;SCHEMAS;LIBRARIES" ${ARGN})
+  # In Strata's own build the tool is a target of this project; out of tree, the installed one.
+  if(TARGET strata_plugin_manifest)
+    set(manifest_tool strata_plugin_manifest)
+  else()
+    set(manifest_tool strata::plugin_manifest)
+  endif()
   if(NOT P_SOURCES)
     message(FATAL_ERROR "strata_add_plugin(${name}): SOURCES is required")
   endif()
@@ -26,15 +41,29 @@ function(strata_add_plugin name)
     get_filename_component(a "${s}" ABSOLUTE)
     list(APPEND abs_schemas "${a}")
   endforeach()
+  set(check_command "")
+  if(abs_schemas AND NOT P_SKIP_SCHEMA_CHECK)
+    set(check_command COMMAND ${manifest_tool} --check-schemas ${abs_schemas})
+  endif()
   add_custom_command(
     OUTPUT "${header}"
+    ${check_command}
     COMMAND ${CMAKE_COMMAND} "-DOUTPUT=${header}" "-DINPUTS=${abs_schemas}"
             -P "${_STRATA_PLUGIN_MODULE_DIR}/StrataEmbedSchemas.cmake"
     DEPENDS ${abs_schemas} "${_STRATA_PLUGIN_MODULE_DIR}/StrataEmbedSchemas.cmake"
-    COMMENT "Embedding schemas of plugin ${name}"
+    COMMENT "Checking and embedding the schemas of plugin ${name}"
     VERBATIM)
   target_sources(${name} PRIVATE "${header}")
   target_include_directories(${name} PRIVATE "${gen_dir}")
+  # For strata_add_plugin_test(... PLUGIN ${name}).
+  set(abs_sources "")
+  foreach(src IN LISTS P_SOURCES)
+    get_filename_component(a "${src}" ABSOLUTE)
+    list(APPEND abs_sources "${a}")
+  endforeach()
+  set_target_properties(${name} PROPERTIES STRATA_PLUGIN_SOURCES "${abs_sources};${header}"
+                                           STRATA_PLUGIN_GENERATED_DIR "${gen_dir}"
+                                           STRATA_PLUGIN_LIBRARIES "${P_LIBRARIES}")
   target_link_libraries(${name} PRIVATE strata::sdk ${P_LIBRARIES})
   set_target_properties(${name} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden
                                            VISIBILITY_INLINES_HIDDEN ON)
@@ -46,10 +75,109 @@ function(strata_add_plugin name)
     set(out "${CMAKE_CURRENT_BINARY_DIR}/plugins")
   endif()
   set_target_properties(${name} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${out}")
+  if(NOT P_NO_MANIFEST)
+    if(NOT CMAKE_OBJCOPY)
+      message(FATAL_ERROR "strata_add_plugin(${name}): no objcopy found (binutils), which stores "
+                          "the plugin's manifest in the library")
+    endif()
+    set(manifest "${gen_dir}/${name}.manifest.json")
+    set(check_flag "")
+    if(P_SKIP_SCHEMA_CHECK)
+      set(check_flag --no-schema-check)
+    endif()
+    add_custom_command(TARGET ${name} POST_BUILD
+      COMMAND ${manifest_tool} ${check_flag} "$<TARGET_FILE:${name}>" "${manifest}" ${abs_schemas}
+      COMMAND ${CMAKE_OBJCOPY} --remove-section=strata_manifest
+              "--add-section=strata_manifest=${manifest}"
+              "--set-section-flags=strata_manifest=contents,readonly" "$<TARGET_FILE:${name}>"
+      COMMENT "Storing the manifest of plugin ${name}"
+      VERBATIM)
+  endif()
   if(NOT P_NO_INSTALL AND DEFINED STRATA_PLUGIN_SUBDIR)
     install(TARGETS ${name} LIBRARY DESTINATION ${STRATA_PLUGIN_SUBDIR})
     if(P_SCHEMAS)
       install(FILES ${P_SCHEMAS} DESTINATION ${CMAKE_INSTALL_DATADIR}/strata/schemas/stages)
     endif()
   endif()
+endfunction()
+
+# strata_add_plugin_test(<name> SOURCES <src>... [PLUGIN <plugin target>] [LIBRARIES <lib>...])
+#
+# A GoogleTest executable for a plugin's stages, linked with strata::testing (StageRunner,
+# strata/testing.h) and GTest::gtest_main, its tests registered with CTest. A MODULE library
+# cannot be linked, so the stages' code reaches the tests one of two ways. PLUGIN: the plugin's
+# own sources are compiled into the test too (with its generated schema header and its
+# LIBRARIES), which suits a small plugin:
+#   strata_add_plugin(hello_plugin SOURCES hello.cpp SCHEMAS hello.pose_offset.json)
+#   strata_add_plugin_test(hello_tests SOURCES hello_test.cpp PLUGIN hello_plugin)
+# LIBRARIES: what the tests need besides, typically a static library of the stage sources
+# that the plugin links as well, e.g.
+#   add_library(acme_stages STATIC inflate.cpp)
+#   strata_add_plugin(acme SOURCES plugin.cpp SCHEMAS schemas/acme.inflate.json
+#                     LIBRARIES acme_stages)
+#   strata_add_plugin_test(acme_tests SOURCES tests/inflate_test.cpp LIBRARIES acme_stages)
+function(strata_add_plugin_test name)
+  cmake_parse_arguments(T "" "PLUGIN" "SOURCES;LIBRARIES" ${ARGN})
+  if(NOT T_SOURCES)
+    message(FATAL_ERROR "strata_add_plugin_test(${name}): SOURCES is required")
+  endif()
+  if(NOT TARGET GTest::gtest_main)
+    find_package(GTest REQUIRED)
+  endif()
+  include(GoogleTest)
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE strata::testing GTest::gtest_main ${T_LIBRARIES})
+  if(T_PLUGIN)
+    get_target_property(plugin_sources ${T_PLUGIN} STRATA_PLUGIN_SOURCES)
+    get_target_property(plugin_gen ${T_PLUGIN} STRATA_PLUGIN_GENERATED_DIR)
+    get_target_property(plugin_libs ${T_PLUGIN} STRATA_PLUGIN_LIBRARIES)
+    if(NOT plugin_sources)
+      message(FATAL_ERROR "strata_add_plugin_test(${name}): ${T_PLUGIN} is not a strata_add_plugin() target")
+    endif()
+    target_sources(${name} PRIVATE ${plugin_sources})
+    target_include_directories(${name} PRIVATE "${plugin_gen}")
+    if(plugin_libs)
+      target_link_libraries(${name} PRIVATE ${plugin_libs})
+    endif()
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# strata_embed_schemas(<target> NAME <name> SCHEMAS <file.json>... [SKIP_SCHEMA_CHECK])
+#
+# The schema header of strata_add_plugin() for another target: typically the static library of
+# a plugin family's stage classes, whose spec() sits beside each class and which the plugin and
+# the stage tests both link. Generates "<name>_schemas.h" (the files checked first, as in
+# strata_add_plugin) and puts its directory on <target>'s PUBLIC include path.
+function(strata_embed_schemas target)
+  cmake_parse_arguments(E "SKIP_SCHEMA_CHECK" "NAME" "SCHEMAS" ${ARGN})
+  if(NOT E_NAME OR NOT E_SCHEMAS)
+    message(FATAL_ERROR "strata_embed_schemas(${target}): NAME and SCHEMAS are required")
+  endif()
+  if(TARGET strata_plugin_manifest)
+    set(manifest_tool strata_plugin_manifest)
+  else()
+    set(manifest_tool strata::plugin_manifest)
+  endif()
+  set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/${target}_schemas_generated")
+  set(header "${gen_dir}/${E_NAME}_schemas.h")
+  set(abs_schemas "")
+  foreach(s IN LISTS E_SCHEMAS)
+    get_filename_component(a "${s}" ABSOLUTE)
+    list(APPEND abs_schemas "${a}")
+  endforeach()
+  set(check_command "")
+  if(NOT E_SKIP_SCHEMA_CHECK)
+    set(check_command COMMAND ${manifest_tool} --check-schemas ${abs_schemas})
+  endif()
+  add_custom_command(
+    OUTPUT "${header}"
+    ${check_command}
+    COMMAND ${CMAKE_COMMAND} "-DOUTPUT=${header}" "-DINPUTS=${abs_schemas}"
+            -P "${_STRATA_PLUGIN_MODULE_DIR}/StrataEmbedSchemas.cmake"
+    DEPENDS ${abs_schemas} "${_STRATA_PLUGIN_MODULE_DIR}/StrataEmbedSchemas.cmake"
+    COMMENT "Checking and embedding the schemas of ${target}"
+    VERBATIM)
+  target_sources(${target} PRIVATE "${header}")
+  target_include_directories(${target} PUBLIC "${gen_dir}")
 endfunction()

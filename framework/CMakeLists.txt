@@ -34,9 +34,30 @@ target_link_libraries(strata PRIVATE strata_runtime CLI11::CLI11)
 target_link_libraries(strata PRIVATE strata_sim)  # tools/sim, added after framework/
 target_link_libraries(strata PRIVATE strata_eval)  # tools/eval, added after framework/
 
+# strata::testing: StageRunner (strata/testing.h), for unit tests of stages in tree and out of
+# tree. Static, with the runtime's schema checks compiled in (valijson stays a build-time
+# dependency of Strata, not of plugins).
+add_library(strata_testing STATIC testing/stage_runner.cpp src/param_schema.cpp
+                                  src/edit_distance.cpp)
+add_library(strata::testing ALIAS strata_testing)
+set_target_properties(strata_testing PROPERTIES EXPORT_NAME testing POSITION_INDEPENDENT_CODE ON)
+target_include_directories(strata_testing PRIVATE src
+  $<TARGET_PROPERTY:valijson,INTERFACE_INCLUDE_DIRECTORIES>)
+target_link_libraries(strata_testing PUBLIC strata_sdk)
+
+# strata-plugin-manifest: the build step of strata_add_plugin() that stores a plugin's manifest
+# in the library and checks its schemas (cmake/StrataPlugin.cmake). Installed with the SDK, so
+# that out-of-tree plugins get the same checks.
+add_executable(strata_plugin_manifest manifest/plugin_manifest.cpp)
+target_link_libraries(strata_plugin_manifest PRIVATE strata_runtime ${CMAKE_DL_LIBS})
+set_target_properties(strata_plugin_manifest PROPERTIES OUTPUT_NAME strata-plugin-manifest
+                                                        EXPORT_NAME plugin_manifest)
+
 # Install: the binary, the SDK library and headers, and a CMake package so that
 # out-of-tree plugins build with find_package(strata CONFIG) and strata_add_plugin().
 install(TARGETS strata RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS strata_plugin_manifest EXPORT strataTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS strata_testing EXPORT strataTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS strata_sdk EXPORT strataTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -2,19 +2,23 @@
 # tests point STRATA_PLUGIN_PATH at them explicitly.
 set(STRATA_TEST_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/plugins)
 set(STRATA_BROKEN_PLUGIN_DIR ${PROJECT_BINARY_DIR}/tests/plugins_broken)
+set(STRATA_FIXTURE_DIR ${PROJECT_BINARY_DIR}/tests/sdk_fixtures/plugins)
 add_subdirectory(plugins)
 add_subdirectory(plugins_broken)
+add_subdirectory(sdk_fixtures)  # also built out of tree against the install by .ci/run
 
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(framework_tests ${test_sources})
-target_link_libraries(framework_tests PRIVATE strata_runtime GTest::gtest_main GTest::gmock)
+target_link_libraries(framework_tests PRIVATE strata_runtime strata_testing GTest::gtest_main GTest::gmock)
 target_include_directories(framework_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(framework_tests PRIVATE
   STRATA_TEST_PLUGIN_DIR="${STRATA_TEST_PLUGIN_DIR}"
   STRATA_BROKEN_PLUGIN_DIR="${STRATA_BROKEN_PLUGIN_DIR}"
+  STRATA_FIXTURE_DIR="${STRATA_FIXTURE_DIR}"
   STRATA_BINARY="$<TARGET_FILE:strata>"
+  STRATA_MANIFEST_TOOL="$<TARGET_FILE:strata_plugin_manifest>"
   STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   STRATA_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
   STRATA_HAVE_PLUGINS=$<BOOL:${STRATA_BUILD_PLUGINS}>)
-add_dependencies(framework_tests strata test_plugins)
+add_dependencies(framework_tests strata test_plugins sdk_fixtures)
 gtest_discover_tests(framework_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

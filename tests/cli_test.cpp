@@ -51,7 +51,7 @@ class CliTest : public ::testing::Test {
     const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
     const pid_t pid = ::fork();
     if (pid == 0) {
-      ::setenv("STRATA_PLUGIN_PATH", STRATA_TEST_PLUGIN_DIR, 1);
+      ::setenv("STRATA_PLUGIN_PATH", plugin_path_.c_str(), 1);
       const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       ::dup2(o, 1);
@@ -81,6 +81,7 @@ class CliTest : public ::testing::Test {
 
   strata::testing::TempDir tmp_{"strata_cli"};
   fs::path dir_;
+  std::string plugin_path_ = STRATA_TEST_PLUGIN_DIR;
 };
 
 constexpr const char* kChain = R"(pipeline: chain
@@ -214,6 +215,102 @@ TEST_F(CliTest, SetWithWrongTypeIsRejectedBySchema) {
   EXPECT_FALSE(fs::exists(dir_ / "chain.txt"));
 }
 
+TEST_F(CliTest, SetInRewiresAnInput) {
+  const auto p = write("chain.yaml", kChain);
+  // The sink reads the source directly: message 1 is x = 1 unscaled (2 through the scale).
+  const auto r = strata({"run", p.string(), "--set", "sink.in.odom=src.odom", "--out", "o"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(readFile(dir_ / "o" / "chain.txt").find("10000000 base_link 1.000000 4.100000"),
+            std::string::npos)
+      << readFile(dir_ / "o" / "chain.txt");
+}
+
+TEST_F(CliTest, SetInWithAWrongPortTypeIsExitTwoWithTheFilesWiringMessage) {
+  const std::string two_sources = R"(pipeline: two
+stages:
+  - id: src
+    type: test.source
+    params: {count: 3}
+  - id: poses
+    type: test.pose_source
+  - id: scale
+    type: test.scale
+    in: {odom: WIRE}
+  - id: sink
+    type: test.sink
+    in: {odom: scale.odom}
+    params: {path: out.txt}
+)";
+  auto with = [&](const std::string& wire) {
+    std::string text = two_sources;
+    text.replace(text.find("WIRE"), 4, wire);
+    return text;
+  };
+  // The file wired wrongly...
+  const auto bad_file = write("bad.yaml", with("poses.pose"));
+  const auto from_file = strata({"validate", bad_file.string()});
+  ASSERT_EQ(from_file.exit_code, 2) << from_file.err;
+  const std::string file_line = from_file.firstErrLine();
+  const std::string message = file_line.substr(file_line.find("error: ") + 7);
+  EXPECT_EQ(file_line.rfind(bad_file.string() + ":10:", 0), 0u) << file_line;
+  EXPECT_EQ(message, "stage 'scale': port odom expects Odometry but poses.pose carries Pose2D");
+  // ... and a good file rewired wrongly from the command line: the same message, at the flag.
+  const auto good_file = write("good.yaml", with("src.odom"));
+  ASSERT_EQ(strata({"validate", good_file.string()}).exit_code, 0);
+  const auto from_set =
+      strata({"validate", good_file.string(), "--set", "scale.in.odom=poses.pose"});
+  EXPECT_EQ(from_set.exit_code, 2) << from_set.err;
+  EXPECT_EQ(from_set.errLines(), 1) << from_set.err;
+  EXPECT_EQ(from_set.firstErrLine(),
+            "--set: error: --set scale.in.odom=poses.pose: " + message);
+  // A malformed wire and an unknown upstream port are refused the same way.
+  EXPECT_EQ(strata({"validate", good_file.string(), "--set", "scale.in.odom=poses"}).exit_code, 2);
+  const auto no_port =
+      strata({"validate", good_file.string(), "--set", "scale.in.odom=poses.odom"});
+  EXPECT_EQ(no_port.exit_code, 2);
+  EXPECT_NE(no_port.firstErrLine().find("has no output port 'odom'"), std::string::npos)
+      << no_port.err;
+}
+
+TEST_F(CliTest, ARequiredInputThatReceivedNothingIsAWarningNamingStageAndPort) {
+  const auto p = write("chain.yaml", kChain);
+  const auto silent = strata({"run", p.string(), "--set", "src.count=0", "-q"});
+  ASSERT_EQ(silent.exit_code, 0) << silent.err;
+  EXPECT_NE(silent.err.find("stage 'scale' (test.scale): required input 'odom' received no message"),
+            std::string::npos)
+      << silent.err;
+  const auto busy = strata({"run", p.string(), "-q"});
+  ASSERT_EQ(busy.exit_code, 0) << busy.err;
+  EXPECT_EQ(busy.err.find("received no message"), std::string::npos) << busy.err;
+}
+
+TEST_F(CliTest, ValidateReportsAStagesCrossParamCheckAtTheParamsLine) {
+  const auto p = write("window.yaml", R"(pipeline: window
+stages:
+  - id: src
+    type: test.source
+  - id: w
+    type: test.window
+    in: {odom: src.odom}
+    params:
+      lo: 2
+      hi: 1
+)");
+  const auto r = strata({"validate", p.string()});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.firstErrLine(), p.string() + ":10:7: error: w.hi: must be above lo (2)") << r.err;
+  // The same check from the command line, and a passing one.
+  const auto set = strata({"validate", p.string(), "--set", "w.hi=3", "--set", "w.lo=5"});
+  EXPECT_EQ(set.exit_code, 2) << set.err;
+  EXPECT_NE(set.firstErrLine().find("w.hi: must be above lo (5)"), std::string::npos) << set.err;
+  EXPECT_EQ(strata({"validate", p.string(), "--set", "w.hi=3"}).exit_code, 0);
+  // A hook that crashes is an error naming the library; strata itself survives.
+  const auto crash = strata({"validate", p.string(), "--set", "w.crash_check=true"});
+  EXPECT_EQ(crash.exit_code, 2) << crash.err;
+  EXPECT_NE(crash.err.find("strata_test_plugins.so"), std::string::npos) << crash.err;
+  EXPECT_NE(crash.err.find("SIGABRT"), std::string::npos) << crash.err;
+}
+
 TEST_F(CliTest, SetTypeSwapsTheStageAlgorithm) {
   const auto p = write("chain.yaml", kChain);
   const auto r = strata({"run", p.string(), "--set", "scale.type=test.swap_xy", "--out", "o"});
@@ -274,6 +371,131 @@ TEST_F(CliTest, PluginsDescribePrintsParamsWithTypesAndDefaults) {
   }
   EXPECT_TRUE(found_count) << r.out;
   EXPECT_TRUE(found_frame) << r.out;
+}
+
+// The four broken libraries of tests/sdk_fixtures, built against the SDK as a third party
+// builds a plugin, on the plugin path beside the test plugins (and the real ones). Nothing may
+// crash: each is refused where it can be told from its file, named with the reason, and the
+// other commands go on; a run that needs one exits 2 naming it.
+class CliFixtureTest : public CliTest {
+ protected:
+  void SetUp() override {
+    CliTest::SetUp();
+    plugin_path_ = std::string(STRATA_TEST_PLUGIN_DIR) + ":" + STRATA_FIXTURE_DIR;
+  }
+  static std::string lib(const char* name) {
+    return (fs::path(STRATA_FIXTURE_DIR) / (std::string(name) + ".so")).string();
+  }
+  fs::path usePipeline(const char* type) {
+    return write(std::string(type) + ".yaml", std::string("pipeline: uses\nstages:\n  - id: f\n    type: ") +
+                                                  type + "\n");
+  }
+};
+
+TEST_F(CliFixtureTest, ListingDescribingValidatingAndRunningOthersSucceedNamingTheRefused) {
+  const auto plugins = strata({"plugins"});
+  ASSERT_EQ(plugins.exit_code, 0) << plugins.err;
+  EXPECT_NE(plugins.out.find("refused " + lib("fixture_string_abi") +
+                             ": built with C++ string ABI 0"),
+            std::string::npos)
+      << plugins.out;
+  EXPECT_NE(plugins.out.find("refused " + lib("fixture_other_abi") + ": built for plugin ABI 2"),
+            std::string::npos)
+      << plugins.out;
+  EXPECT_NE(plugins.out.find("refused " + lib("fixture_bad_schema") +
+                             ": stage type \"fixture.bad_schema\" has an unusable params schema"),
+            std::string::npos)
+      << plugins.out;
+  // Listed from its manifest: none of its code ran, so nothing aborted.
+  EXPECT_NE(plugins.out.find("fixture.abort_on_load"), std::string::npos) << plugins.out;
+  EXPECT_NE(plugins.out.find("test.source"), std::string::npos) << plugins.out;
+
+  const auto describe = strata({"plugins", "describe", "fixture.abort_on_load"});
+  EXPECT_EQ(describe.exit_code, 0) << describe.err;
+  EXPECT_EQ(strata({"plugins", "describe", "test.scale"}).exit_code, 0);
+
+  const auto chain = write("chain.yaml", kChain);
+  const auto validate = strata({"validate", chain.string()});
+  EXPECT_EQ(validate.exit_code, 0) << validate.err;
+  EXPECT_NE(validate.err.find(lib("fixture_string_abi")), std::string::npos) << validate.err;
+  EXPECT_EQ(strata({"graph", chain.string()}).exit_code, 0);
+  const auto run = strata({"run", chain.string(), "-q"});
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(readFile(dir_ / "chain.txt").empty(), false);
+  // Validating a pipeline that uses the aborting library runs none of its code either.
+  EXPECT_EQ(strata({"validate", usePipeline("fixture.abort_on_load").string()}).exit_code, 0);
+}
+
+TEST_F(CliFixtureTest, ARunThatUsesABrokenLibraryIsExitTwoNamingIt) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"fixture.string_abi", "fixture_string_abi"},
+      {"fixture.other_abi", "fixture_other_abi"},
+      {"fixture.bad_schema", "fixture_bad_schema"},
+      {"fixture.abort_on_load", "fixture_abort_on_load"},
+  };
+  for (const auto& [type, name] : cases) {
+    SCOPED_TRACE(type);
+    const auto r = strata({"run", usePipeline(type).string(), "-q"});
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(lib(name)), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(".yaml:4:"), std::string::npos) << r.err;  // at the stage's type
+  }
+  const auto abort_run = strata({"run", usePipeline("fixture.abort_on_load").string(), "-q"});
+  EXPECT_NE(abort_run.err.find("crashed (signal 6, SIGABRT)"), std::string::npos) << abort_run.err;
+}
+
+TEST_F(CliTest, NewPluginWritesAProjectAndRefusesCoreFamiliesAndBadNames) {
+  const auto r = strata({"new-plugin", "acme.inflate", (dir_ / "acme").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"CMakeLists.txt", "schemas/acme.inflate.json", "src/inflate.h",
+                        "src/plugin.cpp", "tests/inflate_test.cpp", "pipeline.yaml",
+                        "README.md"}) {
+    EXPECT_TRUE(fs::is_regular_file(dir_ / "acme" / f)) << f;
+  }
+  const std::string header = readFile(dir_ / "acme" / "src" / "inflate.h");
+  EXPECT_NE(header.find("s.type = \"acme.inflate\""), std::string::npos) << header;
+  EXPECT_NE(header.find("class Inflate"), std::string::npos) << header;
+  EXPECT_NE(header.find("strata_schemas::acme_inflate"), std::string::npos) << header;
+  EXPECT_NE(readFile(dir_ / "acme" / "CMakeLists.txt").find("strata_add_plugin_test("),
+            std::string::npos);
+  // Its schema passes the build's own check.
+  const std::string check = std::string(STRATA_MANIFEST_TOOL) + " --check-schemas " +
+                            (dir_ / "acme" / "schemas" / "acme.inflate.json").string();
+  EXPECT_EQ(std::system(check.c_str()), 0);
+
+  const auto core = strata({"new-plugin", "map.inflate", (dir_ / "m").string()});
+  EXPECT_EQ(core.exit_code, 2);
+  EXPECT_NE(core.firstErrLine().find("one of Strata's own families"), std::string::npos) << core.err;
+  EXPECT_FALSE(fs::exists(dir_ / "m"));
+  EXPECT_EQ(strata({"new-plugin", "Acme.Inflate", (dir_ / "n").string()}).exit_code, 2);
+  EXPECT_EQ(strata({"new-plugin", "acme", (dir_ / "n").string()}).exit_code, 2);
+  // An existing project is never overwritten.
+  const auto again = strata({"new-plugin", "acme.inflate", (dir_ / "acme").string()});
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.firstErrLine().find("not an empty directory"), std::string::npos) << again.err;
+}
+
+TEST_F(CliTest, TheBuildsSchemaCheckNamesTheFileAndLine) {
+  const fs::path bad = fs::path(STRATA_SOURCE_DIR) / "tests/sdk_fixtures/schemas/fixture.bad_schema.json";
+  const fs::path err = dir_ / "check.txt";
+  auto check = [&](const fs::path& file) {
+    const std::string cmd = std::string(STRATA_MANIFEST_TOOL) + " --check-schemas " +
+                            file.string() + " 2> " + err.string();
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  EXPECT_EQ(check(bad), 1);
+  // The trailing comma after the default on line 6.
+  EXPECT_EQ(readFile(err).rfind(bad.string() + ":6:", 0), 0u) << readFile(err);
+  EXPECT_NE(readFile(err).find("is not JSON"), std::string::npos) << readFile(err);
+  // A default that breaks its own schema is caught too.
+  const auto wrong_default = write("wrong_default.json", R"({"type": "object", "properties": {
+    "n": {"type": "integer", "minimum": 1, "default": 0}}})");
+  EXPECT_EQ(check(wrong_default), 1);
+  EXPECT_NE(readFile(err).find("the default of 'n' violates the schema"), std::string::npos)
+      << readFile(err);
+  EXPECT_EQ(check(fs::path(STRATA_SOURCE_DIR) / "tests/plugins/schemas/test.window.json"), 0)
+      << readFile(err);
 }
 
 TEST_F(CliTest, DescribeUnknownTypeSuggests) {

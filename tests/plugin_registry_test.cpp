@@ -74,7 +74,7 @@ TEST(PluginRegistry, LoadsTestPluginsWithSpecsAndPorts) {
   EXPECT_EQ(scale->plugin_version, "0.1.0");
   EXPECT_EQ(scale->file.filename(), "strata_test_plugins.so");
   EXPECT_NE(scale->library, nullptr);
-  EXPECT_NE(scale->create, nullptr);
+  EXPECT_EQ(scale->create, nullptr);  // a library type is made through its library (make())
   ASSERT_EQ(scale->spec.inputs.size(), 1u);
   EXPECT_EQ(scale->spec.inputs[0].name, "odom");
   EXPECT_EQ(scale->spec.inputs[0].type, "Odometry");
@@ -97,7 +97,7 @@ TEST(PluginRegistry, LoadsTestPluginsWithSpecsAndPorts) {
   // The factory really builds a stage, and it is a Source.
   const StageType* source = r.find("test.source");
   ASSERT_NE(source, nullptr);
-  auto stage = source->create();
+  auto stage = source->make();
   ASSERT_NE(stage, nullptr);
   EXPECT_NE(dynamic_cast<Source*>(stage.get()), nullptr);
 
@@ -293,7 +293,7 @@ TEST(PluginRegistry, AddBuiltinRegistersInProcessTypes) {
   ASSERT_NE(t->schema, nullptr);
   EXPECT_EQ(t->schema->json().at("type"), "object");
   EXPECT_EQ(t->schema->json().at("additionalProperties"), false);
-  EXPECT_NE(t->create(), nullptr);
+  EXPECT_NE(t->make(), nullptr);
 }
 
 TEST(PluginRegistry, AddBuiltinRejectsDuplicateAndInvalidNames) {
@@ -312,6 +312,84 @@ TEST(PluginRegistry, AddBuiltinRejectsDuplicateAndInvalidNames) {
   // A plugin is taken whole or not at all.
   EXPECT_THROW(r.addBuiltin(descriptorOf<Builtin, BadName>("half")), std::logic_error);
   EXPECT_EQ(r.find("builtin.echo"), nullptr);
+}
+
+const fs::path kFixtureDir = STRATA_FIXTURE_DIR;
+
+TEST(PluginRegistry, ListsALibraryFromItsManifestAndRefusesItWhenItAbortsOnLoad) {
+  PluginRegistry r;
+  // The library aborts as soon as it is loaded: it is registered from its manifest alone.
+  ASSERT_TRUE(r.loadLibrary(kFixtureDir / "fixture_abort_on_load.so"));
+  const StageType* t = r.find("fixture.abort_on_load");
+  ASSERT_NE(t, nullptr);
+  EXPECT_EQ(t->plugin_name, "fixture");
+  ASSERT_EQ(t->spec.outputs.size(), 1u);
+  EXPECT_EQ(t->spec.outputs[0].name, "odom");
+  EXPECT_EQ(t->spec.outputs[0].type, "Odometry");
+  // Making a stage loads it in a child first: the abort stays there.
+  try {
+    (void)t->make();
+    FAIL() << "a library that aborts on load was loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("fixture_abort_on_load.so"));
+    EXPECT_THAT(e.what(), HasSubstr("crashed (signal 6, SIGABRT)"));
+  }
+  EXPECT_THAT(t->library->load(), HasSubstr("SIGABRT"));  // the same answer, not a retry
+}
+
+TEST(PluginRegistry, RefusesAnotherToolchainFromTheFileNamingTheField) {
+  PluginRegistry r;
+  EXPECT_FALSE(r.loadLibrary(kFixtureDir / "fixture_string_abi.so"));
+  EXPECT_FALSE(r.loadLibrary(kFixtureDir / "fixture_other_abi.so"));
+  EXPECT_FALSE(r.loadLibrary(kFixtureDir / "fixture_bad_schema.so"));
+  const RefusedLibrary* abi = refusal(r, "fixture_string_abi.so");
+  ASSERT_NE(abi, nullptr);
+  EXPECT_THAT(abi->reason, HasSubstr("built with C++ string ABI 0"));
+  EXPECT_THAT(abi->reason, HasSubstr("this strata with 1"));
+  EXPECT_THAT(refusal(r, "fixture_other_abi.so")->reason, HasSubstr("built for plugin ABI 2"));
+  EXPECT_THAT(refusal(r, "fixture_bad_schema.so")->reason,
+              HasSubstr("\"fixture.bad_schema\" has an unusable params schema"));
+  // Each refused library's types are known, to name the library when a pipeline asks for one.
+  for (const char* type : {"fixture.string_abi", "fixture.other_abi", "fixture.bad_schema"}) {
+    SCOPED_TRACE(type);
+    EXPECT_EQ(r.find(type), nullptr);
+    ASSERT_NE(r.refusedFor(type), nullptr);
+  }
+  EXPECT_EQ(r.refusedFor("fixture.string_abi")->file.filename(), "fixture_string_abi.so");
+}
+
+TEST(ToolchainMismatch, NamesEachDifferingFieldAndIgnoresABoostFreePlugin) {
+  const std::string ours = "cxx11_abi=1;compiler=gcc-12;eigen=3.4.0;spdlog=1.10.0;fmt=90100;boost=1_74";
+  EXPECT_EQ(toolchainMismatch(ours, ours), "");
+  EXPECT_EQ(toolchainMismatch("cxx11_abi=1;compiler=gcc-12;eigen=3.4.0;spdlog=1.10.0;fmt=90100;boost=none",
+                              ours),
+            "");
+  const std::string other = toolchainMismatch(
+      "cxx11_abi=1;compiler=clang-15;eigen=3.3.9;spdlog=1.10.0;fmt=90100;boost=1_74", ours);
+  EXPECT_THAT(other, HasSubstr("compiler clang-15, this strata with gcc-12"));
+  EXPECT_THAT(other, HasSubstr("Eigen 3.3.9, this strata with 3.4.0"));
+  EXPECT_THAT(other, Not(HasSubstr("spdlog")));
+  EXPECT_THAT(toolchainMismatch("garbage", ours), HasSubstr("C++ string ABI (unknown)"));
+}
+
+TEST(PluginRegistry, CrossParamChecksOfALibraryRunInAChildProcess) {
+  PluginRegistry r;
+  r.loadDirectories({kTestDir});
+  const StageType* t = r.find("test.window");
+  ASSERT_NE(t, nullptr);
+  ASSERT_TRUE(t->has_check_params);
+  EXPECT_EQ(t->spec.check_params, nullptr);  // not this process's code
+  const auto bad = t->checkParams({{"lo", 2.0}, {"hi", 1.0}, {"crash_check", false}});
+  ASSERT_EQ(bad.size(), 1u);
+  EXPECT_EQ(bad[0].first, "hi");
+  EXPECT_EQ(bad[0].second, "must be above lo (2.0)");
+  EXPECT_TRUE(t->checkParams({{"lo", 0.0}, {"hi", 1.0}, {"crash_check", false}}).empty());
+  // A hook that aborts is one problem with no key, and this process goes on.
+  const auto crashed = t->checkParams({{"lo", 0.0}, {"hi", 1.0}, {"crash_check", true}});
+  ASSERT_EQ(crashed.size(), 1u);
+  EXPECT_EQ(crashed[0].first, "");
+  EXPECT_THAT(crashed[0].second, HasSubstr("SIGABRT"));
+  EXPECT_THAT(crashed[0].second, HasSubstr("strata_test_plugins.so"));
 }
 
 TEST(PluginRegistry, ClosestSuggestsNearbyTypes) {

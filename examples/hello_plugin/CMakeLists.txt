@@ -9,3 +9,7 @@ find_package(strata CONFIG REQUIRED)
 # only if you ask for it below.
 strata_add_plugin(hello_plugin SOURCES hello.cpp SCHEMAS hello.pose_offset.json)
 install(TARGETS hello_plugin LIBRARY DESTINATION ${STRATA_PLUGIN_INSTALL_DIR})
+
+# Its unit test: the stage under strata::testing::StageRunner (`ctest` runs it).
+enable_testing()
+strata_add_plugin_test(hello_tests SOURCES hello_test.cpp PLUGIN hello_plugin)

@@ -236,6 +236,7 @@ int runInfo(const InfoArgs& args, const runtime::PluginRegistry& registry) {
   options.progress = args.progress;
   options.stop = args.stop;
   options.observe = [&](int, int port, const MessagePtr& m) { observe(ports[port], *m); };
+  runtime::loadStageLibraries(resolved);
   const auto result = runtime::runPipeline(resolved, options);
   if (result.exit_code != 0) {
     std::fprintf(stderr, "strata: error: %s\n", result.error.c_str());

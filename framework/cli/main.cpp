@@ -30,6 +30,7 @@
 #include "eval.h"
 #include "executor.h"
 #include "info.h"
+#include "new_plugin.h"
 #include "pipeline.h"
 #include "plugin_registry.h"
 #include "sim.h"
@@ -92,8 +93,8 @@ struct PipelineArgs {
 void addPipelineArgs(CLI::App* cmd, PipelineArgs& args) {
   cmd->add_option("PIPELINE", args.file, "pipeline YAML file")->required();
   cmd->add_option("--set", args.sets,
-                  "override a param (stage.param=value) or swap a stage type (stage.type=TYPE); "
-                  "repeatable")
+                  "override a param (stage.param=value), swap a stage type (stage.type=TYPE) or "
+                  "rewire an input (stage.in.PORT=STAGE.PORT); repeatable")
       ->type_name("K=V")
       ->allow_extra_args(false);
 }
@@ -160,18 +161,32 @@ int cmdPlugins(bool verbose_paths) {
   std::printf("search path:\n");
   for (const auto& d : PluginRegistry::defaultSearchPath()) std::printf("  %s\n", d.c_str());
   std::printf("\n");
-  std::string last_file;
+  // One block per library, in the order the libraries were found; its types sorted.
+  std::vector<std::filesystem::path> files;
   for (const auto& name : registry.types()) {
-    const auto* t = registry.find(name);
-    const std::string file = t->file.empty() ? "(built in)" : t->file.string();
-    if (file != last_file) {
-      std::printf("plugin %s %s  %s\n", t->plugin_name.c_str(), t->plugin_version.c_str(),
-                  file.c_str());
-      last_file = file;
+    const auto& file = registry.find(name)->file;
+    if (std::find(files.begin(), files.end(), file) == files.end()) files.push_back(file);
+  }
+  std::stable_sort(files.begin(), files.end(), [&](const auto& a, const auto& b) {
+    const auto& order = registry.loaded();
+    const auto ia = std::find(order.begin(), order.end(), a) - order.begin();
+    const auto ib = std::find(order.begin(), order.end(), b) - order.begin();
+    return (a.empty() ? -1 : ia) < (b.empty() ? -1 : ib);
+  });
+  for (const auto& file : files) {
+    bool header = false;
+    for (const auto& name : registry.types()) {
+      const auto* t = registry.find(name);
+      if (t->file != file) continue;
+      if (!header) {
+        std::printf("plugin %s %s  %s\n", t->plugin_name.c_str(), t->plugin_version.c_str(),
+                    file.empty() ? "(built in)" : file.c_str());
+        header = true;
+      }
+      std::printf("  %-28s %s\n", name.c_str(), t->spec.summary.c_str());
+      printPorts("in", t->spec.inputs, true);
+      printPorts("out", t->spec.outputs, false);
     }
-    std::printf("  %-28s %s\n", name.c_str(), t->spec.summary.c_str());
-    printPorts("in", t->spec.inputs, true);
-    printPorts("out", t->spec.outputs, false);
   }
   if (registry.types().empty()) std::printf("no stage types found\n");
   for (const auto& r : registry.refused()) {
@@ -260,6 +275,7 @@ struct RunArgs {
 int cmdRun(const RunArgs& args) {
   PluginRegistry registry = loadRegistry(true);
   const auto resolved = loadAndResolve(args.pipeline, registry);
+  strata::runtime::loadStageLibraries(resolved);
   strata::runtime::RunOptions options;
   options.threads = args.threads;
   options.out_dir = args.out_dir;
@@ -345,6 +361,14 @@ int main(int argc, char** argv) {
   sim->add_option("--seed", sim_args.seed, "override the scene's seed");
   sim->add_flag("--force", sim_args.force, "replace OUT_DIR even if it is not sim output");
 
+  strata::cli::NewPluginArgs new_plugin_args;
+  auto* new_plugin = app.add_subcommand(
+      "new-plugin", "write an out-of-tree plugin project (stage, schema, test) for TYPE in DIR");
+  new_plugin->add_option("TYPE", new_plugin_args.type, "stage type with your own prefix, e.g. acme.inflate")
+      ->required();
+  new_plugin->add_option("DIR", new_plugin_args.dir, "directory to create (absent or empty)")
+      ->required();
+
   strata::cli::EvalArgs eval_args;
   auto* eval = strata::cli::addEvalCommand(app, eval_args);
 
@@ -369,6 +393,7 @@ int main(int argc, char** argv) {
       return strata::cli::runInfo(info_args, loadRegistry(true));
     }
     if (*plugins) return cmdPlugins(false);
+    if (*new_plugin) return strata::cli::runNewPlugin(new_plugin_args);
     if (*eval) return strata::cli::runEval(eval_args);
     if (*sim) {
       sim_args.progress = isatty(STDERR_FILENO);

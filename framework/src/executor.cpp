@@ -192,6 +192,7 @@ class Instance {
 
   // statistics (written by whoever runs the stage, one at a time)
   std::int64_t received = 0;
+  std::vector<std::int64_t> received_on;  // per input port
   std::int64_t emitted = 0;
   double busy_seconds = 0.0;
 };
@@ -288,11 +289,12 @@ bool Run::instantiate() {
   for (std::size_t i = 0; i < n; ++i) {
     Instance& s = *stages_[i];
     s.root = s.upstream.empty();
+    s.received_on.assign(s.type->spec.inputs.size(), 0);
     s.outbox = std::make_unique<CollectingOutbox>(s.type->spec.outputs.size());
     s.context = std::make_unique<Context>(*s.decl, *s.type, options_, in_connected[i],
                                           out_connected[i], s.outbox.get(), &partial_);
     try {
-      s.stage = s.type->create();
+      s.stage = s.type->make();
       if (!s.stage) throw std::runtime_error("factory returned no stage");
     } catch (const std::exception& e) {
       fail(s, "create", &e);
@@ -491,6 +493,7 @@ bool Run::step(std::unique_lock<std::mutex>& lock) {
       }
       if (!ok) break;
       s->received++;
+      s->received_on[item.port]++;
     }
     const auto end = Clock::now();
     s->busy_seconds += std::chrono::duration<double>(end - start).count();
@@ -612,6 +615,7 @@ void Run::finishAll() {
       for (const Item& item : items) {
         s->stage->process(Input(item.port, item.message));
         s->received++;
+        s->received_on[item.port]++;
       }
       what = "finish";
       s->stage->finish();
@@ -677,6 +681,19 @@ RunResult Run::execute() {
     finishAll();
   }
   if (options_.stop != nullptr && options_.stop->load()) partial_ = true;
+  if (configured && exit_code_ == 0) {
+    // A required input that stayed silent for a whole run usually means a wrong wire or topic.
+    for (const auto& s : stages_) {
+      if (!s) continue;
+      const auto& inputs = s->type->spec.inputs;
+      for (std::size_t p = 0; p < inputs.size(); ++p) {
+        if (inputs[p].required && s->received_on[p] == 0) {
+          spdlog::warn("stage '{}' ({}): required input '{}' received no message in this run",
+                       s->decl->id, s->decl->type, inputs[p].name);
+        }
+      }
+    }
+  }
 
   result.exit_code = exit_code_;
   result.error = error_;

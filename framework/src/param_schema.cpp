@@ -12,7 +12,7 @@
 #include <valijson/validation_results.hpp>
 #include <valijson/validator.hpp>
 
-#include "plugin_registry.h"  // editDistance
+#include "edit_distance.h"
 
 namespace strata::runtime {
 

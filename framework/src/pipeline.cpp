@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -201,6 +202,24 @@ void applyOverride(PipelineDoc& doc, const Override& ov, std::vector<Diagnostic>
                                                             : didYouMean(suggestion))});
     return;
   }
+  if (parts.size() >= 2 && parts[1] == "in") {
+    // Rewiring: ID.in.PORT=STAGE.PORT, checked afterwards like the file's wiring.
+    static const std::regex kRef("^[A-Za-z_][A-Za-z0-9_]*\\.[A-Za-z_][A-Za-z0-9_]*$");
+    if (parts.size() != 3) {
+      diags.push_back({setLocation(), flag + ": rewire one input as " + parts[0] +
+                                          ".in.PORT=STAGE.PORT"});
+      return;
+    }
+    if (!std::regex_match(ov.value, kRef)) {
+      diags.push_back({setLocation(), flag + ": an input is wired to STAGE.PORT, like log.scan"});
+      return;
+    }
+    const auto dot = ov.value.find('.');
+    stage->in[parts[2]] = PortRef{ov.value.substr(0, dot), ov.value.substr(dot + 1)};
+    stage->in_where[parts[2]] = setLocation();
+    return;
+  }
+
   json value;
   try {
     YamlJson parsed = parseYaml(ov.value);
@@ -435,6 +454,12 @@ ResolvedPipeline resolvePipeline(PipelineDoc doc, const PluginRegistry& registry
         fromSet(s.type_where) ? "--set " + s.id + ".type=" + s.type + ": " : "";
     const StageType* type = registry.find(s.type);
     if (type == nullptr) {
+      if (const RefusedLibrary* refused = registry.refusedFor(s.type)) {
+        diags.push_back({s.type_where, set_prefix + "stage type '" + s.type +
+                                           "' is in plugin library " + refused->file.string() +
+                                           ", which was refused: " + refused->reason});
+        continue;
+      }
       const auto close = registry.closest(s.type, 1);
       diags.push_back({s.type_where, set_prefix + "unknown stage type '" + s.type + "'" +
                                          (close.empty() ? " (`strata plugins` lists the types)"
@@ -458,8 +483,12 @@ ResolvedPipeline resolvePipeline(PipelineDoc doc, const PluginRegistry& registry
       diags.push_back({where, subject + ": " + v.message});
     }
     type->schema->fillDefaults(s.params);
-    if (type->spec.check_params != nullptr && diags.size() == before_params) {
-      for (const auto& [key, message] : type->spec.check_params(s.params)) {
+    if (type->has_check_params && diags.size() == before_params) {
+      for (const auto& [key, message] : type->checkParams(s.params)) {
+        if (key.empty()) {
+          diags.push_back({s.where, "stage '" + s.id + "': " + message});
+          continue;
+        }
         const auto [where, found] = paramLocation(s, split(key, '.'));
         diags.push_back({where, s.id + "." + key + ": " + message});
       }
@@ -473,7 +502,11 @@ ResolvedPipeline resolvePipeline(PipelineDoc doc, const PluginRegistry& registry
     const StageType* type = out.types[i];
     for (const auto& [port, ref] : s.in) {
       const SourceLocation where = s.in_where.count(port) ? s.in_where.at(port) : s.where;
-      const std::string wire = "input '" + port + "' of stage '" + s.id + "': ";
+      // A wire from the command line is named by its flag; its messages are the file's.
+      const std::string flag =
+          fromSet(where) ? "--set " + s.id + ".in." + port + "=" + ref.stage + "." + ref.port + ": "
+                         : "";
+      const std::string wire = flag + "input '" + port + "' of stage '" + s.id + "': ";
       int to_port = -1;
       if (type != nullptr) {
         const auto& inputs = type->spec.inputs;
@@ -482,7 +515,7 @@ ResolvedPipeline resolvePipeline(PipelineDoc doc, const PluginRegistry& registry
           std::vector<std::string> names;
           for (const auto& p : inputs) names.push_back(p.name);
           diags.push_back(
-              {where, "stage '" + s.id + "' (" + s.type + ") has no input port '" + port + "'" +
+              {where, flag + "stage '" + s.id + "' (" + s.type + ") has no input port '" + port + "'" +
                           (inputs.empty() ? " (it has no inputs)"
                                           : didYouMean(closestName(port, names)) +
                                                 " (inputs: " + describePorts(inputs) + ")")});
@@ -514,7 +547,7 @@ ResolvedPipeline resolvePipeline(PipelineDoc doc, const PluginRegistry& registry
       const std::string& expects = type->spec.inputs[to_port].type;
       const std::string& carries = outputs[from_port].type;
       if (expects != carries) {
-        diags.push_back({where, "stage '" + s.id + "': port " + port + " expects " + expects +
+        diags.push_back({where, flag + "stage '" + s.id + "': port " + port + " expects " + expects +
                                     " but " + ref.stage + "." + ref.port + " carries " + carries});
         continue;
       }
@@ -596,6 +629,21 @@ ResolvedPipeline resolvePipeline(PipelineDoc doc, const PluginRegistry& registry
   }
   out.doc = std::move(doc);
   return out;
+}
+
+void loadStageLibraries(const ResolvedPipeline& pipeline) {
+  std::vector<Diagnostic> diags;
+  for (std::size_t i = 0; i < pipeline.types.size(); ++i) {
+    const StageType* type = pipeline.types[i];
+    if (type == nullptr || type->library == nullptr) continue;
+    const std::string why = type->library->load();
+    if (why.empty()) continue;
+    const StageDecl& s = pipeline.doc.stages[i];
+    diags.push_back({s.type_where, "stage '" + s.id + "' (" + s.type + "): plugin library " +
+                                       type->library->file().string() +
+                                       " cannot be loaded: " + why});
+  }
+  if (!diags.empty()) throw PipelineError(std::move(diags));
 }
 
 std::string toDot(const ResolvedPipeline& pipeline) {

@@ -65,9 +65,10 @@ struct PipelineDoc {
   std::vector<StageDecl> stages;
 };
 
-// One `--set key=value`: `stage.param=value`, `stage.param.sub=value` or
-// `stage.type=TYPE`. The value is parsed as YAML (`5`, `0.5`, `true`,
-// `[0.25, 0.75]`, `text`).
+// One `--set key=value`: `stage.param=value`, `stage.param.sub=value`,
+// `stage.type=TYPE` or `stage.in.PORT=UPSTREAM.PORT` (rewires an input; checked
+// like the file's wiring, and its errors name the flag). A param value is parsed
+// as YAML (`5`, `0.5`, `true`, `[0.25, 0.75]`, `text`).
 struct Override {
   std::string key;
   std::string value;
@@ -101,6 +102,13 @@ struct ResolvedPipeline {
 // stage or port, message type mismatch, missing required input, duplicate id,
 // cycle. Throws PipelineError listing every problem found.
 ResolvedPipeline resolvePipeline(PipelineDoc doc, const PluginRegistry& registry);
+
+// Loads the code of every plugin library the pipeline's stages come from (PluginLibrary::load:
+// first in a child process), before anything runs. Throws PipelineError naming, at each
+// affected stage's type, the library and why it cannot be loaded. `strata run` and `strata
+// info` call it; `validate` and `graph` do not: of a plugin's code they run only its stages'
+// cross-param checks (StageSpec::check_params), in a child process.
+void loadStageLibraries(const ResolvedPipeline& pipeline);
 
 // Graphviz DOT of a resolved pipeline: one node per stage, one edge per wire,
 // labelled with ports and message types.

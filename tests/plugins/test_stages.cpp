@@ -11,8 +11,11 @@
 //   test.sink                writes what it received to a text file in finish()
 //   test.pose_source         Pose2D source
 //   test.throwing_configure  configure() throws InputError
+//   test.window              a sink with a cross-param check (check_params: lo below hi),
+//                            whose hook can be made to abort
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -288,8 +291,29 @@ class ThrowingConfigureStage : public strata::Stage {
   void configure(StageContext&) override { throw strata::InputError("bad param value: injected"); }
 };
 
+class WindowStage : public strata::Stage {
+ public:
+  static StageSpec spec() {
+    StageSpec s;
+    s.type = "test.window";
+    s.summary = "Accepts Odometry and does nothing; its params have a cross-param check";
+    s.inputs = {{"odom", Odometry::kTypeName, false, "ignored"}};
+    s.params_schema = strata_schemas::test_window;
+    s.check_params = [](const nlohmann::json& p) {
+      StageSpec::ParamProblems out;
+      if (p.at("crash_check").get<bool>()) std::abort();
+      if (p.at("lo").get<double>() >= p.at("hi").get<double>()) {
+        out.emplace_back("hi", "must be above lo (" + p.at("lo").dump() + ")");
+      }
+      return out;
+    };
+    return s;
+  }
+};
+
 }  // namespace strata_test
 
 STRATA_PLUGIN("test", "0.1.0", strata_test::SourceStage, strata_test::ScaleStage,
               strata_test::MergeStage, strata_test::SinkStage, strata_test::PoseSourceStage,
-              strata_test::ThrowingConfigureStage, strata_test::SwapXyStage)
+              strata_test::ThrowingConfigureStage, strata_test::SwapXyStage,
+              strata_test::WindowStage)

@@ -2,9 +2,9 @@
 # them (to show a refusal does not stop the rest of the directory). Never installed.
 
 # Built for plugin ABI 99. Its static constructor aborts, so a test that survives loading the
-# directory proves none of its code ran.
+# directory proves none of its code ran (and no manifest can be asked of it at build time).
 strata_add_plugin(wrong_abi_plugin SOURCES wrong_abi.cpp
-  OUTPUT_DIRECTORY ${STRATA_BROKEN_PLUGIN_DIR} NO_INSTALL)
+  OUTPUT_DIRECTORY ${STRATA_BROKEN_PLUGIN_DIR} NO_INSTALL NO_MANIFEST)
 target_compile_definitions(wrong_abi_plugin PRIVATE STRATA_PLUGIN_ABI_VERSION=99)
 
 # A shared library with an exported function but no descriptor (also aborts if run).

@@ -57,6 +57,28 @@ struct PortSpec {
   std::string description;  // one line, shown by `strata plugins describe`
 };
 
+// A port's name with its message type, declared once beside the stage class and used by its
+// spec, its configure() and its tests, so that a name or type cannot drift between them:
+//   static constexpr Port<msg::LaserScan> kScan{"scan"};
+//   s.inputs = {portSpec(kScan, true, "scans to insert")};   // in spec()
+//   scan_ = ctx.input(kScan);                               // in configure()
+//   runner.push(Grid2DMapper::kScan, scan);                 // in a test (strata/testing.h)
+template <class T>
+struct Port {
+  const char* name;
+  using Message = T;
+};
+
+template <class T>
+PortSpec portSpec(const Port<T>& port, bool required, std::string description) {
+  return PortSpec{port.name, T::kTypeName, required, std::move(description)};
+}
+// Outputs: `required` means nothing for an output; this overload leaves it out.
+template <class T>
+PortSpec portSpec(const Port<T>& port, std::string description) {
+  return PortSpec{port.name, T::kTypeName, true, std::move(description)};
+}
+
 // Everything the runtime needs to know about a stage type before creating it.
 struct StageSpec {
   std::string type;     // "family.name", e.g. "map.grid2d"
@@ -179,6 +201,14 @@ class StageContext {
     p.index_ = b.index;
     p.connected_ = b.connected;
     return p;
+  }
+  template <class T>
+  InputPort<T> input(const Port<T>& port) {
+    return input<T>(port.name);
+  }
+  template <class T>
+  OutputPort<T> output(const Port<T>& port) {
+    return output<T>(port.name);
   }
   template <class T>
   OutputPort<T> output(const std::string& name) {

@@ -132,7 +132,7 @@ TEST(CloudPlugin, LoadsAndEveryStageConfiguresFromItsSpec) {
     } else {
       EXPECT_EQ(names, (std::set<std::string>{"in cloud: PointCloud", "out cloud: PointCloud"}));
     }
-    std::unique_ptr<Stage> stage = t->create();
+    std::unique_ptr<Stage> stage = t->make();  // loads the library (in a child first)
     EXPECT_NO_THROW(stage->configure(ctx));
   }
   EXPECT_TRUE(std::filesystem::is_directory(dir.path() / "clouds"));
