@@ -62,6 +62,8 @@ endif()
 add_subdirectory(framework)
 # The file formats (readers beside writers) that plugins, tools and tests share.
 add_subdirectory(formats)
+# Every evaluation metric, used by the eval stages, `strata eval` and the tests.
+add_subdirectory(metrics)
 if(STRATA_BUILD_PLUGINS)
   add_subdirectory(plugins)
 endif()

@@ -19,11 +19,20 @@ add_custom_command(
   DEPENDS ${PROJECT_SOURCE_DIR}/schemas/pipeline.schema.json
           ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
   VERBATIM)
+# strata_config: YAML with source positions, JSON Schema checks with located messages, "did you
+# mean" distances: what the runtime (pipeline files, params), the simulator (scene files) and
+# StageRunner share. Its headers are in config/, not in the runtime's private src/.
+add_library(strata_config STATIC config/param_schema.cpp config/yaml_json.cpp
+                                 config/edit_distance.cpp)
+set_target_properties(strata_config PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(strata_config PUBLIC config)
+target_link_libraries(strata_config PUBLIC nlohmann_json::nlohmann_json PRIVATE yaml-cpp valijson)
+
 file(GLOB runtime_sources CONFIGURE_DEPENDS src/*.cpp)
 list(REMOVE_ITEM runtime_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/pose_buffer.cpp)
 add_library(strata_runtime STATIC ${runtime_sources} ${pipeline_schema_header})
 target_include_directories(strata_runtime PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(strata_runtime PUBLIC strata_sdk yaml-cpp valijson Boost::filesystem
+target_link_libraries(strata_runtime PUBLIC strata_sdk strata_config yaml-cpp valijson Boost::filesystem
                                             ${CMAKE_DL_LIBS} Threads::Threads)
 target_compile_definitions(strata_runtime PUBLIC BOOST_DLL_USE_STD_FS
   STRATA_VERSION="${PROJECT_VERSION}" STRATA_PLUGIN_SUBDIR="${STRATA_PLUGIN_SUBDIR}")
@@ -31,17 +40,16 @@ target_compile_definitions(strata_runtime PUBLIC BOOST_DLL_USE_STD_FS
 file(GLOB cli_sources CONFIGURE_DEPENDS cli/*.cpp)
 add_executable(strata ${cli_sources})
 target_link_libraries(strata PRIVATE strata_runtime CLI11::CLI11)
-target_link_libraries(strata PRIVATE strata_sim)  # tools/sim, added after framework/
-target_link_libraries(strata PRIVATE strata_eval)  # tools/eval, added after framework/
+# `strata sim` and `strata eval` run bin/strata-sim and bin/strata-eval (tools/).
 
 # strata::testing: StageRunner (strata/testing.h), for unit tests of stages in tree and out of
 # tree. Static, with the runtime's schema checks compiled in (valijson stays a build-time
 # dependency of Strata, not of plugins).
-add_library(strata_testing STATIC testing/stage_runner.cpp src/param_schema.cpp
-                                  src/edit_distance.cpp)
+add_library(strata_testing STATIC testing/stage_runner.cpp config/param_schema.cpp
+                                  config/edit_distance.cpp)
 add_library(strata::testing ALIAS strata_testing)
 set_target_properties(strata_testing PROPERTIES EXPORT_NAME testing POSITION_INDEPENDENT_CODE ON)
-target_include_directories(strata_testing PRIVATE src
+target_include_directories(strata_testing PRIVATE config
   $<TARGET_PROPERTY:valijson,INTERFACE_INCLUDE_DIRECTORIES>)
 target_link_libraries(strata_testing PUBLIC strata_sdk)
 

@@ -1,3 +1,8 @@
-# Command-line tools' libraries (linked into the `strata` binary).
+# Command-line tools that `strata` runs as subcommands (as git runs git-foo): `strata sim` is
+# bin/strata-sim, `strata eval` bin/strata-eval, each beside the `strata` binary, so that the
+# runtime binary links neither OpenCV nor the simulator (scripts/check_deps checks it).
 add_subdirectory(sim)
 add_subdirectory(eval)
+# Built with `strata`, so that every test and command that runs `strata sim` or `strata eval` has them.
+add_dependencies(strata strata_sim_tool strata_eval_tool)
+install(TARGETS strata_sim_tool strata_eval_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -27,13 +27,11 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
-#include "eval.h"
 #include "executor.h"
 #include "info.h"
 #include "new_plugin.h"
 #include "pipeline.h"
 #include "plugin_registry.h"
-#include "sim.h"
 
 namespace {
 
@@ -308,6 +306,29 @@ int cmdRun(const RunArgs& args) {
   return kExitOk;
 }
 
+// Replaces this process with bin/strata-NAME beside this binary (else strata-NAME on PATH),
+// passing NAME and its arguments. Returns only if neither can be run.
+int runTool(const std::string& name, const std::vector<std::string>& rest) {
+  const std::string program = "strata-" + name;
+  std::vector<std::string> args{program, name};
+  args.insert(args.end(), rest.begin(), rest.end());
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(nullptr);
+  std::string beside;
+  std::error_code ec;
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    beside = (self.parent_path() / program).string();
+    ::execv(beside.c_str(), argv.data());
+  }
+  ::execvp(program.c_str(), argv.data());
+  std::fprintf(stderr, "strata: error: `strata %s` runs %s, found neither at %s nor on PATH\n",
+               name.c_str(), program.c_str(), beside.empty() ? "(unknown)" : beside.c_str());
+  return kExitInput;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -353,13 +374,18 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false);
   info->add_flag("--json", info_args.json, "print the summary as JSON");
 
-  strata::cli::SimArgs sim_args;
-  auto* sim = app.add_subcommand("sim", "render a dataset folder from a scene file");
-  sim->add_option("SCENE", sim_args.scene, "scene YAML file, e.g. scenes/paper_room.yaml")
-      ->required();
-  sim->add_option("OUT_DIR", sim_args.out_dir, "dataset folder to write")->required();
-  sim->add_option("--seed", sim_args.seed, "override the scene's seed");
-  sim->add_flag("--force", sim_args.force, "replace OUT_DIR even if it is not sim output");
+  // `strata sim` and `strata eval` are tools of their own (bin/strata-sim, bin/strata-eval), run
+  // as git runs git-foo; declared here for --help, their arguments passed on untouched.
+  std::vector<CLI::App*> tools;
+  for (const auto& [name, what] :
+       {std::pair<const char*, const char*>{"sim", "render a dataset folder from a scene file "
+                                                   "(strata-sim)"},
+        {"eval", "score a result against ground truth: traj, map, voxels (strata-eval)"}}) {
+    auto* tool = app.add_subcommand(name, what);
+    tool->prefix_command();
+    tool->set_help_flag();
+    tools.push_back(tool);
+  }
 
   strata::cli::NewPluginArgs new_plugin_args;
   auto* new_plugin = app.add_subcommand(
@@ -368,9 +394,6 @@ int main(int argc, char** argv) {
       ->required();
   new_plugin->add_option("DIR", new_plugin_args.dir, "directory to create (absent or empty)")
       ->required();
-
-  strata::cli::EvalArgs eval_args;
-  auto* eval = strata::cli::addEvalCommand(app, eval_args);
 
   try {
     app.parse(argc, argv);
@@ -394,10 +417,8 @@ int main(int argc, char** argv) {
     }
     if (*plugins) return cmdPlugins(false);
     if (*new_plugin) return strata::cli::runNewPlugin(new_plugin_args);
-    if (*eval) return strata::cli::runEval(eval_args);
-    if (*sim) {
-      sim_args.progress = isatty(STDERR_FILENO);
-      return strata::cli::runSim(sim_args);
+    for (auto* tool : tools) {
+      if (*tool) return runTool(tool->get_name(), tool->remaining());
     }
   } catch (const PipelineError& e) {
     return reportPipelineError(e);

@@ -1,23 +1,12 @@
-# strata_eval: the metrics behind `strata eval` (trajectory: ATE; map: detection rate,
-# false-obstacle rate, IoU, and the map_server reader; voxels: precision and recall of OctoMap
-# trees). A plain library: the CLI and the eval plugin (eval.detection, hence
-# position-independent) link it, the tests use it directly.
-# The TUM reader, the relations files and the relations metric are strata::formats' (formats/),
-# shared with the drivers, the io plugin and the SLAM tests.
-find_package(octomap REQUIRED)  # voxel_eval: .bt trees
-add_library(strata_eval STATIC trajectory_eval.cpp map_eval.cpp voxel_eval.cpp)
-set_target_properties(strata_eval PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_include_directories(strata_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(strata_eval PUBLIC strata::sdk strata::formats ${OCTOMAP_LIBRARIES}
-                                  PRIVATE yaml-cpp)
-# Public: voxel_eval.h only declares octomap::OcTree, but its users (the CLI, the tests) build trees.
-target_include_directories(strata_eval SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
+# strata-eval: `strata eval traj|map|voxels` (eval_command.h); the metrics are metrics/'s.
+add_executable(strata_eval_tool eval_main.cpp eval_command.cpp)
+set_target_properties(strata_eval_tool PROPERTIES OUTPUT_NAME strata-eval)
+target_include_directories(strata_eval_tool PRIVATE ${PROJECT_SOURCE_DIR}/tools/common)
+target_link_libraries(strata_eval_tool PRIVATE strata_metrics strata::formats CLI11::CLI11 yaml-cpp)
 
 if(STRATA_BUILD_TESTS)
-  add_executable(eval_tests tests/trajectory_eval_test.cpp tests/eval_cli_test.cpp
-                            tests/map_eval_test.cpp tests/voxel_eval_test.cpp)
-  # The map tests write map_server files with io.map_writer's renderers and read them back.
-  target_link_libraries(eval_tests PRIVATE strata_eval GTest::gtest_main)
+  add_executable(eval_tests tests/eval_cli_test.cpp)
+  target_link_libraries(eval_tests PRIVATE strata_metrics GTest::gtest_main)
   target_include_directories(eval_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   if(STRATA_BUILD_PLUGINS)
     target_link_libraries(eval_tests PRIVATE strata_io_core)
@@ -30,7 +19,7 @@ if(STRATA_BUILD_TESTS)
     STRATA_MIT_CSAIL_CLF="${data_dir}/mit-csail/mit-csail.clf"
     STRATA_HAVE_PLUGINS=$<BOOL:${STRATA_BUILD_PLUGINS}>)
   # The CLI test runs `strata run` (drivers, io plugins) and `strata eval`.
-  add_dependencies(eval_tests strata)
+  add_dependencies(eval_tests strata strata_eval_tool)
   if(STRATA_BUILD_PLUGINS)
     add_dependencies(eval_tests strata_drivers strata_io)
   endif()

@@ -16,12 +16,17 @@ add_library(strata_sim STATIC scene.cpp path.cpp laser.cpp render.cpp writer.cpp
                               ${scene_schema_header})
 target_include_directories(strata_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                       PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(strata_sim PUBLIC strata_runtime opencv_core opencv_imgcodecs
+target_link_libraries(strata_sim PUBLIC strata::sdk strata_config opencv_core opencv_imgcodecs
                                         Threads::Threads PRIVATE strata::formats)
 target_include_directories(strata_sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 # OctoMap writes ground_truth.bt; public because the tests read it back with it.
 target_include_directories(strata_sim SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(strata_sim PUBLIC ${OCTOMAP_LIBRARIES})
+
+add_executable(strata_sim_tool sim_main.cpp sim_command.cpp)
+set_target_properties(strata_sim_tool PROPERTIES OUTPUT_NAME strata-sim)
+target_include_directories(strata_sim_tool PRIVATE ${PROJECT_SOURCE_DIR}/tools/common)
+target_link_libraries(strata_sim_tool PRIVATE strata_sim CLI11::CLI11 spdlog::spdlog)
 
 if(STRATA_BUILD_TESTS)
   find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc calib3d)
@@ -29,10 +34,9 @@ if(STRATA_BUILD_TESTS)
   target_link_libraries(sim_tests PRIVATE strata_sim opencv_calib3d opencv_imgproc
                                           GTest::gtest_main)
   if(TARGET strata_drivers_core)
-    # The CARMEN reader and driver.dataset read the simulated dataset back (fake context from
-    # the drivers' tests).
-    target_link_libraries(sim_tests PRIVATE strata_drivers_core)
-    target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
+    # The CARMEN reader and driver.dataset (under strata::testing::StageRunner) read the
+    # simulated dataset back.
+    target_link_libraries(sim_tests PRIVATE strata_drivers_core strata::testing)
     target_compile_definitions(sim_tests PRIVATE STRATA_HAVE_DRIVERS=1)
   endif()
   target_compile_definitions(sim_tests PRIVATE

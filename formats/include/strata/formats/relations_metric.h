@@ -1,6 +1,6 @@
 // The relations metric of Kümmerle et al., "On measuring the accuracy of SLAM algorithms",
 // Autonomous Robots 27(4), 2009: the one implementation behind `strata eval traj EST
-// GT.relations` (framework/cli/eval.cpp) and the SLAM tests' figures (plugins/slam/tests).
+// GT.relations` (tools/eval/eval_command.cpp) and the SLAM tests' figures (plugins/slam/tests).
 //
 // Per relation (t1, t2, delta*) of a relations file (relations.h), delta* being the true pose
 // at t2 in the robot's frame at t1:

@@ -15,7 +15,7 @@
 //   InputError "cannot open trajectory 'PATH'").
 // - loadSortedTrajectory() is a file's poses as rigid transforms sorted by stamp (stable: equal
 //   stamps keep file order), the form the trajectory metrics take (relations_metric.h,
-//   tools/eval's ATE).
+//   metrics/'s ATE).
 // - TumPose::planar() is (x, y, yaw), yaw the heading of the body's x axis in the plane (the
 //   first angle of a ZYX Euler decomposition), in [-pi, pi).
 // - tumQuaternion(yaw) is the rotation about +z by yaw (REP 103: counter-clockwise), the angle

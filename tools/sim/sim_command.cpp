@@ -2,7 +2,7 @@
 // completely before anything is written (one error line with FILE:LINE:COL, exit 2); then the
 // dataset is rendered into a temporary folder that replaces OUT_DIR at the end, with a
 // progress line on a terminal and a one-line summary on stderr.
-#include "sim.h"
+#include "sim_command.h"
 
 #include <cinttypes>
 #include <cstdio>

@@ -1,7 +1,7 @@
-// strata eval: ground-truth comparisons. The metric code lives in tools/eval and, for the
+// strata eval: ground-truth comparisons. The metric code lives in metrics/ and, for the
 // relations metric and the trajectory files, strata/formats (plain libraries, tested on their
 // own); this file is the command line: operands, dispatch on file kinds, output.
-#include "eval.h"
+#include "eval_command.h"
 
 #include <cmath>
 #include <cstdio>
