@@ -15,10 +15,16 @@ target_compile_definitions(framework_tests PRIVATE
   STRATA_TEST_PLUGIN_DIR="${STRATA_TEST_PLUGIN_DIR}"
   STRATA_BROKEN_PLUGIN_DIR="${STRATA_BROKEN_PLUGIN_DIR}"
   STRATA_FIXTURE_DIR="${STRATA_FIXTURE_DIR}"
+  STRATA_PLUGIN_BUILD_DIR="${STRATA_PLUGIN_BUILD_DIR}"
   STRATA_BINARY="$<TARGET_FILE:strata>"
   STRATA_MANIFEST_TOOL="$<TARGET_FILE:strata_plugin_manifest>"
   STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   STRATA_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
   STRATA_HAVE_PLUGINS=$<BOOL:${STRATA_BUILD_PLUGINS}>)
 add_dependencies(framework_tests strata test_plugins sdk_fixtures)
+if(STRATA_BUILD_PLUGINS)
+  # BuiltPlugins.*: every library of the build as `strata` loads it.
+  add_dependencies(framework_tests strata_cloud strata_drivers strata_eval_plugin strata_io
+                                   strata_mapping strata_slam strata_stereo)
+endif()
 gtest_discover_tests(framework_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
