@@ -36,10 +36,10 @@ endif()
 # and the slam tests' helpers); without the plugins it is left out of the default build.
 if(TARGET slam_bench)
   if(TARGET strata_slam_core AND TARGET strata_drivers_core AND TARGET strata_mapping_core)
+    # The slam tests' helpers run the stages under strata::testing::StageRunner.
     target_link_libraries(slam_bench PRIVATE strata_slam_core strata_drivers_core
-                          strata_mapping_core)
-    target_include_directories(slam_bench PRIVATE ${PROJECT_SOURCE_DIR}/plugins/slam/tests
-                               ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
+                          strata_mapping_core strata::testing)
+    target_include_directories(slam_bench PRIVATE ${PROJECT_SOURCE_DIR}/plugins/slam/tests)
     target_compile_definitions(slam_bench PRIVATE
       STRATA_MIT_CSAIL_CLF="${PROJECT_SOURCE_DIR}/../shared/data/mit-csail/mit-csail.clf"
       STRATA_INTEL_BAG="${PROJECT_SOURCE_DIR}/../shared/data/intel/intel.bag")

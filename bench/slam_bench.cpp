@@ -52,9 +52,8 @@ void playLog(benchmark::State& state, const std::vector<Delivery>& log,
     last = std::max(last, d.message->header.stamp);
   }
   for (auto _ : state) {
-    auto ctx = stageContext(params);
-    StageT stage;
-    const auto poses = runStage(stage, *ctx, log);
+    auto runner = strata::testing::StageRunner::of<StageT>(params);
+    const auto poses = runStage(runner, log);
     benchmark::DoNotOptimize(poses.data());
   }
   using C = benchmark::Counter;
@@ -77,9 +76,8 @@ void Intel_Grid2dUpdate(benchmark::State& state) {
     state.SkipWithError("log not found under ../shared/data");
     return;
   }
-  auto ctx = stageContext(kIntelParams);
-  CorrelativeStage slam;
-  const auto poses = runStage(slam, *ctx, log);
+  auto runner = strata::testing::StageRunner::of<CorrelativeStage>(kIntelParams);
+  const auto poses = runStage(runner, log);
   std::vector<const msg::LaserScan*> scans;
   for (const auto& d : log) {
     if (d.port == "scan") scans.push_back(static_cast<const msg::LaserScan*>(d.message.get()));

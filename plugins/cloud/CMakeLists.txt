@@ -25,6 +25,9 @@ target_link_libraries(strata_cloud_core PUBLIC strata::sdk PRIVATE ${STRATA_PCL_
 
 set(cloud_schemas schemas/depth.to_cloud.json schemas/cloud.voxel_grid.json
                   schemas/cloud.outlier_removal.json schemas/io.cloud_writer.json)
+# Each stage's spec() sits beside its class in the core library, which embeds the schemas; the
+# plugin checks and installs the same files.
+strata_embed_schemas(strata_cloud_core NAME strata_cloud SCHEMAS ${cloud_schemas})
 strata_add_plugin(strata_cloud
   SOURCES plugin.cpp
   SCHEMAS ${cloud_schemas}
@@ -33,19 +36,15 @@ strata_add_plugin(strata_cloud
 if(STRATA_BUILD_TESTS)
   add_executable(cloud_tests tests/depth_to_cloud_test.cpp tests/cloud_filters_test.cpp
                              tests/cloud_writer_test.cpp tests/cloud_schemas_test.cpp)
-  # The fake StageContext is shared with the drivers tests.
-  target_include_directories(cloud_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests
-                                                 ${PROJECT_SOURCE_DIR}/tests/support)
-  # pcl_io reads the written files back as any PCL user would; the runtime's schema validator
-  # checks the schemas the way `strata run` applies them.
+  target_include_directories(cloud_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+  # The stages run under strata::testing::StageRunner (strata/testing.h), which applies their
+  # schemas as `strata run` does; pcl_io reads the written files back as any PCL user would. (The
+  # built library with its schemas: tests/built_plugins_test.cpp.)
   target_include_directories(cloud_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_compile_definitions(cloud_tests PRIVATE ${PCL_DEFINITIONS})
-  target_link_libraries(cloud_tests PRIVATE strata_cloud_core strata_runtime
+  target_link_libraries(cloud_tests PRIVATE strata_cloud_core strata::testing
                         ${STRATA_PCL_LIBRARIES} GTest::gtest_main)
-  # The plugin library itself is loaded by one test, through the runtime's registry.
-  add_dependencies(cloud_tests strata_cloud)
   target_compile_definitions(cloud_tests PRIVATE
-    STRATA_CLOUD_SCHEMA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/schemas"
-    STRATA_CLOUD_PLUGIN_FILE="$<TARGET_FILE:strata_cloud>")
+    STRATA_CLOUD_SCHEMA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/schemas")
   gtest_discover_tests(cloud_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 endif()

@@ -14,8 +14,23 @@
 #include <string>
 #include <utility>
 
+#include "strata_cloud_schemas.h"
+
 namespace strata::cloud {
 namespace {
+
+// The two filters' specs: one cloud in, one cloud out.
+template <class S>
+StageSpec filterSpec(const char* type, const char* summary, const char* output,
+                     const char* schema) {
+  StageSpec s;
+  s.type = type;
+  s.summary = summary;
+  s.inputs = {portSpec(S::kIn, true, "points, any frame")};
+  s.outputs = {portSpec(S::kOut, false, output)};
+  s.params_schema = schema;
+  return s;
+}
 
 using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
 
@@ -80,13 +95,20 @@ bool voxelIndexFits(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, double
   return voxels <= static_cast<double>(std::numeric_limits<std::int32_t>::max());
 }
 
+StageSpec VoxelGridStage::spec() {
+  return filterSpec<VoxelGridStage>(
+      "cloud.voxel_grid", "Downsamples a point cloud with PCL's VoxelGrid",
+      "one centroid per occupied voxel; same frame, stamp and sensor_origin",
+      strata_schemas::cloud_voxel_grid);
+}
+
 void VoxelGridStage::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  in_ = ctx.input<msg::PointCloud>("cloud");
-  out_ = ctx.output<msg::PointCloud>("cloud");
+  in_ = ctx.input(kIn);
+  out_ = ctx.output(kOut);
   const Params& p = ctx.params();
-  leaf_size_ = p.get<double>("leaf_size", leaf_size_);
-  min_points_ = p.get<int>("min_points_per_voxel", min_points_);
+  leaf_size_ = p.get<double>("leaf_size");
+  min_points_ = p.get<int>("min_points_per_voxel");
   // What the schema says, for callers that bypass it; a float leaf must stay positive too.
   if (!(leaf_size_ > 0.0) || !(static_cast<float>(leaf_size_) > 0.f) ||
       !std::isfinite(static_cast<float>(leaf_size_))) {
@@ -135,13 +157,20 @@ void VoxelGridStage::process(const Input& input) {
   out_.emit(std::move(out));
 }
 
+StageSpec OutlierRemovalStage::spec() {
+  return filterSpec<OutlierRemovalStage>(
+      "cloud.outlier_removal", "Removes sparse outliers with PCL's StatisticalOutlierRemoval",
+      "the inliers, in input order; same frame, stamp and sensor_origin",
+      strata_schemas::cloud_outlier_removal);
+}
+
 void OutlierRemovalStage::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  in_ = ctx.input<msg::PointCloud>("cloud");
-  out_ = ctx.output<msg::PointCloud>("cloud");
+  in_ = ctx.input(kIn);
+  out_ = ctx.output(kOut);
   const Params& p = ctx.params();
-  mean_k_ = p.get<int>("mean_k", mean_k_);
-  stddev_mul_ = p.get<double>("stddev_mul", stddev_mul_);
+  mean_k_ = p.get<int>("mean_k");
+  stddev_mul_ = p.get<double>("stddev_mul");
   if (mean_k_ < 1 || mean_k_ == std::numeric_limits<int>::max()) {
     throw InputError("param 'mean_k' (" + std::to_string(mean_k_) + ") must be >= 1");
   }

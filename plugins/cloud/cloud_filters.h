@@ -37,16 +37,22 @@ bool voxelIndexFits(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, double
 
 class VoxelGridStage : public Stage {
  public:
-  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static constexpr Port<msg::PointCloud> kIn{"cloud"};
+  static constexpr Port<msg::PointCloud> kOut{"cloud"};
+
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
   void process(const Input& input) override;
 
+  // The params configure() read.
+  double leafSize() const { return leaf_size_; }
+  int minPointsPerVoxel() const { return min_points_; }
+
  private:
   StageContext* ctx_ = nullptr;
-  double leaf_size_ = 0.05;
-  int min_points_ = 1;
+  double leaf_size_ = 0.0;  // params leaf_size, min_points_per_voxel (set by configure())
+  int min_points_ = 0;
   InputPort<msg::PointCloud> in_;
   OutputPort<msg::PointCloud> out_;
   Counter* not_finite_ = nullptr;
@@ -55,15 +61,22 @@ class VoxelGridStage : public Stage {
 
 class OutlierRemovalStage : public Stage {
  public:
+  static constexpr Port<msg::PointCloud> kIn{"cloud"};
+  static constexpr Port<msg::PointCloud> kOut{"cloud"};
+
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
   void process(const Input& input) override;
 
+  // The params configure() read.
+  int meanK() const { return mean_k_; }
+  double stddevMul() const { return stddev_mul_; }
+
  private:
   StageContext* ctx_ = nullptr;
-  int mean_k_ = 8;
-  double stddev_mul_ = 1.0;
+  int mean_k_ = 0;  // params mean_k, stddev_mul (set by configure())
+  double stddev_mul_ = 0.0;
   InputPort<msg::PointCloud> in_;
   OutputPort<msg::PointCloud> out_;
   Counter* not_finite_ = nullptr;

@@ -19,6 +19,8 @@
 #include <exception>
 #include <system_error>
 
+#include "strata_cloud_schemas.h"
+
 namespace strata::cloud {
 namespace {
 
@@ -168,11 +170,21 @@ void writeCloudFile(const msg::PointCloud& cloud, const fs::path& target,
   }
 }
 
+StageSpec CloudWriterStage::spec() {
+  StageSpec s;
+  s.type = "io.cloud_writer";
+  s.summary = "Writes point clouds as PCD or PLY files NNNNNN.<format> with PCL, atomically";
+  s.inputs = {
+      portSpec(kCloud, true, "points to write; sensor_origin becomes the file's viewpoint")};
+  s.params_schema = strata_schemas::io_cloud_writer;
+  return s;
+}
+
 void CloudWriterStage::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  in_ = ctx.input<msg::PointCloud>("cloud");
+  in_ = ctx.input(kCloud);
   const Params& p = ctx.params();
-  const std::string format = p.get<std::string>("format", "pcd");
+  const std::string format = p.get<std::string>("format");
   if (format == "pcd") {
     options_.format = CloudFormat::kPcd;
   } else if (format == "ply") {
@@ -180,12 +192,12 @@ void CloudWriterStage::configure(StageContext& ctx) {
   } else {
     throw InputError("param 'format' ('" + format + "') must be 'pcd' or 'ply'");
   }
-  options_.binary = p.get<bool>("binary", true);
-  const std::int64_t every = p.get<std::int64_t>("every", 1);
+  options_.binary = p.get<bool>("binary");
+  const std::int64_t every = p.get<std::int64_t>("every");
   if (every < 1) throw InputError("param 'every' (" + std::to_string(every) + ") must be >= 1");
   every_ = static_cast<std::uint64_t>(every);
 
-  const std::string path = p.get<std::string>("path", "clouds");
+  const std::string path = p.get<std::string>("path");
   folder_ = ctx.outputPath(path);
   std::error_code ec;
   fs::create_directories(folder_, ec);

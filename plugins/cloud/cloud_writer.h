@@ -35,9 +35,11 @@ namespace strata::cloud {
 
 enum class CloudFormat { kPcd, kPly };
 
+// How a file is written: io.cloud_writer's params format and binary (its schema owns their
+// defaults; configure() sets both).
 struct CloudFileOptions {
   CloudFormat format = CloudFormat::kPcd;
-  bool binary = true;
+  bool binary = false;
 };
 
 // Writes `cloud` to `target` atomically (temporary in the same folder + rename). Throws
@@ -50,20 +52,25 @@ std::string cloudFileName(std::uint64_t index, CloudFormat format);
 
 class CloudWriterStage : public Stage {
  public:
-  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static constexpr Port<msg::PointCloud> kCloud{"cloud"};
+
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
   void process(const Input& input) override;
   void finish() override;
 
+  // What configure() read from the params: the folder (through ctx.outputPath()), the file
+  // options and `every`.
   const std::filesystem::path& folder() const { return folder_; }
+  const CloudFileOptions& fileOptions() const { return options_; }
+  std::uint64_t every() const { return every_; }
 
  private:
   StageContext* ctx_ = nullptr;
   std::filesystem::path folder_;
   CloudFileOptions options_;
-  std::uint64_t every_ = 1;
+  std::uint64_t every_ = 0;
   std::uint64_t received_ = 0;
   std::uint64_t written_ = 0;
   InputPort<msg::PointCloud> in_;

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "strata/depth_image.h"
+#include "strata_cloud_schemas.h"
 
 namespace strata::cloud {
 
@@ -53,19 +54,32 @@ msg::PointCloud depthToCloud(const msg::DepthImage& depth, const DepthToCloudOpt
   return cloud;
 }
 
+StageSpec DepthToCloudStage::spec() {
+  StageSpec s;
+  s.type = "depth.to_cloud";
+  s.summary = "Point cloud of a depth image through its pinhole intrinsics (camera or laser frame)";
+  s.inputs = {
+      portSpec(kDepth, true,
+               "depth along the optical axis, metres, NaN = none; intrinsics and calibration")};
+  s.outputs = {portSpec(
+      kCloud, false, "one point per pixel with depth, in param frame; sensor_origin = the camera")};
+  s.params_schema = strata_schemas::depth_to_cloud;
+  return s;
+}
+
 void DepthToCloudStage::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  in_ = ctx.input<msg::DepthImage>("depth");
-  out_ = ctx.output<msg::PointCloud>("cloud");
+  in_ = ctx.input(kDepth);
+  out_ = ctx.output(kCloud);
   const Params& p = ctx.params();
-  const std::string frame = p.get<std::string>("frame", "camera");
+  const std::string frame = p.get<std::string>("frame");
   if (frame != "camera" && frame != "laser") {
     throw InputError("param 'frame' ('" + frame + "') must be 'camera' or 'laser'");
   }
   options_.laser_frame = frame == "laser";
-  options_.camera_frame = p.get<std::string>("camera_frame", options_.camera_frame);
-  options_.laser_frame_id = p.get<std::string>("laser_frame", options_.laser_frame_id);
-  options_.max_depth = p.get<double>("max_depth", options_.max_depth);
+  options_.camera_frame = p.get<std::string>("camera_frame");
+  options_.laser_frame_id = p.get<std::string>("laser_frame");
+  options_.max_depth = p.get<double>("max_depth");
   if (!(options_.max_depth >= 0.0)) {
     throw InputError("param 'max_depth' (" + std::to_string(options_.max_depth) +
                      ") must be >= 0 (0: no limit)");

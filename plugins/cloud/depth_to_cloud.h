@@ -31,11 +31,12 @@
 
 namespace strata::cloud {
 
+// The stage's params (depth.to_cloud.json owns their defaults; configure() sets every field).
 struct DepthToCloudOptions {
-  bool laser_frame = false;  // false: the camera's optical frame
-  std::string camera_frame = "camera";
-  std::string laser_frame_id = "base_laser";
-  double max_depth = 0.0;  // 0: no limit
+  bool laser_frame = false;  // param frame == "laser"; false: the camera's optical frame
+  std::string camera_frame;
+  std::string laser_frame_id;  // param laser_frame
+  double max_depth = 0.0;      // 0: no limit
 };
 
 struct DepthToCloudStats {
@@ -52,11 +53,16 @@ msg::PointCloud depthToCloud(const msg::DepthImage& depth, const DepthToCloudOpt
 
 class DepthToCloudStage : public Stage {
  public:
-  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static constexpr Port<msg::DepthImage> kDepth{"depth"};
+  static constexpr Port<msg::PointCloud> kCloud{"cloud"};
+
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
   void process(const Input& input) override;
+
+  // The options configure() read from the params.
+  const DepthToCloudOptions& options() const { return options_; }
 
  private:
   StageContext* ctx_ = nullptr;

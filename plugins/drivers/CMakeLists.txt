@@ -23,11 +23,15 @@ target_sources(strata_drivers_core PRIVATE rosbag_reader.cpp rosbag_decode.cpp r
 target_link_libraries(strata_drivers_core PRIVATE BZip2::BZip2 PkgConfig::LZ4
   opencv_core opencv_imgcodecs)
 
+# Each stage's spec() sits beside its class in the core library, which embeds the schemas; the
+# plugin checks and installs the same files.
+set(drivers_schemas schemas/driver.carmen.json schemas/driver.stereo_sequence.json
+                    schemas/driver.dataset.json schemas/driver.rosbag.json)
+strata_embed_schemas(strata_drivers_core NAME strata_drivers SCHEMAS ${drivers_schemas})
+
 strata_add_plugin(strata_drivers
   SOURCES plugin.cpp
-  SCHEMAS schemas/driver.carmen.json schemas/driver.stereo_sequence.json
-          schemas/driver.dataset.json
-          schemas/driver.rosbag.json
+  SCHEMAS ${drivers_schemas}
   LIBRARIES strata_drivers_core)
 
 if(STRATA_BUILD_TESTS)
@@ -35,10 +39,13 @@ if(STRATA_BUILD_TESTS)
   include(GoogleTest)
   enable_testing()
   add_executable(drivers_tests tests/carmen_reader_test.cpp tests/carmen_driver_test.cpp
-    tests/calibration_test.cpp tests/stereo_sequence_test.cpp tests/dataset_test.cpp)
+    tests/calibration_test.cpp tests/stereo_sequence_test.cpp tests/dataset_test.cpp
+    tests/driver_defaults_test.cpp)
   target_sources(drivers_tests PRIVATE tests/rosbag_reader_test.cpp tests/rosbag_driver_test.cpp)
   target_include_directories(drivers_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-  target_link_libraries(drivers_tests PRIVATE strata_drivers_core GTest::gtest_main)
+  # The stages run under strata::testing::StageRunner (strata/testing.h).
+  target_link_libraries(drivers_tests PRIVATE strata_drivers_core strata::testing
+                        GTest::gtest_main)
   # Real logs live outside the repository (see ../shared/data/README.md).
   set(data_dir ${PROJECT_SOURCE_DIR}/../shared/data)
   target_compile_definitions(drivers_tests PRIVATE

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "strata_drivers_schemas.h"
+
 namespace strata::drivers {
 namespace {
 
@@ -13,10 +15,22 @@ constexpr std::size_t kMaxLoggedWarnings = 20;
 
 }  // namespace
 
+StageSpec CarmenDriver::spec() {
+  StageSpec s;
+  s.type = "driver.carmen";
+  s.summary = "Plays a CARMEN log (.clf/.log, plain or gzip) as laser scans and odometry";
+  s.outputs = {
+      portSpec(kScan, "one laser stream of the log (param laser)"),
+      portSpec(kOdom, "wheel odometry from ODOM lines"),
+  };
+  s.params_schema = strata_schemas::driver_carmen;
+  return s;
+}
+
 void CarmenDriver::configure(StageContext& ctx) {
   ctx_ = &ctx;
   const Params& p = ctx.params();
-  const std::string laser = p.get<std::string>("laser", "front");
+  const std::string laser = p.get<std::string>("laser");
   if (laser == "front") {
     stream_ = Stream::kFront;
     chosen_ = CarmenKind::kFrontLaser;
@@ -31,9 +45,9 @@ void CarmenDriver::configure(StageContext& ctx) {
   } else {
     throw InputError("param 'laser': '" + laser + "' is not one of front, rear, robotlaser1, auto");
   }
-  odom_from_laser_ = p.get<bool>("odom_from_laser", false);
-  frame_id_ = p.get<std::string>("frame_id", "base_laser");
-  range_min_ = p.get<double>("range_min", 0.0);
+  odom_from_laser_ = p.get<bool>("odom_from_laser");
+  frame_id_ = p.get<std::string>("frame_id");
+  range_min_ = p.get<double>("range_min");
   if (p.has("range_max")) range_max_ = p.get<double>("range_max");
   if (p.has("angle_min")) angle_min_ = p.get<double>("angle_min");
   if (p.has("fov")) fov_ = p.get<double>("fov");
@@ -42,8 +56,8 @@ void CarmenDriver::configure(StageContext& ctx) {
                      ") must be greater than 'range_min' (" + std::to_string(range_min_) + ")");
   }
 
-  scan_out_ = ctx.output<msg::LaserScan>("scan");
-  odom_out_ = ctx.output<msg::Odometry>("odom");
+  scan_out_ = ctx.output(kScan);
+  odom_out_ = ctx.output(kOdom);
   scans_counter_ = &ctx.counter("scans");
   odom_counter_ = &ctx.counter("odometry");
   malformed_counter_ = &ctx.counter("malformed_lines");
@@ -51,7 +65,7 @@ void CarmenDriver::configure(StageContext& ctx) {
   backwards_counter_ = &ctx.counter("stamps_backwards");
 
   CarmenReader::Options options;
-  options.strict = p.get<bool>("strict", false);
+  options.strict = p.get<bool>("strict");
   options.warn = [this](const std::string& text) {
     malformed_counter_->add();
     if (warnings_logged_ < kMaxLoggedWarnings) {

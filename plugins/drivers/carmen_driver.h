@@ -40,7 +40,9 @@ namespace strata::drivers {
 
 class CarmenDriver : public Source {
  public:
-  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static constexpr Port<msg::LaserScan> kScan{"scan"};
+  static constexpr Port<msg::Odometry> kOdom{"odom"};
+
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
@@ -65,7 +67,7 @@ class CarmenDriver : public Source {
   Stream stream_ = Stream::kFront;
   std::optional<CarmenKind> chosen_;  // the laser kind played; set on first sight for kAuto
   bool odom_from_laser_ = false;
-  std::string frame_id_ = "base_laser";
+  std::string frame_id_;
   double range_min_ = 0.0;
   std::optional<double> range_max_;
   std::optional<double> angle_min_;

@@ -5,13 +5,16 @@
 #include <algorithm>
 
 #include "stereo_sequence_driver.h"
+#include "strata_drivers_schemas.h"
 
 namespace strata::drivers {
 namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kStreamNames[] = {"odom", "scan", "stereo", "truth"};
+// By Stream.
+constexpr const char* kStreamNames[] = {DatasetDriver::kOdom.name, DatasetDriver::kScan.name,
+                                        DatasetDriver::kStereo.name, DatasetDriver::kTruth.name};
 constexpr const char* kStreamTypes[] = {msg::Odometry::kTypeName, msg::LaserScan::kTypeName,
                                         msg::StereoFrame::kTypeName, msg::Pose2D::kTypeName};
 // As in driver.carmen: the first few problems say what is wrong, a count says how much.
@@ -24,6 +27,21 @@ int laserStream(LaserOdomSource::Port port) { return port == LaserOdomSource::Po
 
 }  // namespace
 
+StageSpec DatasetDriver::spec() {
+  StageSpec s;
+  s.type = "driver.dataset";
+  s.summary =
+      "Plays a dataset folder: scans, odometry, stereo frames and true poses in stamp order";
+  s.outputs = {
+      portSpec(kScan, "laser scans from scan.clf (param laser) or scan.bag (/scan)"),
+      portSpec(kOdom, "wheel odometry from scan.clf or scan.bag (/odom)"),
+      portSpec(kStereo, "stereo/ frames (mono8) with calibration.yaml; silent without stereo/"),
+      portSpec(kTruth, "true poses from trajectory.txt (frame map); silent without it"),
+  };
+  s.params_schema = strata_schemas::driver_dataset;
+  return s;
+}
+
 void DatasetDriver::configure(StageContext& ctx) {
   ctx_ = &ctx;
   const Params& p = ctx.params();
@@ -34,10 +52,10 @@ void DatasetDriver::configure(StageContext& ctx) {
                      (fs::exists(folder_, ec) ? "is not a folder" : "does not exist"));
   }
 
-  odom_out_ = ctx.output<msg::Odometry>("odom");
-  scan_out_ = ctx.output<msg::LaserScan>("scan");
-  stereo_out_ = ctx.output<msg::StereoFrame>("stereo");
-  truth_out_ = ctx.output<msg::Pose2D>("truth");
+  odom_out_ = ctx.output(kOdom);
+  scan_out_ = ctx.output(kScan);
+  stereo_out_ = ctx.output(kStereo);
+  truth_out_ = ctx.output(kTruth);
   connected_ = {odom_out_.connected(), scan_out_.connected(), stereo_out_.connected(),
                 truth_out_.connected()};
   const char* counter_names[] = {"odometry", "scans", "stereo_frames", "truth_poses"};
@@ -58,8 +76,8 @@ void DatasetDriver::configure(StageContext& ctx) {
     if (have_bag)
       ctx.log().warn("{} has both scan.clf and scan.bag; using scan.clf", folder_.string());
     LaserOdomOptions options;
-    options.laser = p.get<std::string>("laser", "auto");
-    options.strict = p.get<bool>("strict", false);
+    options.laser = p.get<std::string>("laser");
+    options.strict = p.get<bool>("strict");
     options.warn = [this](const std::string& text) {
       malformed_counter_->add();
       if (warnings_logged_ < kMaxLoggedWarnings) {
@@ -72,7 +90,7 @@ void DatasetDriver::configure(StageContext& ctx) {
     laser_ = openCarmenLaserOdom(clf, options);
   } else {
     LaserOdomOptions options;
-    options.strict = p.get<bool>("strict", false);
+    options.strict = p.get<bool>("strict");
     options.warn = [this](const std::string& text) {
       malformed_counter_->add();
       if (warnings_logged_ < kMaxLoggedWarnings) ctx_->log().warn("{}", text);
@@ -83,7 +101,7 @@ void DatasetDriver::configure(StageContext& ctx) {
 
   // Stereo.
   const fs::path stereo_dir = folder_ / "stereo";
-  if (!p.get<bool>("stereo", true)) {
+  if (!p.get<bool>("stereo")) {
     ctx.log().info("stereo: false, so the stereo port stays silent");
   } else if (!fs::is_directory(stereo_dir, ec)) {
     ctx.log().info("{} has no stereo/ folder, so the stereo port stays silent", folder_.string());
@@ -92,7 +110,7 @@ void DatasetDriver::configure(StageContext& ctx) {
     calibration_ = loadCalibration(findCalibration(stereo_dir, {}));
     for (const std::string& w : calibration_.unknown_keys) ctx.log().warn("{}", w);
     stereo_->checkSize(calibration_);
-    stereo_frames_ = selectFrames(stereo_->size(), 0, p.get<std::int64_t>("stereo_stride", 1), -1);
+    stereo_frames_ = selectFrames(stereo_->size(), 0, p.get<std::int64_t>("stereo_stride"), -1);
   }
 
   // Ground truth.
@@ -122,16 +140,16 @@ void DatasetDriver::fillLaser(Stream stream) {
 std::optional<Time> DatasetDriver::head(Stream s) {
   if (!connected_[s]) return std::nullopt;
   switch (s) {
-    case kOdom:
-    case kScan:
+    case kOdomStream:
+    case kScanStream:
       if (!laser_) return std::nullopt;
       fillLaser(s);
       if (laser_queue_[s].empty()) return std::nullopt;
       return laser_queue_[s].front().message->header.stamp;
-    case kStereo:
+    case kStereoStream:
       if (!stereo_ || stereo_next_ >= stereo_frames_.size()) return std::nullopt;
       return stereo_->stamp(stereo_frames_[stereo_next_]);
-    case kTruth:
+    case kTruthStream:
       if (truth_next_ >= truth_.size()) return std::nullopt;
       return truth_[truth_next_].stamp;
     default:
@@ -155,26 +173,26 @@ void DatasetDriver::checkOrder(Stream s, Time stamp, std::size_t line) {
 
 void DatasetDriver::emit(Stream s) {
   switch (s) {
-    case kOdom:
-    case kScan: {
+    case kOdomStream:
+    case kScanStream: {
       LaserOdomSource::Item item = std::move(laser_queue_[s].front());
       laser_queue_[s].pop_front();
       checkOrder(s, item.message->header.stamp, item.line);
-      if (s == kOdom) {
+      if (s == kOdomStream) {
         odom_out_.emit(std::static_pointer_cast<const msg::Odometry>(item.message));
       } else {
         scan_out_.emit(std::static_pointer_cast<const msg::LaserScan>(item.message));
       }
       break;
     }
-    case kStereo: {
+    case kStereoStream: {
       const std::size_t frame = stereo_frames_[stereo_next_++];
       auto f = makeStereoFrame(*stereo_, frame, false, calibration_.stereo);
       checkOrder(s, f->header.stamp, frame + 1);
       stereo_out_.emit(std::move(f));
       break;
     }
-    case kTruth: {
+    case kTruthStream: {
       const formats::TumPose& t = truth_[truth_next_++];
       auto pose = std::make_shared<msg::Pose2D>();
       pose->header.stamp = t.stamp;
@@ -212,7 +230,7 @@ bool DatasetDriver::produce() {
 double DatasetDriver::progress() const {
   if (!laser_) return -1.0;
   double p = laser_->progress();
-  if (stereo_ && connected_[kStereo] && !stereo_frames_.empty()) {
+  if (stereo_ && connected_[kStereoStream] && !stereo_frames_.empty()) {
     p = std::min(p, double(stereo_next_) / double(stereo_frames_.size()));
   }
   return p;
@@ -256,13 +274,13 @@ void DatasetDriver::finish() {
   if (!laser_) return;
   ctx_->log().info("{}", laser_->report());
   ctx_->log().info("{}: emitted {} odometry, {} scans, {} stereo frames, {} true poses",
-                   folder_.string(), emitted_[kOdom], emitted_[kScan], emitted_[kStereo],
-                   emitted_[kTruth]);
+                   folder_.string(), emitted_[kOdomStream], emitted_[kScanStream],
+                   emitted_[kStereoStream], emitted_[kTruthStream]);
   if (backwards_ > 0) {
     ctx_->log().warn("{}: {} stamps went backwards (kept in file order)", folder_.string(),
                      backwards_);
   }
-  if (emitted_[kScan] == 0 && connected_[kScan]) {
+  if (emitted_[kScanStream] == 0 && connected_[kScanStream]) {
     ctx_->log().warn("{}: no scans of the chosen laser stream", laser_->path().string());
   }
 }

@@ -45,7 +45,11 @@ namespace strata::drivers {
 
 class DatasetDriver : public Source {
  public:
-  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static constexpr Port<msg::LaserScan> kScan{"scan"};
+  static constexpr Port<msg::Odometry> kOdom{"odom"};
+  static constexpr Port<msg::StereoFrame> kStereo{"stereo"};
+  static constexpr Port<msg::Pose2D> kTruth{"truth"};
+
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
@@ -56,7 +60,13 @@ class DatasetDriver : public Source {
 
  private:
   // Output ports, in the order that breaks ties between equal stamps.
-  enum Stream { kOdom = 0, kScan = 1, kStereo = 2, kTruth = 3, kStreams = 4 };
+  enum Stream {
+    kOdomStream = 0,
+    kScanStream = 1,
+    kStereoStream = 2,
+    kTruthStream = 3,
+    kStreams = 4
+  };
 
   // Stamp of the next message of `stream`, if it has one (reads the laser file ahead as
   // needed).
@@ -70,7 +80,7 @@ class DatasetDriver : public Source {
   std::filesystem::path folder_;
 
   std::unique_ptr<LaserOdomSource> laser_;
-  std::array<std::deque<LaserOdomSource::Item>, 2> laser_queue_;  // by Stream kOdom / kScan
+  std::array<std::deque<LaserOdomSource::Item>, 2> laser_queue_;  // kOdomStream, kScanStream
   std::array<std::size_t, 2> laser_read_{};                       // items read, by stream
   bool laser_done_ = false;
 

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <map>
 
+#include "strata_drivers_schemas.h"
+
 namespace strata::drivers {
 namespace {
 
@@ -24,7 +26,31 @@ std::string_view withoutSlash(std::string_view frame) {
   return !frame.empty() && frame.front() == '/' ? frame.substr(1) : frame;
 }
 
+// A topic param's default, as the schema declares it: a missing default topic only silences
+// its port, while a topic the user named must be in the bag.
+std::string schemaDefaultTopic(const std::string& param) {
+  static const nlohmann::json schema = nlohmann::json::parse(strata_schemas::driver_rosbag);
+  return schema.at("properties").at(param).at("default").get<std::string>();
+}
+
 }  // namespace
+
+StageSpec RosbagDriver::spec() {
+  StageSpec s;
+  s.type = "driver.rosbag";
+  s.summary =
+      "Plays a ROS1 bag (2.0; none/bz2/lz4 chunks) in bag order: scans, odometry, images, tf";
+  s.outputs = {
+      portSpec(kScan, "sensor_msgs/LaserScan of scan_topic"),
+      portSpec(
+          kOdom,
+          "nav_msgs/Odometry of odom_topic, or odom_frame -> base_frame from tf (odom_from_tf)"),
+      portSpec(kImage, "sensor_msgs/Image and CompressedImage of image_topics"),
+      portSpec(kTf, false, "each transform of tf_topic"),
+  };
+  s.params_schema = strata_schemas::driver_rosbag;
+  return s;
+}
 
 void RosbagDriver::warnLimited(const std::string& text) {
   if (warnings_logged_ < kMaxLoggedWarnings) {
@@ -38,14 +64,14 @@ void RosbagDriver::warnLimited(const std::string& text) {
 void RosbagDriver::configure(StageContext& ctx) {
   ctx_ = &ctx;
   const Params& p = ctx.params();
-  strict_ = p.get<bool>("strict", false);
-  odom_frame_ = p.get<std::string>("odom_frame", "odom");
-  base_frame_ = p.get<std::string>("base_frame", "base_link");
+  strict_ = p.get<bool>("strict");
+  odom_frame_ = p.get<std::string>("odom_frame");
+  base_frame_ = p.get<std::string>("base_frame");
 
-  scan_out_ = ctx.output<msg::LaserScan>("scan");
-  odom_out_ = ctx.output<msg::Odometry>("odom");
-  image_out_ = ctx.output<msg::CameraImage>("image");
-  tf_out_ = ctx.output<msg::Transform>("tf");
+  scan_out_ = ctx.output(kScan);
+  odom_out_ = ctx.output(kOdom);
+  image_out_ = ctx.output(kImage);
+  tf_out_ = ctx.output(kTf);
   scans_counter_ = &ctx.counter("scans");
   odom_counter_ = &ctx.counter("odometry");
   image_counter_ = &ctx.counter("images");
@@ -64,22 +90,22 @@ void RosbagDriver::configure(StageContext& ctx) {
       std::make_unique<RosbagReader>(ctx.inputPath(p.get<std::string>("path")), std::move(options));
   routes_.assign(reader_->connections().size(), Route{});
 
-  const std::string scan_topic = p.get<std::string>("scan_topic", "/scan");
-  const std::string odom_topic = p.get<std::string>("odom_topic", "/odom");
-  const std::string tf_topic = p.get<std::string>("tf_topic", "/tf");
-  const auto image_topics = p.get<std::vector<std::string>>("image_topics", {});
+  const std::string scan_topic = p.get<std::string>("scan_topic");
+  const std::string odom_topic = p.get<std::string>("odom_topic");
+  const std::string tf_topic = p.get<std::string>("tf_topic");
+  const auto image_topics = p.get<std::vector<std::string>>("image_topics");
 
-  route("scan_topic", scan_topic, "/scan", {kRosLaserScan}, Role::kScan);
+  route("scan_topic", scan_topic, schemaDefaultTopic("scan_topic"), {kRosLaserScan}, Role::kScan);
   for (const auto& topic : image_topics) {
     if (topic.empty()) throw InputError("param 'image_topics': an empty topic name");
     route("image_topics", topic, "", {kRosImage, kRosCompressedImage}, Role::kImage);
   }
   // tf/tfMessage is the ROS Groovy-era name of the same layout and md5sum.
-  const bool tf_present = route("tf_topic", tf_topic, "/tf",
+  const bool tf_present = route("tf_topic", tf_topic, schemaDefaultTopic("tf_topic"),
                                 {kRosTfMessage, {"tf/tfMessage", kRosTfMessage.md5sum}}, Role::kTf);
 
   // odom_from_tf: "auto", true or false (the schema allows nothing else).
-  const nlohmann::json mode = p.has("odom_from_tf") ? p.json().at("odom_from_tf") : "auto";
+  const auto mode = p.get<nlohmann::json>("odom_from_tf");
   const bool odom_in_bag = !odom_topic.empty() && !reader_->connectionsOf(odom_topic).empty();
   if (mode.is_boolean()) {
     odom_from_tf_ = mode.get<bool>();
@@ -95,7 +121,7 @@ void RosbagDriver::configure(StageContext& ctx) {
     ctx.log().info("odom: from the {} -> {} transforms on {}{}", odom_frame_, base_frame_, tf_topic,
                    odom_in_bag ? " (odom_from_tf: true; " + odom_topic + " is not played)" : "");
   } else {
-    route("odom_topic", odom_topic, "/odom", {kRosOdometry}, Role::kOdom);
+    route("odom_topic", odom_topic, schemaDefaultTopic("odom_topic"), {kRosOdometry}, Role::kOdom);
   }
   if (!image_topics.empty() && !image_out_.connected()) {
     ctx.log().info("image_topics are set but the image port is not wired");
@@ -212,8 +238,8 @@ bool RosbagDriver::handle(const RosbagMessageView& m) {
         emitted = emitDecoded(m, image_out_, image_order_, images_, *image_counter_, decodeImage);
         break;
       case Role::kCompressedImage:
-        emitted =
-            emitDecoded(m, image_out_, image_order_, images_, *image_counter_, decodeCompressedImage);
+        emitted = emitDecoded(m, image_out_, image_order_, images_, *image_counter_,
+                              decodeCompressedImage);
         break;
       case Role::kTf: {
         const bool want_odom = odom_from_tf_ && odom_out_.connected();

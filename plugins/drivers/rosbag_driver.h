@@ -46,7 +46,11 @@ namespace strata::drivers {
 
 class RosbagDriver : public Source {
  public:
-  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static constexpr Port<msg::LaserScan> kScan{"scan"};
+  static constexpr Port<msg::Odometry> kOdom{"odom"};
+  static constexpr Port<msg::CameraImage> kImage{"image"};
+  static constexpr Port<msg::Transform> kTf{"tf"};
+
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
@@ -89,8 +93,8 @@ class RosbagDriver : public Source {
 
   bool strict_ = false;
   bool odom_from_tf_ = false;
-  std::string odom_frame_ = "odom";
-  std::string base_frame_ = "base_link";
+  std::string odom_frame_;
+  std::string base_frame_;
 
   std::vector<Route> routes_;  // by RosbagConnection::index
   std::vector<std::string> topic_names_;

@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "strata_drivers_schemas.h"
+
 namespace strata::drivers {
 
 nlohmann::json stereoSummary(const StereoSequence& seq, const std::vector<std::size_t>& frames,
@@ -28,22 +30,33 @@ nlohmann::json stereoSummary(const StereoSequence& seq, const std::vector<std::s
   return j;
 }
 
+StageSpec StereoSequenceDriver::spec() {
+  StageSpec s;
+  s.type = "driver.stereo_sequence";
+  s.summary = "Plays a stereo sequence folder (times.txt, NNNNNN_left/right.png, calibration.yaml)";
+  s.outputs = {
+      portSpec(kStereo, "rectified pairs (mono8, or bgr8 with color) with their calibration"),
+  };
+  s.params_schema = strata_schemas::driver_stereo_sequence;
+  return s;
+}
+
 void StereoSequenceDriver::configure(StageContext& ctx) {
   ctx_ = &ctx;
   const Params& p = ctx.params();
   const std::filesystem::path folder = ctx.inputPath(p.get<std::string>("path"));
-  const std::string given = p.get<std::string>("calibration", "");
-  color_ = p.get<bool>("color", false);
+  const std::string given = p.get<std::string>("calibration");
+  color_ = p.get<bool>("color");
 
   sequence_ = std::make_unique<StereoSequence>(folder);
   calibration_ = loadCalibration(
       findCalibration(folder, given.empty() ? std::filesystem::path() : ctx.inputPath(given)));
   for (const std::string& w : calibration_.unknown_keys) ctx.log().warn("{}", w);
   sequence_->checkSize(calibration_);
-  frames_ = selectFrames(sequence_->size(), p.get<std::int64_t>("start", 0),
-                         p.get<std::int64_t>("stride", 1), p.get<std::int64_t>("max_frames", -1));
+  frames_ = selectFrames(sequence_->size(), p.get<std::int64_t>("start"),
+                         p.get<std::int64_t>("stride"), p.get<std::int64_t>("max_frames"));
 
-  out_ = ctx.output<msg::StereoFrame>("stereo");
+  out_ = ctx.output(kStereo);
   frames_counter_ = &ctx.counter("frames");
   if (frames_.empty()) ctx.log().warn("{}: no frames to play", folder.string());
 }

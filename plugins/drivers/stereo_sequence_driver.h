@@ -32,7 +32,8 @@ namespace strata::drivers {
 
 class StereoSequenceDriver : public Source {
  public:
-  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static constexpr Port<msg::StereoFrame> kStereo{"stereo"};
+
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;

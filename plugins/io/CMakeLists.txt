@@ -14,10 +14,15 @@ find_package(octomap REQUIRED)
 target_include_directories(strata_io_core SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(strata_io_core PUBLIC ${OCTOMAP_LIBRARIES})
 
+# Each stage's spec() sits beside its class in the core library, which embeds the schemas; the
+# plugin checks and installs the same files.
+set(io_schemas schemas/io.trajectory_writer.json schemas/io.map_writer.json
+               schemas/io.octomap_writer.json)
+strata_embed_schemas(strata_io_core NAME strata_io SCHEMAS ${io_schemas})
+
 strata_add_plugin(strata_io
   SOURCES plugin.cpp
-  SCHEMAS schemas/io.trajectory_writer.json schemas/io.map_writer.json
-          schemas/io.octomap_writer.json
+  SCHEMAS ${io_schemas}
   LIBRARIES strata_io_core)
 
 if(STRATA_BUILD_TESTS)
@@ -25,12 +30,12 @@ if(STRATA_BUILD_TESTS)
   include(GoogleTest)
   enable_testing()
   add_executable(io_tests tests/atomic_file_test.cpp tests/trajectory_writer_test.cpp
-                          tests/map_writer_test.cpp tests/octomap_writer_test.cpp)
-  # The fake StageContext is shared with the drivers tests.
-  target_include_directories(io_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
-  # yaml-cpp and OpenCV read the written maps back as map_server and a viewer would.
-  target_link_libraries(io_tests PRIVATE strata_io_core yaml-cpp opencv_core opencv_imgcodecs
-                                         GTest::gtest_main)
+                          tests/map_writer_test.cpp tests/octomap_writer_test.cpp
+                          tests/io_defaults_test.cpp)
+  # The stages run under strata::testing::StageRunner (strata/testing.h); yaml-cpp and OpenCV
+  # read the written maps back as map_server and a viewer would.
+  target_link_libraries(io_tests PRIVATE strata_io_core strata::testing yaml-cpp opencv_core
+                                         opencv_imgcodecs GTest::gtest_main)
   target_include_directories(io_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
   target_compile_definitions(io_tests PRIVATE
     STRATA_IO_SCHEMA="${CMAKE_CURRENT_SOURCE_DIR}/schemas/io.trajectory_writer.json"

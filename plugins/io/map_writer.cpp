@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "atomic_file.h"
+#include "strata_io_schemas.h"
 
 namespace strata::io {
 namespace {
@@ -40,14 +41,26 @@ std::filesystem::path withExtension(const std::filesystem::path& prefix, const c
 
 }  // namespace
 
+StageSpec MapWriter::spec() {
+  StageSpec s;
+  s.type = "io.map_writer";
+  s.summary = "Writes an occupancy grid as a map_server map (PGM + YAML) and a PNG render";
+  s.inputs = {
+      portSpec(kMap, true, "the map to write (the last one received)"),
+      portSpec(kLaser, false, "laser-only map: obstacles of `map` not in it are green in the PNG"),
+  };
+  s.params_schema = strata_schemas::io_map_writer;
+  return s;
+}
+
 void MapWriter::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  map_in_ = ctx.input<msg::OccupancyGrid2D>("map");
-  laser_in_ = ctx.input<msg::OccupancyGrid2D>("laser");
+  map_in_ = ctx.input(kMap);
+  laser_in_ = ctx.input(kLaser);
   const Params& p = ctx.params();
-  occupied_thresh_ = p.get<double>("occupied_thresh", 0.65);
-  free_thresh_ = p.get<double>("free_thresh", 0.196);
-  png_ = p.get<bool>("png", true);
+  occupied_thresh_ = p.get<double>("occupied_thresh");
+  free_thresh_ = p.get<double>("free_thresh");
+  png_ = p.get<bool>("png");
   if (free_thresh_ >= occupied_thresh_) {
     throw InputError("param 'free_thresh' (" + std::to_string(free_thresh_) +
                      ") must be below 'occupied_thresh' (" + std::to_string(occupied_thresh_) +

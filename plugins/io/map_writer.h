@@ -18,11 +18,11 @@
 //   origin [x, y, yaw] (the grid's lower-left corner), negate 0, occupied_thresh, free_thresh.
 //   A PGM has no place for "partial" that map_server keeps, so when ctx.partial() the YAML's
 //   first line is "# partial: the run ended early" and the log says so.
-// - PNG (param `png`, default true), 8-bit BGR, same orientation as the PGM: the paper's
+// - PNG (param `png`), 8-bit BGR, same orientation as the PGM: the paper's
 //   obstacle rule P > 0.5 in white (255, 255, 255), other observed cells dark (40, 40, 40),
 //   unknown grey (128, 128, 128); with `laser` wired, an obstacle of `map` whose world position is
 //   no obstacle in `laser` (or outside it) is green (0, 255, 0): an obstacle only stereo saw.
-// - Params occupied_thresh (0.65) and free_thresh (0.196), map_server's defaults; configure()
+// - Params occupied_thresh and free_thresh (schema defaults: map_server's); configure()
 //   rejects free_thresh >= occupied_thresh.
 // - No map received: nothing is written and a warning says so. A map with a rotated origin
 //   (theta != 0) is written with that yaw in the YAML.
@@ -39,7 +39,9 @@ namespace strata::io {
 
 class MapWriter : public Stage {
  public:
-  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static constexpr Port<msg::OccupancyGrid2D> kMap{"map"};
+  static constexpr Port<msg::OccupancyGrid2D> kLaser{"laser"};
+
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
@@ -59,9 +61,9 @@ class MapWriter : public Stage {
   InputPort<msg::OccupancyGrid2D> map_in_;
   InputPort<msg::OccupancyGrid2D> laser_in_;
   std::filesystem::path prefix_;
-  double occupied_thresh_ = 0.65;
-  double free_thresh_ = 0.196;
-  bool png_ = true;
+  double occupied_thresh_ = 0.0;
+  double free_thresh_ = 0.0;
+  bool png_ = false;
   Ptr<msg::OccupancyGrid2D> map_;
   Ptr<msg::OccupancyGrid2D> laser_;
 };

@@ -7,13 +7,23 @@
 
 #include "atomic_file.h"
 #include "strata/error.h"
+#include "strata_io_schemas.h"
 
 namespace strata::io {
 
+StageSpec OctomapWriter::spec() {
+  StageSpec s;
+  s.type = "io.octomap_writer";
+  s.summary = "Writes an OcTree as an OctoMap .bt (binary) or .ot (full) file";
+  s.inputs = {portSpec(kOctree, true, "the tree to write (the last received)")};
+  s.params_schema = strata_schemas::io_octomap_writer;
+  return s;
+}
+
 void OctomapWriter::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  in_ = ctx.input<msg::OcTree>("octree");
-  const std::string path = ctx.params().get<std::string>("path", "");
+  in_ = ctx.input(kOctree);
+  const std::string path = ctx.params().get<std::string>("path");
   path_ = ctx.outputPath(path);
   const std::string ext = path_.extension().string();
   if (ext == ".bt") {

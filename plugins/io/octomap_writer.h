@@ -21,6 +21,8 @@ namespace strata::io {
 
 class OctomapWriter : public Stage {
  public:
+  static constexpr Port<msg::OcTree> kOctree{"octree"};
+
   static StageSpec spec();
   void configure(StageContext& ctx) override;
   void process(const Input& input) override;

@@ -6,13 +6,26 @@
 
 #include "atomic_file.h"
 #include "strata/formats/tum.h"
+#include "strata_io_schemas.h"
 
 namespace strata::io {
 
+StageSpec TrajectoryWriter::spec() {
+  StageSpec s;
+  s.type = "io.trajectory_writer";
+  s.summary = "Writes a pose or odometry stream as a TUM trajectory (t x y z qx qy qz qw)";
+  s.inputs = {
+      portSpec(kPose, false, "poses to write (wire this or odom)"),
+      portSpec(kOdom, false, "odometry to write (wire this or pose)"),
+  };
+  s.params_schema = strata_schemas::io_trajectory_writer;
+  return s;
+}
+
 void TrajectoryWriter::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  pose_in_ = ctx.input<msg::Pose2D>("pose");
-  odom_in_ = ctx.input<msg::Odometry>("odom");
+  pose_in_ = ctx.input(kPose);
+  odom_in_ = ctx.input(kOdom);
   if (pose_in_.connected() == odom_in_.connected()) {
     throw InputError(std::string(ctx.type()) + " needs exactly one of its inputs 'pose' and " +
                      "'odom' wired; " + (pose_in_.connected() ? "both are" : "neither is"));

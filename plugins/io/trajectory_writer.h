@@ -24,7 +24,9 @@ namespace strata::io {
 
 class TrajectoryWriter : public Stage {
  public:
-  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static constexpr Port<msg::Pose2D> kPose{"pose"};
+  static constexpr Port<msg::Odometry> kOdom{"odom"};
+
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;

@@ -11,9 +11,14 @@ set_target_properties(strata_slam_core PROPERTIES POSITION_INDEPENDENT_CODE ON
 target_include_directories(strata_slam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(strata_slam_core PUBLIC strata::sdk)
 
+# Each stage's spec() sits beside its class in the core library, which embeds the schemas; the
+# plugin checks and installs the same files.
+set(slam_schemas schemas/slam.icp.json schemas/slam.correlative.json)
+strata_embed_schemas(strata_slam_core NAME strata_slam SCHEMAS ${slam_schemas})
+
 strata_add_plugin(strata_slam
   SOURCES plugin.cpp
-  SCHEMAS schemas/slam.icp.json schemas/slam.correlative.json
+  SCHEMAS ${slam_schemas}
   LIBRARIES strata_slam_core)
 
 if(STRATA_BUILD_TESTS)
@@ -22,12 +27,12 @@ if(STRATA_BUILD_TESTS)
   enable_testing()
   add_executable(slam_tests tests/scan_points_test.cpp tests/likelihood_field_2d_test.cpp
     tests/matcher_test.cpp tests/scan_matching_stage_test.cpp tests/real_log_test.cpp)
-  # The fake StageContext is shared with the drivers tests; the real logs are read through the
-  # drivers' readers and scored with strata::formats' relations metric (that of `strata eval`).
-  target_include_directories(slam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests
-                             ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
+  # The stages run under strata::testing::StageRunner (strata/testing.h); the real logs are read
+  # through the drivers' readers and scored with strata::formats' relations metric (that of
+  # `strata eval`).
+  target_include_directories(slam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   target_link_libraries(slam_tests PRIVATE strata_slam_core strata_drivers_core strata::formats
-                        GTest::gtest_main)
+                        strata::testing GTest::gtest_main)
   set(data_dir ${PROJECT_SOURCE_DIR}/../shared/data)
   target_compile_definitions(slam_tests PRIVATE
     STRATA_MIT_CSAIL_CLF="${data_dir}/mit-csail/mit-csail.clf"

@@ -7,87 +7,111 @@
 #include <string>
 #include <vector>
 
+#include "strata_slam_schemas.h"
+
 namespace strata::slam {
 
 namespace {
 
 void readPair(const Params& p, const std::string& key, double out[2]) {
-  if (!p.has(key)) return;
   const auto v = p.get<std::vector<double>>(key);
   if (v.size() != 2) throw InputError("param '" + key + "': expected [base, per unit]");
   out[0] = v[0];
   out[1] = v[1];
 }
 
+// Both stages' ports: scans and odometry in, one pose per scan out.
+StageSpec scanMatchingSpec(const char* type, const char* summary, const char* schema) {
+  StageSpec s;
+  s.type = type;
+  s.summary = summary;
+  s.inputs = {
+      portSpec(ScanMatchingStage::kScan, true, "laser scans to match"),
+      portSpec(ScanMatchingStage::kOdom, true, "wheel odometry: the motion prior"),
+  };
+  s.outputs = {portSpec(ScanMatchingStage::kPose,
+                        "robot pose in frame map, one per scan, stamped with the scan's stamp")};
+  s.params_schema = schema;
+  return s;
+}
+
 }  // namespace
+
+StageSpec CorrelativeStage::spec() {
+  return scanMatchingSpec(
+      "slam.correlative",
+      "Real-time correlative scan matching (Olson 2009) against a local map of recent scans",
+      strata_schemas::slam_correlative);
+}
+
+StageSpec IcpStage::spec() {
+  return scanMatchingSpec(
+      "slam.icp", "Point-to-line ICP against a local map of recent scans, seeded by odometry",
+      strata_schemas::slam_icp);
+}
 
 ScanMatchingOptions scanMatchingOptions(const Params& p) {
   ScanMatchingOptions o;
-  if (p.has("laser_pose")) {
-    const auto v = p.get<std::vector<double>>("laser_pose");
-    if (v.size() != 3) throw InputError("param 'laser_pose': expected [x, y, theta]");
-    o.scan.laser_pose = {v[0], v[1], v[2]};
-  }
-  o.scan.min_range = p.get<double>("min_range", o.scan.min_range);
-  o.scan.max_range = p.get<double>("max_range", o.scan.max_range);
+  const auto v = p.get<std::vector<double>>("laser_pose");
+  if (v.size() != 3) throw InputError("param 'laser_pose': expected [x, y, theta]");
+  o.scan.laser_pose = {v[0], v[1], v[2]};
+  o.scan.min_range = p.get<double>("min_range");
+  o.scan.max_range = p.get<double>("max_range");
   if (o.scan.min_range >= o.scan.max_range) {
     throw InputError("param 'min_range' must be below 'max_range'");
   }
-  const std::string lookup = p.get<std::string>("odom_lookup", "stamp");
+  const std::string lookup = p.get<std::string>("odom_lookup");
   if (lookup == "arrival") {
     o.odom_lookup = OdomLookup::kArrival;
   } else if (lookup != "stamp") {
     throw InputError("param 'odom_lookup': expected 'stamp' or 'arrival', got '" + lookup + "'");
   }
-  o.voxel_size = p.get<double>("voxel_size", o.voxel_size);
-  o.min_points = p.get<int>("min_points", o.min_points);
+  o.voxel_size = p.get<double>("voxel_size");
+  o.min_points = p.get<int>("min_points");
   readPair(p, "motion_sigma_xy", o.motion_sigma_xy);
   readPair(p, "motion_sigma_theta", o.motion_sigma_theta);
   if (o.motion_sigma_xy[0] <= 0.0 || o.motion_sigma_theta[0] <= 0.0) {
     throw InputError("params 'motion_sigma_xy' and 'motion_sigma_theta': the base must be > 0");
   }
-  o.map.max_keyframes = p.get<int>("map_keyframes", o.map.max_keyframes);
-  o.map.keyframe_distance = p.get<double>("keyframe_distance", o.map.keyframe_distance);
-  o.map.keyframe_angle = p.get<double>("keyframe_angle", o.map.keyframe_angle);
-  o.max_pending_scans = p.get<int>("max_pending_scans", o.max_pending_scans);
-  o.max_scan_lead = fromSeconds(p.get<double>("max_scan_lead", toSeconds(o.max_scan_lead)));
-  o.max_scan_lag = fromSeconds(p.get<double>("max_scan_lag", toSeconds(o.max_scan_lag)));
-  o.jitter_sigma_xy = p.get<double>("jitter_sigma_xy", o.jitter_sigma_xy);
-  o.jitter_sigma_theta = p.get<double>("jitter_sigma_theta", o.jitter_sigma_theta);
-  o.max_consecutive_rejections =
-      p.get<int>("max_consecutive_rejections", o.max_consecutive_rejections);
+  o.map.max_keyframes = p.get<int>("map_keyframes");
+  o.map.keyframe_distance = p.get<double>("keyframe_distance");
+  o.map.keyframe_angle = p.get<double>("keyframe_angle");
+  o.max_pending_scans = p.get<int>("max_pending_scans");
+  o.max_scan_lead = fromSeconds(p.get<double>("max_scan_lead"));
+  o.max_scan_lag = fromSeconds(p.get<double>("max_scan_lag"));
+  o.jitter_sigma_xy = p.get<double>("jitter_sigma_xy");
+  o.jitter_sigma_theta = p.get<double>("jitter_sigma_theta");
+  o.max_consecutive_rejections = p.get<int>("max_consecutive_rejections");
   return o;
 }
 
 CorrelativeOptions correlativeOptions(const Params& p) {
   CorrelativeOptions o;
-  o.linear_window = p.get<double>("linear_window", o.linear_window);
-  o.angular_window = p.get<double>("angular_window", o.angular_window);
-  o.angular_step = p.get<double>("angular_step", o.angular_step);
-  o.window_sigmas = p.get<double>("window_sigmas", o.window_sigmas);
-  o.refine = p.get<bool>("refine", o.refine);
-  o.refine_iterations = p.get<int>("refine_iterations", o.refine_iterations);
-  o.min_score = p.get<double>("min_score", o.min_score);
-  o.recovery_linear_window = p.get<double>("recovery_linear_window", o.recovery_linear_window);
-  o.recovery_angular_window = p.get<double>("recovery_angular_window", o.recovery_angular_window);
+  o.linear_window = p.get<double>("linear_window");
+  o.angular_window = p.get<double>("angular_window");
+  o.angular_step = p.get<double>("angular_step");
+  o.window_sigmas = p.get<double>("window_sigmas");
+  o.refine = p.get<bool>("refine");
+  o.refine_iterations = p.get<int>("refine_iterations");
+  o.min_score = p.get<double>("min_score");
+  o.recovery_linear_window = p.get<double>("recovery_linear_window");
+  o.recovery_angular_window = p.get<double>("recovery_angular_window");
   return o;
 }
 
 IcpOptions icpOptions(const Params& p) {
   IcpOptions o;
-  o.max_iterations = p.get<int>("max_iterations", o.max_iterations);
-  o.max_correspondence_distance =
-      p.get<double>("max_correspondence_distance", o.max_correspondence_distance);
-  o.min_correspondence_distance =
-      p.get<double>("min_correspondence_distance", o.min_correspondence_distance);
-  o.gate_shrink = p.get<double>("gate_shrink", o.gate_shrink);
-  o.huber_delta = p.get<double>("huber_delta", o.huber_delta);
-  o.inlier_distance = p.get<double>("inlier_distance", o.inlier_distance);
-  o.min_inlier_fraction = p.get<double>("min_inlier_fraction", o.min_inlier_fraction);
-  o.restarts = p.get<int>("restarts", o.restarts);
-  o.start_angles = p.get<int>("start_angles", o.start_angles);
-  o.max_prior_sigmas = p.get<double>("max_prior_sigmas", o.max_prior_sigmas);
-  o.restart_angle = p.get<double>("restart_angle", o.restart_angle);
+  o.max_iterations = p.get<int>("max_iterations");
+  o.max_correspondence_distance = p.get<double>("max_correspondence_distance");
+  o.min_correspondence_distance = p.get<double>("min_correspondence_distance");
+  o.gate_shrink = p.get<double>("gate_shrink");
+  o.huber_delta = p.get<double>("huber_delta");
+  o.inlier_distance = p.get<double>("inlier_distance");
+  o.min_inlier_fraction = p.get<double>("min_inlier_fraction");
+  o.restarts = p.get<int>("restarts");
+  o.start_angles = p.get<int>("start_angles");
+  o.max_prior_sigmas = p.get<double>("max_prior_sigmas");
+  o.restart_angle = p.get<double>("restart_angle");
   if (o.min_correspondence_distance > o.max_correspondence_distance) {
     throw InputError(
         "param 'min_correspondence_distance' must not exceed 'max_correspondence_distance'");
@@ -100,9 +124,9 @@ void ScanMatchingStage::configure(StageContext& ctx) {
   options_ = scanMatchingOptions(ctx.params());
   configureMatcher(ctx.params(), options_.map);
   map_ = std::make_unique<LocalMap2D>(options_.map);
-  scan_in_ = ctx.input<msg::LaserScan>("scan");
-  odom_in_ = ctx.input<msg::Odometry>("odom");
-  pose_out_ = ctx.output<msg::Pose2D>("pose");
+  scan_in_ = ctx.input(kScan);
+  odom_in_ = ctx.input(kOdom);
+  pose_out_ = ctx.output(kPose);
   scans_ = &ctx.counter("scans");
   too_few_ = &ctx.counter("scans_too_few_points");
   rejected_ = &ctx.counter("matches_rejected");
@@ -280,9 +304,9 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
 
 void CorrelativeStage::configureMatcher(const Params& params, LocalMapOptions& map) {
   const CorrelativeOptions o = correlativeOptions(params);
-  map.resolution = params.get<double>("resolution", map.resolution);
-  map.sigma = params.get<double>("likelihood_sigma", map.sigma);
-  map.coarse_factor = params.get<int>("coarse_factor", map.coarse_factor);
+  map.resolution = params.get<double>("resolution");
+  map.sigma = params.get<double>("likelihood_sigma");
+  map.coarse_factor = params.get<int>("coarse_factor");
   // The field must reach past the map points by the search window, or candidates at the
   // window's edge would score against the void.
   map.margin = std::max(o.linear_window, o.recovery_linear_window) + 0.5;
@@ -298,7 +322,7 @@ void IcpStage::configureMatcher(const Params& params, LocalMapOptions& map) {
   const IcpOptions o = icpOptions(params);
   map.neighbor_cell = 0.1;  // see LocalMapOptions
   map.field = false;
-  map.thin_cell = params.get<double>("thin_cell", map.thin_cell);
+  map.thin_cell = params.get<double>("thin_cell");
   matcher_ = IcpMatcher(o);
 }
 

@@ -70,43 +70,53 @@ namespace strata::slam {
 
 enum class OdomLookup { kStamp, kArrival };
 
+// The params both stages share. The schemas (slam.correlative.json, slam.icp.json) own their
+// defaults: scanMatchingOptions() sets every field from the params, and nothing here restates
+// a default.
 struct ScanMatchingOptions {
-  ScanPointsOptions scan{0.1, 30.0, {}};
+  ScanPointsOptions scan;  // laser_pose, min_range, max_range
   OdomLookup odom_lookup = OdomLookup::kStamp;
-  double voxel_size = 0.05;
-  int min_points = 30;
-  double motion_sigma_xy[2] = {0.1, 0.2};     // metres, metres per metre
-  double motion_sigma_theta[2] = {0.1, 0.5};  // radians, radians per radian
-  LocalMapOptions map;
-  int max_pending_scans = 100;
-  Time max_scan_lead = kNanosPerSecond / 2;  // see the contract: jittered stamps
-  Time max_scan_lag = kNanosPerSecond / 10;
+  double voxel_size = 0.0;
+  int min_points = 0;
+  double motion_sigma_xy[2] = {};     // metres, metres per metre
+  double motion_sigma_theta[2] = {};  // radians, radians per radian
+  LocalMapOptions map;                // map_keyframes, keyframe_distance, keyframe_angle
+  int max_pending_scans = 0;
+  Time max_scan_lead = 0;  // see the contract: jittered stamps
+  Time max_scan_lag = 0;
   // Motion prior of a scan whose stamp was jittered (at least these, metres and radians).
-  double jitter_sigma_xy = 0.3;
-  double jitter_sigma_theta = 0.3;
+  double jitter_sigma_xy = 0.0;
+  double jitter_sigma_theta = 0.0;
   // After this many rejected matches in a row the local map no longer describes where the
   // robot is: it restarts from the current scan at the predicted pose.
-  int max_consecutive_rejections = 5;
+  int max_consecutive_rejections = 0;
   // Normals of keyframe points (ICP's lines): beam-order neighbours on each side, and how far
   // they may be from the point.
   int normal_half_window = 3;
   double normal_max_neighbor_distance = 0.3;
 };
 
-// Reads the options shared by both stages; values absent from params keep the defaults above
-// (which equal the schemas' defaults; a test checks).
+// Read the options from params that the stage's schema validated and filled with its defaults
+// (every key present; a missing one is an InputError naming it). scanMatchingOptions: the
+// shared ones; correlativeOptions and icpOptions: each matcher's own (the matchers' fields
+// that are no params keep CorrelativeOptions' and IcpOptions' values).
 ScanMatchingOptions scanMatchingOptions(const Params& params);
 CorrelativeOptions correlativeOptions(const Params& params);
 IcpOptions icpOptions(const Params& params);
 
 class ScanMatchingStage : public Stage {
  public:
+  static constexpr Port<msg::LaserScan> kScan{"scan"};
+  static constexpr Port<msg::Odometry> kOdom{"odom"};
+  static constexpr Port<msg::Pose2D> kPose{"pose"};
+
   void configure(StageContext& ctx) override;
   void process(const Input& input) override;
   void finish() override;
 
   // The state of the stage, exposed for tests and benchmarks.
   const LocalMap2D& localMap() const { return *map_; }
+  const ScanMatchingOptions& options() const { return options_; }
 
  protected:
   // Reads the matcher's params (and may adjust the map options it needs).

@@ -1,4 +1,4 @@
-// cloud.voxel_grid and cloud.outlier_removal through a fake StageContext: one point per occupied
+// cloud.voxel_grid and cloud.outlier_removal under StageRunner: one point per occupied
 // voxel of a known lattice, min_points_per_voxel, the header and sensor origin kept, non-finite
 // points counted and dropped, an isolated point removed from a dense cluster.
 #include "cloud_filters.h"
@@ -12,32 +12,28 @@
 #include <tuple>
 
 #include "cloud_test_util.h"
-#include "fake_stage_context.h"
+#include "strata/testing.h"
 
 namespace strata::cloud {
 namespace {
 
-using strata::testing::FakeStageContext;
+using strata::testing::StageRunner;
 using testing::makeCloud;
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 struct Outcome {
-  std::unique_ptr<FakeStageContext> ctx;
+  std::unique_ptr<StageRunner> runner;
   std::vector<Ptr<msg::PointCloud>> clouds;
 };
 
 template <class S>
 Outcome run(nlohmann::json params, const std::vector<std::shared_ptr<msg::PointCloud>>& in) {
   Outcome r;
-  r.ctx = std::make_unique<FakeStageContext>(std::move(params));
-  r.ctx->declareInput("cloud", msg::PointCloud::kTypeName, true);
-  r.ctx->declareOutput("cloud", msg::PointCloud::kTypeName);
-  S stage;
-  stage.configure(*r.ctx);
-  for (const auto& c : in) stage.process(Input(r.ctx->inputIndex("cloud"), c));
-  r.clouds = r.ctx->messages<msg::PointCloud>("cloud");
+  r.runner = std::make_unique<StageRunner>(StageRunner::of<S>(std::move(params)));
+  for (const auto& c : in) r.runner->push(S::kIn, c);
+  r.clouds = r.runner->outputs(S::kOut);
   return r;
 }
 
@@ -80,7 +76,7 @@ TEST(VoxelGrid, OnePointPerOccupiedVoxel) {
     voxels.insert({v.x(), v.y(), v.z()});
   }
   EXPECT_EQ(voxels.size(), 64u);
-  EXPECT_EQ(r.ctx->counterValue("points_not_finite"), 0);
+  EXPECT_EQ(r.runner->counter("points_not_finite"), 0);
 
   // A coarser leaf: 2 x 2 x 2 voxels of 10 cm.
   const auto coarse = run<VoxelGridStage>({{"leaf_size", 0.1}}, {in});
@@ -111,8 +107,8 @@ TEST(VoxelGrid, NonFinitePointsAreCountedAndDropped) {
   EXPECT_EQ(r.clouds[1]->points.size(), 64u);
   for (const auto& p : r.clouds[1]->points) EXPECT_TRUE(p.allFinite());
   expectSameHeader(*r.clouds[1], *in);
-  EXPECT_EQ(r.ctx->counterValue("points_not_finite"), 6);
-  const std::string log = r.ctx->logText();
+  EXPECT_EQ(r.runner->counter("points_not_finite"), 6);
+  const std::string log = r.runner->log();
   const auto first = log.find("points_not_finite");
   ASSERT_NE(first, std::string::npos) << log;
   EXPECT_EQ(log.find("points_not_finite", first + 1), std::string::npos) << "warned once: " << log;
@@ -126,7 +122,7 @@ TEST(VoxelGrid, EmptyCloudPassesThroughEmpty) {
   EXPECT_TRUE(r.clouds[0]->points.empty());
   EXPECT_TRUE(r.clouds[1]->points.empty());
   expectSameHeader(*r.clouds[0], *in);
-  EXPECT_EQ(r.ctx->counterValue("points_not_finite"), 1);
+  EXPECT_EQ(r.runner->counter("points_not_finite"), 1);
 }
 
 TEST(VoxelGrid, LeafTooSmallForTheExtentPassesThroughCounted) {
@@ -142,18 +138,14 @@ TEST(VoxelGrid, LeafTooSmallForTheExtentPassesThroughCounted) {
   const auto r = run<VoxelGridStage>({{"leaf_size", 1e-6}}, {in});
   ASSERT_EQ(r.clouds.size(), 1u);
   EXPECT_EQ(r.clouds[0]->points.size(), 2u);
-  EXPECT_EQ(r.ctx->counterValue("clouds_leaf_too_small"), 1);
-  EXPECT_EQ(r.ctx->counterValue("points_not_finite"), 1);
+  EXPECT_EQ(r.runner->counter("clouds_leaf_too_small"), 1);
+  EXPECT_EQ(r.runner->counter("points_not_finite"), 1);
 }
 
 TEST(VoxelGrid, ConfigureRejectsWhatTheSchemaRulesOut) {
   for (const nlohmann::json& params :
        {nlohmann::json{{"leaf_size", 0.0}}, nlohmann::json{{"min_points_per_voxel", 0}}}) {
-    FakeStageContext ctx(params);
-    ctx.declareInput("cloud", msg::PointCloud::kTypeName, true);
-    ctx.declareOutput("cloud", msg::PointCloud::kTypeName);
-    VoxelGridStage stage;
-    EXPECT_THROW(stage.configure(ctx), InputError) << params.dump();
+    EXPECT_THROW(StageRunner::of<VoxelGridStage>(params), InputError) << params.dump();
   }
 }
 
@@ -175,8 +167,8 @@ TEST(OutlierRemoval, RemovesAFarIsolatedPointAndKeepsTheCluster) {
   // The cluster, whole and in order, without the outlier.
   ASSERT_EQ(out.points.size(), cluster.size());
   for (std::size_t i = 0; i < cluster.size(); ++i) ASSERT_EQ(out.points[i], cluster[i]) << i;
-  EXPECT_EQ(r.ctx->counterValue("points_removed"), 1);
-  EXPECT_EQ(r.ctx->counterValue("clouds_too_small"), 0);
+  EXPECT_EQ(r.runner->counter("points_removed"), 1);
+  EXPECT_EQ(r.runner->counter("clouds_too_small"), 0);
 }
 
 TEST(OutlierRemoval, NonFinitePointsAreCountedAndDropped) {
@@ -188,9 +180,9 @@ TEST(OutlierRemoval, NonFinitePointsAreCountedAndDropped) {
   ASSERT_EQ(r.clouds.size(), 1u);
   EXPECT_EQ(r.clouds[0]->points.size(), cluster.size());
   for (const auto& p : r.clouds[0]->points) EXPECT_TRUE(p.allFinite());
-  EXPECT_EQ(r.ctx->counterValue("points_not_finite"), 2);
-  EXPECT_EQ(r.ctx->counterValue("points_removed"), 1);
-  EXPECT_NE(r.ctx->logText().find("points_not_finite"), std::string::npos);
+  EXPECT_EQ(r.runner->counter("points_not_finite"), 2);
+  EXPECT_EQ(r.runner->counter("points_removed"), 1);
+  EXPECT_NE(r.runner->log().find("points_not_finite"), std::string::npos);
 }
 
 TEST(OutlierRemoval, EmptyAndTooSmallCloudsPassThrough) {
@@ -203,8 +195,8 @@ TEST(OutlierRemoval, EmptyAndTooSmallCloudsPassThrough) {
   EXPECT_TRUE(r.clouds[0]->points.empty());
   expectSameHeader(*r.clouds[0], *empty);
   EXPECT_EQ(r.clouds[1]->points, small->points);
-  EXPECT_EQ(r.ctx->counterValue("clouds_too_small"), 1);
-  EXPECT_EQ(r.ctx->counterValue("points_removed"), 0);
+  EXPECT_EQ(r.runner->counter("clouds_too_small"), 1);
+  EXPECT_EQ(r.runner->counter("points_removed"), 0);
   // With mean_k 3 the same five points are filtered: the one 50 m away goes.
   const auto k3 = run<OutlierRemovalStage>({{"mean_k", 3}}, {small});
   ASSERT_EQ(k3.clouds.at(0)->points.size(), 4u);
@@ -214,11 +206,7 @@ TEST(OutlierRemoval, EmptyAndTooSmallCloudsPassThrough) {
 TEST(OutlierRemoval, ConfigureRejectsWhatTheSchemaRulesOut) {
   for (const nlohmann::json& params :
        {nlohmann::json{{"mean_k", 0}}, nlohmann::json{{"stddev_mul", 0.0}}}) {
-    FakeStageContext ctx(params);
-    ctx.declareInput("cloud", msg::PointCloud::kTypeName, true);
-    ctx.declareOutput("cloud", msg::PointCloud::kTypeName);
-    OutlierRemovalStage stage;
-    EXPECT_THROW(stage.configure(ctx), InputError) << params.dump();
+    EXPECT_THROW(StageRunner::of<OutlierRemovalStage>(params), InputError) << params.dump();
   }
 }
 

@@ -1,25 +1,27 @@
-// The cloud plugin as `strata` sees it: the schema files (draft 7, closed, every param with a
-// default and a description, the limits the brief sets), the built plugin library loaded
-// through the runtime's registry, and every stage configured from its spec's ports and its
-// schema's defaults.
+// The cloud plugin's params as `strata` applies them: the schema files (draft 7, closed, every
+// param with a default and a description, the limits the brief sets; each stage's embedded
+// schema is its file), checked and default-filled as StageRunner and the runtime do, and what
+// each stage reads from {} (the schema's defaults, nothing of its own). That the built library
+// is accepted with these schemas is tests/built_plugins_test.cpp's (every plugin of the build).
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <set>
 #include <string>
 
+#include "cloud_filters.h"
 #include "cloud_test_util.h"
+#include "cloud_writer.h"
 #include "depth_to_cloud.h"
-#include "fake_stage_context.h"
-#include "param_schema.h"
-#include "plugin_registry.h"
+#include "strata/error.h"
+#include "strata/testing.h"
 
 namespace strata::cloud {
 namespace {
 
 using nlohmann::json;
-using runtime::ParamSchema;
-using strata::testing::FakeStageContext;
+using strata::testing::filledParams;
+using strata::testing::StageRunner;
 
 const char* const kTypes[] = {"depth.to_cloud", "cloud.voxel_grid", "cloud.outlier_removal",
                               "io.cloud_writer"};
@@ -30,14 +32,24 @@ json readSchema(const std::string& type) {
   return json::parse(in);
 }
 
-json defaultsOf(const std::string& type) {
-  json params = json::object();
-  ParamSchema(readSchema(type)).fillDefaults(params);
-  return params;
+StageSpec specOf(const std::string& type) {
+  for (const StageSpec& s : {DepthToCloudStage::spec(), VoxelGridStage::spec(),
+                             OutlierRemovalStage::spec(), CloudWriterStage::spec()}) {
+    if (s.type == type) return s;
+  }
+  ADD_FAILURE() << "no stage " << type;
+  return {};
 }
 
+json defaultsOf(const std::string& type) { return filledParams(specOf(type)); }
+
 bool accepts(const std::string& type, const json& params) {
-  return ParamSchema(readSchema(type)).validate(params).empty();
+  try {
+    filledParams(specOf(type), params);
+    return true;
+  } catch (const InputError&) {
+    return false;
+  }
 }
 
 TEST(CloudSchemas, AreClosedDraft7WithADefaultAndDescriptionPerParam) {
@@ -54,28 +66,46 @@ TEST(CloudSchemas, AreClosedDraft7WithADefaultAndDescriptionPerParam) {
       EXPECT_TRUE(prop.contains("default")) << key;
       EXPECT_TRUE(prop.contains("description")) << key;
     }
-    const ParamSchema compiled(schema);
-    EXPECT_TRUE(compiled.validate(json::object()).empty());
-    EXPECT_TRUE(compiled.validate(defaultsOf(type)).empty());
-    EXPECT_FALSE(compiled.validate({{"no_such_param", 1}}).empty());
+    EXPECT_EQ(json::parse(specOf(type).params_schema), schema);  // embedded = the file
+    EXPECT_TRUE(accepts(type, json::object()));
+    EXPECT_TRUE(accepts(type, defaultsOf(type)));
+    EXPECT_FALSE(accepts(type, {{"no_such_param", 1}}));
   }
 }
 
-TEST(CloudSchemas, DefaultsAreTheDocumentedOnes) {
-  EXPECT_EQ(defaultsOf("depth.to_cloud"), json({{"frame", "camera"},
-                                                {"camera_frame", "camera"},
-                                                {"laser_frame", "base_laser"},
-                                                {"max_depth", 0}}));
-  const DepthToCloudOptions code;  // what configure() falls back to
-  EXPECT_FALSE(code.laser_frame);
-  EXPECT_EQ(code.camera_frame, "camera");
-  EXPECT_EQ(code.laser_frame_id, "base_laser");
-  EXPECT_EQ(code.max_depth, 0.0);
-  EXPECT_EQ(defaultsOf("cloud.voxel_grid"),
-            json({{"leaf_size", 0.05}, {"min_points_per_voxel", 1}}));
-  EXPECT_EQ(defaultsOf("cloud.outlier_removal"), json({{"mean_k", 8}, {"stddev_mul", 1.0}}));
-  EXPECT_EQ(defaultsOf("io.cloud_writer"),
-            json({{"path", "clouds"}, {"format", "pcd"}, {"binary", true}, {"every", 1}}));
+// Each stage configured on {} reads exactly its schema's defaults (the stages have no fallback
+// values of their own): compared through what each exposes of its resolved params.
+TEST(CloudStages, EverySchemaDefaultIsWhatTheStageReadsFromEmptyParams) {
+  {
+    const json d = defaultsOf("depth.to_cloud");
+    auto runner = StageRunner::of<DepthToCloudStage>();
+    const DepthToCloudOptions& o = runner.as<DepthToCloudStage>().options();
+    EXPECT_EQ(o.laser_frame, d["frame"] == "laser");
+    EXPECT_EQ(o.camera_frame, d["camera_frame"]);
+    EXPECT_EQ(o.laser_frame_id, d["laser_frame"]);
+    EXPECT_EQ(o.max_depth, d["max_depth"].get<double>());
+  }
+  {
+    const json d = defaultsOf("cloud.voxel_grid");
+    auto runner = StageRunner::of<VoxelGridStage>();
+    EXPECT_EQ(runner.as<VoxelGridStage>().leafSize(), d["leaf_size"].get<double>());
+    EXPECT_EQ(runner.as<VoxelGridStage>().minPointsPerVoxel(), d["min_points_per_voxel"]);
+  }
+  {
+    const json d = defaultsOf("cloud.outlier_removal");
+    auto runner = StageRunner::of<OutlierRemovalStage>();
+    EXPECT_EQ(runner.as<OutlierRemovalStage>().meanK(), d["mean_k"]);
+    EXPECT_EQ(runner.as<OutlierRemovalStage>().stddevMul(), d["stddev_mul"].get<double>());
+  }
+  {
+    const json d = defaultsOf("io.cloud_writer");
+    auto runner = StageRunner::of<CloudWriterStage>();
+    const CloudWriterStage& w = runner.as<CloudWriterStage>();
+    EXPECT_EQ(w.folder(), runner.outDir() / d["path"].get<std::string>());
+    EXPECT_EQ(w.fileOptions().format == CloudFormat::kPly ? "ply" : "pcd", d["format"]);
+    EXPECT_EQ(w.fileOptions().binary, d["binary"]);
+    EXPECT_EQ(w.every(), d["every"]);
+  }
 }
 
 TEST(CloudSchemas, RuleOutWhatTheStagesCannotUse) {
@@ -95,47 +125,6 @@ TEST(CloudSchemas, RuleOutWhatTheStagesCannotUse) {
   EXPECT_FALSE(accepts("io.cloud_writer", {{"format", "las"}}));
   EXPECT_FALSE(accepts("io.cloud_writer", {{"every", 0}}));
   EXPECT_FALSE(accepts("io.cloud_writer", {{"path", ""}}));
-}
-
-// The plugin library as built: four types with the schemas above (embedded), whose stages
-// configure against the ports their specs declare.
-TEST(CloudPlugin, LoadsAndEveryStageConfiguresFromItsSpec) {
-  runtime::PluginRegistry registry;
-  ASSERT_TRUE(registry.loadLibrary(STRATA_CLOUD_PLUGIN_FILE))
-      << (registry.refused().empty() ? "" : registry.refused()[0].reason);
-  testing::TestDir dir;
-  for (const char* type : kTypes) {
-    SCOPED_TRACE(type);
-    const runtime::StageType* t = registry.find(type);
-    ASSERT_NE(t, nullptr);
-    EXPECT_EQ(t->plugin_name, "cloud");
-    EXPECT_EQ(t->schema->json(), readSchema(type));
-    EXPECT_FALSE(t->spec.summary.empty());
-    std::set<std::string> names;
-    FakeStageContext ctx(defaultsOf(type));
-    ctx.out_dir = dir.path();
-    for (const PortSpec& p : t->spec.inputs) {
-      EXPECT_FALSE(p.description.empty()) << p.name;
-      ctx.declareInput(p.name, p.type.c_str(), true);
-      names.insert("in " + p.name + ": " + p.type);
-    }
-    for (const PortSpec& p : t->spec.outputs) {
-      EXPECT_FALSE(p.description.empty()) << p.name;
-      ctx.declareOutput(p.name, p.type.c_str(), true);
-      names.insert("out " + p.name + ": " + p.type);
-    }
-    const std::string type_name = type;
-    if (type_name == "depth.to_cloud") {
-      EXPECT_EQ(names, (std::set<std::string>{"in depth: DepthImage", "out cloud: PointCloud"}));
-    } else if (type_name == "io.cloud_writer") {
-      EXPECT_EQ(names, (std::set<std::string>{"in cloud: PointCloud"}));
-    } else {
-      EXPECT_EQ(names, (std::set<std::string>{"in cloud: PointCloud", "out cloud: PointCloud"}));
-    }
-    std::unique_ptr<Stage> stage = t->make();  // loads the library (in a child first)
-    EXPECT_NO_THROW(stage->configure(ctx));
-  }
-  EXPECT_TRUE(std::filesystem::is_directory(dir.path() / "clouds"));
 }
 
 }  // namespace

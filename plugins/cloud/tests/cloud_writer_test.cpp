@@ -20,33 +20,29 @@
 #include <vector>
 
 #include "cloud_test_util.h"
-#include "fake_stage_context.h"
+#include "strata/testing.h"
 
 namespace strata::cloud {
 namespace {
 
 namespace fs = std::filesystem;
-using strata::testing::FakeStageContext;
+using strata::testing::StageRunner;
 using testing::makeCloud;
 using testing::TestDir;
 
-struct Writer {
-  std::unique_ptr<FakeStageContext> ctx;
-  CloudWriterStage stage;
-};
-
-std::unique_ptr<Writer> makeWriter(nlohmann::json params, const fs::path& out_dir) {
-  auto w = std::make_unique<Writer>();
-  w->ctx = std::make_unique<FakeStageContext>(std::move(params));
-  w->ctx->out_dir = out_dir;
-  w->ctx->declareInput("cloud", msg::PointCloud::kTypeName, true);
-  w->stage.configure(*w->ctx);
-  return w;
+StageRunner runWriter(nlohmann::json params, const fs::path& out_dir) {
+  StageRunner::Options options;
+  options.out_dir = out_dir;
+  return StageRunner::of<CloudWriterStage>(std::move(params), std::move(options));
 }
 
-void feed(Writer& w, const std::vector<std::shared_ptr<msg::PointCloud>>& clouds) {
-  for (const auto& c : clouds) w.stage.process(Input(w.ctx->inputIndex("cloud"), c));
-  w.stage.finish();
+std::unique_ptr<StageRunner> makeWriter(nlohmann::json params, const fs::path& out_dir) {
+  return std::make_unique<StageRunner>(runWriter(std::move(params), out_dir));
+}
+
+void feed(StageRunner& w, const std::vector<std::shared_ptr<msg::PointCloud>>& clouds) {
+  for (const auto& c : clouds) w.push(CloudWriterStage::kCloud, c);
+  w.finish();
 }
 
 // Random floats of every magnitude a cloud holds (none with a short decimal form).
@@ -154,7 +150,7 @@ TEST(CloudWriter, BinaryPcdReadsBackBitwiseWithItsSensorOrigin) {
   const auto cloud = randomCloud(1000, 1);
   auto w = makeWriter({{"path", "clouds"}}, dir.path());  // defaults: pcd, binary, every 1
   feed(*w, {cloud});
-  EXPECT_EQ(w->stage.folder(), dir.path() / "clouds");
+  EXPECT_EQ(w->as<CloudWriterStage>().folder(), dir.path() / "clouds");
   EXPECT_EQ(entries(dir.path() / "clouds"), std::vector<std::string>{"000000.pcd"});
   pcl::PointCloud<pcl::PointXYZ> read;
   ASSERT_EQ(pcl::io::loadPCDFile((dir.path() / "clouds/000000.pcd").string(), read), 0);
@@ -168,8 +164,8 @@ TEST(CloudWriter, BinaryPcdReadsBackBitwiseWithItsSensorOrigin) {
   const auto data = text.find("DATA binary\n");
   ASSERT_NE(data, std::string::npos);
   EXPECT_EQ(text.size() - (data + 12), 1000u * 12u);
-  EXPECT_EQ(w->ctx->counterValue("clouds_written"), 1);
-  EXPECT_EQ(w->ctx->counterValue("points_written"), 1000);
+  EXPECT_EQ(w->counter("clouds_written"), 1);
+  EXPECT_EQ(w->counter("points_written"), 1000);
 }
 
 TEST(CloudWriter, AsciiPcdReadsBackTheSameFloats) {
@@ -231,9 +227,9 @@ TEST(CloudWriter, EveryNthCloudIsWrittenUnderConsecutiveNames) {
               0);
     expectSamePoints(read, *clouds[2 * i]);
   }
-  EXPECT_EQ(w->ctx->counterValue("clouds_written"), 3);
-  EXPECT_EQ(w->ctx->counterValue("points_written"), 10 + 12 + 14);
-  EXPECT_NE(w->ctx->logText().find("wrote 3 of 6 clouds"), std::string::npos) << w->ctx->logText();
+  EXPECT_EQ(w->counter("clouds_written"), 3);
+  EXPECT_EQ(w->counter("points_written"), 10 + 12 + 14);
+  EXPECT_NE(w->log().find("wrote 3 of 6 clouds"), std::string::npos) << w->log();
 
   auto all = makeWriter({{"path", "every1"}}, dir.path());
   feed(*all, clouds);
@@ -268,12 +264,8 @@ TEST(CloudWriter, UnusableFolderIsAnInputErrorNamingIt) {
   TestDir dir;
   { std::ofstream(dir.path() / "a_file") << "x"; }
   for (const std::string path : {"a_file", "a_file/sub"}) {
-    FakeStageContext ctx(nlohmann::json{{"path", path}});
-    ctx.out_dir = dir.path();
-    ctx.declareInput("cloud", msg::PointCloud::kTypeName, true);
-    CloudWriterStage stage;
     try {
-      stage.configure(ctx);
+      runWriter({{"path", path}}, dir.path());
       ADD_FAILURE() << "no error for " << path;
     } catch (const InputError& e) {
       const std::string what = e.what();
@@ -290,8 +282,7 @@ TEST(CloudWriter, ConfigureCreatesTheFolderAndWarnsAboutOldFiles) {
   EXPECT_TRUE(entries(dir.path() / "deep/er/clouds").empty()) << "no probe left behind";
   feed(*first, {randomCloud(5, 1), randomCloud(5, 2)});
   auto second = makeWriter({{"path", "deep/er/clouds"}}, dir.path());
-  EXPECT_NE(second->ctx->logText().find("already holds 2 .pcd files"), std::string::npos)
-      << second->ctx->logText();
+  EXPECT_NE(second->log().find("already holds 2 .pcd files"), std::string::npos) << second->log();
 }
 
 TEST(CloudWriter, WriteFailureIsARuntimeErrorNamingTheFile) {

@@ -1,4 +1,4 @@
-// depth.to_cloud through a fake StageContext: the pinhole model pixel by pixel in both frames,
+// depth.to_cloud under StageRunner: the pinhole model pixel by pixel in both frames,
 // frame ids and sensor origins, pixels without depth counted and never points, max_depth, and
 // malformed images dropped and counted.
 #include "depth_to_cloud.h"
@@ -9,12 +9,12 @@
 #include <limits>
 #include <string>
 
-#include "fake_stage_context.h"
+#include "strata/testing.h"
 
 namespace strata::cloud {
 namespace {
 
-using strata::testing::FakeStageContext;
+using strata::testing::StageRunner;
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -50,19 +50,15 @@ std::shared_ptr<msg::DepthImage> makeImage() {
 }
 
 struct Outcome {
-  std::unique_ptr<FakeStageContext> ctx;
+  std::unique_ptr<StageRunner> runner;
   std::vector<Ptr<msg::PointCloud>> clouds;
 };
 
 Outcome run(nlohmann::json params, const std::vector<std::shared_ptr<msg::DepthImage>>& images) {
   Outcome r;
-  r.ctx = std::make_unique<FakeStageContext>(std::move(params));
-  r.ctx->declareInput("depth", msg::DepthImage::kTypeName, true);
-  r.ctx->declareOutput("cloud", msg::PointCloud::kTypeName);
-  DepthToCloudStage stage;
-  stage.configure(*r.ctx);
-  for (const auto& image : images) stage.process(Input(r.ctx->inputIndex("depth"), image));
-  r.clouds = r.ctx->messages<msg::PointCloud>("cloud");
+  r.runner = std::make_unique<StageRunner>(StageRunner::of<DepthToCloudStage>(std::move(params)));
+  for (const auto& image : images) r.runner->push(DepthToCloudStage::kDepth, image);
+  r.clouds = r.runner->outputs(DepthToCloudStage::kCloud);
   return r;
 }
 
@@ -96,9 +92,9 @@ TEST(DepthToCloud, CameraFramePointsFollowThePinholeModel) {
       EXPECT_LT((c.points[i].cast<double>() - want).norm(), 1e-6) << "pixel " << u << ", " << v;
     }
   }
-  EXPECT_EQ(r.ctx->counterValue("pixels_without_depth"), 4);
-  EXPECT_EQ(r.ctx->counterValue("points"), 8);
-  EXPECT_EQ(r.ctx->counterValue("frames_rejected"), 0);
+  EXPECT_EQ(r.runner->counter("pixels_without_depth"), 4);
+  EXPECT_EQ(r.runner->counter("points"), 8);
+  EXPECT_EQ(r.runner->counter("frames_rejected"), 0);
 }
 
 TEST(DepthToCloud, LaserFramePointsAreMovedByTheCalibration) {
@@ -121,7 +117,7 @@ TEST(DepthToCloud, LaserFramePointsAreMovedByTheCalibration) {
       EXPECT_LT((c.points[i].cast<double>() - want).norm(), 1e-6) << "pixel " << u << ", " << v;
     }
   }
-  EXPECT_EQ(r.ctx->counterValue("pixels_without_depth"), 4);
+  EXPECT_EQ(r.runner->counter("pixels_without_depth"), 4);
 
   const Outcome named = run({{"frame", "laser"}, {"laser_frame", "laser"}}, {makeImage()});
   ASSERT_EQ(named.clouds.size(), 1u);
@@ -147,8 +143,8 @@ TEST(DepthToCloud, PixelsWithoutDepthAreCountedAndNeverPoints) {
     EXPECT_TRUE(p.allFinite());
     EXPECT_GT(p.z(), 0.f);
   }
-  EXPECT_EQ(r.ctx->counterValue("pixels_without_depth"), 2 * 7);
-  EXPECT_EQ(r.ctx->counterValue("points"), 2 * 5);
+  EXPECT_EQ(r.runner->counter("pixels_without_depth"), 2 * 7);
+  EXPECT_EQ(r.runner->counter("points"), 2 * 5);
 
   // No depth at all: an empty cloud, still emitted with its header.
   auto none = makeImage();
@@ -157,7 +153,7 @@ TEST(DepthToCloud, PixelsWithoutDepthAreCountedAndNeverPoints) {
   ASSERT_EQ(empty.clouds.size(), 1u);
   EXPECT_TRUE(empty.clouds[0]->points.empty());
   EXPECT_EQ(empty.clouds[0]->sensor_origin, Eigen::Vector3f(0.1f, -0.05f, 0.3f));
-  EXPECT_EQ(empty.ctx->counterValue("pixels_without_depth"), 12);
+  EXPECT_EQ(empty.runner->counter("pixels_without_depth"), 12);
 }
 
 TEST(DepthToCloud, MaxDepthDropsDeeperPixels) {
@@ -166,8 +162,8 @@ TEST(DepthToCloud, MaxDepthDropsDeeperPixels) {
   ASSERT_EQ(r.clouds.size(), 1u);
   ASSERT_EQ(r.clouds[0]->points.size(), 4u);
   for (const auto& p : r.clouds[0]->points) EXPECT_LE(p.z(), 2.f);
-  EXPECT_EQ(r.ctx->counterValue("pixels_beyond_max_depth"), 4);
-  EXPECT_EQ(r.ctx->counterValue("pixels_without_depth"), 4);
+  EXPECT_EQ(r.runner->counter("pixels_beyond_max_depth"), 4);
+  EXPECT_EQ(r.runner->counter("pixels_without_depth"), 4);
 }
 
 TEST(DepthToCloud, MalformedImagesAreCountedAndEmitNothing) {
@@ -183,10 +179,10 @@ TEST(DepthToCloud, MalformedImagesAreCountedAndEmitNothing) {
   nan_fx->intrinsics.fx = std::nan("");
   const Outcome r = run({}, {short_buffer, wrong_size, zero_fx, negative_fy, nan_fx});
   EXPECT_TRUE(r.clouds.empty());
-  EXPECT_EQ(r.ctx->counterValue("frames_rejected"), 5);
-  EXPECT_EQ(r.ctx->counterValue("points"), 0);
-  EXPECT_EQ(r.ctx->counterValue("pixels_without_depth"), 0);
-  const std::string log = r.ctx->logText();
+  EXPECT_EQ(r.runner->counter("frames_rejected"), 5);
+  EXPECT_EQ(r.runner->counter("points"), 0);
+  EXPECT_EQ(r.runner->counter("pixels_without_depth"), 0);
+  const std::string log = r.runner->log();
   const auto first = log.find("frames_rejected");
   ASSERT_NE(first, std::string::npos) << log;
   EXPECT_NE(log.find("holds 11 values"), std::string::npos) << log;
@@ -202,7 +198,7 @@ TEST(DepthToCloud, MalformedImagesAreCountedAndEmitNothing) {
   // A good image after the bad ones still gets through.
   const Outcome mixed = run({}, {zero_fx, makeImage()});
   EXPECT_EQ(mixed.clouds.size(), 1u);
-  EXPECT_EQ(mixed.ctx->counterValue("frames_rejected"), 1);
+  EXPECT_EQ(mixed.runner->counter("frames_rejected"), 1);
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
-// Tests of the driver.carmen stage through a fake StageContext (no runtime, no plugin loader).
+// Tests of the driver.carmen stage under StageRunner (its own schema and defaults; no runtime,
+// no plugin loader).
 #include "carmen_driver.h"
 
 #include <gtest/gtest.h>
@@ -9,13 +10,13 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "fake_stage_context.h"
+#include "strata/testing.h"
 
 namespace strata::drivers {
 namespace {
 
 namespace fs = std::filesystem;
-using strata::testing::FakeStageContext;
+using strata::testing::StageRunner;
 
 const fs::path kMitClf = STRATA_MIT_CSAIL_CLF;
 const fs::path kVariants = STRATA_CARMEN_VARIANTS_DIR;
@@ -23,20 +24,16 @@ const fs::path kVariants = STRATA_CARMEN_VARIANTS_DIR;
 #define SKIP_WITHOUT(path) \
   if (!fs::exists(path)) GTEST_SKIP() << "data not found: " << (path)
 
-std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params, bool scan = true,
-                                              bool odom = true) {
-  auto ctx = std::make_unique<FakeStageContext>(std::move(params));
-  ctx->declareOutput("scan", msg::LaserScan::kTypeName, scan);
-  ctx->declareOutput("odom", msg::Odometry::kTypeName, odom);
-  return ctx;
+StageRunner makeRunner(nlohmann::json params) {
+  return StageRunner::of<CarmenDriver>(std::move(params));
 }
 
 // Runs a driver to the end the way the runtime does: configure, produce until false, finish.
-void runToEnd(CarmenDriver& driver, FakeStageContext& ctx) {
-  driver.configure(ctx);
-  std::size_t calls = 0;
-  while (driver.produce()) ++calls;
-  driver.finish();
+StageRunner runToEnd(nlohmann::json params) {
+  auto runner = makeRunner(std::move(params));
+  runner.produceAll();
+  runner.finish();
+  return runner;
 }
 
 fs::path writeTemp(const std::string& text) {
@@ -60,23 +57,21 @@ TEST(CarmenDriverSchema, IsDraft7WithDefaultsAndNoExtraKeys) {
 
 TEST(CarmenDriver, MitCsailScansAndOdometryFromLaserLines) {
   SKIP_WITHOUT(kMitClf);
-  auto ctx = makeContext({{"path", kMitClf.string()}, {"odom_from_laser", true}});
-  CarmenDriver driver;
-  driver.configure(*ctx);
+  auto runner = makeRunner({{"path", kMitClf.string()}, {"odom_from_laser", true}});
+  const CarmenDriver& driver = runner.as<CarmenDriver>();
   EXPECT_GE(driver.progress(), 0.0);
   EXPECT_LT(driver.progress(), 0.5);
-  while (driver.produce()) {
-  }
-  driver.finish();
+  runner.produceAll();
+  runner.finish();
   EXPECT_DOUBLE_EQ(driver.progress(), 1.0);
 
-  const auto scans = ctx->messages<msg::LaserScan>("scan");
-  const auto odom = ctx->messages<msg::Odometry>("odom");
+  const auto scans = runner.outputs(CarmenDriver::kScan);
+  const auto odom = runner.outputs(CarmenDriver::kOdom);
   ASSERT_EQ(scans.size(), 1988u);
   ASSERT_EQ(odom.size(), 1988u);
-  EXPECT_EQ(ctx->counterValue("scans"), 1988);
-  EXPECT_EQ(ctx->counterValue("stamps_backwards"), 0);
-  EXPECT_EQ(ctx->counterValue("malformed_lines"), 0);
+  EXPECT_EQ(runner.counter("scans"), 1988);
+  EXPECT_EQ(runner.counter("stamps_backwards"), 0);
+  EXPECT_EQ(runner.counter("malformed_lines"), 0);
 
   const msg::LaserScan& s = *scans.front();
   EXPECT_EQ(s.header.frame_id, "base_laser");
@@ -104,38 +99,32 @@ TEST(CarmenDriver, MitCsailScansAndOdometryFromLaserLines) {
 TEST(CarmenDriver, IntelCorrectedKeepsFileOrderAndCountsBackwardStamps) {
   const fs::path p = kVariants / "intel-corrected.log.gz";
   SKIP_WITHOUT(p);
-  auto ctx = makeContext({{"path", p.string()}});
-  CarmenDriver driver;
-  runToEnd(driver, *ctx);
-  EXPECT_EQ(ctx->count("scan"), 910u);
-  EXPECT_EQ(ctx->count("odom"), 14541u);
+  auto runner = runToEnd({{"path", p.string()}});
+  EXPECT_EQ(runner.count(CarmenDriver::kScan.name), 910u);
+  EXPECT_EQ(runner.count(CarmenDriver::kOdom.name), 14541u);
   // Counted with awk over the IPC stamps in file order: 4 FLASER and 1498 ODOM steps back.
-  EXPECT_EQ(ctx->counterValue("stamps_backwards"), 1502);
-  EXPECT_EQ(ctx->counterValue("unknown_messages"), 910);  // NEFF
-  const auto scans = ctx->messages<msg::LaserScan>("scan");
+  EXPECT_EQ(runner.counter("stamps_backwards"), 1502);
+  EXPECT_EQ(runner.counter("unknown_messages"), 910);  // NEFF
+  const auto scans = runner.outputs(CarmenDriver::kScan);
   EXPECT_EQ(scans.front()->ranges.size(), 180u);
   EXPECT_NEAR(scans.front()->angleMax(), 89 * M_PI / 180, 1e-5);
-  EXPECT_NE(ctx->logText().find("stamps went backwards"), std::string::npos);
+  EXPECT_NE(runner.log().find("stamps went backwards"), std::string::npos);
 }
 
 TEST(CarmenDriver, LaserChoiceAutoAndRear) {
   SKIP_WITHOUT(kMitClf);
   {
-    auto ctx = makeContext({{"path", kMitClf.string()}, {"laser", "auto"}});
-    CarmenDriver driver;
-    runToEnd(driver, *ctx);
-    EXPECT_EQ(ctx->count("scan"), 1988u);
-    EXPECT_EQ(ctx->count("odom"), 0u);
-    EXPECT_NE(ctx->logText().find("auto picked the FLASER stream"), std::string::npos);
-    EXPECT_NE(ctx->logText().find("no ODOM lines, so no odometry was emitted; odom_from_laser"),
+    auto runner = runToEnd({{"path", kMitClf.string()}, {"laser", "auto"}});
+    EXPECT_EQ(runner.count(CarmenDriver::kScan.name), 1988u);
+    EXPECT_EQ(runner.count(CarmenDriver::kOdom.name), 0u);
+    EXPECT_NE(runner.log().find("auto picked the FLASER stream"), std::string::npos);
+    EXPECT_NE(runner.log().find("no ODOM lines, so no odometry was emitted; odom_from_laser"),
               std::string::npos);
   }
   {
-    auto ctx = makeContext({{"path", kMitClf.string()}, {"laser", "rear"}});
-    CarmenDriver driver;
-    runToEnd(driver, *ctx);
-    EXPECT_EQ(ctx->count("scan"), 0u);
-    EXPECT_NE(ctx->logText().find("no scans"), std::string::npos);
+    auto runner = runToEnd({{"path", kMitClf.string()}, {"laser", "rear"}});
+    EXPECT_EQ(runner.count(CarmenDriver::kScan.name), 0u);
+    EXPECT_NE(runner.log().find("no scans"), std::string::npos);
   }
 }
 
@@ -145,18 +134,16 @@ TEST(CarmenDriver, RobotLaser1GeometryAndRangeMaxComeFromTheLine) {
       "ROBOTLASER1 0 -2.0 4.0 0.02 30.0 0.01 1 3 1.0 2.0 30.0 3 10 20 30 "
       "1.1 2.2 0.3 1.0 2.0 0.25 0.5 -0.1 0.4 0.2 0.0 1.0 h 1.0\n");
   {
-    auto ctx =
-        makeContext({{"path", p.string()}, {"laser", "robotlaser1"}, {"odom_from_laser", true}});
-    CarmenDriver driver;
-    runToEnd(driver, *ctx);
-    const auto scans = ctx->messages<msg::LaserScan>("scan");
+    auto runner =
+        runToEnd({{"path", p.string()}, {"laser", "robotlaser1"}, {"odom_from_laser", true}});
+    const auto scans = runner.outputs(CarmenDriver::kScan);
     ASSERT_EQ(scans.size(), 1u);
     EXPECT_FLOAT_EQ(scans[0]->angle_min, -2.0f);
     EXPECT_FLOAT_EQ(scans[0]->angle_increment, 0.02f);
     EXPECT_FLOAT_EQ(scans[0]->range_max, 30.0f);
     EXPECT_FALSE(scans[0]->valid(2));  // 30.0 = max range: a miss
     EXPECT_EQ(scans[0]->intensities, (std::vector<float>{10.f, 20.f, 30.f}));
-    const auto odom = ctx->messages<msg::Odometry>("odom");
+    const auto odom = runner.outputs(CarmenDriver::kOdom);
     ASSERT_EQ(odom.size(), 1u);
     EXPECT_DOUBLE_EQ(odom[0]->pose.x, 1.0);
     EXPECT_DOUBLE_EQ(odom[0]->pose.theta, 0.25);
@@ -164,10 +151,8 @@ TEST(CarmenDriver, RobotLaser1GeometryAndRangeMaxComeFromTheLine) {
     EXPECT_DOUBLE_EQ(odom[0]->wz, -0.1);
   }
   {
-    auto ctx = makeContext({{"path", p.string()}, {"laser", "auto"}, {"range_max", 20.0}});
-    CarmenDriver driver;
-    runToEnd(driver, *ctx);
-    const auto scans = ctx->messages<msg::LaserScan>("scan");
+    auto runner = runToEnd({{"path", p.string()}, {"laser", "auto"}, {"range_max", 20.0}});
+    const auto scans = runner.outputs(CarmenDriver::kScan);
     ASSERT_EQ(scans.size(), 1u);  // auto picked FLASER, the first laser line
     EXPECT_EQ(scans[0]->ranges.size(), 2u);
     EXPECT_FLOAT_EQ(scans[0]->range_max, 20.0f);
@@ -178,18 +163,14 @@ TEST(CarmenDriver, RobotLaser1GeometryAndRangeMaxComeFromTheLine) {
 TEST(CarmenDriver, FlaserGeometryOverrides) {
   const fs::path p = writeTemp("FLASER 5 1 2 3 4 5 0 0 0 0 0 0 0.5 h 0.5\n");
   {
-    auto ctx = makeContext({{"path", p.string()}, {"fov", M_PI}});
-    CarmenDriver driver;
-    runToEnd(driver, *ctx);
-    const auto s = ctx->messages<msg::LaserScan>("scan").at(0);
+    auto runner = runToEnd({{"path", p.string()}, {"fov", M_PI}});
+    const auto s = runner.outputs(CarmenDriver::kScan).at(0);
     EXPECT_FLOAT_EQ(s->angle_increment, static_cast<float>(M_PI / 4));
     EXPECT_FLOAT_EQ(s->angle_min, static_cast<float>(-M_PI / 2));
   }
   {
-    auto ctx = makeContext({{"path", p.string()}, {"fov", 1.0}, {"angle_min", 0.0}});
-    CarmenDriver driver;
-    runToEnd(driver, *ctx);
-    const auto s = ctx->messages<msg::LaserScan>("scan").at(0);
+    auto runner = runToEnd({{"path", p.string()}, {"fov", 1.0}, {"angle_min", 0.0}});
+    const auto s = runner.outputs(CarmenDriver::kScan).at(0);
     EXPECT_FLOAT_EQ(s->angle_min, 0.f);
     EXPECT_FLOAT_EQ(s->angleMax(), 1.f);
   }
@@ -202,23 +183,19 @@ TEST(CarmenDriver, MalformedLinesWarnAndCountOrFailWhenStrict) {
       "FLASER 3 1 2 0 0 0 0 0 0 2.0 h 2.0\n"
       "ODOM 1 2 3 0 0 0 3.0 h 3.0\n");
   {
-    auto ctx = makeContext({{"path", p.string()}});
-    CarmenDriver driver;
-    runToEnd(driver, *ctx);
-    EXPECT_EQ(ctx->count("odom"), 2u);
-    EXPECT_EQ(ctx->count("scan"), 0u);
-    EXPECT_EQ(ctx->counterValue("malformed_lines"), 1);
-    const std::string log = ctx->logText();
+    auto runner = runToEnd({{"path", p.string()}});
+    EXPECT_EQ(runner.count(CarmenDriver::kOdom.name), 2u);
+    EXPECT_EQ(runner.count(CarmenDriver::kScan.name), 0u);
+    EXPECT_EQ(runner.counter("malformed_lines"), 1);
+    const std::string log = runner.log();
     EXPECT_NE(log.find(p.string() + ":2: FLASER declares 3 ranges"), std::string::npos) << log;
     EXPECT_NE(log.find("1 malformed lines skipped"), std::string::npos) << log;
   }
   {
-    auto ctx = makeContext({{"path", p.string()}, {"strict", true}});
-    CarmenDriver driver;
-    driver.configure(*ctx);
-    EXPECT_TRUE(driver.produce());  // line 1
+    auto runner = makeRunner({{"path", p.string()}, {"strict", true}});
+    EXPECT_TRUE(runner.produce());  // line 1
     try {
-      driver.produce();
+      runner.produce();
       FAIL() << "expected InputError";
     } catch (const InputError& e) {
       EXPECT_EQ(std::string(e.what()).rfind(p.string() + ":2: ", 0), 0u) << e.what();
@@ -229,18 +206,15 @@ TEST(CarmenDriver, MalformedLinesWarnAndCountOrFailWhenStrict) {
 
 TEST(CarmenDriver, ConfigureRejectsMissingFileAndBadRanges) {
   const std::string missing = "/nonexistent/strata/log.clf";
-  auto ctx = makeContext({{"path", missing}});
-  CarmenDriver driver;
   try {
-    driver.configure(*ctx);
+    makeRunner({{"path", missing}});
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(missing), std::string::npos) << e.what();
   }
   SKIP_WITHOUT(kMitClf);
-  auto ctx2 = makeContext({{"path", kMitClf.string()}, {"range_min", 5.0}, {"range_max", 4.0}});
-  CarmenDriver driver2;
-  EXPECT_THROW(driver2.configure(*ctx2), InputError);
+  EXPECT_THROW(makeRunner({{"path", kMitClf.string()}, {"range_min", 5.0}, {"range_max", 4.0}}),
+               InputError);
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// Tests of the driver.dataset stage through a fake StageContext: a hand-written dataset folder
+// Tests of the driver.dataset stage under StageRunner: a hand-written dataset folder
 // (scan.clf with ODOM, ROBOTLASER1 and FLASER lines, stereo/, calibration.yaml, trajectory.txt)
 // played in merged stamp order.
 #include <gtest/gtest.h>
@@ -7,14 +7,14 @@
 #include <sstream>
 
 #include "dataset_driver.h"
-#include "fake_stage_context.h"
 #include "stereo_fixtures.h"
+#include "strata/testing.h"
 
 namespace strata::drivers {
 namespace {
 
 namespace fs = std::filesystem;
-using strata::testing::FakeStageContext;
+using strata::testing::StageRunner;
 using strata::testing::syntheticImage;
 using strata::testing::TempDir;
 using strata::testing::writeCalibration;
@@ -77,37 +77,31 @@ struct Ports {
   bool odom = true, scan = true, stereo = true, truth = true;
 };
 
-std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params, Ports ports = {}) {
-  auto ctx = std::make_unique<FakeStageContext>(std::move(params));
-  ctx->declareOutput("scan", msg::LaserScan::kTypeName, ports.scan);
-  ctx->declareOutput("odom", msg::Odometry::kTypeName, ports.odom);
-  ctx->declareOutput("stereo", msg::StereoFrame::kTypeName, ports.stereo);
-  ctx->declareOutput("truth", msg::Pose2D::kTypeName, ports.truth);
-  return ctx;
+StageRunner makeRunner(nlohmann::json params, Ports ports = {}) {
+  StageRunner::Options options;
+  if (!ports.scan) options.unconnected.insert(DatasetDriver::kScan.name);
+  if (!ports.odom) options.unconnected.insert(DatasetDriver::kOdom.name);
+  if (!ports.stereo) options.unconnected.insert(DatasetDriver::kStereo.name);
+  if (!ports.truth) options.unconnected.insert(DatasetDriver::kTruth.name);
+  return StageRunner::of<DatasetDriver>(std::move(params), std::move(options));
 }
 
 // Plays to the end; each produce() must emit exactly one message until it returns false.
-std::unique_ptr<FakeStageContext> play(nlohmann::json params, Ports ports = {},
-                                       DatasetDriver* keep = nullptr) {
-  auto ctx = makeContext(std::move(params), ports);
-  DatasetDriver local;
-  DatasetDriver& driver = keep ? *keep : local;
-  driver.configure(*ctx);
+StageRunner play(nlohmann::json params, Ports ports = {}) {
+  auto runner = makeRunner(std::move(params), ports);
   std::size_t before = 0;
-  while (driver.produce()) {
-    EXPECT_EQ(ctx->emitted.size(), before + 1) << "one message per produce()";
-    before = ctx->emitted.size();
+  while (runner.produce()) {
+    EXPECT_EQ(runner.emitted().size(), before + 1) << "one message per produce()";
+    before = runner.emitted().size();
   }
-  EXPECT_EQ(ctx->emitted.size(), before) << "the last produce() emits nothing";
-  driver.finish();
-  return ctx;
+  EXPECT_EQ(runner.emitted().size(), before) << "the last produce() emits nothing";
+  runner.finish();
+  return runner;
 }
 
 std::string configureError(nlohmann::json params) {
-  auto ctx = makeContext(std::move(params));
-  DatasetDriver driver;
   try {
-    driver.configure(*ctx);
+    makeRunner(std::move(params));
   } catch (const InputError& e) {
     return e.what();
   }
@@ -133,8 +127,8 @@ TEST(DatasetSchema, IsDraft7WithDefaultsAndNoExtraKeys) {
 TEST(DatasetDriver, MergesAllPortsInStampOrderEachMessageOnce) {
   TempDir dir("dataset");
   writeDataset(dir.path());
-  DatasetDriver driver;
-  auto ctx = play({{"path", dir.path().string()}}, {}, &driver);
+  auto runner = play({{"path", dir.path().string()}});
+  const DatasetDriver& driver = runner.as<DatasetDriver>();
 
   // Equal stamps leave in the order odom, scan, stereo, truth.
   const std::vector<std::pair<std::string, Time>> expected = {
@@ -144,21 +138,21 @@ TEST(DatasetDriver, MergesAllPortsInStampOrderEachMessageOnce) {
       {"odom", ns(100.3)}, {"truth", ns(100.3)},
   };
   std::vector<std::pair<std::string, Time>> got;
-  for (const auto& e : ctx->emitted) got.emplace_back(e.port, e.message->header.stamp);
+  for (const auto& e : runner.emitted()) got.emplace_back(e.port, e.message->header.stamp);
   EXPECT_EQ(got, expected);
-  EXPECT_EQ(ctx->count("odom"), 4u);
-  EXPECT_EQ(ctx->count("scan"), 3u);
-  EXPECT_EQ(ctx->count("stereo"), 3u);
-  EXPECT_EQ(ctx->count("truth"), 4u);
-  EXPECT_EQ(ctx->counterValue("scans"), 3);
-  EXPECT_EQ(ctx->counterValue("odometry"), 4);
-  EXPECT_EQ(ctx->counterValue("stereo_frames"), 3);
-  EXPECT_EQ(ctx->counterValue("truth_poses"), 4);
-  EXPECT_EQ(ctx->counterValue("stamps_backwards"), 0);
+  EXPECT_EQ(runner.count(DatasetDriver::kOdom.name), 4u);
+  EXPECT_EQ(runner.count(DatasetDriver::kScan.name), 3u);
+  EXPECT_EQ(runner.count(DatasetDriver::kStereo.name), 3u);
+  EXPECT_EQ(runner.count(DatasetDriver::kTruth.name), 4u);
+  EXPECT_EQ(runner.counter("scans"), 3);
+  EXPECT_EQ(runner.counter("odometry"), 4);
+  EXPECT_EQ(runner.counter("stereo_frames"), 3);
+  EXPECT_EQ(runner.counter("truth_poses"), 4);
+  EXPECT_EQ(runner.counter("stamps_backwards"), 0);
   EXPECT_DOUBLE_EQ(driver.progress(), 1.0);
 
   // Message contents: auto chose ROBOTLASER1 (the log has some) and took its geometry.
-  const auto scans = ctx->messages<msg::LaserScan>("scan");
+  const auto scans = runner.outputs(DatasetDriver::kScan);
   EXPECT_EQ(scans[0]->header.frame_id, "base_laser");
   ASSERT_EQ(scans[0]->ranges.size(), 5u);
   EXPECT_FLOAT_EQ(scans[0]->ranges[4], 1.4f);
@@ -166,20 +160,20 @@ TEST(DatasetDriver, MergesAllPortsInStampOrderEachMessageOnce) {
   EXPECT_FLOAT_EQ(scans[0]->angle_increment, 0.7854f);
   EXPECT_FLOAT_EQ(scans[0]->range_max, 50.f);
 
-  const auto odom = ctx->messages<msg::Odometry>("odom");
+  const auto odom = runner.outputs(DatasetDriver::kOdom);
   EXPECT_EQ(odom[2]->header.frame_id, "odom");
   EXPECT_EQ(odom[2]->child_frame_id, "base_link");
   EXPECT_DOUBLE_EQ(odom[2]->pose.x, 0.2);
   EXPECT_DOUBLE_EQ(odom[2]->vx, 0.2);
 
-  const auto stereo = ctx->messages<msg::StereoFrame>("stereo");
+  const auto stereo = runner.outputs(DatasetDriver::kStereo);
   EXPECT_EQ(stereo[1]->header.frame_id, "camera");
   EXPECT_EQ(stereo[1]->left.encoding, "mono8");
   EXPECT_EQ(stereo[1]->left.width, 16u);
   EXPECT_EQ(stereo[1]->left.data[5], syntheticImage(16, 12, 1, 0).at<std::uint8_t>(0, 5));
   EXPECT_DOUBLE_EQ(stereo[1]->calibration.left.fx, 40.0);  // the dataset root's calibration
 
-  const auto truth = ctx->messages<msg::Pose2D>("truth");
+  const auto truth = runner.outputs(DatasetDriver::kTruth);
   EXPECT_EQ(truth[3]->header.frame_id, "map");
   EXPECT_EQ(truth[3]->child_frame_id, "base_link");
   EXPECT_NEAR(truth[3]->pose.x, 0.3, 1e-12);
@@ -204,22 +198,22 @@ TEST(DatasetDriver, MergesAllPortsInStampOrderEachMessageOnce) {
 TEST(DatasetDriver, FrontLaserAndOdometryFromLaserLines) {
   TempDir dir("dataset");
   writeDataset(dir.path());
-  auto ctx = play({{"path", dir.path().string()}, {"laser", "front"}});
-  const auto scans = ctx->messages<msg::LaserScan>("scan");
+  auto runner = play({{"path", dir.path().string()}, {"laser", "front"}});
+  const auto scans = runner.outputs(DatasetDriver::kScan);
   ASSERT_EQ(scans.size(), 1u);
   EXPECT_EQ(scans[0]->header.stamp, ns(100.05));
   EXPECT_EQ(scans[0]->ranges.size(), 3u);
-  EXPECT_EQ(ctx->count("odom"), 4u);
+  EXPECT_EQ(runner.count(DatasetDriver::kOdom.name), 4u);
 
   // A log without ODOM lines (as MIT CSAIL's): odometry from the laser lines' robot poses.
   TempDir dir2("dataset");
   writeDataset(dir2.path(), robotLaserLine(1.0, "5.0") + "\n" + robotLaserLine(2.0, "6.0") + "\n",
                false, false);
-  auto ctx2 = play({{"path", dir2.path().string()}});
+  auto runner2 = play({{"path", dir2.path().string()}});
   std::vector<std::string> order;
-  for (const auto& e : ctx2->emitted) order.push_back(e.port);
+  for (const auto& e : runner2.emitted()) order.push_back(e.port);
   EXPECT_EQ(order, (std::vector<std::string>{"odom", "scan", "odom", "scan"}));
-  const auto odom = ctx2->messages<msg::Odometry>("odom");
+  const auto odom = runner2.outputs(DatasetDriver::kOdom);
   EXPECT_DOUBLE_EQ(odom[1]->pose.x, 2.0);
   EXPECT_DOUBLE_EQ(odom[1]->vx, 0.3);
   EXPECT_EQ(odom[1]->header.stamp, ns(6.0));
@@ -229,12 +223,12 @@ TEST(DatasetDriver, StereoSkippedAbsentOrStrided) {
   TempDir dir("dataset");
   writeDataset(dir.path());
   auto off = play({{"path", dir.path().string()}, {"stereo", false}});
-  EXPECT_EQ(off->count("stereo"), 0u);
-  EXPECT_EQ(off->emitted.size(), 11u);
-  EXPECT_NE(off->logText().find("stereo: false"), std::string::npos);
+  EXPECT_EQ(off.count(DatasetDriver::kStereo.name), 0u);
+  EXPECT_EQ(off.emitted().size(), 11u);
+  EXPECT_NE(off.log().find("stereo: false"), std::string::npos);
 
   auto strided = play({{"path", dir.path().string()}, {"stereo_stride", 2}});
-  const auto frames = strided->messages<msg::StereoFrame>("stereo");
+  const auto frames = strided.outputs(DatasetDriver::kStereo);
   ASSERT_EQ(frames.size(), 2u);
   EXPECT_EQ(frames[0]->header.stamp, ns(100.03));
   EXPECT_EQ(frames[1]->header.stamp, ns(100.23));
@@ -242,9 +236,9 @@ TEST(DatasetDriver, StereoSkippedAbsentOrStrided) {
   TempDir none("dataset");
   writeDataset(none.path(), defaultLog(), /*stereo=*/false);
   auto silent = play({{"path", none.path().string()}});
-  EXPECT_EQ(silent->count("stereo"), 0u);
-  EXPECT_EQ(silent->emitted.size(), 11u);
-  const std::string log = silent->logText();
+  EXPECT_EQ(silent.count(DatasetDriver::kStereo.name), 0u);
+  EXPECT_EQ(silent.emitted().size(), 11u);
+  const std::string log = silent.log();
   const std::string line = "has no stereo/ folder, so the stereo port stays silent";
   ASSERT_NE(log.find(line), std::string::npos) << log;
   EXPECT_EQ(log.find(line), log.rfind(line)) << "logged once";
@@ -255,21 +249,21 @@ TEST(DatasetDriver, UnwiredPortsAreReadPastNotEmitted) {
   writeDataset(dir.path());
   Ports only_scan;
   only_scan.odom = only_scan.stereo = only_scan.truth = false;
-  auto ctx = play({{"path", dir.path().string()}}, only_scan);
-  ASSERT_EQ(ctx->emitted.size(), 3u);
-  EXPECT_EQ(ctx->count("scan"), 3u);
-  EXPECT_EQ(ctx->messages<msg::LaserScan>("scan")[1]->header.stamp, ns(100.15));
+  auto runner = play({{"path", dir.path().string()}}, only_scan);
+  ASSERT_EQ(runner.emitted().size(), 3u);
+  EXPECT_EQ(runner.count(DatasetDriver::kScan.name), 3u);
+  EXPECT_EQ(runner.outputs(DatasetDriver::kScan)[1]->header.stamp, ns(100.15));
 }
 
 TEST(DatasetDriver, MalformedLinesWarnOrFailWithStrict) {
   TempDir dir("dataset");
   writeDataset(dir.path(), defaultLog() + "ODOM 1 2\n");
-  auto ctx = play({{"path", dir.path().string()}});
-  EXPECT_EQ(ctx->count("odom"), 4u);
-  EXPECT_EQ(ctx->counterValue("malformed_lines"), 1);
-  EXPECT_NE(ctx->logText().find((dir / "scan.clf").string() + ":11: too few fields"),
+  auto runner = play({{"path", dir.path().string()}});
+  EXPECT_EQ(runner.count(DatasetDriver::kOdom.name), 4u);
+  EXPECT_EQ(runner.counter("malformed_lines"), 1);
+  EXPECT_NE(runner.log().find((dir / "scan.clf").string() + ":11: too few fields"),
             std::string::npos)
-      << ctx->logText();
+      << runner.log();
 
   const std::string e = configureError({{"path", dir.path().string()}, {"strict", true}});
   EXPECT_EQ(e.rfind((dir / "scan.clf").string() + ":11: too few fields", 0), 0u) << e;
@@ -280,11 +274,11 @@ TEST(DatasetDriver, BackwardsLaserStampsAreKeptInFileOrderAndCounted) {
   writeDataset(dir.path(),
                odomLine(0, "10.0") + "\n" + odomLine(0, "9.5") + "\n" + odomLine(0, "11.0") + "\n",
                false, false);
-  auto ctx = play({{"path", dir.path().string()}});
-  const auto odom = ctx->messages<msg::Odometry>("odom");
+  auto runner = play({{"path", dir.path().string()}});
+  const auto odom = runner.outputs(DatasetDriver::kOdom);
   ASSERT_EQ(odom.size(), 3u);
   EXPECT_EQ(odom[1]->header.stamp, ns(9.5));
-  EXPECT_EQ(ctx->counterValue("stamps_backwards"), 1);
+  EXPECT_EQ(runner.counter("stamps_backwards"), 1);
 }
 
 TEST(DatasetErrors, MissingLaserFileBagNotWiredAndBadParts) {
@@ -332,27 +326,27 @@ TEST(DatasetDriver, IntelBagAsScanBag) {
   if (!fs::exists(intel)) GTEST_SKIP() << "data not found: " << intel;
   TempDir dir("dataset");
   fs::create_symlink(intel, dir / "scan.bag");
-  DatasetDriver driver;
-  auto ctx = play({{"path", dir.path().string()}}, {}, &driver);
+  auto runner = play({{"path", dir.path().string()}});
+  const DatasetDriver& driver = runner.as<DatasetDriver>();
   // The counts of ../shared/data/README.md, every message once.
-  EXPECT_EQ(ctx->count("scan"), 13631u);
-  EXPECT_EQ(ctx->count("odom"), 26915u);
-  EXPECT_EQ(ctx->count("stereo"), 0u);
-  EXPECT_EQ(ctx->count("truth"), 0u);
-  EXPECT_EQ(ctx->counterValue("malformed_lines"), 0);
+  EXPECT_EQ(runner.count(DatasetDriver::kScan.name), 13631u);
+  EXPECT_EQ(runner.count(DatasetDriver::kOdom.name), 26915u);
+  EXPECT_EQ(runner.count(DatasetDriver::kStereo.name), 0u);
+  EXPECT_EQ(runner.count(DatasetDriver::kTruth.name), 0u);
+  EXPECT_EQ(runner.counter("malformed_lines"), 0);
   // Ports merge by stamp: when a message leaves, every other port's next message is no
   // earlier, so a change of port never steps back in time. Within a port, Intel's scan stamps
   // jitter back against bag order; those are kept in bag order, as driver.rosbag keeps them.
   std::size_t back_across_ports = 0;
-  for (std::size_t i = 1; i < ctx->emitted.size(); ++i) {
-    const auto& prev = ctx->emitted[i - 1];
-    const auto& cur = ctx->emitted[i];
+  for (std::size_t i = 1; i < runner.emitted().size(); ++i) {
+    const auto& prev = runner.emitted()[i - 1];
+    const auto& cur = runner.emitted()[i];
     if (cur.port != prev.port && cur.message->header.stamp < prev.message->header.stamp) {
       ++back_across_ports;
     }
   }
   EXPECT_EQ(back_across_ports, 0u);
-  EXPECT_GE(ctx->counterValue("stamps_backwards"), 631);
+  EXPECT_GE(runner.counter("stamps_backwards"), 631);
   const nlohmann::json s = driver.summary();
   EXPECT_EQ(s["laser"]["format"], "ROS bag 2.0");
   EXPECT_EQ(s["laser"]["scans"], 13631);

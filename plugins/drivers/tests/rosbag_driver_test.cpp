@@ -1,4 +1,4 @@
-// Tests of the driver.rosbag stage through a fake StageContext: the Intel bag end to end
+// Tests of the driver.rosbag stage under StageRunner: the Intel bag end to end
 // (counts, stamps against the relations file, geometry, summary) and the checks on topics,
 // types, md5sums and malformed messages, on synthetic bags.
 #include "rosbag_driver.h"
@@ -14,14 +14,14 @@
 #include <sstream>
 #include <string>
 
-#include "fake_stage_context.h"
 #include "rosbag_test_bag.h"
+#include "strata/testing.h"
 
 namespace strata::drivers {
 namespace {
 
 namespace fs = std::filesystem;
-using strata::testing::FakeStageContext;
+using strata::testing::StageRunner;
 using testbag::BagWriter;
 
 const fs::path kIntelBag = STRATA_INTEL_BAG;
@@ -30,32 +30,28 @@ const fs::path kIntelRelations = STRATA_INTEL_RELATIONS;
 #define SKIP_WITHOUT(path) \
   if (!fs::exists(path)) GTEST_SKIP() << "data not found: " << (path)
 
-std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params, bool scan = true,
-                                              bool odom = true, bool image = true,
-                                              bool tf = false) {
-  // The runtime fills schema defaults in; so does this helper, to test what users get.
-  nlohmann::json full = {{"scan_topic", "/scan"},
-                         {"odom_topic", "/odom"},
-                         {"tf_topic", "/tf"},
-                         {"odom_from_tf", "auto"},
-                         {"odom_frame", "odom"},
-                         {"base_frame", "base_link"},
-                         {"image_topics", nlohmann::json::array()},
-                         {"strict", false}};
-  full.update(params);
-  auto ctx = std::make_unique<FakeStageContext>(std::move(full));
-  ctx->declareOutput("scan", msg::LaserScan::kTypeName, scan);
-  ctx->declareOutput("odom", msg::Odometry::kTypeName, odom);
-  ctx->declareOutput("image", msg::CameraImage::kTypeName, image);
-  ctx->declareOutput("tf", msg::Transform::kTypeName, tf);
-  return ctx;
+// A driver configured on `params` (the schema's defaults filled in, as users get them), with
+// the outputs wired as asked.
+StageRunner makeRunner(nlohmann::json params, bool scan = true, bool odom = true, bool image = true,
+                       bool tf = false) {
+  StageRunner::Options options;
+  if (!scan) options.unconnected.insert(RosbagDriver::kScan.name);
+  if (!odom) options.unconnected.insert(RosbagDriver::kOdom.name);
+  if (!image) options.unconnected.insert(RosbagDriver::kImage.name);
+  if (!tf) options.unconnected.insert(RosbagDriver::kTf.name);
+  return StageRunner::of<RosbagDriver>(std::move(params), std::move(options));
 }
 
-void runToEnd(RosbagDriver& driver, FakeStageContext& ctx) {
-  driver.configure(ctx);
-  while (driver.produce()) {
-  }
-  driver.finish();
+void runToEnd(StageRunner& runner) {
+  runner.produceAll();
+  runner.finish();
+}
+
+StageRunner runToEnd(nlohmann::json params, bool scan = true, bool odom = true, bool image = true,
+                     bool tf = false) {
+  auto runner = makeRunner(std::move(params), scan, odom, image, tf);
+  runToEnd(runner);
+  return runner;
 }
 
 std::string errorOf(const std::function<void()>& f) {
@@ -87,23 +83,20 @@ TEST(RosbagDriverSchema, IsDraft7WithDefaultsAndNoExtraKeys) {
 
 TEST(RosbagDriver, IntelScansOdometryAndTheirStamps) {
   SKIP_WITHOUT(kIntelBag);
-  auto ctx = makeContext({{"path", kIntelBag.string()}});
-  RosbagDriver driver;
-  driver.configure(*ctx);
+  auto runner = makeRunner({{"path", kIntelBag.string()}});
+  const RosbagDriver& driver = runner.as<RosbagDriver>();
   EXPECT_DOUBLE_EQ(driver.progress(), 0.0);
-  while (driver.produce()) {
-  }
-  driver.finish();
+  runToEnd(runner);
   EXPECT_DOUBLE_EQ(driver.progress(), 1.0);
 
-  const auto scans = ctx->messages<msg::LaserScan>("scan");
-  const auto odom = ctx->messages<msg::Odometry>("odom");
+  const auto scans = runner.outputs(RosbagDriver::kScan);
+  const auto odom = runner.outputs(RosbagDriver::kOdom);
   ASSERT_EQ(scans.size(), 13631u);
   ASSERT_EQ(odom.size(), 26915u);
-  EXPECT_EQ(ctx->counterValue("scans"), 13631);
-  EXPECT_EQ(ctx->counterValue("odometry"), 26915);
-  EXPECT_EQ(ctx->counterValue("malformed_messages"), 0);
-  EXPECT_EQ(ctx->counterValue("bag_warnings"), 0);
+  EXPECT_EQ(runner.counter("scans"), 13631);
+  EXPECT_EQ(runner.counter("odometry"), 26915);
+  EXPECT_EQ(runner.counter("malformed_messages"), 0);
+  EXPECT_EQ(runner.counter("bag_warnings"), 0);
 
   // Geometry: 180 beams over -90..+90 deg (the bag's conversion spreads them over 179 gaps),
   // frame from the header.
@@ -121,7 +114,7 @@ TEST(RosbagDriver, IntelScansOdometryAndTheirStamps) {
     scan_backwards += scans[i]->header.stamp < scans[i - 1]->header.stamp ? 1 : 0;
   }
   EXPECT_EQ(scan_backwards, 631u);
-  EXPECT_GE(ctx->counterValue("stamps_backwards"), 631);
+  EXPECT_GE(runner.counter("stamps_backwards"), 631);
 
   // Every timestamp of the relations file is a scan's header stamp, to 1 ms.
   std::vector<Time> stamps;
@@ -152,22 +145,18 @@ TEST(RosbagDriver, IntelScansOdometryAndTheirStamps) {
 
 TEST(RosbagDriver, IntelScanPortAloneCountsItsBackwardsStamps) {
   SKIP_WITHOUT(kIntelBag);
-  auto ctx = makeContext({{"path", kIntelBag.string()}}, true, false, false);
-  RosbagDriver driver;
-  runToEnd(driver, *ctx);
-  EXPECT_EQ(ctx->count("scan"), 13631u);
-  EXPECT_EQ(ctx->count("odom"), 0u);
-  EXPECT_EQ(ctx->counterValue("stamps_backwards"), 631);
-  EXPECT_NE(ctx->logText().find("631 header stamps went backwards"), std::string::npos);
+  auto runner = runToEnd({{"path", kIntelBag.string()}}, true, false, false);
+  EXPECT_EQ(runner.count(RosbagDriver::kScan.name), 13631u);
+  EXPECT_EQ(runner.count(RosbagDriver::kOdom.name), 0u);
+  EXPECT_EQ(runner.counter("stamps_backwards"), 631);
+  EXPECT_NE(runner.log().find("631 header stamps went backwards"), std::string::npos);
 }
 
 TEST(RosbagDriver, IntelSummaryComesFromTheIndex) {
   SKIP_WITHOUT(kIntelBag);
-  auto ctx = makeContext({{"path", kIntelBag.string()}});
-  RosbagDriver driver;
-  EXPECT_TRUE(driver.summary().is_null());
-  driver.configure(*ctx);
-  const nlohmann::json s = driver.summary();
+  EXPECT_TRUE(RosbagDriver().summary().is_null());  // before configure()
+  auto runner = makeRunner({{"path", kIntelBag.string()}});
+  const nlohmann::json s = runner.as<RosbagDriver>().summary();
   EXPECT_EQ(s["format"], "ROS bag 2.0");
   EXPECT_EQ(s["compression"], "bz2");
   EXPECT_EQ(s["chunks"], 45);
@@ -182,16 +171,14 @@ TEST(RosbagDriver, IntelSummaryComesFromTheIndex) {
   EXPECT_LT(s["topics"][1]["first"].get<double>(), s["topics"][1]["last"].get<double>());
   EXPECT_NEAR(s["duration"].get<double>(), s["end"].get<double>() - s["start"].get<double>(), 1e-6);
   EXPECT_GT(s["duration"].get<double>(), 2600.0);
-  EXPECT_EQ(ctx->count("scan"), 0u);  // summarising played nothing
+  EXPECT_EQ(runner.count(RosbagDriver::kScan.name), 0u);  // summarising played nothing
 }
 
 TEST(RosbagDriver, IntelOdometryFromTf) {
   SKIP_WITHOUT(kIntelBag);
-  auto ctx =
-      makeContext({{"path", kIntelBag.string()}, {"odom_from_tf", true}}, false, true, false);
-  RosbagDriver driver;
-  runToEnd(driver, *ctx);
-  const auto odom = ctx->messages<msg::Odometry>("odom");
+  auto runner =
+      runToEnd({{"path", kIntelBag.string()}, {"odom_from_tf", true}}, false, true, false);
+  const auto odom = runner.outputs(RosbagDriver::kOdom);
   // Intel's /tf carries one odom -> base_link transform per /odom message.
   ASSERT_EQ(odom.size(), 26915u);
   EXPECT_EQ(odom[0]->header.frame_id, "odom");
@@ -218,38 +205,32 @@ BagWriter syntheticBag(bool with_odom = true, const std::string& scan_md5 = kRos
 TEST(RosbagDriver, OdomFromTfAutoWhenTheBagHasNoOdomTopic) {
   BagWriter w = syntheticBag(false);
   const fs::path path = testbag::writeTemp(w.write(), "tfodom");
-  auto ctx = makeContext({{"path", path.string()}}, true, true, false, true);
-  RosbagDriver driver;
-  runToEnd(driver, *ctx);
-  const auto odom = ctx->messages<msg::Odometry>("odom");
+  auto runner = runToEnd({{"path", path.string()}}, true, true, false, true);
+  const auto odom = runner.outputs(RosbagDriver::kOdom);
   ASSERT_EQ(odom.size(), 6u);
   EXPECT_NEAR(odom[4]->pose.x, 0.4, 1e-12);
   EXPECT_NEAR(odom[4]->pose.theta, 0.2, 1e-12);
   EXPECT_EQ(odom[4]->header.stamp, 100 * kNanosPerSecond + 4 * 50'000'000LL);
-  EXPECT_EQ(ctx->count("tf"), 6u);
-  const auto tf = ctx->messages<msg::Transform>("tf");
+  EXPECT_EQ(runner.count(RosbagDriver::kTf.name), 6u);
+  const auto tf = runner.outputs(RosbagDriver::kTf);
   EXPECT_EQ(tf[1]->header.frame_id, "/odom");
   EXPECT_EQ(tf[1]->child_frame_id, "/base_link");
   EXPECT_NEAR(tf[1]->transform.translation().x(), 0.1, 1e-12);
-  EXPECT_NE(ctx->logText().find("odom: from the odom -> base_link transforms on /tf"),
+  EXPECT_NE(runner.log().find("odom: from the odom -> base_link transforms on /tf"),
             std::string::npos)
-      << ctx->logText();
+      << runner.log();
 
   // odom_from_tf: false keeps the odom port silent.
-  auto off = makeContext({{"path", path.string()}, {"odom_from_tf", false}});
-  RosbagDriver d2;
-  runToEnd(d2, *off);
-  EXPECT_EQ(off->count("odom"), 0u);
-  EXPECT_EQ(off->count("scan"), 6u);
+  auto off = runToEnd({{"path", path.string()}, {"odom_from_tf", false}});
+  EXPECT_EQ(off.count(RosbagDriver::kOdom.name), 0u);
+  EXPECT_EQ(off.count(RosbagDriver::kScan.name), 6u);
   fs::remove(path);
 }
 
 TEST(RosbagDriver, WrongMd5OrTypeIsAnInputErrorNamingTheTopic) {
   BagWriter w = syntheticBag(true, "0123456789abcdef0123456789abcdef");
   const fs::path path = testbag::writeTemp(w.write(), "md5");
-  auto ctx = makeContext({{"path", path.string()}});
-  RosbagDriver driver;
-  const std::string e = errorOf([&] { driver.configure(*ctx); });
+  const std::string e = errorOf([&] { makeRunner({{"path", path.string()}}); });
   EXPECT_NE(e.find("topic '/scan'"), std::string::npos) << e;
   EXPECT_NE(e.find("expected sensor_msgs/LaserScan (md5sum 90c7ef2dc6895d81024acba2ac42f369)"),
             std::string::npos)
@@ -260,9 +241,7 @@ TEST(RosbagDriver, WrongMd5OrTypeIsAnInputErrorNamingTheTopic) {
 
   BagWriter wt = syntheticBag(true, kRosOdometry.md5sum, kRosOdometry.name);
   const fs::path path2 = testbag::writeTemp(wt.write(), "type");
-  auto ctx2 = makeContext({{"path", path2.string()}});
-  RosbagDriver d2;
-  const std::string e2 = errorOf([&] { d2.configure(*ctx2); });
+  const std::string e2 = errorOf([&] { makeRunner({{"path", path2.string()}}); });
   EXPECT_NE(e2.find("topic '/scan'"), std::string::npos) << e2;
   EXPECT_NE(e2.find("the bag has nav_msgs/Odometry"), std::string::npos) << e2;
   fs::remove(path);
@@ -272,21 +251,19 @@ TEST(RosbagDriver, WrongMd5OrTypeIsAnInputErrorNamingTheTopic) {
 TEST(RosbagDriver, ConfiguredTopicMissingListsTheBagsTopics) {
   BagWriter w = syntheticBag();
   const fs::path path = testbag::writeTemp(w.write(), "missing");
-  auto ctx = makeContext({{"path", path.string()}, {"scan_topic", "/base_scan"}});
-  RosbagDriver driver;
-  const std::string e = errorOf([&] { driver.configure(*ctx); });
+  const std::string e = errorOf([&] {
+    makeRunner({{"path", path.string()}, {"scan_topic", "/base_scan"}});
+  });
   EXPECT_NE(e.find("'/base_scan' is not in the bag"), std::string::npos) << e;
   EXPECT_NE(e.find("/odom, /scan, /tf"), std::string::npos) << e;
-  auto images = makeContext({{"path", path.string()}, {"image_topics", {"/camera/image"}}});
-  RosbagDriver d2;
-  EXPECT_NE(errorOf([&] { d2.configure(*images); }).find("'/camera/image' is not in the bag"),
+  EXPECT_NE(errorOf([&] {
+              makeRunner({{"path", path.string()}, {"image_topics", {"/camera/image"}}});
+            }).find("'/camera/image' is not in the bag"),
             std::string::npos);
   // Topics switched off with "" are simply not played.
-  auto none = makeContext({{"path", path.string()}, {"scan_topic", ""}});
-  RosbagDriver d3;
-  runToEnd(d3, *none);
-  EXPECT_EQ(none->count("scan"), 0u);
-  EXPECT_EQ(none->count("odom"), 6u);
+  auto none = runToEnd({{"path", path.string()}, {"scan_topic", ""}});
+  EXPECT_EQ(none.count(RosbagDriver::kScan.name), 0u);
+  EXPECT_EQ(none.count(RosbagDriver::kOdom.name), 6u);
   fs::remove(path);
 }
 
@@ -299,20 +276,17 @@ TEST(RosbagDriver, ShortLaserScanIsAnErrorNamingTopicAndIndex) {
     w.message(scan, (i + 1) * kNanosPerSecond, payload);
   }
   const fs::path path = testbag::writeTemp(w.write(), "short");
-  auto ctx = makeContext({{"path", path.string()}});
-  RosbagDriver driver;
-  runToEnd(driver, *ctx);
-  EXPECT_EQ(ctx->count("scan"), 3u);
-  EXPECT_EQ(ctx->counterValue("malformed_messages"), 1);
-  EXPECT_NE(ctx->logText().find(path.string() + ": topic /scan message #2"), std::string::npos)
-      << ctx->logText();
-  EXPECT_NE(ctx->logText().find("payload too short"), std::string::npos) << ctx->logText();
+  auto runner = runToEnd({{"path", path.string()}});
+  EXPECT_EQ(runner.count(RosbagDriver::kScan.name), 3u);
+  EXPECT_EQ(runner.counter("malformed_messages"), 1);
+  EXPECT_NE(runner.log().find(path.string() + ": topic /scan message #2"), std::string::npos)
+      << runner.log();
+  EXPECT_NE(runner.log().find("payload too short"), std::string::npos) << runner.log();
 
-  auto strict = makeContext({{"path", path.string()}, {"strict", true}});
-  RosbagDriver d2;
-  const std::string e = errorOf([&] { runToEnd(d2, *strict); });
+  auto strict = makeRunner({{"path", path.string()}, {"strict", true}});
+  const std::string e = errorOf([&] { strict.produceAll(); });
   EXPECT_NE(e.find("topic /scan message #2"), std::string::npos) << e;
-  EXPECT_EQ(strict->count("scan"), 2u);
+  EXPECT_EQ(strict.count(RosbagDriver::kScan.name), 2u);
   fs::remove(path);
 }
 
@@ -328,10 +302,8 @@ TEST(RosbagDriver, ImagesRawAndCompressedOnTheImagePort) {
             testbag::compressedImage(2 * kNanosPerSecond, "png",
                                      std::string(encoded.begin(), encoded.end()), "right"));
   const fs::path path = testbag::writeTemp(w.write(), "images");
-  auto ctx = makeContext({{"path", path.string()}, {"image_topics", {"/cam/raw", "/cam/png"}}});
-  RosbagDriver driver;
-  runToEnd(driver, *ctx);
-  const auto images = ctx->messages<msg::CameraImage>("image");
+  auto runner = runToEnd({{"path", path.string()}, {"image_topics", {"/cam/raw", "/cam/png"}}});
+  const auto images = runner.outputs(RosbagDriver::kImage);
   ASSERT_EQ(images.size(), 2u);
   EXPECT_EQ(images[0]->header.frame_id, "left");
   EXPECT_EQ(images[0]->image.encoding, "mono8");
@@ -340,7 +312,7 @@ TEST(RosbagDriver, ImagesRawAndCompressedOnTheImagePort) {
   EXPECT_EQ(images[1]->image.width, 5u);
   EXPECT_EQ(images[1]->image.data[7], 77);
   // Default scan and odom topics absent: silent, not an error.
-  EXPECT_EQ(ctx->count("scan"), 0u);
+  EXPECT_EQ(runner.count(RosbagDriver::kScan.name), 0u);
   fs::remove(path);
 }
 
@@ -349,16 +321,14 @@ TEST(RosbagDriver, TruncatedBagPlaysWhatItHasAndWarns) {
   const std::string bag = w.write();
   const std::uint64_t cut = w.chunks()[1].data_pos + 10;  // inside the second (bz2) chunk
   const fs::path path = testbag::writeTemp(bag.substr(0, cut), "trunc");
-  auto ctx = makeContext({{"path", path.string()}});
-  RosbagDriver driver;
-  runToEnd(driver, *ctx);
-  EXPECT_EQ(ctx->count("scan"), 3u);  // the first chunk's
-  EXPECT_EQ(ctx->count("odom"), 3u);
-  EXPECT_NE(ctx->logText().find(path.string() + ": the file is cut at byte " + std::to_string(cut)),
+  auto runner = runToEnd({{"path", path.string()}});
+  EXPECT_EQ(runner.count(RosbagDriver::kScan.name), 3u);  // the first chunk's
+  EXPECT_EQ(runner.count(RosbagDriver::kOdom.name), 3u);
+  EXPECT_NE(runner.log().find(path.string() + ": the file is cut at byte " + std::to_string(cut)),
             std::string::npos)
-      << ctx->logText();
-  EXPECT_GE(ctx->counterValue("bag_warnings"), 1);
-  const nlohmann::json s = driver.summary();
+      << runner.log();
+  EXPECT_GE(runner.counter("bag_warnings"), 1);
+  const nlohmann::json s = runner.as<RosbagDriver>().summary();
   EXPECT_EQ(s["indexed"], false);
   EXPECT_EQ(s["truncated_at"], cut);
   fs::remove(path);

@@ -1,4 +1,4 @@
-// Tests of StereoSequence and the driver.stereo_sequence stage (through a fake StageContext):
+// Tests of StereoSequence and the driver.stereo_sequence stage (under StageRunner):
 // synthetic sequences written with OpenCV, and real Middlebury pairs copied into a sequence.
 #include "stereo_sequence.h"
 
@@ -8,18 +8,18 @@
 #include <fstream>
 #include <opencv2/imgproc.hpp>
 
-#include "fake_stage_context.h"
 #include "stereo_fixtures.h"
 #include "stereo_sequence_driver.h"
+#include "strata/testing.h"
 
 namespace strata::drivers {
 namespace {
 
 namespace fs = std::filesystem;
 using strata::testing::calibrationLines;
-using strata::testing::FakeStageContext;
 using strata::testing::frameFile;
 using strata::testing::readText;
+using strata::testing::StageRunner;
 using strata::testing::syntheticImage;
 using strata::testing::TempDir;
 using strata::testing::writeCalibration;
@@ -28,28 +28,23 @@ using strata::testing::writeText;
 
 const fs::path kMiddlebury = STRATA_MIDDLEBURY_DIR;
 
-std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params, bool connected = true) {
-  auto ctx = std::make_unique<FakeStageContext>(std::move(params));
-  ctx->declareOutput("stereo", msg::StereoFrame::kTypeName, connected);
-  return ctx;
+StageRunner makeRunner(nlohmann::json params, bool connected = true) {
+  StageRunner::Options options;
+  if (!connected) options.unconnected.insert(StereoSequenceDriver::kStereo.name);
+  return StageRunner::of<StereoSequenceDriver>(std::move(params), std::move(options));
 }
 
 std::vector<Ptr<msg::StereoFrame>> play(const nlohmann::json& params) {
-  auto ctx = makeContext(params);
-  StereoSequenceDriver driver;
-  driver.configure(*ctx);
-  while (driver.produce()) {
-  }
-  driver.finish();
-  return ctx->messages<msg::StereoFrame>("stereo");
+  auto runner = makeRunner(params);
+  runner.produceAll();
+  runner.finish();
+  return runner.outputs(StereoSequenceDriver::kStereo);
 }
 
 // The InputError text of configuring a driver on `params` ("" if it configures).
 std::string configureError(const nlohmann::json& params) {
-  auto ctx = makeContext(params);
-  StereoSequenceDriver driver;
   try {
-    driver.configure(*ctx);
+    makeRunner(params);
   } catch (const InputError& e) {
     return e.what();
   }
@@ -88,22 +83,21 @@ TEST(StereoSequenceSchema, IsDraft7WithDefaultsAndNoExtraKeys) {
 TEST(StereoSequenceDriver, SyntheticFramesStampsSizesPixelsAndCalibration) {
   TempDir dir("seq");
   writeSequence(dir.path(), 5, 64, 48);
-  auto ctx = makeContext({{"path", dir.path().string()}});
-  StereoSequenceDriver driver;
-  driver.configure(*ctx);
+  auto runner = makeRunner({{"path", dir.path().string()}});
+  const StereoSequenceDriver& driver = runner.as<StereoSequenceDriver>();
   EXPECT_DOUBLE_EQ(driver.progress(), 0.0);
   // One frame per produce(): false comes with the last one.
   for (int i = 0; i < 4; ++i) {
-    EXPECT_TRUE(driver.produce());
-    EXPECT_EQ(ctx->count("stereo"), std::size_t(i + 1));
+    EXPECT_TRUE(runner.produce());
+    EXPECT_EQ(runner.count(StereoSequenceDriver::kStereo.name), std::size_t(i + 1));
   }
-  EXPECT_FALSE(driver.produce());
-  EXPECT_FALSE(driver.produce());
-  driver.finish();
+  EXPECT_FALSE(runner.produce());
+  EXPECT_FALSE(runner.produce());
+  runner.finish();
   EXPECT_DOUBLE_EQ(driver.progress(), 1.0);
-  EXPECT_EQ(ctx->counterValue("frames"), 5);
+  EXPECT_EQ(runner.counter("frames"), 5);
 
-  const auto frames = ctx->messages<msg::StereoFrame>("stereo");
+  const auto frames = runner.outputs(StereoSequenceDriver::kStereo);
   ASSERT_EQ(frames.size(), 5u);
   for (int i = 0; i < 5; ++i) {
     const msg::StereoFrame& f = *frames[i];
@@ -230,13 +224,10 @@ TEST(StereoSequenceDriver, UnwiredPortDecodesNothing) {
   writeSequence(dir.path(), 3, 16, 12);
   // A corrupt image is only found when decoded; unwired, no frame is decoded.
   writeText(dir / frameFile(1, "left"), readText(dir / frameFile(1, "left")).substr(0, 40));
-  auto ctx = makeContext({{"path", dir.path().string()}}, /*connected=*/false);
-  StereoSequenceDriver driver;
-  driver.configure(*ctx);
-  while (driver.produce()) {
-  }
-  EXPECT_EQ(ctx->emitted.size(), 0u);
-  EXPECT_EQ(ctx->counterValue("frames"), 3);
+  auto runner = makeRunner({{"path", dir.path().string()}}, /*connected=*/false);
+  runner.produceAll();
+  EXPECT_EQ(runner.emitted().size(), 0u);
+  EXPECT_EQ(runner.counter("frames"), 3);
 }
 
 // --- errors: each names the offending file (and line where there is one) ---
@@ -312,19 +303,17 @@ TEST(StereoSequenceErrors, CorruptImageAtIndexingAndAtDecoding) {
   writeSequence(dir2.path(), 4, 16, 12);
   const fs::path cut = dir2 / frameFile(2, "right");
   writeText(cut, readText(cut).substr(0, 40));
-  auto ctx = makeContext({{"path", dir2.path().string()}});
-  StereoSequenceDriver driver;
-  driver.configure(*ctx);
-  EXPECT_TRUE(driver.produce());
-  EXPECT_TRUE(driver.produce());
+  auto runner = makeRunner({{"path", dir2.path().string()}});
+  EXPECT_TRUE(runner.produce());
+  EXPECT_TRUE(runner.produce());
   try {
-    driver.produce();
+    runner.produce();
     FAIL() << "a cut image decoded";
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()),
               "cannot decode image '" + cut.string() + "' (unreadable or corrupt)");
   }
-  EXPECT_EQ(ctx->count("stereo"), 2u);
+  EXPECT_EQ(runner.count(StereoSequenceDriver::kStereo.name), 2u);
 
   // 16-bit images are refused by name.
   TempDir dir3("seq");

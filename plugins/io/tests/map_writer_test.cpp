@@ -12,14 +12,14 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
-#include "fake_stage_context.h"
+#include "strata/testing.h"
 #include "test_dir.h"
 
 namespace strata::io {
 namespace {
 
 namespace fs = std::filesystem;
-using strata::testing::FakeStageContext;
+using strata::testing::StageRunner;
 using testing::slurp;
 using testing::TestDir;
 
@@ -41,16 +41,14 @@ std::shared_ptr<msg::OccupancyGrid2D> makeMap() {
   return m;
 }
 
-std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params, bool laser = false) {
-  auto ctx = std::make_unique<FakeStageContext>(std::move(params));
-  ctx->declareInput("map", msg::OccupancyGrid2D::kTypeName, true);
-  ctx->declareInput("laser", msg::OccupancyGrid2D::kTypeName, laser);
-  return ctx;
-}
-
-Input mapInput(const FakeStageContext& ctx, const char* port,
-               std::shared_ptr<msg::OccupancyGrid2D> m) {
-  return Input(ctx.inputIndex(port), std::move(m));
+// A writer on `params`, its laser input wired when asked, output under `out_dir`.
+StageRunner makeRunner(nlohmann::json params, bool laser = false, fs::path out_dir = {},
+                       bool partial = false) {
+  StageRunner::Options options;
+  if (!laser) options.unconnected.insert(MapWriter::kLaser.name);
+  options.out_dir = std::move(out_dir);
+  options.partial = partial;
+  return StageRunner::of<MapWriter>(std::move(params), std::move(options));
 }
 
 // A PGM as map_server's loader sees it: P5 header (whitespace and '#' comments between
@@ -107,16 +105,13 @@ TEST(MapWriterSchema, PathRequiredAndMapServerDefaults) {
 
 TEST(MapWriter, WritesAMapThatMapServerReadsBack) {
   TestDir dir;
-  auto ctx = makeContext({{"path", "maps/run1"}});
-  ctx->out_dir = dir.path();
-  MapWriter w;
-  w.configure(*ctx);
+  auto runner = makeRunner({{"path", "maps/run1"}}, false, dir.path());
   auto older = makeMap();
   older->probability.assign(12, 0.9f);
-  w.process(mapInput(*ctx, "map", older));
-  w.process(mapInput(*ctx, "map", makeMap()));  // the last map received is the one written
-  w.finish();
-  EXPECT_EQ(ctx->counterValue("maps_written"), 1);
+  runner.push(MapWriter::kMap, older);
+  runner.push(MapWriter::kMap, makeMap());  // the last map received is the one written
+  runner.finish();
+  EXPECT_EQ(runner.counter("maps_written"), 1);
   const fs::path maps = dir.path() / "maps";
   EXPECT_EQ(TestDir::entries(maps), 3u);  // pgm, yaml, png; no temporaries
 
@@ -167,10 +162,8 @@ TEST(MapWriter, WritesAMapThatMapServerReadsBack) {
 
 TEST(MapWriter, PngUsesThePapersColoursAndMarksStereoOnlyObstaclesGreen) {
   TestDir dir;
-  auto ctx = makeContext({{"path", (dir.path() / "fused").string()}}, true);
-  MapWriter w;
-  w.configure(*ctx);
-  w.process(mapInput(*ctx, "map", makeMap()));
+  auto runner = makeRunner({{"path", (dir.path() / "fused").string()}}, true);
+  runner.push(MapWriter::kMap, makeMap());
   // The laser map sees only the obstacle at grid (1, 0); it has another origin and size.
   auto laser = std::make_shared<msg::OccupancyGrid2D>();
   laser->resolution = 0.1;
@@ -178,8 +171,8 @@ TEST(MapWriter, PngUsesThePapersColoursAndMarksStereoOnlyObstaclesGreen) {
   laser->width = 3;
   laser->height = 2;
   laser->probability = {0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.9f};  // (2, 1) = world (-0.85, 2.05)
-  w.process(mapInput(*ctx, "laser", laser));
-  w.finish();
+  runner.push(MapWriter::kLaser, laser);
+  runner.finish();
   const cv::Mat png = cv::imread((dir.path() / "fused.png").string(), cv::IMREAD_COLOR);
   ASSERT_FALSE(png.empty());
   EXPECT_EQ(png.cols, 4);
@@ -204,42 +197,34 @@ TEST(MapWriter, PngWithoutLaserHasNoGreen) {
 
 TEST(MapWriter, PartialRunIsMarkedInTheYaml) {
   TestDir dir;
-  auto ctx = makeContext({{"path", (dir.path() / "m").string()}, {"png", false}});
-  MapWriter w;
-  w.configure(*ctx);
-  w.process(mapInput(*ctx, "map", makeMap()));
-  ctx->partial_flag = true;
-  w.finish();
+  auto runner =
+      makeRunner({{"path", (dir.path() / "m").string()}, {"png", false}}, false, {}, true);
+  runner.push(MapWriter::kMap, makeMap());
+  runner.finish();
   const std::string text = slurp(dir.path() / "m.yaml");
   EXPECT_EQ(text.rfind("# partial: the run ended early\n", 0), 0u) << text;
   EXPECT_EQ(YAML::Load(text)["image"].as<std::string>(), "m.pgm");
   EXPECT_FALSE(fs::exists(dir.path() / "m.png"));
-  EXPECT_NE(ctx->logText().find("partial"), std::string::npos);
+  EXPECT_NE(runner.log().find("partial"), std::string::npos);
 }
 
 TEST(MapWriter, NoMapWritesNothing) {
   TestDir dir;
-  auto ctx = makeContext({{"path", (dir.path() / "m").string()}});
-  MapWriter w;
-  w.configure(*ctx);
-  w.finish();
+  auto runner = makeRunner({{"path", (dir.path() / "m").string()}});
+  runner.finish();
   EXPECT_EQ(TestDir::entries(dir.path()), 0u);
-  EXPECT_NE(ctx->logText().find("no map received"), std::string::npos);
+  EXPECT_NE(runner.log().find("no map received"), std::string::npos);
 }
 
 TEST(MapWriter, RejectsBadParams) {
   TestDir dir;
-  auto crossed = makeContext(
-      {{"path", (dir.path() / "m").string()}, {"occupied_thresh", 0.3}, {"free_thresh", 0.4}});
-  MapWriter a;
-  EXPECT_THROW(a.configure(*crossed), InputError);
+  EXPECT_THROW(
+      makeRunner(
+          {{"path", (dir.path() / "m").string()}, {"occupied_thresh", 0.3}, {"free_thresh", 0.4}}),
+      InputError);
   std::ofstream(dir.path() / "file") << "x";
-  auto blocked = makeContext({{"path", (dir.path() / "file" / "m").string()}});
-  MapWriter b;
-  EXPECT_THROW(b.configure(*blocked), InputError);
-  auto folder = makeContext({{"path", (dir.path() / "maps/").string()}});
-  MapWriter c;
-  EXPECT_THROW(c.configure(*folder), InputError);
+  EXPECT_THROW(makeRunner({{"path", (dir.path() / "file" / "m").string()}}), InputError);
+  EXPECT_THROW(makeRunner({{"path", (dir.path() / "maps/").string()}}), InputError);
 }
 
 }  // namespace

@@ -7,15 +7,15 @@
 
 #include <memory>
 
-#include "fake_stage_context.h"
 #include "strata/error.h"
+#include "strata/testing.h"
 #include "test_dir.h"
 
 namespace strata::io {
 namespace {
 
 using strata::io::testing::TestDir;
-using strata::testing::FakeStageContext;
+using strata::testing::StageRunner;
 
 std::shared_ptr<msg::OcTree> treeMessage() {
   auto t = std::make_shared<octomap::OcTree>(0.05);
@@ -30,13 +30,11 @@ std::shared_ptr<msg::OcTree> treeMessage() {
 }
 
 void run(const std::string& path, const std::filesystem::path& out, bool send = true) {
-  FakeStageContext ctx(nlohmann::json{{"path", path}});
-  ctx.out_dir = out;
-  ctx.declareInput("octree", msg::OcTree::kTypeName, true);
-  OctomapWriter w;
-  w.configure(ctx);
-  if (send) w.process(Input(ctx.inputIndex("octree"), treeMessage()));
-  w.finish();
+  StageRunner::Options options;
+  options.out_dir = out;
+  auto runner = StageRunner::of<OctomapWriter>({{"path", path}}, std::move(options));
+  if (send) runner.push(OctomapWriter::kOctree, treeMessage());
+  runner.finish();
 }
 
 TEST(OctomapWriter, BinaryTreeReadsBackThroughOctomapsReader) {
@@ -46,10 +44,10 @@ TEST(OctomapWriter, BinaryTreeReadsBackThroughOctomapsReader) {
   ASSERT_TRUE(back.readBinary((dir.path() / "maps/room.bt").string()));
   EXPECT_DOUBLE_EQ(back.getResolution(), 0.05);
   ASSERT_NE(back.search(1.0, 0.0, 0.735), nullptr);
-  EXPECT_TRUE(back.isNodeOccupied(back.search(1.0, 0.0, 0.735)));   // in the table top
+  EXPECT_TRUE(back.isNodeOccupied(back.search(1.0, 0.0, 0.735)));  // in the table top
   ASSERT_NE(back.search(1.0, 0.0, 0.5), nullptr);
-  EXPECT_FALSE(back.isNodeOccupied(back.search(1.0, 0.0, 0.5)));    // under it
-  EXPECT_EQ(back.search(1.0, 0.0, 1.5), nullptr);                    // never observed
+  EXPECT_FALSE(back.isNodeOccupied(back.search(1.0, 0.0, 0.5)));  // under it
+  EXPECT_EQ(back.search(1.0, 0.0, 1.5), nullptr);                 // never observed
   EXPECT_EQ(back.size(), treeMessage()->tree->size());
 }
 

@@ -1,4 +1,4 @@
-// Tests of the io.trajectory_writer stage through a fake StageContext.
+// Tests of the io.trajectory_writer stage under StageRunner.
 #include "trajectory_writer.h"
 
 #include <gtest/gtest.h>
@@ -7,38 +7,42 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "fake_stage_context.h"
+#include "strata/testing.h"
 #include "test_dir.h"
 
 namespace strata::io {
 namespace {
 
 namespace fs = std::filesystem;
-using strata::testing::FakeStageContext;
+using strata::testing::StageRunner;
 using testing::slurp;
 using testing::TestDir;
 
-std::unique_ptr<FakeStageContext> makeContext(const std::string& path, bool pose, bool odom) {
-  auto ctx = std::make_unique<FakeStageContext>(nlohmann::json{{"path", path}});
-  ctx->declareInput("pose", msg::Pose2D::kTypeName, pose);
-  ctx->declareInput("odom", msg::Odometry::kTypeName, odom);
-  return ctx;
+// A writer of `path` with its pose and odom inputs wired as asked, output under `out_dir`.
+StageRunner makeRunner(const std::string& path, bool pose, bool odom, fs::path out_dir = {},
+                       bool partial = false) {
+  StageRunner::Options options;
+  if (!pose) options.unconnected.insert(TrajectoryWriter::kPose.name);
+  if (!odom) options.unconnected.insert(TrajectoryWriter::kOdom.name);
+  options.out_dir = std::move(out_dir);
+  options.partial = partial;
+  return StageRunner::of<TrajectoryWriter>({{"path", path}}, std::move(options));
 }
 
-Input poseInput(const FakeStageContext& ctx, Time stamp, Pose2d pose) {
+std::shared_ptr<msg::Pose2D> pose(Time stamp, Pose2d pose) {
   auto m = std::make_shared<msg::Pose2D>();
   m->header.stamp = stamp;
   m->header.frame_id = "map";
   m->pose = pose;
-  return Input(ctx.inputIndex("pose"), std::move(m));
+  return m;
 }
 
-Input odomInput(const FakeStageContext& ctx, Time stamp, Pose2d pose) {
+std::shared_ptr<msg::Odometry> odom(Time stamp, Pose2d pose) {
   auto m = std::make_shared<msg::Odometry>();
   m->header.stamp = stamp;
   m->header.frame_id = "odom";
   m->pose = pose;
-  return Input(ctx.inputIndex("odom"), std::move(m));
+  return m;
 }
 
 TEST(TrajectoryWriterSchema, RequiresPathAndNothingElse) {
@@ -51,10 +55,8 @@ TEST(TrajectoryWriterSchema, RequiresPathAndNothingElse) {
 
 TEST(TrajectoryWriter, ExactlyOneInputMustBeWired) {
   for (const bool both : {false, true}) {
-    auto ctx = makeContext("traj.txt", both, both);
-    TrajectoryWriter w;
     try {
-      w.configure(*ctx);
+      makeRunner("traj.txt", both, both);
       FAIL() << "expected InputError";
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find(both ? "both are" : "neither is"), std::string::npos)
@@ -65,32 +67,26 @@ TEST(TrajectoryWriter, ExactlyOneInputMustBeWired) {
 
 TEST(TrajectoryWriter, WritesPosesAsTumUnderTheOutputDir) {
   TestDir dir;
-  auto ctx = makeContext("run1/traj.tum", true, false);
-  ctx->out_dir = dir.path();
-  TrajectoryWriter w;
-  w.configure(*ctx);
+  auto runner = makeRunner("run1/traj.tum", true, false, dir.path());
   EXPECT_TRUE(fs::is_directory(dir.path() / "run1"));  // made in configure
-  w.process(poseInput(*ctx, 1121707553943463000, {1.0, 2.0, M_PI / 2}));
-  w.process(poseInput(*ctx, 1121707554000000000, {1.5, 2.0, 0.0}));
-  w.finish();
+  runner.push(TrajectoryWriter::kPose, pose(1121707553943463000, {1.0, 2.0, M_PI / 2}));
+  runner.push(TrajectoryWriter::kPose, pose(1121707554000000000, {1.5, 2.0, 0.0}));
+  runner.finish();
   EXPECT_EQ(slurp(dir.path() / "run1" / "traj.tum"),
             "1121707553.943463000 1.000000 2.000000 0.000000 0.000000000 0.000000000 "
             "0.707106781 0.707106781\n"
             "1121707554.000000000 1.500000 2.000000 0.000000 0.000000000 0.000000000 "
             "0.000000000 1.000000000\n");
-  EXPECT_EQ(ctx->counterValue("poses"), 2);
+  EXPECT_EQ(runner.counter("poses"), 2);
   EXPECT_EQ(TestDir::entries(dir.path() / "run1"), 1u);  // no temporary left behind
 }
 
 TEST(TrajectoryWriter, OdometryInputAndPartialMarker) {
   TestDir dir;
   const fs::path target = dir.path() / "odom.tum";
-  auto ctx = makeContext(target.string(), false, true);
-  TrajectoryWriter w;
-  w.configure(*ctx);
-  w.process(odomInput(*ctx, 5000000000, {-1.0, 0.5, -M_PI / 2}));
-  ctx->partial_flag = true;
-  w.finish();
+  auto runner = makeRunner(target.string(), false, true, {}, /*partial=*/true);
+  runner.push(TrajectoryWriter::kOdom, odom(5000000000, {-1.0, 0.5, -M_PI / 2}));
+  runner.finish();
   EXPECT_EQ(slurp(target),
             "# partial: run ended early\n"
             "5.000000000 -1.000000 0.500000 0.000000 0.000000000 0.000000000 "
@@ -100,10 +96,8 @@ TEST(TrajectoryWriter, OdometryInputAndPartialMarker) {
 TEST(TrajectoryWriter, NoPosesGivesAnEmptyFile) {
   TestDir dir;
   const fs::path target = dir.path() / "empty.tum";
-  auto ctx = makeContext(target.string(), true, false);
-  TrajectoryWriter w;
-  w.configure(*ctx);
-  w.finish();
+  auto runner = makeRunner(target.string(), true, false);
+  runner.finish();
   ASSERT_TRUE(fs::exists(target));
   EXPECT_EQ(fs::file_size(target), 0u);
 }
@@ -111,12 +105,8 @@ TEST(TrajectoryWriter, NoPosesGivesAnEmptyFile) {
 TEST(TrajectoryWriter, UnusableOutputPathFailsInConfigure) {
   TestDir dir;
   std::ofstream(dir.path() / "file") << "x";
-  auto ctx = makeContext((dir.path() / "file" / "traj.tum").string(), true, false);
-  TrajectoryWriter w;
-  EXPECT_THROW(w.configure(*ctx), InputError);
-  auto ctx2 = makeContext(dir.path().string(), true, false);
-  TrajectoryWriter w2;
-  EXPECT_THROW(w2.configure(*ctx2), InputError);
+  EXPECT_THROW(makeRunner((dir.path() / "file" / "traj.tum").string(), true, false), InputError);
+  EXPECT_THROW(makeRunner(dir.path().string(), true, false), InputError);
 }
 
 }  // namespace

@@ -29,6 +29,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace strata::slam::testing;
+using strata::testing::StageRunner;
 
 #define SKIP_WITHOUT(path) \
   if (!fs::exists(path)) GTEST_SKIP() << "data not found: " << (path)
@@ -65,10 +66,9 @@ std::string describe(const RelationsScore& e) {
 template <class StageT>
 RelationsScore runOnLog(const char* name, const std::vector<Delivery>& deliveries,
                         const std::string& rel, nlohmann::json params = nlohmann::json::object()) {
-  auto ctx = stageContext(paramsWithOverrides(std::move(params)));
-  StageT stage;
+  auto runner = StageRunner::of<StageT>(paramsWithOverrides(std::move(params)));
   const auto t0 = std::chrono::steady_clock::now();
-  const auto poses = runStage(stage, *ctx, deliveries);
+  const auto poses = runStage(runner, deliveries);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (const char* dir = std::getenv("SLAM_TEST_DUMP")) {
     // For looking at a run: the trajectory as "t x y theta" lines.
@@ -83,9 +83,9 @@ RelationsScore runOnLog(const char* name, const std::vector<Delivery>& deliverie
       "%s: %zu poses, relations %zu (missing %zu): %s; %.2f s wall; too few points %lld, "
       "rejected %lld, keyframes %lld\n",
       name, poses.size(), e.all.matched, e.all.unmatched, describe(e).c_str(), wall,
-      static_cast<long long>(ctx->counterValue("scans_too_few_points")),
-      static_cast<long long>(ctx->counterValue("matches_rejected")),
-      static_cast<long long>(ctx->counterValue("keyframes")));
+      static_cast<long long>(runner.counter("scans_too_few_points")),
+      static_cast<long long>(runner.counter("matches_rejected")),
+      static_cast<long long>(runner.counter("keyframes")));
   EXPECT_EQ(e.all.unmatched, 0u);
   return e;
 }

@@ -1,11 +1,12 @@
-// The stages end to end through FakeStageContext: a simulated drive through the room with
-// biased odometry, the too-few-points fallback, odometry that arrives after its scan, and the
-// schemas' defaults agreeing with the code's.
+// The stages end to end under StageRunner: a simulated drive through the room with biased
+// odometry, the too-few-points fallback, odometry that arrives after its scan, and what the
+// stages read from {} being their schemas' defaults.
 #include "scan_matching_stage.h"
 
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <type_traits>
 
 #include "slam_test_util.h"
 
@@ -13,6 +14,7 @@ namespace strata::slam {
 namespace {
 
 using namespace strata::slam::testing;
+using strata::testing::StageRunner;
 
 // A drive through the room: scans from the true poses, odometry that over-reads distance by 5 %
 // and turns 3 % too far, so that it drifts; every scan's odometry comes right after it.
@@ -56,9 +58,8 @@ double maxError(const std::vector<Ptr<msg::Pose2D>>& poses, const std::vector<Po
 template <class StageT>
 void checkDrive() {
   const Drive d = drive(90);
-  auto ctx = stageContext(nlohmann::json::object());
-  StageT stage;
-  const auto poses = runStage(stage, *ctx, d.deliveries);
+  auto runner = StageRunner::of<StageT>(nlohmann::json::object());
+  const auto poses = runStage(runner, d.deliveries);
   ASSERT_EQ(poses.size(), d.truth.size());
   for (std::size_t i = 0; i < poses.size(); ++i) {
     EXPECT_EQ(poses[i]->header.stamp, d.deliveries[2 * i].message->header.stamp);
@@ -74,9 +75,9 @@ void checkDrive() {
   std::printf("drive: worst position error %.4f m (odometry %.4f m)\n", worst, odom_worst);
   EXPECT_LT(worst, 0.03);
   EXPECT_GT(odom_worst, 0.2);
-  EXPECT_EQ(ctx->counterValue("matches_rejected"), 0);
-  EXPECT_EQ(ctx->counterValue("scans"), 90);
-  EXPECT_GT(ctx->counterValue("keyframes"), 10);
+  EXPECT_EQ(runner.counter("matches_rejected"), 0);
+  EXPECT_EQ(runner.counter("scans"), 90);
+  EXPECT_GT(runner.counter("keyframes"), 10);
 }
 
 TEST(CorrelativeStage, FollowsASimulatedDriveWhereOdometryDrifts) {
@@ -92,11 +93,10 @@ void checkTooFewPoints() {
       *std::static_pointer_cast<const msg::LaserScan>(d.deliveries[10].message));
   std::fill(empty->ranges.begin(), empty->ranges.end(), empty->range_max);
   d.deliveries[10].message = empty;
-  auto ctx = stageContext(nlohmann::json::object());
-  StageT stage;
-  const auto poses = runStage(stage, *ctx, d.deliveries);
+  auto runner = StageRunner::of<StageT>(nlohmann::json::object());
+  const auto poses = runStage(runner, d.deliveries);
   ASSERT_EQ(poses.size(), 10u);
-  EXPECT_EQ(ctx->counterValue("scans_too_few_points"), 1);
+  EXPECT_EQ(runner.counter("scans_too_few_points"), 1);
   // Its pose is the odometry prediction from the previous pose: 0.105 m ahead of it.
   const Pose2d step = poses[4]->pose.inverse() * poses[5]->pose;
   EXPECT_NEAR(step.x, 0.105, 1e-9);
@@ -132,12 +132,11 @@ TEST(ScanMatchingStage, ScansWaitForOdometryAndStampsMayGoBackwards) {
   for (auto& r : reordered) {
     if (r.message == d.deliveries[14].message) r.message = jittered;
   }
-  auto ctx = stageContext(nlohmann::json::object());
-  CorrelativeStage stage;
-  const auto poses = runStage(stage, *ctx, reordered);
+  auto runner = StageRunner::of<CorrelativeStage>(nlohmann::json::object());
+  const auto poses = runStage(runner, reordered);
   ASSERT_EQ(poses.size(), 20u);
   EXPECT_EQ(poses[7]->header.stamp, jittered->header.stamp);
-  EXPECT_EQ(ctx->counterValue("scans_odometry_clamped"), 0);
+  EXPECT_EQ(runner.counter("scans_odometry_clamped"), 0);
   EXPECT_LT(maxError(poses, d.truth), 0.03);
 }
 
@@ -180,14 +179,13 @@ Drive jitteredDrive(std::vector<Time>* stamps) {
 TEST(ScanMatchingStage, ArrivalLookupIgnoresJitteredStampsAndUsesTheLastOdometry) {
   std::vector<Time> stamps;
   Drive d = jitteredDrive(&stamps);
-  auto ctx = stageContext(nlohmann::json{{"odom_lookup", "arrival"}});
-  CorrelativeStage stage;
-  const auto poses = runStage(stage, *ctx, d.deliveries);
+  auto runner = StageRunner::of<CorrelativeStage>(nlohmann::json{{"odom_lookup", "arrival"}});
+  const auto poses = runStage(runner, d.deliveries);
   ASSERT_EQ(poses.size(), 30u);
   for (std::size_t i = 0; i < poses.size(); ++i) EXPECT_EQ(poses[i]->header.stamp, stamps[i]);
-  EXPECT_EQ(ctx->counterValue("scans_too_few_points"), 1);
-  EXPECT_EQ(ctx->counterValue("scan_stamps_jittered"), 0);
-  EXPECT_EQ(ctx->counterValue("odom_out_of_order"), 0);
+  EXPECT_EQ(runner.counter("scans_too_few_points"), 1);
+  EXPECT_EQ(runner.counter("scan_stamps_jittered"), 0);
+  EXPECT_EQ(runner.counter("odom_out_of_order"), 0);
   // Scan 12 is placed by the delta of the odometry that arrived before it and before scan 11:
   // one straight step, 0.105 m on the biased odometry, whatever their stamps say.
   const Pose2d step = poses[11]->pose.inverse() * poses[12]->pose;
@@ -199,16 +197,14 @@ TEST(ScanMatchingStage, ArrivalLookupIgnoresJitteredStampsAndUsesTheLastOdometry
 TEST(ScanMatchingStage, StampLookupOnJitteredStampsWarnsAndNamesArrival) {
   std::vector<Time> stamps;
   const Drive jittered = jitteredDrive(&stamps);
-  auto ctx = stageContext(nlohmann::json::object());
-  CorrelativeStage stage;
-  ASSERT_EQ(runStage(stage, *ctx, jittered.deliveries).size(), 30u);
-  EXPECT_GE(ctx->counterValue("scan_stamps_jittered") + ctx->counterValue("odom_out_of_order"), 5);
-  EXPECT_NE(ctx->logText().find("set odom_lookup: arrival"), std::string::npos) << ctx->logText();
+  auto runner = StageRunner::of<CorrelativeStage>(nlohmann::json::object());
+  ASSERT_EQ(runStage(runner, jittered.deliveries).size(), 30u);
+  EXPECT_GE(runner.counter("scan_stamps_jittered") + runner.counter("odom_out_of_order"), 5);
+  EXPECT_NE(runner.log().find("set odom_lookup: arrival"), std::string::npos) << runner.log();
   // Clean stamps: no such warning.
-  auto clean_ctx = stageContext(nlohmann::json::object());
-  CorrelativeStage clean;
-  ASSERT_EQ(runStage(clean, *clean_ctx, drive(30).deliveries).size(), 30u);
-  EXPECT_EQ(clean_ctx->logText().find("odom_lookup"), std::string::npos) << clean_ctx->logText();
+  auto clean_runner = StageRunner::of<CorrelativeStage>(nlohmann::json::object());
+  ASSERT_EQ(runStage(clean_runner, drive(30).deliveries).size(), 30u);
+  EXPECT_EQ(clean_runner.log().find("odom_lookup"), std::string::npos) << clean_runner.log();
 }
 
 // Odometry that stalls mid-turn (MIT CSAIL's freezes for up to five scans, then jumps): the
@@ -224,11 +220,10 @@ void checkStalledOdometry() {
     o->header.stamp = d.deliveries[2 * i + 1].message->header.stamp;
     d.deliveries[2 * i + 1].message = o;
   }
-  auto ctx = stageContext(nlohmann::json::object());
-  StageT stage;
-  const auto poses = runStage(stage, *ctx, d.deliveries);
+  auto runner = StageRunner::of<StageT>(nlohmann::json::object());
+  const auto poses = runStage(runner, d.deliveries);
   ASSERT_EQ(poses.size(), 70u);
-  EXPECT_EQ(ctx->counterValue("odometry_stale"), 4);
+  EXPECT_EQ(runner.counter("odometry_stale"), 4);
   EXPECT_LT(maxError(poses, d.truth), 0.03);
   double worst_heading = 0.0;
   for (std::size_t i = 0; i < poses.size(); ++i) {
@@ -249,83 +244,91 @@ TEST(ScanMatchingStage, WithoutOdometryEveryScanIsStillPlacedAndCounted) {
   for (auto& x : d.deliveries) {
     if (x.port == "scan") scans.push_back(x);
   }
-  auto ctx = stageContext(nlohmann::json::object());
-  IcpStage stage;
-  EXPECT_EQ(runStage(stage, *ctx, scans).size(), 5u);
-  EXPECT_EQ(ctx->counterValue("scans_odometry_clamped"), 5);
+  auto runner = StageRunner::of<IcpStage>(nlohmann::json::object());
+  EXPECT_EQ(runStage(runner, scans).size(), 5u);
+  EXPECT_EQ(runner.counter("scans_odometry_clamped"), 5);
 }
 
 TEST(ScanMatchingStage, ConfigureRejectsWhatTheSchemaCannot) {
   for (const auto& params : {nlohmann::json{{"min_range", 5.0}, {"max_range", 4.0}},
                              nlohmann::json{{"min_correspondence_distance", 0.6}},
                              nlohmann::json{{"odom_lookup", "sideways"}}}) {
-    auto ctx = stageContext(params);
-    IcpStage stage;
-    EXPECT_THROW(stage.configure(*ctx), InputError) << params.dump();
+    EXPECT_THROW(StageRunner::of<IcpStage>(params), InputError) << params.dump();
   }
 }
 
-// The code's defaults (used when a param is absent, as in these tests) are the schemas'.
-TEST(ScanMatchingStage, SchemaDefaultsEqualTheCodesDefaults) {
-  for (const char* name : {"slam.correlative", "slam.icp"}) {
-    std::ifstream in(std::string(STRATA_SLAM_SCHEMA_DIR) + "/" + name + ".json");
-    const nlohmann::json schema = nlohmann::json::parse(in);
-    EXPECT_EQ(schema["additionalProperties"], false);
-    nlohmann::json defaults = nlohmann::json::object();
-    for (const auto& [key, prop] : schema["properties"].items()) defaults[key] = prop["default"];
-    const ScanMatchingOptions a = scanMatchingOptions(Params(defaults));
-    const ScanMatchingOptions b;
-    EXPECT_EQ(a.scan.min_range, b.scan.min_range);
-    EXPECT_EQ(a.scan.max_range, b.scan.max_range);
-    EXPECT_EQ(a.odom_lookup, b.odom_lookup);
-    EXPECT_EQ(a.voxel_size, b.voxel_size);
-    EXPECT_EQ(a.min_points, b.min_points);
-    EXPECT_EQ(a.motion_sigma_xy[0], b.motion_sigma_xy[0]);
-    EXPECT_EQ(a.motion_sigma_xy[1], b.motion_sigma_xy[1]);
-    EXPECT_EQ(a.motion_sigma_theta[0], b.motion_sigma_theta[0]);
-    EXPECT_EQ(a.motion_sigma_theta[1], b.motion_sigma_theta[1]);
-    EXPECT_EQ(a.map.max_keyframes, b.map.max_keyframes);
-    EXPECT_EQ(a.map.keyframe_distance, b.map.keyframe_distance);
-    EXPECT_EQ(a.map.keyframe_angle, b.map.keyframe_angle);
-    if (std::string(name) == "slam.icp") {
-      EXPECT_EQ(defaults["thin_cell"].get<double>(), LocalMapOptions{}.thin_cell);
-    }
-    EXPECT_EQ(a.max_pending_scans, b.max_pending_scans);
-    EXPECT_EQ(a.max_consecutive_rejections, b.max_consecutive_rejections);
-    EXPECT_EQ(a.max_scan_lead, b.max_scan_lead);
-    EXPECT_EQ(a.max_scan_lag, b.max_scan_lag);
-    EXPECT_EQ(a.jitter_sigma_xy, b.jitter_sigma_xy);
-    EXPECT_EQ(a.jitter_sigma_theta, b.jitter_sigma_theta);
-    if (std::string(name) == "slam.correlative") {
-      const CorrelativeOptions c = correlativeOptions(Params(defaults)), d;
-      EXPECT_EQ(c.linear_window, d.linear_window);
-      EXPECT_EQ(c.angular_window, d.angular_window);
-      EXPECT_EQ(c.angular_step, d.angular_step);
-      EXPECT_EQ(c.window_sigmas, d.window_sigmas);
-      EXPECT_EQ(c.refine, d.refine);
-      EXPECT_EQ(c.refine_iterations, d.refine_iterations);
-      EXPECT_EQ(c.min_score, d.min_score);
-      EXPECT_EQ(c.recovery_linear_window, d.recovery_linear_window);
-      EXPECT_EQ(c.recovery_angular_window, d.recovery_angular_window);
-      const LocalMapOptions m;
-      EXPECT_EQ(defaults["resolution"].get<double>(), m.resolution);
-      EXPECT_EQ(defaults["likelihood_sigma"].get<double>(), m.sigma);
-      EXPECT_EQ(defaults["coarse_factor"].get<int>(), m.coarse_factor);
-    } else {
-      const IcpOptions c = icpOptions(Params(defaults)), d;
-      EXPECT_EQ(c.max_iterations, d.max_iterations);
-      EXPECT_EQ(c.max_correspondence_distance, d.max_correspondence_distance);
-      EXPECT_EQ(c.min_correspondence_distance, d.min_correspondence_distance);
-      EXPECT_EQ(c.gate_shrink, d.gate_shrink);
-      EXPECT_EQ(c.huber_delta, d.huber_delta);
-      EXPECT_EQ(c.inlier_distance, d.inlier_distance);
-      EXPECT_EQ(c.min_inlier_fraction, d.min_inlier_fraction);
-      EXPECT_EQ(c.restarts, d.restarts);
-      EXPECT_EQ(c.restart_angle, d.restart_angle);
-      EXPECT_EQ(c.start_angles, d.start_angles);
-      EXPECT_EQ(c.max_prior_sigmas, d.max_prior_sigmas);
-    }
+// Configured on {}, each stage reads its schema's defaults and nothing of its own: every param
+// of both schemas has a default, and the options each stage resolved are those defaults.
+template <class StageT>
+void checkDefaults() {
+  auto runner = StageRunner::of<StageT>();
+  const nlohmann::json schema = nlohmann::json::parse(StageT::spec().params_schema);
+  EXPECT_FALSE(schema.contains("required"));
+  nlohmann::json d = nlohmann::json::object();
+  for (const auto& [key, prop] : schema["properties"].items()) {
+    EXPECT_TRUE(prop.contains("default")) << key;
+    d[key] = prop["default"];
   }
+  const auto& stage = runner.template as<StageT>();
+  const ScanMatchingOptions& a = stage.options();
+  EXPECT_EQ(a.scan.laser_pose.x, d["laser_pose"][0].get<double>());
+  EXPECT_EQ(a.scan.laser_pose.y, d["laser_pose"][1].get<double>());
+  EXPECT_EQ(a.scan.laser_pose.theta, d["laser_pose"][2].get<double>());
+  EXPECT_EQ(a.scan.min_range, d["min_range"].get<double>());
+  EXPECT_EQ(a.scan.max_range, d["max_range"].get<double>());
+  EXPECT_EQ(a.odom_lookup == OdomLookup::kArrival ? "arrival" : "stamp", d["odom_lookup"]);
+  EXPECT_EQ(a.voxel_size, d["voxel_size"].get<double>());
+  EXPECT_EQ(a.min_points, d["min_points"].get<int>());
+  EXPECT_EQ(a.motion_sigma_xy[0], d["motion_sigma_xy"][0].get<double>());
+  EXPECT_EQ(a.motion_sigma_xy[1], d["motion_sigma_xy"][1].get<double>());
+  EXPECT_EQ(a.motion_sigma_theta[0], d["motion_sigma_theta"][0].get<double>());
+  EXPECT_EQ(a.motion_sigma_theta[1], d["motion_sigma_theta"][1].get<double>());
+  const LocalMapOptions& m = stage.localMap().options();
+  EXPECT_EQ(m.max_keyframes, d["map_keyframes"].get<int>());
+  EXPECT_EQ(m.keyframe_distance, d["keyframe_distance"].get<double>());
+  EXPECT_EQ(m.keyframe_angle, d["keyframe_angle"].get<double>());
+  EXPECT_EQ(a.max_pending_scans, d["max_pending_scans"].get<int>());
+  EXPECT_EQ(a.max_consecutive_rejections, d["max_consecutive_rejections"].get<int>());
+  EXPECT_EQ(a.max_scan_lead, fromSeconds(d["max_scan_lead"].get<double>()));
+  EXPECT_EQ(a.max_scan_lag, fromSeconds(d["max_scan_lag"].get<double>()));
+  EXPECT_EQ(a.jitter_sigma_xy, d["jitter_sigma_xy"].get<double>());
+  EXPECT_EQ(a.jitter_sigma_theta, d["jitter_sigma_theta"].get<double>());
+  // What configureMatcher() reads from the same default-filled params.
+  const Params filled(runner.params());
+  if (std::is_same_v<StageT, CorrelativeStage>) {
+    EXPECT_EQ(m.resolution, d["resolution"].get<double>());
+    EXPECT_EQ(m.sigma, d["likelihood_sigma"].get<double>());
+    EXPECT_EQ(m.coarse_factor, d["coarse_factor"].get<int>());
+    const CorrelativeOptions c = correlativeOptions(filled);
+    EXPECT_EQ(c.linear_window, d["linear_window"].get<double>());
+    EXPECT_EQ(c.angular_window, d["angular_window"].get<double>());
+    EXPECT_EQ(c.angular_step, d["angular_step"].get<double>());
+    EXPECT_EQ(c.window_sigmas, d["window_sigmas"].get<double>());
+    EXPECT_EQ(c.refine, d["refine"].get<bool>());
+    EXPECT_EQ(c.refine_iterations, d["refine_iterations"].get<int>());
+    EXPECT_EQ(c.min_score, d["min_score"].get<double>());
+    EXPECT_EQ(c.recovery_linear_window, d["recovery_linear_window"].get<double>());
+    EXPECT_EQ(c.recovery_angular_window, d["recovery_angular_window"].get<double>());
+  } else {
+    EXPECT_EQ(m.thin_cell, d["thin_cell"].get<double>());
+    const IcpOptions c = icpOptions(filled);
+    EXPECT_EQ(c.max_iterations, d["max_iterations"].get<int>());
+    EXPECT_EQ(c.max_correspondence_distance, d["max_correspondence_distance"].get<double>());
+    EXPECT_EQ(c.min_correspondence_distance, d["min_correspondence_distance"].get<double>());
+    EXPECT_EQ(c.gate_shrink, d["gate_shrink"].get<double>());
+    EXPECT_EQ(c.huber_delta, d["huber_delta"].get<double>());
+    EXPECT_EQ(c.inlier_distance, d["inlier_distance"].get<double>());
+    EXPECT_EQ(c.min_inlier_fraction, d["min_inlier_fraction"].get<double>());
+    EXPECT_EQ(c.restarts, d["restarts"].get<int>());
+    EXPECT_EQ(c.restart_angle, d["restart_angle"].get<double>());
+    EXPECT_EQ(c.start_angles, d["start_angles"].get<int>());
+    EXPECT_EQ(c.max_prior_sigmas, d["max_prior_sigmas"].get<double>());
+  }
+}
+
+TEST(SlamStages, EverySchemaDefaultIsWhatTheStageReadsFromEmptyParams) {
+  checkDefaults<CorrelativeStage>();
+  checkDefaults<IcpStage>();
 }
 
 }  // namespace

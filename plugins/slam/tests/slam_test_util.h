@@ -1,7 +1,7 @@
 // Helpers of the slam tests: a synthetic 2D world with ray-cast scans, running a stage on a
-// message sequence through FakeStageContext, and scoring a run with the relations metric of
-// Kummerle et al., "On measuring the accuracy of SLAM algorithms", Autonomous Robots 27(4),
-// 2009 (strata/formats/relations_metric.h: the same code as `strata eval traj`).
+// message sequence under StageRunner (strata/testing.h), and scoring a run with the relations
+// metric of Kummerle et al., "On measuring the accuracy of SLAM algorithms", Autonomous Robots
+// 27(4), 2009 (strata/formats/relations_metric.h: the same code as `strata eval traj`).
 #pragma once
 
 #include <Eigen/Core>
@@ -12,18 +12,20 @@
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "carmen_driver.h"
-#include "fake_stage_context.h"
 #include "rosbag_driver.h"
+#include "scan_matching_stage.h"
 #include "strata/formats/relations.h"
 #include "strata/formats/relations_metric.h"
 #include "strata/geometry.h"
 #include "strata/messages.h"
 #include "strata/stage.h"
+#include "strata/testing.h"
 
 namespace strata::slam::testing {
 
@@ -97,42 +99,37 @@ struct Delivery {
   MessagePtr message;
 };
 
-inline std::unique_ptr<strata::testing::FakeStageContext> stageContext(nlohmann::json params) {
-  auto ctx = std::make_unique<strata::testing::FakeStageContext>(std::move(params));
-  ctx->declareInput("scan", msg::LaserScan::kTypeName, true);
-  ctx->declareInput("odom", msg::Odometry::kTypeName, true);
-  ctx->declareOutput("pose", msg::Pose2D::kTypeName, true);
-  return ctx;
-}
-
-// Runs a stage the way the runtime does: configure, process each delivery, finish. Returns
-// the poses emitted, in order.
-inline std::vector<Ptr<msg::Pose2D>> runStage(Stage& stage, strata::testing::FakeStageContext& ctx,
+// Runs a stage the way the runtime does: each delivery to process() on its port, then finish().
+// Returns the poses emitted, in order.
+inline std::vector<Ptr<msg::Pose2D>> runStage(strata::testing::StageRunner& runner,
                                               const std::vector<Delivery>& deliveries) {
-  stage.configure(ctx);
-  for (const auto& d : deliveries) stage.process(Input(ctx.inputIndex(d.port), d.message));
-  stage.finish();
-  return ctx.messages<msg::Pose2D>("pose");
+  for (const auto& d : deliveries) {
+    if (d.port == ScanMatchingStage::kScan.name) {
+      runner.push(ScanMatchingStage::kScan,
+                  std::static_pointer_cast<const msg::LaserScan>(d.message));
+    } else {
+      runner.push(ScanMatchingStage::kOdom,
+                  std::static_pointer_cast<const msg::Odometry>(d.message));
+    }
+  }
+  runner.finish();
+  return runner.outputs(ScanMatchingStage::kPose);
 }
 
-
-// Plays a driver to its end through a FakeStageContext with `params`; returns what it emitted
-// on its scan and odom ports, in order. `extra` names its other outputs (left unwired).
+// Plays a driver to its end under StageRunner with `params`; returns what it emitted on its
+// scan and odom ports, in order. `unwired` names its other outputs (left unconnected).
 template <class Driver>
-std::vector<Delivery> playDriver(nlohmann::json params,
-                                 const std::vector<std::pair<const char*, const char*>>& extra) {
-  strata::testing::FakeStageContext ctx(std::move(params));
-  ctx.declareOutput("scan", msg::LaserScan::kTypeName, true);
-  ctx.declareOutput("odom", msg::Odometry::kTypeName, true);
-  for (const auto& [port, type] : extra) ctx.declareOutput(port, type, false);
-  Driver driver;
-  driver.configure(ctx);
-  while (driver.produce()) {
-  }
-  driver.finish();
+std::vector<Delivery> playDriver(nlohmann::json params, std::set<std::string> unwired) {
+  strata::testing::StageRunner::Options options;
+  options.unconnected = std::move(unwired);
+  auto runner = strata::testing::StageRunner::of<Driver>(std::move(params), std::move(options));
+  runner.produceAll();
+  runner.finish();
   std::vector<Delivery> out;
-  for (auto& e : ctx.emitted) {
-    if (e.port == "scan" || e.port == "odom") out.push_back({e.port, std::move(e.message)});
+  for (const auto& e : runner.emitted()) {
+    if (e.port == Driver::kScan.name || e.port == Driver::kOdom.name) {
+      out.push_back({e.port, e.message});
+    }
   }
   return out;
 }
@@ -147,8 +144,7 @@ inline std::vector<Delivery> readCarmen(const std::string& path) {
 // The scans and odometry of a ROS bag (the Intel log), in bag order, through driver.rosbag.
 inline std::vector<Delivery> readRosbag(const std::string& path) {
   return playDriver<drivers::RosbagDriver>(
-      {{"path", path}},
-      {{"image", msg::CameraImage::kTypeName}, {"tf", msg::Transform::kTypeName}});
+      {{"path", path}}, {drivers::RosbagDriver::kImage.name, drivers::RosbagDriver::kTf.name});
 }
 
 // The relations metric of the SLAM figures: formats::evaluateRelations, the code behind

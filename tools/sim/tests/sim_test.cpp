@@ -26,8 +26,8 @@
 #ifdef STRATA_HAVE_DRIVERS
 #include "carmen_reader.h"
 #include "dataset_driver.h"
-#include "fake_stage_context.h"
 #include "strata/messages.h"
+#include "strata/testing.h"
 #endif
 
 namespace strata::sim {
@@ -610,34 +610,28 @@ TEST_F(SimDataset, ScanLogParsesWithTheCarmenReader) {
 }
 
 TEST_F(SimDataset, DriverDatasetReadsItBack) {
-  testing::FakeStageContext ctx({{"path", dir_->string()},
-                                 {"laser", "auto"},
-                                 {"stereo", true},
-                                 {"stereo_stride", 1},
-                                 {"strict", true}});
-  ctx.declareOutput("scan", msg::LaserScan::kTypeName);
-  ctx.declareOutput("odom", msg::Odometry::kTypeName);
-  ctx.declareOutput("stereo", msg::StereoFrame::kTypeName);
-  ctx.declareOutput("truth", msg::Pose2D::kTypeName);
-  drivers::DatasetDriver driver;
-  driver.configure(ctx);
-  while (driver.produce()) {
-  }
-  driver.finish();
-  EXPECT_EQ(ctx.logText().find("[warning]"), std::string::npos) << ctx.logText();
-  EXPECT_EQ(ctx.count("scan"), 944u);
-  EXPECT_EQ(ctx.count("odom"), 944u);
-  EXPECT_EQ(ctx.count("truth"), 944u);
-  ASSERT_EQ(ctx.count("stereo"), 10u);
+  using drivers::DatasetDriver;
+  auto runner = strata::testing::StageRunner::of<DatasetDriver>({{"path", dir_->string()},
+                                                                 {"laser", "auto"},
+                                                                 {"stereo", true},
+                                                                 {"stereo_stride", 1},
+                                                                 {"strict", true}});
+  runner.produceAll();
+  runner.finish();
+  EXPECT_EQ(runner.log().find("[warning]"), std::string::npos) << runner.log();
+  EXPECT_EQ(runner.count(DatasetDriver::kScan.name), 944u);
+  EXPECT_EQ(runner.count(DatasetDriver::kOdom.name), 944u);
+  EXPECT_EQ(runner.count(DatasetDriver::kTruth.name), 944u);
+  ASSERT_EQ(runner.count(DatasetDriver::kStereo.name), 10u);
 
-  const auto scans = ctx.messages<msg::LaserScan>("scan");
+  const auto scans = runner.outputs(DatasetDriver::kScan);
   EXPECT_NEAR(scans[0]->angle_min, -135 * M_PI / 180, 1e-6);
   EXPECT_NEAR(scans[0]->angle_increment, 0.5 * M_PI / 180, 1e-6);
   EXPECT_NEAR(scans[0]->angleMax(), 135 * M_PI / 180, 1e-5);
   EXPECT_EQ(scans[0]->range_max, 50.f);
   EXPECT_EQ(scans[0]->header.stamp, Time{1000000000} * 1000000000);
 
-  const auto frames = ctx.messages<msg::StereoFrame>("stereo");
+  const auto frames = runner.outputs(DatasetDriver::kStereo);
   const auto& f = *frames[3];
   EXPECT_EQ(f.header.stamp, Time{1000000030} * 1000000000);
   EXPECT_EQ(f.left.width, 640u);
@@ -652,7 +646,7 @@ TEST_F(SimDataset, DriverDatasetReadsItBack) {
   EXPECT_TRUE(std::equal(f.left.data.begin(), f.left.data.end(), png.data));
 
   // The true poses are the trajectory's.
-  const auto truth = ctx.messages<msg::Pose2D>("truth");
+  const auto truth = runner.outputs(DatasetDriver::kTruth);
   const Trajectory traj(scene_->path);
   for (std::size_t k : {0u, 300u, 943u}) {
     const Pose2d p = traj.at(k * 0.1);
