@@ -8,6 +8,9 @@ set_target_properties(strata_eval_stages PROPERTIES POSITION_INDEPENDENT_CODE ON
 target_include_directories(strata_eval_stages PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                      ${PROJECT_SOURCE_DIR}/plugins/io)
 target_link_libraries(strata_eval_stages PUBLIC strata::sdk strata_eval)
+# The stage's spec() sits beside its class and reads its schema from
+# "strata_eval_plugin_schemas.h".
+strata_embed_schemas(strata_eval_stages NAME strata_eval_plugin SCHEMAS schemas/eval.detection.json)
 
 strata_add_plugin(strata_eval_plugin
   SOURCES plugin.cpp
@@ -18,10 +21,10 @@ strata_add_plugin(strata_eval_plugin
 set_target_properties(strata_eval_plugin PROPERTIES OUTPUT_NAME strata_eval)
 
 if(STRATA_BUILD_TESTS)
+  # The stage tests run eval.detection under strata::testing::StageRunner (its real schema).
   add_executable(eval_plugin_tests tests/detection_stage_test.cpp)
-  # The fake StageContext is shared with the drivers tests.
-  target_include_directories(eval_plugin_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
-  target_link_libraries(eval_plugin_tests PRIVATE strata_eval_stages GTest::gtest_main)
+  target_link_libraries(eval_plugin_tests PRIVATE strata_eval_stages strata::testing
+                                                  GTest::gtest_main)
   gtest_discover_tests(eval_plugin_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
   # Table 1 end to end: `strata sim` the paper room, `strata run pipelines/paper_2p5d.yaml`, the

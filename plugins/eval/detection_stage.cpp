@@ -6,13 +6,30 @@
 
 #include "atomic_file.h"
 #include "map_eval.h"
+#include "strata_eval_plugin_schemas.h"
 
 namespace strata::evalstage {
 
+StageSpec DetectionEval::spec() {
+  StageSpec s;
+  s.type = "eval.detection";
+  s.summary =
+      "Obstacle detection rate, false-obstacle rate and IoU of a map against a map_server ground "
+      "truth (paper Table 1)";
+  s.inputs = {
+      portSpec(kMap, true, "the map to score (the last one received)"),
+      portSpec(kMask, false,
+               "count the cells known in this map instead of the map's own (e.g. the fused map, "
+               "to rank the maps of one run over the same cells)"),
+  };
+  s.params_schema = strata_schemas::eval_detection;
+  return s;
+}
+
 void DetectionEval::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  map_in_ = ctx.input<msg::OccupancyGrid2D>("map");
-  mask_in_ = ctx.input<msg::OccupancyGrid2D>("mask");
+  map_in_ = ctx.input(kMap);
+  mask_in_ = ctx.input(kMask);
   const Params& p = ctx.params();
   truth_path_ = ctx.inputPath(p.get<std::string>("ground_truth")).string();
   try {
@@ -20,14 +37,14 @@ void DetectionEval::configure(StageContext& ctx) {
   } catch (const InputError& e) {
     throw InputError(std::string("param 'ground_truth': ") + e.what());
   }
-  const std::string path = p.get<std::string>("path", "");
+  const std::string path = p.get<std::string>("path");
   if (!path.empty()) {
     if (path.back() == '/') {
       throw InputError("param 'path': '" + path + "' names a directory; give a file name");
     }
     out_path_ = ctx.outputPath(path);
   }
-  label_ = p.get<std::string>("label", "");
+  label_ = p.get<std::string>("label");
   if (label_.empty()) label_ = ctx.id();
   ctx.counter("maps_evaluated");
 }

@@ -14,10 +14,10 @@
 //   map's own known cells are used.
 // - Param `ground_truth` (required): a map_server YAML (e.g. a simulated dataset's
 //   ground_truth.yaml), read in configure(): a missing or malformed file is an InputError.
-// - Param `path` (optional): a JSON file (through ctx.outputPath()) written atomically at
+// - Param `path` (default "": none): a JSON file (through ctx.outputPath()) written atomically at
 //   finish(): one object with the figures of map_eval.h's mapEvalJson(), "metric": "detection",
 //   "ground_truth", "label" (param `label`, default the stage id), "partial" (the run ended
-//   early). Without `path` the figures are only logged.
+//   early). With `path` empty the figures are only logged.
 // - finish() logs the figures in one line. No map received: a warning, no file.
 // - Counter: maps_evaluated (0 or 1).
 #pragma once
@@ -32,11 +32,17 @@ namespace strata::evalstage {
 
 class DetectionEval : public Stage {
  public:
+  static constexpr Port<msg::OccupancyGrid2D> kMap{"map"};
+  static constexpr Port<msg::OccupancyGrid2D> kMask{"mask"};
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
   void process(const Input& input) override;
   void finish() override;
+
+  // The resolved params (for tests): the JSON file (empty: none) and the label.
+  const std::filesystem::path& outPath() const { return out_path_; }
+  const std::string& label() const { return label_; }
 
  private:
   StageContext* ctx_ = nullptr;

@@ -13,23 +13,24 @@ target_include_directories(strata_mapping_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 find_package(octomap REQUIRED)
 target_include_directories(strata_mapping_core SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(strata_mapping_core PUBLIC strata::sdk ${OCTOMAP_LIBRARIES})
+# Each stage's spec() sits beside its class and reads its schema from "strata_mapping_schemas.h".
+set(mapping_schemas schemas/map.grid2d.json schemas/map.stereo_grid2d.json
+                    schemas/map.max_fuse.json schemas/map.octomap3d.json
+                    schemas/map.octomap_project.json)
+strata_embed_schemas(strata_mapping_core NAME strata_mapping SCHEMAS ${mapping_schemas})
 
 strata_add_plugin(strata_mapping
   SOURCES plugin.cpp
-  SCHEMAS schemas/map.grid2d.json schemas/map.stereo_grid2d.json schemas/map.max_fuse.json
-          schemas/map.octomap3d.json schemas/map.octomap_project.json
+  SCHEMAS ${mapping_schemas}
   LIBRARIES strata_mapping_core)
 
 if(STRATA_BUILD_TESTS)
+  # The stage tests run each stage under strata::testing::StageRunner (its real schema).
   add_executable(mapping_tests tests/log_odds_grid_2d_test.cpp
                                tests/laser_scan_inserter_2d_test.cpp tests/grid2d_mapper_test.cpp
                                tests/stereo_grid2d_test.cpp tests/max_fuse_test.cpp
-                               tests/octomap3d_test.cpp)
-  # The fake StageContext is shared with the drivers tests.
-  target_include_directories(mapping_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
-  target_link_libraries(mapping_tests PRIVATE strata_mapping_core GTest::gtest_main)
-  target_compile_definitions(mapping_tests PRIVATE
-    STRATA_MAPPING_SCHEMA="${CMAKE_CURRENT_SOURCE_DIR}/schemas/map.grid2d.json"
-    STRATA_STEREO_GRID_SCHEMA="${CMAKE_CURRENT_SOURCE_DIR}/schemas/map.stereo_grid2d.json")
+                               tests/octomap3d_test.cpp tests/schema_defaults_test.cpp)
+  target_link_libraries(mapping_tests PRIVATE strata_mapping_core strata::testing
+                                              GTest::gtest_main)
   gtest_discover_tests(mapping_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 endif()

@@ -7,6 +7,7 @@
 
 #include "grid_params.h"
 #include "laser_scan_inserter_2d.h"
+#include "strata_mapping_schemas.h"
 
 namespace strata::mapping {
 namespace {
@@ -16,18 +17,35 @@ constexpr Time kPoseHistory = 10 * kNanosPerSecond;
 
 }  // namespace
 
+StageSpec Grid2DMapper::spec() {
+  StageSpec s;
+  s.type = "map.grid2d";
+  s.summary = "Log-odds occupancy grid from laser scans at the robot's pose (paper eq. (2)-(3))";
+  s.inputs = {
+      portSpec(kScan, true, "scans to insert"),
+      portSpec(kPose, true, "robot pose in the map frame; interpolated at each scan's stamp"),
+  };
+  s.outputs = {
+      portSpec(kMap,
+               "occupancy probability per cell, -1 where unknown; at finish (and every "
+               "publish_every scans)"),
+  };
+  s.params_schema = strata_schemas::map_grid2d;
+  return s;
+}
+
 void Grid2DMapper::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  scan_in_ = ctx.input<msg::LaserScan>("scan");
-  pose_in_ = ctx.input<msg::Pose2D>("pose");
-  map_out_ = ctx.output<msg::OccupancyGrid2D>("map");
+  scan_in_ = ctx.input(kScan);
+  pose_in_ = ctx.input(kPose);
+  map_out_ = ctx.output(kMap);
   const Params& p = ctx.params();
 
   grid_ = makeGridFromParams(p, "map.grid2d");
 
   laser_pose_ = laserPoseFromParams(p);
-  max_free_range_ = p.get<double>("max_free_range", 5.0);
-  publish_every_ = p.get<int>("publish_every", 0);
+  max_free_range_ = p.get<double>("max_free_range");
+  publish_every_ = p.get<int>("publish_every");
 
   sync_.emplace(ctx, "scans", kPoseHistory);
   scans_inserted_ = &ctx.counter("scans_inserted");

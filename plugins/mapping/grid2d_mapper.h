@@ -31,8 +31,6 @@
 //   beams_invalid, beams_max_range.
 #pragma once
 
-#include <optional>
-
 #include <deque>
 #include <memory>
 #include <optional>
@@ -47,7 +45,9 @@ namespace strata::mapping {
 
 class Grid2DMapper : public Stage {
  public:
-  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static constexpr Port<msg::LaserScan> kScan{"scan"};
+  static constexpr Port<msg::Pose2D> kPose{"pose"};
+  static constexpr Port<msg::OccupancyGrid2D> kMap{"map"};
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
@@ -56,6 +56,10 @@ class Grid2DMapper : public Stage {
 
   // The grid so far (null before configure()), for tests.
   const LogOddsGrid2D* grid() const { return grid_.get(); }
+  // The resolved params (for tests).
+  const Pose2d& laserPose() const { return laser_pose_; }
+  double maxFreeRange() const { return max_free_range_; }
+  int publishEvery() const { return publish_every_; }
 
  private:
   // Inserts every held scan whose pose is known now.
@@ -70,7 +74,7 @@ class Grid2DMapper : public Stage {
 
   std::unique_ptr<LogOddsGrid2D> grid_;
   Pose2d laser_pose_;
-  double max_free_range_ = 5.0;
+  double max_free_range_ = 0.0;
   int publish_every_ = 0;
 
   std::optional<PoseSync<msg::LaserScan>> sync_;

@@ -9,11 +9,11 @@ namespace strata::mapping {
 
 std::unique_ptr<LogOddsGrid2D> makeGridFromParams(const Params& p, const std::string& stage_type) {
   LogOddsGrid2D::Options options;
-  options.resolution = p.get<double>("resolution", 0.05);
-  options.l_occ = p.get<float>("l_occ", 0.85f);
-  options.l_free = p.get<float>("l_free", -0.4f);
-  options.l_min = p.get<float>("l_min", -2.0f);
-  options.l_max = p.get<float>("l_max", 3.5f);
+  options.resolution = p.get<double>("resolution");
+  options.l_occ = p.get<float>("l_occ");
+  options.l_free = p.get<float>("l_free");
+  options.l_min = p.get<float>("l_min");
+  options.l_max = p.get<float>("l_max");
   // The schema bounds each value; what it cannot say is how they relate.
   if (options.l_free <= options.l_min) {
     throw InputError("param 'l_free' (" + std::to_string(options.l_free) +
@@ -33,7 +33,7 @@ std::unique_ptr<LogOddsGrid2D> makeGridFromParams(const Params& p, const std::st
 }
 
 Pose2d laserPoseFromParams(const Params& p) {
-  const auto lp = p.get<std::vector<double>>("laser_pose", {0.0, 0.0, 0.0});
+  const auto lp = p.get<std::vector<double>>("laser_pose");
   if (lp.size() != 3) {
     throw InputError("param 'laser_pose' must be [x, y, theta], got " + std::to_string(lp.size()) +
                      " numbers");

@@ -18,7 +18,8 @@ namespace strata::mapping {
 // Throws InputError naming the param (and `stage_type` for the grid's own checks).
 std::unique_ptr<LogOddsGrid2D> makeGridFromParams(const Params& p, const std::string& stage_type);
 
-// Param laser_pose, [x, y, theta] (default the origin); throws InputError unless 3 numbers.
+// Param laser_pose, [x, y, theta] (its default is the schema's); throws InputError unless 3
+// numbers.
 Pose2d laserPoseFromParams(const Params& p);
 
 }  // namespace strata::mapping

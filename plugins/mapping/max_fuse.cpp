@@ -6,6 +6,8 @@
 #include <cmath>
 #include <string>
 
+#include "strata_mapping_schemas.h"
+
 namespace strata::mapping {
 namespace {
 
@@ -88,11 +90,28 @@ std::shared_ptr<msg::OccupancyGrid2D> fuseMax(const msg::OccupancyGrid2D& a,
   return out;
 }
 
+StageSpec MaxFuse::spec() {
+  StageSpec s;
+  s.type = "map.max_fuse";
+  s.summary = "2.5D map: cell-wise maximum occupancy of two grids over the union of their extents";
+  s.inputs = {
+      portSpec(kA, true, "first map (its lattice is the output's)"),
+      portSpec(kB, true, "second map"),
+  };
+  s.outputs = {
+      portSpec(kMap,
+               "max(P_a, P_b) per cell; unknown only where both are; on every input once both "
+               "arrived"),
+  };
+  s.params_schema = strata_schemas::map_max_fuse;
+  return s;
+}
+
 void MaxFuse::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  a_in_ = ctx.input<msg::OccupancyGrid2D>("a");
-  b_in_ = ctx.input<msg::OccupancyGrid2D>("b");
-  map_out_ = ctx.output<msg::OccupancyGrid2D>("map");
+  a_in_ = ctx.input(kA);
+  b_in_ = ctx.input(kB);
+  map_out_ = ctx.output(kMap);
   ctx.counter("maps_fused");
 }
 

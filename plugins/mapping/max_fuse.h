@@ -37,6 +37,9 @@ std::shared_ptr<msg::OccupancyGrid2D> fuseMax(const msg::OccupancyGrid2D& a,
 
 class MaxFuse : public Stage {
  public:
+  static constexpr Port<msg::OccupancyGrid2D> kA{"a"};
+  static constexpr Port<msg::OccupancyGrid2D> kB{"b"};
+  static constexpr Port<msg::OccupancyGrid2D> kMap{"map"};
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;

@@ -8,6 +8,7 @@
 
 #include "grid_params.h"
 #include "strata/error.h"
+#include "strata_mapping_schemas.h"
 
 namespace strata::mapping {
 namespace {
@@ -23,17 +24,49 @@ octomap::point3d toWorld(const Pose2d& laser_in_map, double laser_height,
 
 }  // namespace
 
+StageSpec Octomap3DMapper::spec() {
+  StageSpec s;
+  s.type = "map.octomap3d";
+  s.summary =
+      "3D occupancy octree (OctoMap) from laser scans and stereo depth, with the stereo grid's "
+      "sensor model (eq. (8) band, per-beam laser filter)";
+  s.inputs = {
+      portSpec(kScan, true,
+               "laser scans: rays in the laser plane; the one nearest to each frame filters its "
+               "points"),
+      portSpec(kPose, true,
+               "robot pose in the map frame; interpolated at each scan's, frame's and cloud's "
+               "stamp"),
+      portSpec(kDepth, false, "depth images (NaN = no depth)"),
+      portSpec(kCloud, false,
+               "camera points with their sensor_origin, in the laser frame or a frame placed by "
+               "tf"),
+      portSpec(kTf, false,
+               "static poses of cloud frames in the laser frame (header.frame_id = laser_frame)"),
+  };
+  s.outputs = {
+      portSpec(kOctree,
+               "the OcTree, z up from the floor; at finish (and every publish_every stereo "
+               "inserts)"),
+  };
+  s.params_schema = strata_schemas::map_octomap3d;
+  s.check_params = &checkOctomap3DParams;
+  return s;
+}
+
+// Called with the schema-valid params, every default filled (StageSpec::check_params).
 StageSpec::ParamProblems checkOctomap3DParams(const nlohmann::json& p) {
   StageSpec::ParamProblems problems;
-  const double cmin = p.value("clamping_thres_min", 0.1192), cmax = p.value("clamping_thres_max", 0.971);
-  const double occ = p.value("occupancy_thres", 0.5);
+  const double cmin = p.at("clamping_thres_min").get<double>();
+  const double cmax = p.at("clamping_thres_max").get<double>();
+  const double occ = p.at("occupancy_thres").get<double>();
   if (!(cmin < occ)) problems.push_back({"clamping_thres_min", "must be below occupancy_thres"});
   if (!(occ < cmax)) problems.push_back({"clamping_thres_max", "must be above occupancy_thres"});
-  const auto q = p.value("beam_quantiles", std::vector<double>{0.25, 0.75});
+  const auto q = p.at("beam_quantiles").get<std::vector<double>>();
   if (q.size() == 2 && !(q[0] < q[1])) {
     problems.push_back({"beam_quantiles", "must be [lo, hi] with lo < hi"});
   }
-  if (!(p.value("scan_history", 2.0) >= p.value("max_scan_dt", 0.5))) {
+  if (!(p.at("scan_history").get<double>() >= p.at("max_scan_dt").get<double>())) {
     problems.push_back({"scan_history", "must be at least max_scan_dt"});
   }
   return problems;
@@ -41,21 +74,21 @@ StageSpec::ParamProblems checkOctomap3DParams(const nlohmann::json& p) {
 
 void Octomap3DMapper::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  scan_in_ = ctx.input<msg::LaserScan>("scan");
-  pose_in_ = ctx.input<msg::Pose2D>("pose");
-  depth_in_ = ctx.input<msg::DepthImage>("depth");
-  cloud_in_ = ctx.input<msg::PointCloud>("cloud");
-  tf_in_ = ctx.input<msg::Transform>("tf");
-  octree_out_ = ctx.output<msg::OcTree>("octree");
+  scan_in_ = ctx.input(kScan);
+  pose_in_ = ctx.input(kPose);
+  depth_in_ = ctx.input(kDepth);
+  cloud_in_ = ctx.input(kCloud);
+  tf_in_ = ctx.input(kTf);
+  octree_out_ = ctx.output(kOctree);
   const Params& p = ctx.params();
 
-  const double resolution = p.get<double>("resolution", 0.05);
+  const double resolution = p.get<double>("resolution");
   if (!(resolution > 0.0)) throw InputError("param 'resolution' must be positive");
   tree_ = std::make_unique<octomap::OcTree>(resolution);
-  const double hit = p.get<double>("prob_hit", 0.7), miss = p.get<double>("prob_miss", 0.4);
-  const double cmin = p.get<double>("clamping_thres_min", 0.1192);
-  const double cmax = p.get<double>("clamping_thres_max", 0.971);
-  const double occ = p.get<double>("occupancy_thres", 0.5);
+  const double hit = p.get<double>("prob_hit"), miss = p.get<double>("prob_miss");
+  const double cmin = p.get<double>("clamping_thres_min");
+  const double cmax = p.get<double>("clamping_thres_max");
+  const double occ = p.get<double>("occupancy_thres");
   if (!(hit > 0.5)) throw InputError("param 'prob_hit' must be above 0.5 (a hit is evidence)");
   if (!(miss < 0.5)) throw InputError("param 'prob_miss' must be below 0.5 (a miss is evidence)");
   if (!(cmin < occ && occ < cmax)) {
@@ -69,12 +102,12 @@ void Octomap3DMapper::configure(StageContext& ctx) {
   tree_->setOccupancyThres(occ);
 
   stereoParamsFrom(p, &stereo_.model, &stereo_.filter);
-  stereo_.paper_band = p.get<std::string>("stereo_band", "paper") == "paper";
-  stereo_.floor_clearance = p.get<double>("floor_clearance", 0.05);
-  stereo_.max_range = p.get<double>("max_range", -1.0);
-  stereo_.max_hit_sigma = p.get<double>("max_hit_sigma", 0.1);
-  laser_max_range_ = p.get<double>("laser_max_range", -1.0);
-  stereo_.laser_height = p.get<double>("laser_height", -1.0);
+  stereo_.paper_band = p.get<std::string>("stereo_band") == "paper";
+  stereo_.floor_clearance = p.get<double>("floor_clearance");
+  stereo_.max_range = p.get<double>("max_range");
+  stereo_.max_hit_sigma = p.get<double>("max_hit_sigma");
+  laser_max_range_ = p.get<double>("laser_max_range");
+  stereo_.laser_height = p.get<double>("laser_height");
   laser_height_known_ = stereo_.laser_height >= 0.0;
   if (!laser_height_known_ && !depth_in_.connected()) {
     throw InputError(
@@ -82,9 +115,9 @@ void Octomap3DMapper::configure(StageContext& ctx) {
         "wired: only depth frames carry it in their calibration");
   }
   laser_pose_ = laserPoseFromParams(p);
-  laser_frame_ = p.get<std::string>("laser_frame", "base_laser");
-  cloud_focal_ = p.get<double>("cloud_focal", 0.0);
-  cloud_baseline_ = p.get<double>("cloud_baseline", 0.0);
+  laser_frame_ = p.get<std::string>("laser_frame");
+  cloud_focal_ = p.get<double>("cloud_focal");
+  cloud_baseline_ = p.get<double>("cloud_baseline");
   if (cloud_in_.connected() && stereo_.paper_band &&
       !(cloud_focal_ > 0.0 && cloud_baseline_ > 0.0)) {
     throw InputError(
@@ -92,7 +125,7 @@ void Octomap3DMapper::configure(StageContext& ctx) {
         "stereo_band 'paper' (eq. (8) needs the stereo pair's focal length and baseline)");
   }
   scans_.configure(p);
-  publish_every_ = p.get<int>("publish_every", 0);
+  publish_every_ = p.get<int>("publish_every");
 
   scan_sync_.emplace(ctx, "scans", kPoseHistory);
   depth_sync_.emplace(ctx, "frames", kPoseHistory);

@@ -83,6 +83,12 @@ StageSpec::ParamProblems checkOctomap3DParams(const nlohmann::json& params);
 
 class Octomap3DMapper : public Stage {
  public:
+  static constexpr Port<msg::LaserScan> kScan{"scan"};
+  static constexpr Port<msg::Pose2D> kPose{"pose"};
+  static constexpr Port<msg::DepthImage> kDepth{"depth"};
+  static constexpr Port<msg::PointCloud> kCloud{"cloud"};
+  static constexpr Port<msg::Transform> kTf{"tf"};
+  static constexpr Port<msg::OcTree> kOctree{"octree"};
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
@@ -91,18 +97,29 @@ class Octomap3DMapper : public Stage {
 
   const octomap::OcTree* tree() const { return tree_.get(); }
 
-  // The laser-frame points of one frame or cloud into the tree at the laser's map pose: the
-  // height split, the beam filter with `scan`, the rays (see the contract). Leaves only: call
-  // finishLazyUpdates() before reading the tree's inner nodes. Public for the bench.
+  // The params' values (configure(): schemas/map.octomap3d.json); zero until then.
   struct StereoOptions {
     StereoModel model;
     BeamFilterOptions filter;
-    bool paper_band = true;
-    double floor_clearance = 0.05;
+    bool paper_band = false;
+    double floor_clearance = 0.0;
     double laser_height = 0.0;
-    double max_range = -1.0;
-    double max_hit_sigma = 0.1;
+    double max_range = 0.0;
+    double max_hit_sigma = 0.0;
   };
+  // The resolved params (for tests); laser_height stays negative until a depth frame gave it.
+  const StereoOptions& stereoOptions() const { return stereo_; }
+  const Pose2d& laserPose() const { return laser_pose_; }
+  double laserMaxRange() const { return laser_max_range_; }
+  const std::string& laserFrame() const { return laser_frame_; }
+  double cloudFocal() const { return cloud_focal_; }
+  double cloudBaseline() const { return cloud_baseline_; }
+  const RecentScans& recentScans() const { return scans_; }
+  int publishEvery() const { return publish_every_; }
+
+  // The laser-frame points of one frame or cloud into the tree at the laser's map pose: the
+  // height split, the beam filter with `scan`, the rays (see the contract). Leaves only: call
+  // finishLazyUpdates() before reading the tree's inner nodes. Public for the bench.
   struct StereoStats {
     std::size_t floor = 0;
     BeamFilterStats filter;
@@ -132,7 +149,7 @@ class Octomap3DMapper : public Stage {
   StereoOptions stereo_;
   bool laser_height_known_ = false;
   Pose2d laser_pose_;
-  double laser_max_range_ = -1.0;
+  double laser_max_range_ = 0.0;
   int publish_every_ = 0;
   std::string laser_frame_;
   double cloud_focal_ = 0.0, cloud_baseline_ = 0.0;

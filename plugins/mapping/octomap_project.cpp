@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "strata/error.h"
+#include "strata_mapping_schemas.h"
 
 namespace strata::mapping {
 
@@ -88,9 +89,10 @@ std::shared_ptr<msg::OccupancyGrid2D> projectOctree(const octomap::OcTree& tree,
   return grid;
 }
 
+// Called with the schema-valid params, every default filled (StageSpec::check_params).
 StageSpec::ParamProblems checkProjectParams(const nlohmann::json& params) {
   StageSpec::ParamProblems problems;
-  const double lo = params.value("z_min", 0.05), hi = params.value("z_max", 1.2);
+  const double lo = params.at("z_min").get<double>(), hi = params.at("z_max").get<double>();
   if (!(lo < hi)) {
     problems.push_back({"z_max", "must be above z_min (" + std::to_string(lo) +
                                      "): the band would hold no voxel"});
@@ -98,15 +100,26 @@ StageSpec::ParamProblems checkProjectParams(const nlohmann::json& params) {
   return problems;
 }
 
+StageSpec OctomapProject::spec() {
+  StageSpec s;
+  s.type = "map.octomap_project";
+  s.summary = "OcTree to a 2D occupancy grid over a height band (free only where seen free)";
+  s.inputs = {portSpec(kOctree, true, "the 3D map")};
+  s.outputs = {portSpec(kMap, "occupied / free / unknown per column of the band, one per tree")};
+  s.params_schema = strata_schemas::map_octomap_project;
+  s.check_params = &checkProjectParams;
+  return s;
+}
+
 void OctomapProject::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  in_ = ctx.input<msg::OcTree>("octree");
-  out_ = ctx.output<msg::OccupancyGrid2D>("map");
+  in_ = ctx.input(kOctree);
+  out_ = ctx.output(kMap);
   const Params& p = ctx.params();
-  options_.z_min = p.get<double>("z_min", 0.05);
-  options_.z_max = p.get<double>("z_max", 1.2);
-  options_.min_free_fraction = p.get<double>("min_free_fraction", 0.5);
-  options_.max_holes = p.get<int>("max_holes", 0);
+  options_.z_min = p.get<double>("z_min");
+  options_.z_max = p.get<double>("z_max");
+  options_.min_free_fraction = p.get<double>("min_free_fraction");
+  options_.max_holes = p.get<int>("max_holes");
   if (!(options_.z_min < options_.z_max)) {
     throw InputError("param 'z_min' (" + std::to_string(options_.z_min) +
                      ") must be below 'z_max' (" + std::to_string(options_.z_max) + ")");

@@ -48,9 +48,13 @@ std::shared_ptr<msg::OccupancyGrid2D> projectOctree(const octomap::OcTree& tree,
 
 class OctomapProject : public Stage {
  public:
+  static constexpr Port<msg::OcTree> kOctree{"octree"};
+  static constexpr Port<msg::OccupancyGrid2D> kMap{"map"};
   static StageSpec spec();
   void configure(StageContext& ctx) override;
   void process(const Input& input) override;
+  // The resolved params (for tests).
+  const ProjectOptions& options() const { return options_; }
 
  private:
   StageContext* ctx_ = nullptr;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "grid_params.h"
+#include "strata_mapping_schemas.h"
 
 namespace strata::mapping {
 namespace {
@@ -16,23 +17,44 @@ constexpr Time kPoseHistory = 10 * kNanosPerSecond;
 
 }  // namespace
 
+StageSpec StereoGrid2DMapper::spec() {
+  StageSpec s;
+  s.type = "map.stereo_grid2d";
+  s.summary =
+      "Stereo occupancy grid in the laser plane: error model eq. (8), per-beam laser filter, "
+      "eq. (2) on the band of each point";
+  s.inputs = {
+      portSpec(kDepth, true, "filtered depth images (NaN = no depth)"),
+      portSpec(kScan, true,
+               "laser scans; the one nearest to each frame's stamp filters its points"),
+      portSpec(kPose, true, "robot pose in the map frame; interpolated at each frame's stamp"),
+  };
+  s.outputs = {
+      portSpec(kMap,
+               "occupancy probability per cell, -1 where unknown; at finish (and every "
+               "publish_every frames)"),
+  };
+  s.params_schema = strata_schemas::map_stereo_grid2d;
+  return s;
+}
+
 void StereoGrid2DMapper::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  depth_in_ = ctx.input<msg::DepthImage>("depth");
-  scan_in_ = ctx.input<msg::LaserScan>("scan");
-  pose_in_ = ctx.input<msg::Pose2D>("pose");
-  map_out_ = ctx.output<msg::OccupancyGrid2D>("map");
+  depth_in_ = ctx.input(kDepth);
+  scan_in_ = ctx.input(kScan);
+  pose_in_ = ctx.input(kPose);
+  map_out_ = ctx.output(kMap);
   const Params& p = ctx.params();
 
   grid_ = makeGridFromParams(p, "map.stereo_grid2d");
 
   stereoParamsFrom(p, &model_, &filter_);
-  clear_free_ = p.get<bool>("clear_free", false);
-  free_min_range_ = p.get<double>("free_min_range", 0.0);
+  clear_free_ = p.get<bool>("clear_free");
+  free_min_range_ = p.get<double>("free_min_range");
 
   laser_pose_ = laserPoseFromParams(p);
   scans_.configure(p);
-  publish_every_ = p.get<int>("publish_every", 0);
+  publish_every_ = p.get<int>("publish_every");
 
   sync_.emplace(ctx, "frames", kPoseHistory);
   frames_inserted_ = &ctx.counter("frames_inserted");

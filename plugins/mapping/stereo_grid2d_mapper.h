@@ -54,7 +54,10 @@ namespace strata::mapping {
 
 class StereoGrid2DMapper : public Stage {
  public:
-  // Defined next to the plugin descriptor, where the embedded schema lives.
+  static constexpr Port<msg::DepthImage> kDepth{"depth"};
+  static constexpr Port<msg::LaserScan> kScan{"scan"};
+  static constexpr Port<msg::Pose2D> kPose{"pose"};
+  static constexpr Port<msg::OccupancyGrid2D> kMap{"map"};
   static StageSpec spec();
 
   void configure(StageContext& ctx) override;
@@ -64,6 +67,14 @@ class StereoGrid2DMapper : public Stage {
   const LogOddsGrid2D* grid() const { return grid_.get(); }
   // The robot pose each inserted frame was placed at, for tests.
   const std::vector<Pose2d>& framePoses() const { return frame_poses_; }
+  // The resolved params (for tests).
+  const StereoModel& model() const { return model_; }
+  const BeamFilterOptions& beamFilter() const { return filter_; }
+  bool clearFree() const { return clear_free_; }
+  double freeMinRange() const { return free_min_range_; }
+  const Pose2d& laserPose() const { return laser_pose_; }
+  const RecentScans& recentScans() const { return scans_; }
+  int publishEvery() const { return publish_every_; }
 
  private:
   void drain();

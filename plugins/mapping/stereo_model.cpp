@@ -80,16 +80,16 @@ bool beyondLaserReturn(const StereoPoint& p, const msg::LaserScan& scan, double 
 }
 
 void RecentScans::configure(const Params& p) {
-  max_dt_ = fromSeconds(p.get<double>("max_scan_dt", 0.5));
-  history_ = fromSeconds(p.get<double>("scan_history", 2.0));
+  max_dt_ = fromSeconds(p.get<double>("max_scan_dt"));
+  history_ = fromSeconds(p.get<double>("scan_history"));
   if (history_ < max_dt_) throw InputError("param 'scan_history' must be at least 'max_scan_dt'");
 }
 
 void stereoParamsFrom(const Params& p, StereoModel* model, BeamFilterOptions* filter) {
-  model->disparity_sigma = p.get<double>("disparity_sigma", 0.5);
-  model->bound_sigmas = p.get<double>("bound_sigmas", 2.0);
-  model->max_depth = p.get<double>("max_depth", 0.0);
-  const auto q = p.get<std::vector<double>>("beam_quantiles", {0.25, 0.75});
+  model->disparity_sigma = p.get<double>("disparity_sigma");
+  model->bound_sigmas = p.get<double>("bound_sigmas");
+  model->max_depth = p.get<double>("max_depth");
+  const auto q = p.get<std::vector<double>>("beam_quantiles");
   if (q.size() != 2 || !(q[0] >= 0.0) || !(q[1] <= 1.0) || !(q[0] < q[1])) {
     throw InputError(
         "param 'beam_quantiles' must be [lo, hi] with 0 <= lo < hi <= 1 (the paper's [0.25, "
@@ -97,10 +97,10 @@ void stereoParamsFrom(const Params& p, StereoModel* model, BeamFilterOptions* fi
   }
   filter->q_lo = q[0];
   filter->q_hi = q[1];
-  filter->min_group = static_cast<std::size_t>(p.get<int>("min_group", 4));
+  filter->min_group = static_cast<std::size_t>(p.get<int>("min_group"));
   filter->bound_sigmas = model->bound_sigmas;
-  filter->laser_explains = p.get<bool>("laser_explains", true);
-  filter->laser_range_sigma = p.get<double>("laser_range_sigma", 0.01);
+  filter->laser_explains = p.get<bool>("laser_explains");
+  filter->laser_range_sigma = p.get<double>("laser_range_sigma");
 }
 
 void RecentScans::add(Ptr<msg::LaserScan> scan) {

@@ -146,6 +146,7 @@ class RecentScans {
   // unless scan_history >= max_scan_dt.
   void configure(const Params& p);
   Time maxDt() const { return max_dt_; }
+  Time history() const { return history_; }
   void add(Ptr<msg::LaserScan> scan);
   // The held scan nearest in time to `stamp`, or null if none is within max_dt.
   const msg::LaserScan* nearest(Time stamp) const;

@@ -16,19 +16,18 @@ target_link_libraries(strata_stereo_core PUBLIC strata::sdk opencv_core opencv_i
 
 set(stereo_schemas schemas/stereo.bm.json schemas/stereo.sgbm.json
                    schemas/depth.median_downsample.json schemas/depth.height_filter.json)
+# Each stage's spec() sits beside its class and reads its schema from "strata_stereo_schemas.h".
+strata_embed_schemas(strata_stereo_core NAME strata_stereo SCHEMAS ${stereo_schemas})
 strata_add_plugin(strata_stereo
   SOURCES plugin.cpp
   SCHEMAS ${stereo_schemas}
   LIBRARIES strata_stereo_core)
 
 if(STRATA_BUILD_TESTS)
+  # The stage tests run each stage under strata::testing::StageRunner (its real schema).
   add_executable(stereo_tests tests/stereo_matcher_test.cpp tests/depth_filters_test.cpp
                               tests/stereo_stages_test.cpp)
-  # The fake StageContext is shared with the drivers tests.
-  target_include_directories(stereo_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugins/drivers/tests)
-  target_link_libraries(stereo_tests PRIVATE strata_stereo_core GTest::gtest_main)
-  target_compile_definitions(stereo_tests PRIVATE
-    STRATA_STEREO_SCHEMA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/schemas")
+  target_link_libraries(stereo_tests PRIVATE strata_stereo_core strata::testing GTest::gtest_main)
   # The matchers against the true disparity of a frame of the simulated paper room, read with
   # the drivers' reader; the true disparity PNG with imgcodecs. The room is rendered by a ctest
   # fixture (`strata sim` into the build tree) so that the test runs on every `scripts/test`.

@@ -6,6 +6,8 @@
 #include <string>
 #include <utility>
 
+#include "strata_stereo_schemas.h"
+
 namespace strata::stereo {
 namespace {
 
@@ -31,33 +33,59 @@ bool rejectDepth(StageContext& ctx, Counter& rejected, const msg::DepthImage& de
 }  // namespace
 
 StereoMatcherOptions stereoOptions(const Params& p, StereoAlgorithm algorithm) {
-  StereoMatcherOptions o = defaultOptions(algorithm);
-  o.num_disparities = p.get<int>("num_disparities", o.num_disparities);
-  o.block_size = p.get<int>("block_size", o.block_size);
-  o.min_disparity = p.get<int>("min_disparity", o.min_disparity);
-  o.uniqueness_ratio = p.get<int>("uniqueness_ratio", o.uniqueness_ratio);
-  o.speckle_window_size = p.get<int>("speckle_window_size", o.speckle_window_size);
-  o.speckle_range = p.get<int>("speckle_range", o.speckle_range);
-  o.disp12_max_diff = p.get<int>("disp12_max_diff", o.disp12_max_diff);
-  o.pre_filter_cap = p.get<int>("pre_filter_cap", o.pre_filter_cap);
-  o.min_disparity_px = p.get<double>("min_disparity_px", o.min_disparity_px);
-  o.max_depth = p.get<double>("max_depth", o.max_depth);
+  StereoMatcherOptions o;
+  o.algorithm = algorithm;
+  o.num_disparities = p.get<int>("num_disparities");
+  o.block_size = p.get<int>("block_size");
+  o.min_disparity = p.get<int>("min_disparity");
+  o.uniqueness_ratio = p.get<int>("uniqueness_ratio");
+  o.speckle_window_size = p.get<int>("speckle_window_size");
+  o.speckle_range = p.get<int>("speckle_range");
+  o.disp12_max_diff = p.get<int>("disp12_max_diff");
+  o.pre_filter_cap = p.get<int>("pre_filter_cap");
+  o.min_disparity_px = p.get<double>("min_disparity_px");
+  o.max_depth = p.get<double>("max_depth");
   if (algorithm == StereoAlgorithm::kBM) {
-    o.texture_threshold = p.get<int>("texture_threshold", o.texture_threshold);
-    o.pre_filter_size = p.get<int>("pre_filter_size", o.pre_filter_size);
+    o.texture_threshold = p.get<int>("texture_threshold");
+    o.pre_filter_size = p.get<int>("pre_filter_size");
   } else {
-    o.p1 = p.get<int>("P1", o.p1);
-    o.p2 = p.get<int>("P2", o.p2);
-    o.mode = parseMode(p.get<std::string>("mode", "sgbm"));
+    o.p1 = p.get<int>("P1");
+    o.p2 = p.get<int>("P2");
+    o.mode = parseMode(p.get<std::string>("mode"));
   }
   return o;
 }
 
+StageSpec StereoStage::specOf(const char* type, const char* summary, const char* schema) {
+  StageSpec s;
+  s.type = type;
+  s.summary = summary;
+  s.inputs = {portSpec(kStereo, true, "rectified mono8 pair + calibration")};
+  s.outputs = {
+      portSpec(kDisparity,
+               "left disparity, pixels (OpenCV's fixed point / 16), NaN where no match"),
+      portSpec(kDepth,
+               "depth along the optical axis, metres, NaN where invalid or beyond max_depth"),
+  };
+  s.params_schema = schema;
+  return s;
+}
+
+StageSpec StereoBMStage::spec() {
+  return specOf("stereo.bm", "Disparity and depth by OpenCV StereoBM block matching (paper 3.1)",
+                strata_schemas::stereo_bm);
+}
+
+StageSpec StereoSGBMStage::spec() {
+  return specOf("stereo.sgbm", "Disparity and depth by OpenCV StereoSGBM semi-global matching",
+                strata_schemas::stereo_sgbm);
+}
+
 void StereoStage::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  in_ = ctx.input<msg::StereoFrame>("stereo");
-  disparity_out_ = ctx.output<msg::DisparityImage>("disparity");
-  depth_out_ = ctx.output<msg::DepthImage>("depth");
+  in_ = ctx.input(kStereo);
+  disparity_out_ = ctx.output(kDisparity);
+  depth_out_ = ctx.output(kDepth);
   matcher_ = std::make_unique<StereoMatcher>(stereoOptions(ctx.params(), algorithm_));
   frames_ = &ctx.counter("frames");
   without_ = &ctx.counter("frames_without_disparity");
@@ -81,15 +109,27 @@ void StereoStage::process(const Input& input) {
   depth_out_.emit(std::move(r.depth));
 }
 
+StageSpec MedianDownsampleStage::spec() {
+  StageSpec s;
+  s.type = "depth.median_downsample";
+  s.summary = "Median of each a x a square of a depth image (paper 3.1, a = 8)";
+  s.inputs = {portSpec(kDepthIn, true, "depth image, metres")};
+  s.outputs = {
+      portSpec(kDepthOut,
+               "floor(w/a) x floor(h/a) median depth, NaN where too few valid; intrinsics scaled")};
+  s.params_schema = strata_schemas::depth_median_downsample;
+  return s;
+}
+
 void MedianDownsampleStage::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  in_ = ctx.input<msg::DepthImage>("depth");
-  out_ = ctx.output<msg::DepthImage>("depth");
+  in_ = ctx.input(kDepthIn);
+  out_ = ctx.output(kDepthOut);
   const Params& p = ctx.params();
-  square_ = p.get<int>("square", 8);
+  square_ = p.get<int>("square");
   if (square_ < 1)
     throw InputError("param 'square' (" + std::to_string(square_) + ") must be >= 1");
-  const int mv = p.get<int>("min_valid", 0);
+  const int mv = p.get<int>("min_valid");
   if (mv < 0 || mv > square_ * square_) {
     throw InputError("param 'min_valid' (" + std::to_string(mv) +
                      ") must be in [0, square^2 = " + std::to_string(square_ * square_) + "]");
@@ -117,20 +157,33 @@ void MedianDownsampleStage::process(const Input& input) {
   out_.emit(std::move(out));
 }
 
+StageSpec HeightFilterStage::spec() {
+  StageSpec s;
+  s.type = "depth.height_filter";
+  s.summary = "Drops depth points on the floor or above the robot (paper 3.1)";
+  s.inputs = {portSpec(kDepthIn, true, "depth image with intrinsics and laser-camera calibration")};
+  s.outputs = {
+      portSpec(kDepthOut, "same size, NaN outside the height band"),
+      portSpec(kPoints, "kept points in the laser frame (if wired)"),
+  };
+  s.params_schema = strata_schemas::depth_height_filter;
+  return s;
+}
+
 void HeightFilterStage::configure(StageContext& ctx) {
   ctx_ = &ctx;
-  in_ = ctx.input<msg::DepthImage>("depth");
-  depth_out_ = ctx.output<msg::DepthImage>("depth");
-  points_out_ = ctx.output<msg::PointCloud>("points");
+  in_ = ctx.input(kDepthIn);
+  depth_out_ = ctx.output(kDepthOut);
+  points_out_ = ctx.output(kPoints);
   const Params& p = ctx.params();
-  options_.floor_clearance = p.get<double>("floor_clearance", options_.floor_clearance);
-  options_.robot_height = p.get<double>("robot_height", options_.robot_height);
+  options_.floor_clearance = p.get<double>("floor_clearance");
+  options_.robot_height = p.get<double>("robot_height");
   if (!(options_.floor_clearance < options_.robot_height)) {
     throw InputError("param 'floor_clearance' (" + std::to_string(options_.floor_clearance) +
                      ") must be below 'robot_height' (" + std::to_string(options_.robot_height) +
                      "), or no point is kept");
   }
-  laser_frame_ = p.get<std::string>("laser_frame", laser_frame_);
+  laser_frame_ = p.get<std::string>("laser_frame");
   kept_ = &ctx.counter("points_kept");
   below_ = &ctx.counter("points_below_floor");
   above_ = &ctx.counter("points_above_robot");

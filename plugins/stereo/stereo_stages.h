@@ -32,14 +32,27 @@
 
 namespace strata::stereo {
 
-// Matcher options from validated params (defaults: defaultOptions(algorithm), the schemas').
+// Matcher options from validated, default-filled params (schemas/stereo.{bm,sgbm}.json: every
+// key of the algorithm's schema must be there); the other algorithm's fields keep
+// StereoMatcherOptions' values, which the matcher ignores.
 StereoMatcherOptions stereoOptions(const Params& p, StereoAlgorithm algorithm);
 
+// stereo.bm and stereo.sgbm: one class, the algorithm and the schema apart.
 class StereoStage : public Stage {
  public:
+  static constexpr Port<msg::StereoFrame> kStereo{"stereo"};
+  static constexpr Port<msg::DisparityImage> kDisparity{"disparity"};
+  static constexpr Port<msg::DepthImage> kDepth{"depth"};
+
   explicit StereoStage(StereoAlgorithm algorithm) : algorithm_(algorithm) {}
   void configure(StageContext& ctx) override;
   void process(const Input& input) override;
+  // The matcher's resolved options (null before configure()), for tests.
+  const StereoMatcherOptions* options() const { return matcher_ ? &matcher_->options() : nullptr; }
+
+ protected:
+  // The spec both share: their ports, and `type`, `summary` and `schema`.
+  static StageSpec specOf(const char* type, const char* summary, const char* schema);
 
  private:
   StereoAlgorithm algorithm_;
@@ -55,7 +68,7 @@ class StereoStage : public Stage {
 class StereoBMStage : public StereoStage {
  public:
   StereoBMStage() : StereoStage(StereoAlgorithm::kBM) {}
-  static StageSpec spec();  // next to the plugin descriptor, with the embedded schema
+  static StageSpec spec();
 };
 
 class StereoSGBMStage : public StereoStage {
@@ -66,14 +79,19 @@ class StereoSGBMStage : public StereoStage {
 
 class MedianDownsampleStage : public Stage {
  public:
+  static constexpr Port<msg::DepthImage> kDepthIn{"depth"};
+  static constexpr Port<msg::DepthImage> kDepthOut{"depth"};
   static StageSpec spec();
   void configure(StageContext& ctx) override;
   void process(const Input& input) override;
+  // The resolved params (for tests): a, and min_valid with 0 resolved to defaultMinValid(a).
+  int square() const { return square_; }
+  int minValid() const { return min_valid_; }
 
  private:
   StageContext* ctx_ = nullptr;
-  int square_ = 8;
-  int min_valid_ = 16;
+  int square_ = 0;
+  int min_valid_ = 0;
   InputPort<msg::DepthImage> in_;
   OutputPort<msg::DepthImage> out_;
   Counter* rejected_ = nullptr;
@@ -81,14 +99,20 @@ class MedianDownsampleStage : public Stage {
 
 class HeightFilterStage : public Stage {
  public:
+  static constexpr Port<msg::DepthImage> kDepthIn{"depth"};
+  static constexpr Port<msg::DepthImage> kDepthOut{"depth"};
+  static constexpr Port<msg::PointCloud> kPoints{"points"};
   static StageSpec spec();
   void configure(StageContext& ctx) override;
   void process(const Input& input) override;
+  // The resolved params (for tests).
+  const HeightFilterOptions& options() const { return options_; }
+  const std::string& laserFrame() const { return laser_frame_; }
 
  private:
   StageContext* ctx_ = nullptr;
-  HeightFilterOptions options_;
-  std::string laser_frame_ = "base_laser";
+  HeightFilterOptions options_;  // every field set by configure()
+  std::string laser_frame_;
   InputPort<msg::DepthImage> in_;
   OutputPort<msg::DepthImage> depth_out_;
   OutputPort<msg::PointCloud> points_out_;

@@ -1,5 +1,5 @@
-// eval.detection through a fake StageContext: the figures of the last map, the JSON file, bad
-// ground truth, no map.
+// eval.detection under strata::testing::StageRunner: the figures of the last map, the JSON file,
+// bad ground truth, no map, the schema's defaults.
 #include "detection_stage.h"
 
 #include <gtest/gtest.h>
@@ -9,13 +9,13 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "fake_stage_context.h"
+#include "strata/testing.h"
 
 namespace strata::evalstage {
 namespace {
 
 namespace fs = std::filesystem;
-using strata::testing::FakeStageContext;
+using strata::testing::StageRunner;
 
 class DetectionEvalTest : public ::testing::Test {
  protected:
@@ -34,21 +34,19 @@ class DetectionEvalTest : public ::testing::Test {
     std::error_code ec;
     fs::remove_all(dir_, ec);
   }
-  std::unique_ptr<FakeStageContext> context(nlohmann::json params) {
-    auto ctx = std::make_unique<FakeStageContext>(std::move(params));
-    ctx->declareInput("map", msg::OccupancyGrid2D::kTypeName, true);
-    ctx->declareInput("mask", msg::OccupancyGrid2D::kTypeName, mask_wired_);
-    ctx->out_dir = dir_;
-    return ctx;
+  StageRunner runner(nlohmann::json params) {
+    StageRunner::Options options;
+    if (!mask_wired_) options.unconnected = {DetectionEval::kMask.name};
+    options.out_dir = dir_;
+    return StageRunner::of<DetectionEval>(std::move(params), options);
   }
-  static Input mapInput(const FakeStageContext& ctx, std::vector<float> cells,
-                        const char* port = "map") {
+  static std::shared_ptr<msg::OccupancyGrid2D> grid(std::vector<float> cells) {
     auto m = std::make_shared<msg::OccupancyGrid2D>();
     m->resolution = 1.0;
     m->width = static_cast<std::uint32_t>(cells.size());
     m->height = 1;
     m->probability = std::move(cells);
-    return Input(ctx.inputIndex(port), std::move(m));
+    return m;
   }
   static nlohmann::json readJson(const fs::path& p) {
     std::ifstream in(p);
@@ -59,15 +57,13 @@ class DetectionEvalTest : public ::testing::Test {
 };
 
 TEST_F(DetectionEvalTest, ScoresTheLastMapAndWritesJson) {
-  auto ctx = context({{"ground_truth", (dir_ / "gt.yaml").string()},
-                      {"path", "eval/fused.json"},
-                      {"label", "fused"}});
-  DetectionEval s;
-  s.configure(*ctx);
-  s.process(mapInput(*ctx, {0.1f, 0.1f, 0.1f, 0.1f}));
+  auto r = runner({{"ground_truth", (dir_ / "gt.yaml").string()},
+                   {"path", "eval/fused.json"},
+                   {"label", "fused"}});
+  r.push(DetectionEval::kMap, grid({0.1f, 0.1f, 0.1f, 0.1f}));
   // The last map: one of two obstacles found, one free cell wrongly marked, one unknown.
-  s.process(mapInput(*ctx, {0.9f, 0.2f, 0.8f, msg::OccupancyGrid2D::kUnknown}));
-  s.finish();
+  r.push(DetectionEval::kMap, grid({0.9f, 0.2f, 0.8f, msg::OccupancyGrid2D::kUnknown}));
+  r.finish();
   std::ifstream in(dir_ / "eval/fused.json");
   ASSERT_TRUE(in.good());
   const nlohmann::json j = nlohmann::json::parse(in);
@@ -78,8 +74,8 @@ TEST_F(DetectionEvalTest, ScoresTheLastMapAndWritesJson) {
   EXPECT_DOUBLE_EQ(j["detection_rate"].get<double>(), 0.5);
   EXPECT_DOUBLE_EQ(j["false_obstacle_rate"].get<double>(), 1.0);
   EXPECT_DOUBLE_EQ(j["iou"].get<double>(), 1.0 / 3.0);
-  EXPECT_NE(ctx->logText().find("detection rate 50.00 %"), std::string::npos) << ctx->logText();
-  EXPECT_EQ(ctx->counterValue("maps_evaluated"), 1);
+  EXPECT_NE(r.log().find("detection rate 50.00 %"), std::string::npos) << r.log();
+  EXPECT_EQ(r.counter("maps_evaluated"), 1);
   // Atomic: no temporary left beside it.
   std::size_t files = 0;
   for (const auto& e : fs::directory_iterator(dir_ / "eval")) files += e.is_regular_file() ? 1 : 0;
@@ -88,15 +84,13 @@ TEST_F(DetectionEvalTest, ScoresTheLastMapAndWritesJson) {
 
 TEST_F(DetectionEvalTest, AMaskInputScoresOverItsKnownCellsAndKeepsTheOwnFigures) {
   mask_wired_ = true;
-  auto ctx = context({{"ground_truth", (dir_ / "gt.yaml").string()}, {"path", "stereo.json"}});
-  DetectionEval s;
-  s.configure(*ctx);
+  auto r = runner({{"ground_truth", (dir_ / "gt.yaml").string()}, {"path", "stereo.json"}});
   constexpr float kU = msg::OccupancyGrid2D::kUnknown;
   // The map knows only its one hit (own cells: 100 %); the mask (e.g. the fused map) knows all
   // four cells, so the second obstacle, unknown in the map, counts as missed.
-  s.process(mapInput(*ctx, {0.9f, kU, kU, kU}));
-  s.process(mapInput(*ctx, {0.9f, 0.1f, 0.1f, 0.1f}, "mask"));
-  s.finish();
+  r.push(DetectionEval::kMap, grid({0.9f, kU, kU, kU}));
+  r.push(DetectionEval::kMask, grid({0.9f, 0.1f, 0.1f, 0.1f}));
+  r.finish();
   const nlohmann::json j = readJson(dir_ / "stereo.json");
   EXPECT_EQ(j["mask"], "mask map");
   EXPECT_EQ(j["evaluated_cells"], 4);
@@ -105,33 +99,53 @@ TEST_F(DetectionEvalTest, AMaskInputScoresOverItsKnownCellsAndKeepsTheOwnFigures
   EXPECT_DOUBLE_EQ(j["false_obstacle_rate"].get<double>(), 0.0);
   EXPECT_DOUBLE_EQ(j["own_mask"]["detection_rate"].get<double>(), 1.0);
   EXPECT_EQ(j["own_mask"]["evaluated_cells"], 1);
-  EXPECT_NE(ctx->logText().find("over its own 1 known cells"), std::string::npos) << ctx->logText();
+  EXPECT_NE(r.log().find("over its own 1 known cells"), std::string::npos) << r.log();
 }
 
 TEST_F(DetectionEvalTest, AWiredMaskThatNeverArrivesWarnsAndScoresTheOwnCells) {
   mask_wired_ = true;
-  auto ctx = context({{"ground_truth", (dir_ / "gt.yaml").string()}, {"path", "laser.json"}});
-  DetectionEval s;
-  s.configure(*ctx);
-  s.process(mapInput(*ctx, {0.9f, msg::OccupancyGrid2D::kUnknown, 0.1f, 0.1f}));
-  s.finish();
+  auto r = runner({{"ground_truth", (dir_ / "gt.yaml").string()}, {"path", "laser.json"}});
+  r.push(DetectionEval::kMap, grid({0.9f, msg::OccupancyGrid2D::kUnknown, 0.1f, 0.1f}));
+  r.finish();
   const nlohmann::json j = readJson(dir_ / "laser.json");
   EXPECT_EQ(j["mask"], "own known cells");
   EXPECT_EQ(j["evaluated_cells"], 3);
   EXPECT_FALSE(j.contains("own_mask"));
-  EXPECT_NE(ctx->logText().find("received no map"), std::string::npos) << ctx->logText();
+  EXPECT_NE(r.log().find("received no map"), std::string::npos) << r.log();
 }
 
 TEST_F(DetectionEvalTest, MissingGroundTruthIsAnInputErrorAndNoMapOnlyWarns) {
-  auto bad = context({{"ground_truth", (dir_ / "none.yaml").string()}});
-  DetectionEval s;
-  EXPECT_THROW(s.configure(*bad), InputError);
-  auto ctx = context({{"ground_truth", (dir_ / "gt.yaml").string()}, {"path", "x.json"}});
-  DetectionEval t;
-  t.configure(*ctx);
-  t.finish();
+  EXPECT_THROW(runner({{"ground_truth", (dir_ / "none.yaml").string()}}), InputError);
+  auto r = runner({{"ground_truth", (dir_ / "gt.yaml").string()}, {"path", "x.json"}});
+  r.finish();
   EXPECT_FALSE(fs::exists(dir_ / "x.json"));
-  EXPECT_NE(ctx->logText().find("no map received"), std::string::npos);
+  EXPECT_NE(r.log().find("no map received"), std::string::npos);
+}
+
+// eval.detection configures from its one required param (ground_truth); its schema declares a
+// default for every other property, and those are what the stage reads: no file, the stage id
+// as the label.
+TEST_F(DetectionEvalTest, EverySchemaDefaultIsWhatTheStageReadsFromEmptyParams) {
+  const StageSpec spec = DetectionEval::spec();
+  const nlohmann::json schema = nlohmann::json::parse(spec.params_schema);
+  EXPECT_EQ(schema["required"], nlohmann::json::array({"ground_truth"}));
+  nlohmann::json defaults = nlohmann::json::object();
+  for (const auto& [key, prop] : schema["properties"].items()) {
+    if (key == "ground_truth") continue;
+    EXPECT_TRUE(prop.contains("default")) << key;
+    defaults[key] = prop.value("default", nlohmann::json());
+  }
+  const nlohmann::json required = {{"ground_truth", (dir_ / "gt.yaml").string()}};
+  nlohmann::json filled = defaults;
+  filled.update(required);
+  EXPECT_EQ(strata::testing::filledParams(spec, required), filled);
+  auto r = runner(required);
+  EXPECT_EQ(r.params(), filled);
+  const DetectionEval& s = r.as<DetectionEval>();
+  EXPECT_EQ(defaults["path"], "");
+  EXPECT_TRUE(s.outPath().empty());
+  EXPECT_EQ(defaults["label"], "");
+  EXPECT_EQ(s.label(), "stage");  // the stage id (StageRunner's default id)
 }
 
 }  // namespace

@@ -1,15 +1,15 @@
 // map.max_fuse: the higher occupancy wins, unknown only where both are unknown, over the union
-// of extents of grids with different origins; the stage's emission rules.
+// of extents of grids with different origins; the stage's emission rules (StageRunner).
 #include "max_fuse.h"
 
 #include <gtest/gtest.h>
 
-#include "fake_stage_context.h"
+#include "strata/testing.h"
 
 namespace strata::mapping {
 namespace {
 
-using strata::testing::FakeStageContext;
+using strata::testing::StageRunner;
 constexpr float kU = msg::OccupancyGrid2D::kUnknown;
 
 std::shared_ptr<msg::OccupancyGrid2D> grid(double ox, double oy, std::uint32_t w, std::uint32_t h,
@@ -66,48 +66,36 @@ TEST(FuseMax, OtherResolutionIsResampledOntoTheFirstGridsLattice) {
   EXPECT_THROW(fuseMax(*a, *rotated), InputError);
 }
 
-std::unique_ptr<FakeStageContext> makeContext() {
-  auto ctx = std::make_unique<FakeStageContext>();
-  ctx->declareInput("a", msg::OccupancyGrid2D::kTypeName, true);
-  ctx->declareInput("b", msg::OccupancyGrid2D::kTypeName, true);
-  ctx->declareOutput("map", msg::OccupancyGrid2D::kTypeName);
-  return ctx;
-}
-
 TEST(MaxFuseStage, EmitsOnceBothArrivedAndOnEveryUpdate) {
-  auto ctx = makeContext();
-  MaxFuse s;
-  s.configure(*ctx);
+  auto r = StageRunner::of<MaxFuse>();
   auto a = grid(0.0, 0.0, 1, 1, {0.2f});
   a->header.stamp = 5;
   a->header.frame_id = "map";
-  s.process(Input(ctx->inputIndex("a"), a));
-  EXPECT_EQ(ctx->count("map"), 0u);
+  r.push(MaxFuse::kA, a);
+  EXPECT_EQ(r.count(MaxFuse::kMap.name), 0u);
   auto b = grid(0.0, 0.0, 1, 1, {0.4f});
   b->header.stamp = 7;
-  s.process(Input(ctx->inputIndex("b"), b));
-  ASSERT_EQ(ctx->count("map"), 1u);
+  r.push(MaxFuse::kB, b);
+  ASSERT_EQ(r.count(MaxFuse::kMap.name), 1u);
   auto b2 = grid(0.0, 0.0, 1, 1, {0.1f});
-  s.process(Input(ctx->inputIndex("b"), b2));
-  ASSERT_EQ(ctx->count("map"), 2u);
-  const auto maps = ctx->messages<msg::OccupancyGrid2D>("map");
+  r.push(MaxFuse::kB, b2);
+  ASSERT_EQ(r.count(MaxFuse::kMap.name), 2u);
+  const auto maps = r.outputs(MaxFuse::kMap);
   EXPECT_FLOAT_EQ(maps[0]->at(0, 0), 0.4f);
   EXPECT_EQ(maps[0]->header.stamp, 7);
   EXPECT_EQ(maps[0]->header.frame_id, "map");
   EXPECT_FLOAT_EQ(maps[1]->at(0, 0), 0.2f);
-  s.finish();
-  EXPECT_EQ(ctx->count("map"), 2u);  // nothing new to fuse
+  r.finish();
+  EXPECT_EQ(r.count(MaxFuse::kMap.name), 2u);  // nothing new to fuse
 }
 
 TEST(MaxFuseStage, OnlyOneInputIsPassedOnAtFinish) {
-  auto ctx = makeContext();
-  MaxFuse s;
-  s.configure(*ctx);
-  s.process(Input(ctx->inputIndex("a"), grid(0.0, 0.0, 1, 1, {0.9f})));
-  s.finish();
-  ASSERT_EQ(ctx->count("map"), 1u);
-  EXPECT_FLOAT_EQ(ctx->messages<msg::OccupancyGrid2D>("map")[0]->at(0, 0), 0.9f);
-  EXPECT_NE(ctx->logText().find("only input 'a'"), std::string::npos);
+  auto r = StageRunner::of<MaxFuse>();
+  r.push(MaxFuse::kA, grid(0.0, 0.0, 1, 1, {0.9f}));
+  r.finish();
+  ASSERT_EQ(r.count(MaxFuse::kMap.name), 1u);
+  EXPECT_FLOAT_EQ(r.outputs(MaxFuse::kMap)[0]->at(0, 0), 0.9f);
+  EXPECT_NE(r.log().find("only input 'a'"), std::string::npos);
 }
 
 }  // namespace

@@ -1,13 +1,13 @@
 // The 3D backend: the octree inserter against OctoMap's own insertPointCloud, the projection's
 // column rules, and map.octomap3d placing laser and stereo rays (table top occupied, the space
-// under it free, the unobserved unknown; bad input counted).
+// under it free, the unobserved unknown; bad input counted), under strata::testing::StageRunner.
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
 #include <cmath>
+#include <optional>
 #include <random>
 
-#include "fake_stage_context.h"
 #include "mapping_test_util.h"
 #include "octomap3d_mapper.h"
 #include "octomap_project.h"
@@ -17,8 +17,7 @@
 namespace strata::mapping {
 namespace {
 
-using strata::testing::FakeStageContext;
-using testing::poseInput;
+using strata::testing::StageRunner;
 
 // Known voxels of a and b that agree in state, over the union of both trees' known voxels.
 double agreement(const octomap::OcTree& a, const octomap::OcTree& b) {
@@ -223,11 +222,7 @@ TEST(OctomapProject, AnUnseenLevelBetweenSeenFreeOnesIsNotFree) {
 }
 
 TEST(OctomapProject, TheStageRefusesAnEmptyBand) {
-  FakeStageContext ctx(nlohmann::json{{"z_min", 1.0}, {"z_max", 0.5}});
-  ctx.declareInput("octree", msg::OcTree::kTypeName, true);
-  ctx.declareOutput("map", msg::OccupancyGrid2D::kTypeName);
-  OctomapProject stage;
-  EXPECT_THROW(stage.configure(ctx), InputError);
+  EXPECT_THROW(StageRunner::of<OctomapProject>({{"z_min", 1.0}, {"z_max", 0.5}}), InputError);
 }
 
 // A laser scan of 181 beams over +-90 deg, every beam at `range`.
@@ -245,25 +240,22 @@ std::shared_ptr<msg::LaserScan> scanAt(Time stamp, float range) {
 
 class Octomap3DStage : public ::testing::Test {
  protected:
+  // Clouds and tf wired, depth not (so laser_height is a param).
   void make(nlohmann::json params) {
     params["laser_height"] = 0.2;
     if (!params.contains("cloud_focal")) {
       params["cloud_focal"] = 400.0;
       params["cloud_baseline"] = 0.12;
     }
-    ctx = std::make_unique<FakeStageContext>(params);
-    ctx->declareInput("scan", msg::LaserScan::kTypeName, true);
-    ctx->declareInput("pose", msg::Pose2D::kTypeName, true);
-    ctx->declareInput("depth", msg::DepthImage::kTypeName, false);
-    ctx->declareInput("cloud", msg::PointCloud::kTypeName, true);
-    ctx->declareInput("tf", msg::Transform::kTypeName, true);
-    ctx->declareOutput("octree", msg::OcTree::kTypeName);
-    stage.configure(*ctx);
+    StageRunner::Options options;
+    options.unconnected = {Octomap3DMapper::kDepth.name};
+    runner.emplace(StageRunner::of<Octomap3DMapper>(params, options));
   }
-  Input scan(Time t, float r) { return Input(ctx->inputIndex("scan"), scanAt(t, r)); }
+  void pose(Time t, Pose2d p) { testing::pushPose(*runner, Octomap3DMapper::kPose, t, p); }
+  void scan(Time t, float r) { runner->push(Octomap3DMapper::kScan, scanAt(t, r)); }
   // A table top 0.55 m above the laser (0.75 m above the floor), 1.5-2.5 m ahead, seen from the
   // camera 0.23 m above the laser: a grid of points on its underside.
-  Input table(Time t, std::string frame = "base_laser") {
+  void table(Time t, std::string frame = "base_laser") {
     auto c = std::make_shared<msg::PointCloud>();
     c->header.stamp = t;
     c->header.frame_id = std::move(frame);
@@ -271,26 +263,26 @@ class Octomap3DStage : public ::testing::Test {
     for (float x = 1.5f; x <= 2.5f; x += 0.02f) {
       for (float y = -0.3f; y <= 0.3f; y += 0.02f) c->points.emplace_back(x, y, 0.55f);
     }
-    return Input(ctx->inputIndex("cloud"), std::move(c));
+    runner->push(Octomap3DMapper::kCloud, c);
   }
-  int state(double x, double y, double z) const {
-    const octomap::OcTree* t = stage.tree();
+  int state(double x, double y, double z) {
+    const octomap::OcTree* t = runner->as<Octomap3DMapper>().tree();
     const octomap::OcTreeNode* n = t->search(x, y, z);
     return n == nullptr ? -1 : t->isNodeOccupied(n) ? 1 : 0;
   }
-  std::unique_ptr<FakeStageContext> ctx;
-  Octomap3DMapper stage;
+  std::int64_t counter(const std::string& name) const { return runner->counter(name); }
+  std::optional<StageRunner> runner;
 };
 
 TEST_F(Octomap3DStage, TableTopOccupiedSpaceUnderItFreeUnobservedUnknown) {
   make({});
-  stage.process(poseInput(*ctx, 0, Pose2d{}));
-  stage.process(scan(50'000'000, 4.01f));  // a wall 4 m around, in the laser plane
-  for (int i = 0; i < 3; ++i) stage.process(table(100'000'000 + i * 1'000'000));
-  stage.process(scan(200'000'000, 4.01f));
-  stage.process(poseInput(*ctx, 300'000'000, Pose2d{}));
-  EXPECT_EQ(ctx->counterValue("scans_inserted"), 2);
-  EXPECT_EQ(ctx->counterValue("clouds_inserted"), 3);
+  pose(0, Pose2d{});
+  scan(50'000'000, 4.01f);  // a wall 4 m around, in the laser plane
+  for (int i = 0; i < 3; ++i) table(100'000'000 + i * 1'000'000);
+  scan(200'000'000, 4.01f);
+  pose(300'000'000, Pose2d{});
+  EXPECT_EQ(counter("scans_inserted"), 2);
+  EXPECT_EQ(counter("clouds_inserted"), 3);
   EXPECT_EQ(state(2.0, 0.0, 0.775), 1);   // inside the table top (0.75 m)
   EXPECT_EQ(state(1.0, 0.0, 0.6), 0);     // on the rays, before the table
   EXPECT_EQ(state(2.0, 0.0, 0.225), 0);   // under it, in the laser's plane
@@ -302,12 +294,12 @@ TEST_F(Octomap3DStage, TableTopOccupiedSpaceUnderItFreeUnobservedUnknown) {
 
 TEST_F(Octomap3DStage, BadInputIsSkippedAndCounted) {
   make({});
-  stage.process(poseInput(*ctx, 1'000'000'000, Pose2d{}));
-  stage.process(scan(1'000'000'000, 4.f));
+  pose(1'000'000'000, Pose2d{});
+  scan(1'000'000'000, 4.f);
   // Older than every pose.
-  stage.process(table(500'000'000));
+  table(500'000'000);
   // In a frame nothing placed.
-  stage.process(table(1'000'000'000, "camera"));
+  table(1'000'000'000, "camera");
   // NaN and infinite points among good ones.
   auto c = std::make_shared<msg::PointCloud>();
   c->header.stamp = 1'000'000'000;
@@ -315,34 +307,29 @@ TEST_F(Octomap3DStage, BadInputIsSkippedAndCounted) {
   c->sensor_origin = Eigen::Vector3f(0.f, 0.f, 0.23f);
   c->points = {Eigen::Vector3f(2.f, 0.f, 0.55f), Eigen::Vector3f(NAN, 0.f, 0.5f),
                Eigen::Vector3f(INFINITY, 1.f, 0.5f)};
-  stage.process(Input(ctx->inputIndex("cloud"), c));
-  stage.process(poseInput(*ctx, 2'000'000'000, Pose2d{}));
-  EXPECT_EQ(ctx->counterValue("clouds_too_old"), 1);
-  EXPECT_EQ(ctx->counterValue("clouds_unknown_frame"), 1);
-  EXPECT_EQ(ctx->counterValue("points_not_finite"), 2);
-  EXPECT_EQ(ctx->counterValue("clouds_inserted"), 1);
-  EXPECT_NE(ctx->logText().find("older than every pose"), std::string::npos);
-  EXPECT_NE(ctx->logText().find("frame 'camera'"), std::string::npos);
+  runner->push(Octomap3DMapper::kCloud, c);
+  pose(2'000'000'000, Pose2d{});
+  EXPECT_EQ(counter("clouds_too_old"), 1);
+  EXPECT_EQ(counter("clouds_unknown_frame"), 1);
+  EXPECT_EQ(counter("points_not_finite"), 2);
+  EXPECT_EQ(counter("clouds_inserted"), 1);
+  EXPECT_NE(runner->log().find("older than every pose"), std::string::npos);
+  EXPECT_NE(runner->log().find("frame 'camera'"), std::string::npos);
   // The camera frame, once tf places it, is accepted.
   auto tf = std::make_shared<msg::Transform>();
   tf->header.frame_id = "base_laser";
   tf->child_frame_id = "camera";
-  stage.process(Input(ctx->inputIndex("tf"), tf));
-  stage.process(table(1'500'000'000, "camera"));
-  stage.process(scan(1'600'000'000, 4.f));
-  EXPECT_EQ(ctx->counterValue("clouds_inserted"), 2);
+  runner->push(Octomap3DMapper::kTf, tf);
+  table(1'500'000'000, "camera");
+  scan(1'600'000'000, 4.f);
+  EXPECT_EQ(counter("clouds_inserted"), 2);
 }
 
 TEST_F(Octomap3DStage, ConfigureRefusesWhatTheSchemaCannotSay) {
-  Octomap3DMapper fresh;
-  FakeStageContext c(nlohmann::json{{"laser_height", 0.2}});
-  c.declareInput("scan", msg::LaserScan::kTypeName, true);
-  c.declareInput("pose", msg::Pose2D::kTypeName, true);
-  c.declareInput("depth", msg::DepthImage::kTypeName, false);
-  c.declareInput("cloud", msg::PointCloud::kTypeName, true);  // paper band, no focal length
-  c.declareInput("tf", msg::Transform::kTypeName, false);
-  c.declareOutput("octree", msg::OcTree::kTypeName);
-  EXPECT_THROW(fresh.configure(c), InputError);
+  StageRunner::Options options;
+  options.unconnected = {Octomap3DMapper::kDepth.name, Octomap3DMapper::kTf.name};
+  // Input cloud wired, paper band, no focal length.
+  EXPECT_THROW(StageRunner::of<Octomap3DMapper>({{"laser_height", 0.2}}, options), InputError);
 }
 
 }  // namespace

@@ -1,12 +1,11 @@
 // map.stereo_grid2d: eq. (8) and the band it sets, the per-beam laser filter (behind the
-// return, beam quantiles), pose interpolation at the camera stamp, frames that cannot be placed.
+// return, beam quantiles), pose interpolation at the camera stamp, frames that cannot be placed
+// (the stage under strata::testing::StageRunner).
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "fake_stage_context.h"
 #include "mapping_test_util.h"
 #include "stereo_grid2d_mapper.h"
 #include "stereo_inserter_2d.h"
@@ -14,8 +13,7 @@
 namespace strata::mapping {
 namespace {
 
-using strata::testing::FakeStageContext;
-using testing::poseInput;
+using strata::testing::StageRunner;
 constexpr Time kSec = kNanosPerSecond;
 constexpr double kFocal = 554.256;  // the paper's camera: 640 px, 60 deg
 constexpr double kBaseline = 0.12;
@@ -306,28 +304,25 @@ TEST(BeamFilter, QuantileInterpolatesBetweenOrderStatistics) {
 // ---------------------------------------------------------------------------------------------
 // The stage.
 
-std::unique_ptr<FakeStageContext> makeContext(nlohmann::json params = nlohmann::json::object()) {
-  auto ctx = std::make_unique<FakeStageContext>(std::move(params));
-  ctx->declareInput("depth", msg::DepthImage::kTypeName, true);
-  ctx->declareInput("scan", msg::LaserScan::kTypeName, true);
-  ctx->declareInput("pose", msg::Pose2D::kTypeName, true);
-  ctx->declareOutput("map", msg::OccupancyGrid2D::kTypeName);
-  return ctx;
+StageRunner runner(nlohmann::json params = nlohmann::json::object()) {
+  return StageRunner::of<StereoGrid2DMapper>(std::move(params));
 }
-
-Input scanInput(const FakeStageContext& ctx, Time stamp, float range) {
+void pose(StageRunner& r, Time stamp, Pose2d p) {
+  testing::pushPose(r, StereoGrid2DMapper::kPose, stamp, p);
+}
+void scan(StageRunner& r, Time stamp, float range) {
   auto s = std::make_shared<msg::LaserScan>(scanOf(range));
   s->header.stamp = stamp;
-  return Input(ctx.inputIndex("scan"), std::move(s));
+  r.push(StereoGrid2DMapper::kScan, s);
 }
-Input depthInput(const FakeStageContext& ctx, Time stamp, std::shared_ptr<msg::DepthImage> d) {
+void depth(StageRunner& r, Time stamp, std::shared_ptr<msg::DepthImage> d) {
   d->header.stamp = stamp;
-  return Input(ctx.inputIndex("depth"), std::move(d));
+  r.push(StereoGrid2DMapper::kDepth, d);
 }
+std::size_t maps(const StageRunner& r) { return r.count(StereoGrid2DMapper::kMap.name); }
 
 TEST(StereoGrid2DMapperSchema, DefaultsAreThePapers) {
-  std::ifstream in(STRATA_STEREO_GRID_SCHEMA);
-  const nlohmann::json schema = nlohmann::json::parse(in);
+  const nlohmann::json schema = nlohmann::json::parse(StereoGrid2DMapper::spec().params_schema);
   EXPECT_EQ(schema["additionalProperties"], false);
   const auto& p = schema["properties"];
   EXPECT_EQ(p["resolution"]["default"], 0.05);
@@ -341,22 +336,21 @@ TEST(StereoGrid2DMapperSchema, DefaultsAreThePapers) {
 }
 
 TEST(StereoGrid2DMapper, FrameBetweenTwoPosesLandsAtTheInterpolatedPose) {
-  auto ctx = makeContext();
-  StereoGrid2DMapper m;
-  m.configure(*ctx);
-  m.process(poseInput(*ctx, 1 * kSec, {0.0, 0.0, 0.0}));
-  m.process(scanInput(*ctx, 1 * kSec, 30.f));
-  m.process(depthInput(*ctx, 1 * kSec + kSec / 4, depthImage(1, 1, 2.0f)));
-  EXPECT_EQ(ctx->counterValue("frames_inserted"), 0);  // waits for a pose after its stamp
-  m.process(scanInput(*ctx, 2 * kSec, 30.f));
-  m.process(poseInput(*ctx, 2 * kSec, {1.0, 0.0, 0.4}));
-  ASSERT_EQ(ctx->counterValue("frames_inserted"), 1);
-  ASSERT_EQ(m.framePoses().size(), 1u);
-  EXPECT_NEAR(m.framePoses()[0].x, 0.25, 1e-9);  // the nearest pose would say 0
-  EXPECT_NEAR(m.framePoses()[0].theta, 0.1, 1e-9);
-  m.finish();
-  ASSERT_EQ(ctx->count("map"), 1u);
-  const auto map = ctx->messages<msg::OccupancyGrid2D>("map").front();
+  auto r = runner();
+  pose(r, 1 * kSec, {0.0, 0.0, 0.0});
+  scan(r, 1 * kSec, 30.f);
+  depth(r, 1 * kSec + kSec / 4, depthImage(1, 1, 2.0f));
+  EXPECT_EQ(r.counter("frames_inserted"), 0);  // waits for a pose after its stamp
+  scan(r, 2 * kSec, 30.f);
+  pose(r, 2 * kSec, {1.0, 0.0, 0.4});
+  ASSERT_EQ(r.counter("frames_inserted"), 1);
+  const std::vector<Pose2d>& poses = r.as<StereoGrid2DMapper>().framePoses();
+  ASSERT_EQ(poses.size(), 1u);
+  EXPECT_NEAR(poses[0].x, 0.25, 1e-9);  // the nearest pose would say 0
+  EXPECT_NEAR(poses[0].theta, 0.1, 1e-9);
+  r.finish();
+  ASSERT_EQ(maps(r), 1u);
+  const auto map = r.outputs(StereoGrid2DMapper::kMap).front();
   EXPECT_EQ(map->header.frame_id, "map");
   EXPECT_EQ(map->header.stamp, 1 * kSec + kSec / 4);
   // The point 2 m ahead of the interpolated pose is an obstacle.
@@ -371,107 +365,94 @@ TEST(StereoGrid2DMapper, FrameBetweenTwoPosesLandsAtTheInterpolatedPose) {
 }
 
 TEST(StereoGrid2DMapper, FrameOlderThanEveryPoseIsCountedNotFatal) {
-  auto ctx = makeContext();
-  StereoGrid2DMapper m;
-  m.configure(*ctx);
-  m.process(scanInput(*ctx, 1 * kSec, 30.f));
-  m.process(depthInput(*ctx, 1 * kSec, depthImage(4, 4, 2.0f)));
-  m.process(poseInput(*ctx, 2 * kSec, {0.0, 0.0, 0.0}));
-  m.process(poseInput(*ctx, 3 * kSec, {1.0, 0.0, 0.0}));
-  EXPECT_EQ(ctx->counterValue("frames_too_old"), 1);
-  EXPECT_EQ(ctx->counterValue("frames_inserted"), 0);
-  m.process(depthInput(*ctx, 5 * kSec, depthImage(4, 4, 2.0f)));  // never gets a pose
-  m.finish();
-  EXPECT_EQ(ctx->counterValue("frames_without_pose"), 1);
-  EXPECT_EQ(ctx->count("map"), 0u);
-  EXPECT_NE(ctx->logText().find("older than every pose"), std::string::npos);
+  auto r = runner();
+  scan(r, 1 * kSec, 30.f);
+  depth(r, 1 * kSec, depthImage(4, 4, 2.0f));
+  pose(r, 2 * kSec, {0.0, 0.0, 0.0});
+  pose(r, 3 * kSec, {1.0, 0.0, 0.0});
+  EXPECT_EQ(r.counter("frames_too_old"), 1);
+  EXPECT_EQ(r.counter("frames_inserted"), 0);
+  depth(r, 5 * kSec, depthImage(4, 4, 2.0f));  // never gets a pose
+  r.finish();
+  EXPECT_EQ(r.counter("frames_without_pose"), 1);
+  EXPECT_EQ(maps(r), 0u);
+  EXPECT_NE(r.log().find("older than every pose"), std::string::npos);
 }
 
 TEST(StereoGrid2DMapper, AFrameWithoutDepthChangesNothing) {
   // stereo.bm counts and warns a frame with no valid disparity (stereo_stages_test); its all-NaN
   // depth image then reaches the grid, where it must neither fail nor mark or clear a cell.
-  auto ctx = makeContext(nlohmann::json{{"clear_free", true}});
-  StereoGrid2DMapper m;
-  m.configure(*ctx);
-  m.process(poseInput(*ctx, 1 * kSec, {0.0, 0.0, 0.0}));
-  m.process(scanInput(*ctx, 1 * kSec, 3.f));
-  m.process(depthInput(*ctx, 1 * kSec, depthImage(8, 6, std::nanf(""))));
-  m.process(poseInput(*ctx, 2 * kSec, {0.0, 0.0, 0.0}));
-  m.process(scanInput(*ctx, 2 * kSec, 3.f));
-  EXPECT_EQ(ctx->counterValue("frames_inserted"), 1);
-  EXPECT_EQ(ctx->counterValue("points_projected"), 0);
-  ASSERT_NE(m.grid(), nullptr);
-  EXPECT_TRUE(m.grid()->empty());
+  auto r = runner(nlohmann::json{{"clear_free", true}});
+  pose(r, 1 * kSec, {0.0, 0.0, 0.0});
+  scan(r, 1 * kSec, 3.f);
+  depth(r, 1 * kSec, depthImage(8, 6, std::nanf("")));
+  pose(r, 2 * kSec, {0.0, 0.0, 0.0});
+  scan(r, 2 * kSec, 3.f);
+  EXPECT_EQ(r.counter("frames_inserted"), 1);
+  EXPECT_EQ(r.counter("points_projected"), 0);
+  ASSERT_NE(r.as<StereoGrid2DMapper>().grid(), nullptr);
+  EXPECT_TRUE(r.as<StereoGrid2DMapper>().grid()->empty());
 }
 
 TEST(StereoGrid2DMapper, ImageWhoseSizeDoesNotMatchItsIntrinsicsIsCounted) {
-  auto ctx = makeContext();
-  StereoGrid2DMapper m;
-  m.configure(*ctx);
+  auto r = runner();
   auto bad = depthImage(80, 60, 2.0f);
   bad->intrinsics.width = 640;  // a downsampler that forgot to scale the intrinsics
   bad->intrinsics.height = 480;
-  m.process(depthInput(*ctx, 1 * kSec, bad));
+  depth(r, 1 * kSec, bad);
   auto short_buffer = depthImage(8, 6, 2.0f);
   short_buffer->depth.resize(10);
-  m.process(depthInput(*ctx, 1 * kSec, short_buffer));
-  EXPECT_EQ(ctx->counterValue("frames_bad_image"), 2);
-  EXPECT_NE(ctx->logText().find("intrinsics are for 640 x 480"), std::string::npos)
-      << ctx->logText();
+  depth(r, 1 * kSec, short_buffer);
+  EXPECT_EQ(r.counter("frames_bad_image"), 2);
+  EXPECT_NE(r.log().find("intrinsics are for 640 x 480"), std::string::npos) << r.log();
   EXPECT_NE(checkDepthImage(*short_buffer).find("holds 10 values"), std::string::npos);
   EXPECT_TRUE(checkDepthImage(*depthImage(8, 6, 2.0f)).empty());
 }
 
 TEST(StereoGrid2DMapper, UsesTheScanNearestInTimeAndSkipsFramesWithoutOne) {
-  auto ctx = makeContext();
-  StereoGrid2DMapper m;
-  m.configure(*ctx);
-  m.process(poseInput(*ctx, 0, {0.0, 0.0, 0.0}));
+  auto r = runner();
+  pose(r, 0, {0.0, 0.0, 0.0});
   // At 0.9 s the laser sees a wall at 1 m (every stereo point at 2 m is behind it); at 1.2 s
   // nothing. The frame at 1.0 s is filtered with the 0.9 s scan.
-  m.process(scanInput(*ctx, kSec * 9 / 10, 1.0f));
-  m.process(scanInput(*ctx, kSec * 12 / 10, 30.f));
-  m.process(depthInput(*ctx, 1 * kSec, depthImage(8, 6, 2.0f, 50.0)));
-  m.process(poseInput(*ctx, 2 * kSec, {0.0, 0.0, 0.0}));
-  EXPECT_EQ(ctx->counterValue("frames_inserted"), 1);
-  EXPECT_EQ(ctx->counterValue("points_beyond_laser"), 48);
+  scan(r, kSec * 9 / 10, 1.0f);
+  scan(r, kSec * 12 / 10, 30.f);
+  depth(r, 1 * kSec, depthImage(8, 6, 2.0f, 50.0));
+  pose(r, 2 * kSec, {0.0, 0.0, 0.0});
+  EXPECT_EQ(r.counter("frames_inserted"), 1);
+  EXPECT_EQ(r.counter("points_beyond_laser"), 48);
   // A frame whose pose is known waits for a scan after it: the 3.05 s scan (no wall) is nearer
   // to the 3.0 s frame than the 2.9 s one (wall at 1 m), though it arrives after the frame.
-  m.process(poseInput(*ctx, 3 * kSec, {0.0, 0.0, 0.0}));
-  m.process(scanInput(*ctx, kSec * 29 / 10, 1.0f));
-  m.process(depthInput(*ctx, 3 * kSec, depthImage(8, 6, 2.0f, 50.0)));
-  EXPECT_EQ(ctx->counterValue("frames_inserted"), 1);
-  m.process(scanInput(*ctx, kSec * 305 / 100, 30.f));
-  EXPECT_EQ(ctx->counterValue("frames_inserted"), 2);
-  EXPECT_EQ(ctx->counterValue("points_beyond_laser"), 48);
+  pose(r, 3 * kSec, {0.0, 0.0, 0.0});
+  scan(r, kSec * 29 / 10, 1.0f);
+  depth(r, 3 * kSec, depthImage(8, 6, 2.0f, 50.0));
+  EXPECT_EQ(r.counter("frames_inserted"), 1);
+  scan(r, kSec * 305 / 100, 30.f);
+  EXPECT_EQ(r.counter("frames_inserted"), 2);
+  EXPECT_EQ(r.counter("points_beyond_laser"), 48);
   // Far from any scan: skipped (once the inputs end, no nearer scan can come).
-  m.process(poseInput(*ctx, 10 * kSec, {0.0, 0.0, 0.0}));
-  m.process(depthInput(*ctx, 5 * kSec, depthImage(8, 6, 2.0f, 50.0)));
-  EXPECT_EQ(ctx->counterValue("frames_without_scan"), 0);
-  m.finish();
-  EXPECT_EQ(ctx->counterValue("frames_without_scan"), 1);
-  EXPECT_EQ(ctx->counterValue("frames_inserted"), 2);
+  pose(r, 10 * kSec, {0.0, 0.0, 0.0});
+  depth(r, 5 * kSec, depthImage(8, 6, 2.0f, 50.0));
+  EXPECT_EQ(r.counter("frames_without_scan"), 0);
+  r.finish();
+  EXPECT_EQ(r.counter("frames_without_scan"), 1);
+  EXPECT_EQ(r.counter("frames_inserted"), 2);
 }
 
 TEST(StereoGrid2DMapper, PublishEveryNFramesAndAtFinish) {
-  auto ctx = makeContext({{"publish_every", 2}});
-  StereoGrid2DMapper m;
-  m.configure(*ctx);
-  m.process(poseInput(*ctx, 0, {0.0, 0.0, 0.0}));
-  m.process(scanInput(*ctx, 0, 30.f));
-  for (int i = 1; i <= 4; ++i) m.process(depthInput(*ctx, i * kSec / 10, depthImage(4, 4, 2.0f)));
-  m.process(scanInput(*ctx, 1 * kSec, 30.f));
-  m.process(poseInput(*ctx, 1 * kSec, {0.0, 0.0, 0.0}));
-  EXPECT_EQ(ctx->counterValue("frames_inserted"), 4);
-  EXPECT_EQ(ctx->count("map"), 2u);
-  m.finish();
-  EXPECT_EQ(ctx->count("map"), 3u);
+  auto r = runner({{"publish_every", 2}});
+  pose(r, 0, {0.0, 0.0, 0.0});
+  scan(r, 0, 30.f);
+  for (int i = 1; i <= 4; ++i) depth(r, i * kSec / 10, depthImage(4, 4, 2.0f));
+  scan(r, 1 * kSec, 30.f);
+  pose(r, 1 * kSec, {0.0, 0.0, 0.0});
+  EXPECT_EQ(r.counter("frames_inserted"), 4);
+  EXPECT_EQ(maps(r), 2u);
+  r.finish();
+  EXPECT_EQ(maps(r), 3u);
 }
 
 TEST(StereoGrid2DMapper, RejectsQuantilesOutOfOrder) {
-  auto ctx = makeContext({{"beam_quantiles", {0.8, 0.2}}});
-  StereoGrid2DMapper m;
-  EXPECT_THROW(m.configure(*ctx), InputError);
+  EXPECT_THROW(runner({{"beam_quantiles", {0.8, 0.2}}}), InputError);
 }
 
 }  // namespace
