@@ -10,5 +10,8 @@ foreach(f IN LISTS INPUTS)
   string(APPEND body "inline constexpr const char ${var}[] = R\"strata_json(${text})strata_json\";\n")
 endforeach()
 string(APPEND body "}  // namespace strata_schemas\n")
+# Rewritten only when it changes, so that a re-run (a schema touched, this module edited) does
+# not recompile every file that includes it.
 file(WRITE "${OUTPUT}.tmp" "${body}")
-file(RENAME "${OUTPUT}.tmp" "${OUTPUT}")
+execute_process(COMMAND "${CMAKE_COMMAND}" -E copy_if_different "${OUTPUT}.tmp" "${OUTPUT}")
+file(REMOVE "${OUTPUT}.tmp")

@@ -21,6 +21,38 @@
 
 set(_STRATA_PLUGIN_MODULE_DIR "${CMAKE_CURRENT_LIST_DIR}")
 
+# _strata_schema_header(<target> <header> <what> [SKIP_SCHEMA_CHECK] SCHEMAS <file.json>...)
+# The one rule behind strata_add_plugin's and strata_embed_schemas' headers: checks the schema
+# files (strata-plugin-manifest --check-schemas: strict JSON, compiled as the runtime compiles
+# them, errors naming file and line), then embeds them into <header>, a source of <target>.
+function(_strata_schema_header target header what)
+  cmake_parse_arguments(H "SKIP_SCHEMA_CHECK" "" "SCHEMAS" ${ARGN})
+  # In Strata's own build the tool is a target of this project; out of tree, the installed one.
+  if(TARGET strata_plugin_manifest)
+    set(manifest_tool strata_plugin_manifest)
+  else()
+    set(manifest_tool strata::plugin_manifest)
+  endif()
+  set(abs_schemas "")
+  foreach(s IN LISTS H_SCHEMAS)
+    get_filename_component(a "${s}" ABSOLUTE)
+    list(APPEND abs_schemas "${a}")
+  endforeach()
+  set(check_command "")
+  if(abs_schemas AND NOT H_SKIP_SCHEMA_CHECK)
+    set(check_command COMMAND ${manifest_tool} --check-schemas ${abs_schemas})
+  endif()
+  add_custom_command(
+    OUTPUT "${header}"
+    ${check_command}
+    COMMAND ${CMAKE_COMMAND} "-DOUTPUT=${header}" "-DINPUTS=${abs_schemas}"
+            -P "${_STRATA_PLUGIN_MODULE_DIR}/StrataEmbedSchemas.cmake"
+    DEPENDS ${abs_schemas} "${_STRATA_PLUGIN_MODULE_DIR}/StrataEmbedSchemas.cmake"
+    COMMENT "Checking and embedding the schemas of ${what}"
+    VERBATIM)
+  target_sources(${target} PRIVATE "${header}")
+endfunction()
+
 function(strata_add_plugin name)
   cmake_parse_arguments(P "NO_INSTALL;NO_MANIFEST;SKIP_SCHEMA_CHECK" "OUTPUT_DIRECTORY"
                         "SOURCES;SCHEMAS;LIBRARIES" ${ARGN})
@@ -36,24 +68,16 @@ function(strata_add_plugin name)
   add_library(${name} MODULE ${P_SOURCES})
   set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/${name}_generated")
   set(header "${gen_dir}/${name}_schemas.h")
+  set(skip "")
+  if(P_SKIP_SCHEMA_CHECK)
+    set(skip SKIP_SCHEMA_CHECK)
+  endif()
+  _strata_schema_header(${name} "${header}" "plugin ${name}" ${skip} SCHEMAS ${P_SCHEMAS})
   set(abs_schemas "")
   foreach(s IN LISTS P_SCHEMAS)
     get_filename_component(a "${s}" ABSOLUTE)
     list(APPEND abs_schemas "${a}")
   endforeach()
-  set(check_command "")
-  if(abs_schemas AND NOT P_SKIP_SCHEMA_CHECK)
-    set(check_command COMMAND ${manifest_tool} --check-schemas ${abs_schemas})
-  endif()
-  add_custom_command(
-    OUTPUT "${header}"
-    ${check_command}
-    COMMAND ${CMAKE_COMMAND} "-DOUTPUT=${header}" "-DINPUTS=${abs_schemas}"
-            -P "${_STRATA_PLUGIN_MODULE_DIR}/StrataEmbedSchemas.cmake"
-    DEPENDS ${abs_schemas} "${_STRATA_PLUGIN_MODULE_DIR}/StrataEmbedSchemas.cmake"
-    COMMENT "Checking and embedding the schemas of plugin ${name}"
-    VERBATIM)
-  target_sources(${name} PRIVATE "${header}")
   target_include_directories(${name} PRIVATE "${gen_dir}")
   # For strata_add_plugin_test(... PLUGIN ${name}).
   set(abs_sources "")
@@ -101,7 +125,8 @@ function(strata_add_plugin name)
   endif()
 endfunction()
 
-# strata_add_plugin_test(<name> SOURCES <src>... [PLUGIN <plugin target>] [LIBRARIES <lib>...])
+# strata_add_plugin_test(<name> SOURCES <src>... [PLUGIN <plugin target>] [LIBRARIES <lib>...]
+#                        [TIMEOUT <seconds>])
 #
 # A GoogleTest executable for a plugin's stages, linked with strata::testing (StageRunner,
 # strata/testing.h) and GTest::gtest_main, its tests registered with CTest. A MODULE library
@@ -116,8 +141,13 @@ endfunction()
 #   strata_add_plugin(acme SOURCES plugin.cpp SCHEMAS schemas/acme.inflate.json
 #                     LIBRARIES acme_stages)
 #   strata_add_plugin_test(acme_tests SOURCES tests/inflate_test.cpp LIBRARIES acme_stages)
+# TIMEOUT: CTest's limit for each test of the executable (default 300 s), so that a stage that
+# hangs fails its test instead of holding the run.
 function(strata_add_plugin_test name)
-  cmake_parse_arguments(T "" "PLUGIN" "SOURCES;LIBRARIES" ${ARGN})
+  cmake_parse_arguments(T "" "PLUGIN;TIMEOUT" "SOURCES;LIBRARIES" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
   if(NOT T_SOURCES)
     message(FATAL_ERROR "strata_add_plugin_test(${name}): SOURCES is required")
   endif()
@@ -140,7 +170,7 @@ function(strata_add_plugin_test name)
       target_link_libraries(${name} PRIVATE ${plugin_libs})
     endif()
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
 endfunction()
 
 # strata_embed_schemas(<target> NAME <name> SCHEMAS <file.json>... [SKIP_SCHEMA_CHECK])
@@ -154,30 +184,12 @@ function(strata_embed_schemas target)
   if(NOT E_NAME OR NOT E_SCHEMAS)
     message(FATAL_ERROR "strata_embed_schemas(${target}): NAME and SCHEMAS are required")
   endif()
-  if(TARGET strata_plugin_manifest)
-    set(manifest_tool strata_plugin_manifest)
-  else()
-    set(manifest_tool strata::plugin_manifest)
-  endif()
   set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/${target}_schemas_generated")
-  set(header "${gen_dir}/${E_NAME}_schemas.h")
-  set(abs_schemas "")
-  foreach(s IN LISTS E_SCHEMAS)
-    get_filename_component(a "${s}" ABSOLUTE)
-    list(APPEND abs_schemas "${a}")
-  endforeach()
-  set(check_command "")
-  if(NOT E_SKIP_SCHEMA_CHECK)
-    set(check_command COMMAND ${manifest_tool} --check-schemas ${abs_schemas})
+  set(skip "")
+  if(E_SKIP_SCHEMA_CHECK)
+    set(skip SKIP_SCHEMA_CHECK)
   endif()
-  add_custom_command(
-    OUTPUT "${header}"
-    ${check_command}
-    COMMAND ${CMAKE_COMMAND} "-DOUTPUT=${header}" "-DINPUTS=${abs_schemas}"
-            -P "${_STRATA_PLUGIN_MODULE_DIR}/StrataEmbedSchemas.cmake"
-    DEPENDS ${abs_schemas} "${_STRATA_PLUGIN_MODULE_DIR}/StrataEmbedSchemas.cmake"
-    COMMENT "Checking and embedding the schemas of ${target}"
-    VERBATIM)
-  target_sources(${target} PRIVATE "${header}")
+  _strata_schema_header(${target} "${gen_dir}/${E_NAME}_schemas.h" "${target}" ${skip}
+                        SCHEMAS ${E_SCHEMAS})
   target_include_directories(${target} PUBLIC "${gen_dir}")
 endfunction()

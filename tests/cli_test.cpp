@@ -589,6 +589,61 @@ TEST_F(CliTest, InfoOnAMissingFileIsExitTwo) {
   EXPECT_NE(r.firstErrLine().find("nope.bag"), std::string::npos) << r.err;
 }
 
+// A third party's driver works with `strata info` as the built-in ones do: its spec's file
+// probe, read from the plugin's manifest, recognises its files by content (a line prefix, or
+// magic bytes that are not UTF-8) before any name, and the file reaches the param it names.
+TEST_F(CliTest, InfoPlaysAThirdPartyDriversFilesChosenByItsProbe) {
+  const std::string lines = "# a test log\nTESTLOG 0.5 1\nTESTLOG 1.0 2\nTESTLOG 1.5 4\n";
+  for (const auto& [name, text] : std::vector<std::pair<std::string, std::string>>{
+           {"run.testlog", "not a line the driver plays\n"},  // by name alone: 0 messages
+           {"no_extension", lines},
+           {"looks_like_carmen.clf", lines},  // content beats driver.carmen's ".clf"
+           {"binary_magic", "\x89TLG\n" + lines}}) {
+    const auto r = strata({"info", write(name, text).string(), "--json"});
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["driver"], "test.lines") << name;
+    const int expected = name == "run.testlog" ? 0 : 3;
+    EXPECT_EQ(j["played"]["pose"]["messages"], expected) << name;
+    if (expected == 3) {
+      EXPECT_NEAR(j["played"]["pose"]["distance_m"].get<double>(), 3.0, 1e-9) << name;
+      EXPECT_NEAR(j["played"]["pose"]["duration"].get<double>(), 1.0, 1e-9) << name;
+    }
+  }
+}
+
+TEST_F(CliTest, InfoOnAFileNoDriverRecognisesListsWhatEachReads) {
+  const auto r = strata({"info", write("notes.txt", "hello\n").string()});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("notes.txt: no loaded driver recognises this file"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("test.lines: files starting \".TLG\"; text lines starting TESTLOG; "
+                       "files named *.testlog"),
+            std::string::npos)
+      << r.err;
+  if (STRATA_HAVE_PLUGINS) {
+    EXPECT_NE(r.err.find("driver.rosbag: files starting \"#ROSBAG V\""), std::string::npos)
+        << r.err;
+  }
+  // --driver still names one outright.
+  const auto forced = strata({"info", (dir_ / "notes.txt").string(), "--driver", "test.lines",
+                              "--json"});
+  ASSERT_EQ(forced.exit_code, 0) << forced.err;
+  EXPECT_EQ(nlohmann::json::parse(forced.out)["played"]["pose"]["messages"], 0);
+}
+
+TEST_F(CliTest, InfoOnAFolderTwoDriversReadAsksForDriver) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  write("both/scan.clf", "ODOM 0 0 0 0 0 0 1.0 host 1.0\n");
+  write("both/times.txt", "0.0\n");
+  const auto r = strata({"info", (dir_ / "both").string()});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("more than one driver recognises it (driver.dataset, "
+                       "driver.stereo_sequence); name one with --driver"),
+            std::string::npos)
+      << r.err;
+}
+
 // Issue #5 on the simulated paper room, end to end as a user runs it: render
 // the default scene, map it with each matcher (a one-word --set swap), score
 // both and the raw odometry against the simulator's true trajectory.

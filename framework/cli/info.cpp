@@ -1,5 +1,7 @@
 // strata info FILE: what a log, bag or dataset holds, the way `rosbag info`
-// summarises a bag. The file is played through the driver that reads it (so
+// summarises a bag. The drivers' file probes (StageSpec::probe, read from the plugins'
+// manifests) choose the driver, a third party's as well as the built-in ones.
+// The file is played through the driver that reads it (so
 // the counts are exactly what a pipeline would see), and the driver's own
 // summary (topics, format) is printed beside the played streams.
 #include "info.h"
@@ -7,7 +9,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <limits>
 #include <map>
 
@@ -15,6 +16,7 @@
 #include <spdlog/spdlog.h>
 
 #include "executor.h"
+#include "file_probe.h"
 #include "pipeline.h"
 #include "strata/messages.h"
 
@@ -114,13 +116,6 @@ json toJson(const PortStats& st) {
   return j;
 }
 
-bool startsWith(const fs::path& file, const std::string& magic) {
-  std::ifstream in(file, std::ios::binary);
-  std::string head(magic.size(), '\0');
-  in.read(head.data(), static_cast<std::streamsize>(head.size()));
-  return in.gcount() == static_cast<std::streamsize>(magic.size()) && head == magic;
-}
-
 std::string scalarText(const json& v) {
   if (v.is_string()) return v.get<std::string>();
   if (v.is_number_float()) {
@@ -196,35 +191,20 @@ std::string fmtTime(double s) {
 
 }  // namespace
 
-std::string detectDriver(const fs::path& path) {
-  if (fs::is_directory(path)) {
-    if (fs::exists(path / "scan.clf") || fs::exists(path / "scan.bag") ||
-        fs::exists(path / "stereo")) {
-      return "driver.dataset";
-    }
-    if (fs::exists(path / "times.txt")) return "driver.stereo_sequence";
-    throw InputError(path.string() +
-                     ": a folder that is neither a dataset (scan.clf or scan.bag) nor a stereo "
-                     "sequence (times.txt); name the driver with --driver");
-  }
-  if (!fs::exists(path)) throw InputError("cannot read " + path.string() + ": no such file");
-  if (startsWith(path, "#ROSBAG V2.0")) return "driver.rosbag";
-  if (startsWith(path, "#ROSBAG")) {
-    throw InputError(path.string() + ": a ROS bag of a version other than 2.0 (not supported)");
-  }
-  // CARMEN logs are plain text or gzip; the driver reports anything else.
-  return "driver.carmen";
-}
-
 int runInfo(const InfoArgs& args, const runtime::PluginRegistry& registry) {
   const fs::path path(args.file);
-  const std::string driver = args.driver.empty() ? detectDriver(path) : args.driver;
-  if (registry.find(driver) == nullptr) {
+  const std::string driver =
+      args.driver.empty() ? runtime::detectDriver(path, registry) : args.driver;
+  const runtime::StageType* type = registry.find(driver);
+  if (type == nullptr) {
     throw InputError("strata info needs stage type '" + driver +
                      "', which no loaded plugin provides (see strata plugins)");
   }
+  // The driver's probe names the param that takes the file ("path" unless it says otherwise).
+  const std::string param = type->spec.probe.param.empty() ? "path" : type->spec.probe.param;
   const std::string yaml = "pipeline: info\nstages:\n  - id: input\n    type: " + driver +
-                           "\n    params: {path: " + json(path.string()).dump() + "}\n";
+                           "\n    params: {" + json(param).dump() + ": " +
+                           json(path.string()).dump() + "}\n";
   std::vector<runtime::Override> overrides;
   for (const auto& s : args.sets) overrides.push_back(runtime::parseOverride("input." + s));
   auto resolved =

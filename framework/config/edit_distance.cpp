@@ -21,4 +21,19 @@ std::size_t editDistance(const std::string& a, const std::string& b) {
   return prev[b.size()];
 }
 
+std::string closestName(const std::string& name, const std::vector<std::string>& candidates) {
+  std::size_t best_distance = std::max<std::size_t>(2, name.size() / 3) + 1;
+  std::string best;
+  for (const auto& c : candidates) {
+    const bool prefix = !name.empty() && !c.empty() &&
+                        (c.compare(0, name.size(), name) == 0 || name.compare(0, c.size(), c) == 0);
+    const std::size_t d = prefix ? 1 : editDistance(name, c);
+    if (d < best_distance) {
+      best_distance = d;
+      best = c;
+    }
+  }
+  return best;
+}
+
 }  // namespace strata::runtime

@@ -301,19 +301,13 @@ void unknownKeys(const json& root, const json* schema, const json& value,
         if (props == nullptr || props->empty()) {
           message += " (no keys are allowed here)";
         } else {
-          std::string allowed, best;
-          std::size_t best_distance = std::max<std::size_t>(2, key.size() / 3) + 1;
+          std::string allowed;
+          std::vector<std::string> names;
           for (const auto& [name, unused] : props->items()) {
             allowed += (allowed.empty() ? "" : ", ") + name;
-            // One name starting with the other ("max" for "maximum") is close too.
-            const bool prefix =
-                name.compare(0, key.size(), key) == 0 || key.compare(0, name.size(), name) == 0;
-            const std::size_t d = prefix ? 1 : editDistance(key, name);
-            if (d < best_distance) {
-              best_distance = d;
-              best = name;
-            }
+            names.push_back(name);
           }
+          const std::string best = closestName(key, names);
           if (!best.empty()) message += "; did you mean \"" + best + "\"?";
           message += " (allowed: " + allowed + ")";
         }

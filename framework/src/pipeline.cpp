@@ -76,23 +76,6 @@ std::string readablePath(const std::vector<std::string>& path) {
   return out;
 }
 
-// The candidate closest to `name`, if it is close enough to be a likely typo.
-std::string closestName(const std::string& name, const std::vector<std::string>& candidates) {
-  std::size_t best_distance = std::max<std::size_t>(2, name.size() / 3) + 1;
-  std::string best;
-  for (const auto& c : candidates) {
-    // One name starting with the other ("out" for "output") is close too.
-    const bool prefix = !name.empty() && !c.empty() &&
-                        (c.compare(0, name.size(), name) == 0 || name.compare(0, c.size(), c) == 0);
-    const std::size_t d = prefix ? 1 : editDistance(name, c);
-    if (d < best_distance) {
-      best_distance = d;
-      best = c;
-    }
-  }
-  return best;
-}
-
 std::string didYouMean(const std::string& suggestion) {
   return suggestion.empty() ? "" : "; did you mean '" + suggestion + "'?";
 }

@@ -171,6 +171,28 @@ std::vector<PortSpec> portsFromJson(const nlohmann::json& ports, bool inputs) {
   return out;
 }
 
+// The inverse of detail::probeJson(). Throws on a malformed probe (the library is refused).
+FileProbe probeFromJson(const nlohmann::json& j) {
+  FileProbe p;
+  if (j.is_null()) return p;
+  p.param = j.value("param", "");
+  for (const auto& hex : j.value("magic_hex", std::vector<std::string>{})) {
+    if (hex.empty() || hex.size() % 2 != 0 ||
+        hex.find_first_not_of("0123456789abcdef") != std::string::npos) {
+      throw std::runtime_error("probe magic '" + hex + "' is not lowercase hex bytes");
+    }
+    std::string bytes;
+    for (std::size_t i = 0; i < hex.size(); i += 2) {
+      bytes += static_cast<char>(std::stoi(hex.substr(i, 2), nullptr, 16));
+    }
+    p.magic.push_back(std::move(bytes));
+  }
+  p.line_prefixes = j.value("line_prefixes", std::vector<std::string>{});
+  p.folder_entries = j.value("folder_entries", std::vector<std::string>{});
+  p.extensions = j.value("extensions", std::vector<std::string>{});
+  return p;
+}
+
 // What a child process reports, or why it reported nothing.
 struct ChildResult {
   bool ok = false;
@@ -591,6 +613,7 @@ bool PluginRegistry::loadLibrary(const fs::path& file) {
       t.spec.inputs = portsFromJson(st.value("inputs", nlohmann::json::array()), true);
       t.spec.outputs = portsFromJson(st.value("outputs", nlohmann::json::array()), false);
       t.spec.params_schema = st.value("params_schema", "");
+      t.spec.probe = probeFromJson(st.value("probe", nlohmann::json()));
       t.has_check_params = st.value("check_params", false);
       pending.push_back(std::move(t));
     }

@@ -24,6 +24,11 @@ StageSpec CarmenDriver::spec() {
       portSpec(kOdom, "wheel odometry from ODOM lines"),
   };
   s.params_schema = strata_schemas::driver_carmen;
+  // The record names the reader plays or skips; gzip logs by name only (the probe reads no
+  // compressed data).
+  s.probe.param = "path";
+  s.probe.line_prefixes = {"FLASER", "RLASER", "ROBOTLASER1", "ODOM", "PARAM", "SYNC"};
+  s.probe.extensions = {".clf", ".log", ".gz"};
   return s;
 }
 

@@ -39,6 +39,8 @@ StageSpec DatasetDriver::spec() {
       portSpec(kTruth, "true poses from trajectory.txt (frame map); silent without it"),
   };
   s.params_schema = strata_schemas::driver_dataset;
+  s.probe.param = "path";
+  s.probe.folder_entries = {"scan.clf", "scan.bag"};
   return s;
 }
 

@@ -49,6 +49,9 @@ StageSpec RosbagDriver::spec() {
       portSpec(kTf, false, "each transform of tf_topic"),
   };
   s.params_schema = strata_schemas::driver_rosbag;
+  s.probe.param = "path";
+  s.probe.magic = {"#ROSBAG V"};  // every version: the reader names one it cannot read
+  s.probe.extensions = {".bag"};
   return s;
 }
 

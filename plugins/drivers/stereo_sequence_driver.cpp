@@ -38,6 +38,8 @@ StageSpec StereoSequenceDriver::spec() {
       portSpec(kStereo, "rectified pairs (mono8, or bgr8 with color) with their calibration"),
   };
   s.params_schema = strata_schemas::driver_stereo_sequence;
+  s.probe.param = "path";
+  s.probe.folder_entries = {"times.txt"};
   return s;
 }
 

@@ -5,7 +5,7 @@ strata_add_plugin(strata_test_plugins
   SCHEMAS schemas/test.source.json schemas/test.scale.json schemas/test.merge.json
           schemas/test.sink.json schemas/test.pose_source.json
           schemas/test.throwing_configure.json
-          schemas/test.window.json
+          schemas/test.window.json schemas/test.lines.json
   OUTPUT_DIRECTORY ${STRATA_TEST_PLUGIN_DIR}
   NO_INSTALL)
 

@@ -13,6 +13,8 @@
 //   test.throwing_configure  configure() throws InputError
 //   test.window              a sink with a cross-param check (check_params: lo below hi),
 //                            whose hook can be made to abort
+//   test.lines               a third-party driver: plays 'TESTLOG <seconds> <x>' lines as
+//                            Pose2D, with a file probe (strata info recognises its files)
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -244,6 +246,49 @@ class PoseSourceStage : public strata::Source {
   OutputPort<Pose2D> out_;
 };
 
+// A driver as a third party writes one: its spec's probe is how `strata info` recognises the
+// files it reads, by content (a line starting "TESTLOG", or the bytes 89 'TLG' at the start) or,
+// weaker, by the ".testlog" name.
+class LinesDriver : public strata::Source {
+ public:
+  static StageSpec spec() {
+    StageSpec s;
+    s.type = "test.lines";
+    s.summary = "Plays 'TESTLOG <seconds> <x>' lines as Pose2D";
+    s.outputs = {{"pose", Pose2D::kTypeName, true, "x from each line"}};
+    s.params_schema = strata_schemas::test_lines;
+    s.probe.param = "path";
+    s.probe.magic = {"\x89TLG"};  // not UTF-8: the manifest must carry bytes
+    s.probe.line_prefixes = {"TESTLOG"};
+    s.probe.extensions = {".testlog"};
+    return s;
+  }
+  void configure(StageContext& ctx) override {
+    const std::string path = ctx.params().get<std::string>("path");
+    in_.open(path);
+    if (!in_) throw strata::InputError("cannot read " + path);
+    out_ = ctx.output<Pose2D>("pose");
+  }
+  bool produce() override {
+    std::string word;
+    double seconds = 0, x = 0;
+    while (in_ >> word) {
+      if (word != "TESTLOG" || !(in_ >> seconds >> x)) continue;
+      auto m = std::make_shared<Pose2D>();
+      m->header.stamp = static_cast<strata::Time>(seconds * 1e9);
+      m->header.frame_id = "map";
+      m->pose.x = x;
+      out_.emit(std::move(m));
+      return true;
+    }
+    return false;
+  }
+
+ private:
+  std::ifstream in_;
+  OutputPort<Pose2D> out_;
+};
+
 // Same ports and params as test.scale, another algorithm: the target of
 // `--set stage.type=test.swap_xy` in the type-swap tests.
 class SwapXyStage : public strata::Stage {
@@ -316,4 +361,4 @@ class WindowStage : public strata::Stage {
 STRATA_PLUGIN("test", "0.1.0", strata_test::SourceStage, strata_test::ScaleStage,
               strata_test::MergeStage, strata_test::SinkStage, strata_test::PoseSourceStage,
               strata_test::ThrowingConfigureStage, strata_test::SwapXyStage,
-              strata_test::WindowStage)
+              strata_test::WindowStage, strata_test::LinesDriver)

@@ -75,6 +75,26 @@ inline nlohmann::json portsJson(const std::vector<PortSpec>& ports, bool inputs)
   return out;
 }
 
+// A file probe (StageSpec::probe) as JSON; magic bytes as lowercase hex, since JSON text must
+// be UTF-8 and a magic need not be.
+inline nlohmann::json probeJson(const FileProbe& p) {
+  nlohmann::json magic = nlohmann::json::array();
+  for (const auto& m : p.magic) {
+    static constexpr char kHex[] = "0123456789abcdef";
+    std::string hex;
+    for (unsigned char c : m) {
+      hex += kHex[c >> 4];
+      hex += kHex[c & 15];
+    }
+    magic.push_back(std::move(hex));
+  }
+  return {{"param", p.param},
+          {"magic_hex", std::move(magic)},
+          {"line_prefixes", p.line_prefixes},
+          {"folder_entries", p.folder_entries},
+          {"extensions", p.extensions}};
+}
+
 inline std::string manifestJson(const char* name, const char* version, std::uint32_t abi,
                                 const char* toolchain, const StageFactory* stages,
                                 std::size_t n) {
@@ -96,7 +116,8 @@ inline std::string manifestJson(const char* name, const char* version, std::uint
                            {"inputs", portsJson(s.inputs, true)},
                            {"outputs", portsJson(s.outputs, false)},
                            {"params_schema", s.params_schema},
-                           {"check_params", s.check_params != nullptr}});
+                           {"check_params", s.check_params != nullptr},
+                           {"probe", probeJson(s.probe)}});
   }
   return m.dump();
 }

@@ -80,6 +80,25 @@ PortSpec portSpec(const Port<T>& port, std::string description) {
 }
 
 // Everything the runtime needs to know about a stage type before creating it.
+// How `strata info FILE` recognises a file or folder that a driver (a source stage) reads, so
+// that a third-party driver's files work with `strata info` as the built-in ones do. A plain
+// declaration, stored in the plugin's manifest: the runtime matches files against it without
+// running plugin code. Each rule is optional; the strongest match wins:
+//   magic            the file's first bytes are one of these (bytes, not only text);
+//   line_prefixes    a text file: one of its first lines that is not blank and does not start
+//                    with '#' starts with one of these words ("FLASER");
+//   folder_entries   a folder that holds a file or folder of one of these names ("times.txt");
+//   extensions       the file name ends with one of these (".clf", ".log.gz"; any case).
+// A magic or line prefix is stronger than a folder entry, which is stronger than an extension.
+// Two drivers matching equally strongly make `strata info` ask for --driver.
+struct FileProbe {
+  std::string param;  // the param that takes the path ("path"); empty: the stage reads no files
+  std::vector<std::string> magic;
+  std::vector<std::string> line_prefixes;
+  std::vector<std::string> folder_entries;
+  std::vector<std::string> extensions;
+};
+
 struct StageSpec {
   std::string type;     // "family.name", e.g. "map.grid2d"
   std::string summary;  // one line
@@ -94,6 +113,8 @@ struct StageSpec {
   // runtime reports each at the key's place in the pipeline file. Null: no such checks.
   using ParamProblems = std::vector<std::pair<std::string, std::string>>;
   ParamProblems (*check_params)(const nlohmann::json& params) = nullptr;
+  // Sources that read a file: what `strata info` recognises it by.
+  FileProbe probe;
 };
 
 namespace detail {
