@@ -190,6 +190,22 @@ TEST_F(ExecutorTest, FailureInSourceStopsReadingAndFinishesTheRest) {
   EXPECT_EQ(got[0], "# partial");
 }
 
+TEST_F(ExecutorTest, ANonStandardExceptionFromAConstructorIsExitOneNamingTheStage) {
+  const std::string yaml = std::string(kChain) + R"(
+  - id: bad
+    type: test.throwing_constructor
+    in: {odom: src.odom}
+)";
+  const RunResult r = run(yaml, 1, dir_);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.error.find("stage 'bad' (test.throwing_constructor) failed in create: unknown "
+                         "exception"),
+            std::string::npos)
+      << r.error;
+  EXPECT_EQ(r.events, 0);
+  EXPECT_FALSE(fs::exists(dir_ / "chain.txt"));
+}
+
 TEST_F(ExecutorTest, InputErrorInConfigureIsExitTwoAndRunsNothing) {
   const std::string yaml = std::string(kChain) + R"(
   - id: bad

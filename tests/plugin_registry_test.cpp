@@ -68,6 +68,16 @@ TEST(PluginRegistry, LoadsTestPluginsWithSpecsAndPorts) {
   }
   EXPECT_TRUE(std::is_sorted(types.begin(), types.end()));
 
+  // A file probe crosses the manifest whole, magic bytes that are not UTF-8 included.
+  const StageType* lines = r.find("test.lines");
+  ASSERT_NE(lines, nullptr);
+  EXPECT_EQ(lines->spec.probe.param, "path");
+  EXPECT_EQ(lines->spec.probe.magic, std::vector<std::string>{"\x89TLG"});
+  EXPECT_EQ(lines->spec.probe.line_prefixes, std::vector<std::string>{"TESTLOG"});
+  EXPECT_EQ(lines->spec.probe.extensions, std::vector<std::string>{".testlog"});
+  EXPECT_TRUE(lines->spec.probe.folder_entries.empty());
+  EXPECT_TRUE(r.find("test.scale")->spec.probe.param.empty());
+
   const StageType* scale = r.find("test.scale");
   ASSERT_NE(scale, nullptr);
   EXPECT_EQ(scale->plugin_name, "test");

@@ -299,6 +299,9 @@ bool Run::instantiate() {
     } catch (const std::exception& e) {
       fail(s, "create", &e);
       return false;
+    } catch (...) {
+      fail(s, "create", nullptr);
+      return false;
     }
     s.source = dynamic_cast<Source*>(s.stage.get());
     if (s.source != nullptr && !s.root) {
@@ -714,6 +717,8 @@ RunResult Run::execute() {
         st.summary = s->source->summary();
       } catch (const std::exception& e) {
         spdlog::warn("stage '{}': summary() failed: {}", st.id, e.what());
+      } catch (...) {
+        spdlog::warn("stage '{}': summary() failed with a non-standard exception", st.id);
       }
     }
     result.stages.push_back(std::move(st));

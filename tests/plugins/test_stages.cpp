@@ -11,6 +11,7 @@
 //   test.sink                writes what it received to a text file in finish()
 //   test.pose_source         Pose2D source
 //   test.throwing_configure  configure() throws InputError
+//   test.throwing_constructor its constructor throws an int (not a std::exception)
 //   test.window              a sink with a cross-param check (check_params: lo below hi),
 //                            whose hook can be made to abort
 //   test.lines               a third-party driver: plays 'TESTLOG <seconds> <x>' lines as
@@ -336,6 +337,21 @@ class ThrowingConfigureStage : public strata::Stage {
   void configure(StageContext&) override { throw strata::InputError("bad param value: injected"); }
 };
 
+// Its constructor throws something that is not a std::exception (the runtime must still name
+// the stage rather than reach std::terminate).
+class ThrowingConstructorStage : public strata::Stage {
+ public:
+  ThrowingConstructorStage() { throw 42; }
+  static StageSpec spec() {
+    StageSpec s;
+    s.type = "test.throwing_constructor";
+    s.summary = "its constructor throws an int";
+    s.inputs = {{"odom", Odometry::kTypeName, false, "ignored"}};
+    return s;
+  }
+  void configure(StageContext&) override {}
+};
+
 class WindowStage : public strata::Stage {
  public:
   static StageSpec spec() {
@@ -361,4 +377,5 @@ class WindowStage : public strata::Stage {
 STRATA_PLUGIN("test", "0.1.0", strata_test::SourceStage, strata_test::ScaleStage,
               strata_test::MergeStage, strata_test::SinkStage, strata_test::PoseSourceStage,
               strata_test::ThrowingConfigureStage, strata_test::SwapXyStage,
-              strata_test::WindowStage, strata_test::LinesDriver)
+              strata_test::WindowStage, strata_test::LinesDriver,
+              strata_test::ThrowingConstructorStage)
