@@ -5,8 +5,9 @@ foreach(src IN LISTS bench_sources)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE strata_runtime benchmark::benchmark)
 endforeach()
-# rosbag_bench reads the Intel bag through the drivers family's reader (data outside the repo,
-# see ../shared/data/README.md); without the plugins it is left out of the default build.
+# rosbag_bench reads the Intel bag through strata::formats_rosbag's reader and the drivers
+# family's decoders (data outside the repo, see ../shared/data/README.md); without the plugins
+# it is left out of the default build.
 if(TARGET rosbag_bench)
   if(TARGET strata_drivers_core)
     target_link_libraries(rosbag_bench PRIVATE strata_drivers_core)

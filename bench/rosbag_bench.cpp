@@ -1,6 +1,7 @@
 // Reading a ROS bag: the whole Intel bag (45 bz2 chunks, 13,631 scans, 26,915 odometry
-// messages, 4 MB on disk, 35 MB uncompressed) through RosbagReader, decoding every scan and
-// odometry message into Strata messages; and opening it for its summary (index only).
+// messages, 4 MB on disk, 35 MB uncompressed) through formats::RosbagReader, decoding every
+// scan and odometry message into Strata messages (the drivers' decoders); and opening it for its
+// summary (index only).
 //
 //   build/bin/rosbag_bench
 #include <benchmark/benchmark.h>
@@ -8,12 +9,12 @@
 #include <filesystem>
 
 #include "rosbag_decode.h"
-#include "rosbag_reader.h"
+#include "strata/formats/rosbag.h"
 
 namespace {
 
-using strata::drivers::RosbagMessageView;
-using strata::drivers::RosbagReader;
+using strata::formats::RosbagMessageView;
+using strata::formats::RosbagReader;
 
 const std::filesystem::path kIntelBag = STRATA_INTEL_BAG;
 

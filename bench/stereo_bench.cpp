@@ -29,8 +29,8 @@
 #include "stereo_inserter_2d.h"
 
 #ifdef STRATA_HAVE_DRIVERS
-#include "calibration.h"
 #include "stereo_sequence.h"
+#include "strata/formats/calibration_yaml.h"
 #endif
 
 namespace {
@@ -49,7 +49,7 @@ const Frame& benchFrame() {
     if (std::filesystem::exists(dir / "stereo" / "times.txt")) {
       try {
         const drivers::StereoSequence seq(dir / "stereo");
-        const drivers::Calibration cal = drivers::loadCalibration(dir / "calibration.yaml");
+        const formats::Calibration cal = formats::loadCalibration(dir / "calibration.yaml");
         const std::size_t i = std::min<std::size_t>(100, seq.size() - 1);
         return Frame{drivers::makeStereoFrame(seq, i, false, cal.stereo),
                      "paper_room frame " + std::to_string(i)};

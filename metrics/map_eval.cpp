@@ -1,21 +1,15 @@
 #include "map_eval.h"
 
-#include <yaml-cpp/yaml.h>
-
-#include <cctype>
+#include <algorithm>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <limits>
+#include <string>
 #include <utility>
 
 #include "strata/error.h"
 
 namespace strata::eval {
 namespace {
-
-namespace fs = std::filesystem;
 
 bool obstacle(float p) { return p > 0.5f; }
 
@@ -40,60 +34,6 @@ void checkGrid(const msg::OccupancyGrid2D& g, const char* what) {
   if (!(g.resolution > 0.0)) throw InputError(std::string(what) + " has a non-positive resolution");
   if (g.probability.size() != static_cast<std::size_t>(g.width) * g.height) {
     throw InputError(std::string(what) + " holds a cell count other than width * height");
-  }
-}
-
-// PGM header tokens: whitespace-separated, '#' to the end of the line is a comment.
-class PgmHeader {
- public:
-  PgmHeader(const std::string& bytes, const std::string& path) : bytes_(bytes), path_(path) {}
-  std::string token() {
-    skipSpaceAndComments();
-    std::string t;
-    while (pos_ < bytes_.size() && !std::isspace(static_cast<unsigned char>(bytes_[pos_]))) {
-      t += bytes_[pos_++];
-    }
-    if (t.empty()) throw InputError("'" + path_ + "': PGM header ends early");
-    return t;
-  }
-  long number(const char* what) {
-    const std::string t = token();
-    for (char ch : t) {
-      if (!std::isdigit(static_cast<unsigned char>(ch))) {
-        throw InputError("'" + path_ + "': PGM " + what + " '" + t + "' is not a number");
-      }
-    }
-    if (t.size() > 9) throw InputError("'" + path_ + "': PGM " + what + " is too large");
-    return std::stol(t);
-  }
-  // After maxval exactly one whitespace byte separates the header from the pixels.
-  std::size_t pixelsStart() const { return pos_ + 1; }
-
- private:
-  void skipSpaceAndComments() {
-    while (pos_ < bytes_.size()) {
-      if (std::isspace(static_cast<unsigned char>(bytes_[pos_]))) {
-        ++pos_;
-      } else if (bytes_[pos_] == '#') {
-        while (pos_ < bytes_.size() && bytes_[pos_] != '\n') ++pos_;
-      } else {
-        break;
-      }
-    }
-  }
-  const std::string& bytes_;
-  const std::string& path_;
-  std::size_t pos_ = 0;
-};
-
-template <class T>
-T yamlValue(const YAML::Node& root, const char* key, const std::string& path) {
-  const YAML::Node n = root[key];
-  if (!n) throw InputError("'" + path + "': missing key '" + key + "'");
-  try {
-    return n.as<T>();
-  } catch (const YAML::Exception&) {
-    throw InputError("'" + path + "': key '" + key + "' has the wrong type");
   }
 }
 
@@ -166,90 +106,6 @@ MapEvalResult evaluateMap(const msg::OccupancyGrid2D& map, const msg::OccupancyG
   r.iou = ratio(r.detected_obstacle_cells,
                 r.detected_obstacle_cells + r.false_obstacle_cells + r.missed_obstacle_cells);
   return r;
-}
-
-msg::OccupancyGrid2D loadMapServerMap(const std::string& yaml_path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(yaml_path, ec)) throw InputError("no such file: '" + yaml_path + "'");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(yaml_path);
-  } catch (const YAML::Exception& e) {
-    throw InputError("'" + yaml_path + "': not valid YAML: " + e.what());
-  }
-  if (!root.IsMap()) throw InputError("'" + yaml_path + "': not a map_server YAML (no mapping)");
-  const auto image = yamlValue<std::string>(root, "image", yaml_path);
-  const auto resolution = yamlValue<double>(root, "resolution", yaml_path);
-  const auto origin = yamlValue<std::vector<double>>(root, "origin", yaml_path);
-  const int negate = root["negate"] ? yamlValue<int>(root, "negate", yaml_path) : 0;
-  const double occ =
-      root["occupied_thresh"] ? yamlValue<double>(root, "occupied_thresh", yaml_path) : 0.65;
-  const double free =
-      root["free_thresh"] ? yamlValue<double>(root, "free_thresh", yaml_path) : 0.196;
-  const std::string mode =
-      root["mode"] ? yamlValue<std::string>(root, "mode", yaml_path) : "trinary";
-  if (!(resolution > 0.0) || !std::isfinite(resolution)) {
-    throw InputError("'" + yaml_path + "': resolution must be positive");
-  }
-  if (origin.size() != 3) throw InputError("'" + yaml_path + "': origin must be [x, y, yaw]");
-  if (!(free < occ)) {
-    throw InputError("'" + yaml_path + "': free_thresh must be below occupied_thresh");
-  }
-  if (mode != "trinary" && mode != "scale") {
-    throw InputError("'" + yaml_path + "': mode '" + mode +
-                     "' is not supported (trinary or scale)");
-  }
-
-  fs::path pgm = image;
-  if (pgm.is_relative()) pgm = fs::path(yaml_path).parent_path() / pgm;
-  const std::string pgm_path = pgm.string();
-  std::ifstream in(pgm, std::ios::binary);
-  if (!in) throw InputError("'" + yaml_path + "': cannot open its image '" + pgm_path + "'");
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  PgmHeader header(bytes, pgm_path);
-  if (header.token() != "P5") {
-    throw InputError("'" + pgm_path + "': not a binary PGM (P5); other image formats are not read");
-  }
-  const long width = header.number("width"), height = header.number("height");
-  const long maxval = header.number("maxval");
-  if (width <= 0 || height <= 0) throw InputError("'" + pgm_path + "': empty image");
-  if (maxval < 1 || maxval > 255) {
-    throw InputError("'" + pgm_path + "': maxval " + std::to_string(maxval) +
-                     " (only 8-bit PGMs are read)");
-  }
-  const std::size_t start = header.pixelsStart();
-  const std::size_t cells = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
-  if (bytes.size() < start + cells) {
-    throw InputError("'" + pgm_path + "': " + std::to_string(cells) + " pixels expected, " +
-                     std::to_string(bytes.size() > start ? bytes.size() - start : 0) + " present");
-  }
-
-  msg::OccupancyGrid2D g;
-  g.header.frame_id = "map";
-  g.resolution = resolution;
-  g.origin = {origin[0], origin[1], origin[2]};
-  g.width = static_cast<std::uint32_t>(width);
-  g.height = static_cast<std::uint32_t>(height);
-  g.probability.resize(cells);
-  for (long img_row = 0; img_row < height; ++img_row) {
-    // Image rows run top-down, grid rows bottom-up.
-    const std::size_t grid_row = static_cast<std::size_t>(height - 1 - img_row);
-    for (long col = 0; col < width; ++col) {
-      const auto v = static_cast<unsigned char>(
-          bytes[start + static_cast<std::size_t>(img_row) * static_cast<std::size_t>(width) +
-                static_cast<std::size_t>(col)]);
-      const double p =
-          negate ? static_cast<double>(v) / maxval : static_cast<double>(maxval - v) / maxval;
-      float cell = msg::OccupancyGrid2D::kUnknown;
-      if (p > occ) {
-        cell = 1.f;
-      } else if (p < free) {
-        cell = 0.f;
-      }
-      g.probability[grid_row * g.width + static_cast<std::size_t>(col)] = cell;
-    }
-  }
-  return g;
 }
 
 nlohmann::json mapEvalJson(const MapEvalResult& r) {

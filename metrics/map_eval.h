@@ -1,6 +1,7 @@
 // Map evaluation: the obstacle detection rate of Lin et al. (JISE 2012), section 4.2 / Table 1
 // (laser 48.45 %, stereo 78.71 %, fused 80.12 %), with the false-obstacle rate and the IoU of the
-// obstacle sets; and a reader of ROS map_server maps (YAML + PGM) to score saved maps with.
+// obstacle sets. Saved maps are read with strata::formats::loadMapServerMap()
+// (strata/formats/map_server.h).
 //
 // Metric rules (evaluateMap())
 // - The ground truth is the reference lattice: every ground-truth cell that is occupied or free
@@ -28,18 +29,7 @@
 //   free GT cells (evaluated). iou = TP / (TP + FP + FN). A rate whose denominator is 0 is NaN
 //   (null in JSON).
 //
-// map_server reader rules (loadMapServerMap())
-// - YAML keys image, resolution, origin [x, y, yaw] are required; negate (default 0),
-//   occupied_thresh (0.65), free_thresh (0.196), mode (trinary; scale is accepted and read the
-//   same way, raw is refused). image is relative to the YAML's folder.
-// - Image: binary PGM (P5), maxval 1..255 (16-bit PGMs refused), '#' comments in the header.
-//   Other formats are an InputError naming the file.
-// - Pixel v (0..maxval) gives p = (maxval - v) / maxval, or v / maxval with negate: p >
-//   occupied_thresh is occupied (probability 1), p < free_thresh free (0), else unknown
-//   (kUnknown): map_server's trinary rule.
-// - Image row 0 is the map's top row (largest y): rows are flipped into the grid's bottom-up
-//   order.
-// - Any malformed file is an InputError whose message names the file.
+// Saved maps
 // - A saved map is scored by its trinary classes: io.map_writer writes P > occupied_thresh (0.65)
 //   as occupied and 0.196 <= P <= 0.65 as unknown, so cells with 0.5 < P <= 0.65 read back
 //   unknown, and `strata eval map` on a saved map can differ slightly from eval.detection on the
@@ -74,14 +64,10 @@ struct MapEvalResult {
 };
 
 // `map`: probabilities, kUnknown where unknown. `truth`: the same (1 occupied, 0 free), e.g. from
-// loadMapServerMap(); a GT cell is an obstacle where P > 0.5. `mask` (optional): count the cells
-// known in it instead of those known in `map` (see the rules above).
+// formats::loadMapServerMap(); a GT cell is an obstacle where P > 0.5. `mask` (optional): count
+// the cells known in it instead of those known in `map` (see the rules above).
 MapEvalResult evaluateMap(const msg::OccupancyGrid2D& map, const msg::OccupancyGrid2D& truth,
                           const msg::OccupancyGrid2D* mask = nullptr);
-
-// Reads a map_server YAML and its PGM into a grid (1 occupied, 0 free, kUnknown); the header's
-// frame_id is "map".
-msg::OccupancyGrid2D loadMapServerMap(const std::string& yaml_path);
 
 // The figures as one JSON object (detection_rate, false_obstacle_rate, iou and the counts).
 nlohmann::json mapEvalJson(const MapEvalResult& r);

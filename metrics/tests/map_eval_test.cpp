@@ -1,6 +1,6 @@
 // Map evaluation: exact rates on hand-made grids, the unknown mask, alignment by world
-// coordinates, and the map_server reader (PGM header, negate, thresholds, row flip), including
-// maps written by io.map_writer.
+// coordinates, and a map scored after a round trip through map_server files (the reader and
+// writer themselves: formats/tests/map_server_test.cpp).
 #include "map_eval.h"
 
 #include <gtest/gtest.h>
@@ -12,10 +12,8 @@
 #include <string>
 
 #include "strata/error.h"
+#include "strata/formats/map_server.h"
 #include "test_support.h"
-#if STRATA_HAVE_PLUGINS
-#include "map_writer.h"
-#endif
 
 namespace strata::eval {
 namespace {
@@ -158,85 +156,21 @@ TEST(MapEval, KnownCellsOutsideTheGroundTruthAreFreeAndCounted) {
   EXPECT_EQ(m.unknown_in_mask_cells, 1u);
 }
 
-class MapServerFiles : public ::testing::Test {
- protected:
-  std::string write(const std::string& name, const std::string& bytes) {
-    std::ofstream(dir_ / name, std::ios::binary) << bytes;
-    return (dir_ / name).string();
-  }
-  strata::testing::TempDir tmp_{"strata_map_eval"};
-  const fs::path& dir_ = tmp_.path();
-};
-
-TEST_F(MapServerFiles, ReadsHeaderCommentsThresholdsAndFlipsRows) {
-  // 3 x 2 image; top row: occupied, free, unknown; bottom row: free, free, occupied.
-  std::string pgm = "P5\n# written by hand\n3 2\n# maxval next\n255\n";
-  pgm += std::string("\x00\xfe\xcd\xfe\xfe\x00", 6);
-  write("m.pgm", pgm);
-  const std::string yaml =
-      write("m.yaml",
-            "image: m.pgm\nresolution: 0.1\norigin: [1.0, -2.0, 0.0]\nnegate: 0\n"
-            "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n");
-  const msg::OccupancyGrid2D g = loadMapServerMap(yaml);
-  EXPECT_EQ(g.width, 3u);
-  EXPECT_EQ(g.height, 2u);
-  EXPECT_DOUBLE_EQ(g.resolution, 0.1);
-  EXPECT_DOUBLE_EQ(g.origin.x, 1.0);
-  EXPECT_DOUBLE_EQ(g.origin.y, -2.0);
-  // Grid row 0 is the image's bottom row.
-  EXPECT_FLOAT_EQ(g.at(0, 0), 0.f);
-  EXPECT_FLOAT_EQ(g.at(2, 0), 1.f);
-  EXPECT_FLOAT_EQ(g.at(0, 1), 1.f);
-  EXPECT_FLOAT_EQ(g.at(1, 1), 0.f);
-  EXPECT_FLOAT_EQ(g.at(2, 1), kU);
-  // negate: 1 reads white as occupied.
-  write("n.yaml", "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 1\n");
-  const msg::OccupancyGrid2D n = loadMapServerMap((dir_ / "n.yaml").string());
-  EXPECT_FLOAT_EQ(n.at(0, 1), 0.f);
-  EXPECT_FLOAT_EQ(n.at(1, 1), 1.f);
-  // Thresholds are honoured: with occupied_thresh 0.1, the unknown grey (p = 0.196) is occupied.
-  write("t.yaml",
-        "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\noccupied_thresh: 0.1\n"
-        "free_thresh: 0.05\n");
-  EXPECT_FLOAT_EQ(loadMapServerMap((dir_ / "t.yaml").string()).at(2, 1), 1.f);
-}
-
-TEST_F(MapServerFiles, MalformedFilesAreInputErrors) {
-  EXPECT_THROW(loadMapServerMap((dir_ / "none.yaml").string()), InputError);
-  write("p2.pgm", "P2\n1 1\n255\n0\n");
-  write("p2.yaml", "image: p2.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n");
-  EXPECT_THROW(loadMapServerMap((dir_ / "p2.yaml").string()), InputError);
-  write("short.pgm", "P5\n4 4\n255\nab");
-  write("short.yaml", "image: short.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n");
-  try {
-    loadMapServerMap((dir_ / "short.yaml").string());
-    FAIL() << "a truncated PGM was read";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("16 pixels expected"), std::string::npos) << e.what();
-  }
-  write("wide.pgm", "P5\n1 1\n65535\n\x00\x00");
-  write("wide.yaml", "image: wide.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n");
-  EXPECT_THROW(loadMapServerMap((dir_ / "wide.yaml").string()), InputError);
-  write("noorigin.yaml", "image: short.pgm\nresolution: 0.1\n");
-  EXPECT_THROW(loadMapServerMap((dir_ / "noorigin.yaml").string()), InputError);
-  write("raw.yaml", "image: short.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nmode: raw\n");
-  EXPECT_THROW(loadMapServerMap((dir_ / "raw.yaml").string()), InputError);
-}
-
-#if STRATA_HAVE_PLUGINS
-TEST_F(MapServerFiles, MapsWrittenByTheMapWriterReadBack) {
-  // A 3 x 2 grid with every class, at a non-zero origin.
-  msg::OccupancyGrid2D m = grid(-1.5, 2.25, 0.05, 3, 2, {0.9f, 0.1f, kU, 0.5f, 0.97f, 0.0f});
-  write("w.pgm", io::MapWriter::renderPgm(m, 0.65, 0.196));
-  write("w.yaml", io::MapWriter::renderYaml(m, "w.pgm", 0.65, 0.196, false));
-  const msg::OccupancyGrid2D g = loadMapServerMap((dir_ / "w.yaml").string());
-  EXPECT_EQ(g.width, 3u);
-  EXPECT_EQ(g.height, 2u);
-  EXPECT_NEAR(g.origin.x, -1.5, 1e-9);
-  EXPECT_NEAR(g.origin.y, 2.25, 1e-9);
-  EXPECT_NEAR(g.resolution, 0.05, 1e-12);
-  const std::vector<float> expected = {1.f, 0.f, kU, kU, 1.f, 0.f};  // 0.5: neither class
+TEST(MapEval, MapSavedAsMapServerFilesScoresByItsClasses) {
+  // A 3 x 2 grid with every class, at a non-zero origin, saved and read back: P = 0.5 lies
+  // between map_server's thresholds and comes back unknown.
+  strata::testing::TempDir tmp("strata_map_eval");
+  const msg::OccupancyGrid2D m = grid(-1.5, 2.25, 0.05, 3, 2, {0.9f, 0.1f, kU, 0.5f, 0.97f, 0.0f});
+  formats::saveMapServerMap(tmp / "w", m, formats::MapServerParams{});
+  const msg::OccupancyGrid2D g = formats::loadMapServerMap(tmp / "w.yaml").grid;
+  const std::vector<float> expected = {1.f, 0.f, kU, kU, 1.f, 0.f};
+  ASSERT_EQ(g.probability.size(), expected.size());
   for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_FLOAT_EQ(g.probability[i], expected[i]);
+  // Scored against the live grid: the cell at P = 0.5 is no obstacle in either.
+  const MapEvalResult live = evaluateMap(m, g);
+  EXPECT_DOUBLE_EQ(live.detection_rate, 1.0);
+  EXPECT_DOUBLE_EQ(live.false_obstacle_rate, 0.0);
+  EXPECT_EQ(live.evaluated_cells, 4u);
   // Scored against itself: everything it knows is right.
   const MapEvalResult r = evaluateMap(g, g);
   EXPECT_DOUBLE_EQ(r.detection_rate, 1.0);
@@ -244,7 +178,6 @@ TEST_F(MapServerFiles, MapsWrittenByTheMapWriterReadBack) {
   EXPECT_DOUBLE_EQ(r.iou, 1.0);
   EXPECT_EQ(r.evaluated_cells, 4u);
 }
-#endif
 
 }  // namespace
 }  // namespace strata::eval

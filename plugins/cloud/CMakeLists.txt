@@ -21,7 +21,9 @@ target_include_directories(strata_cloud_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set(STRATA_PCL_LIBRARIES ${PCL_COMMON_LIBRARY} ${PCL_FILTERS_LIBRARY} ${PCL_IO_LIBRARY})
 target_include_directories(strata_cloud_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(strata_cloud_core PRIVATE ${PCL_DEFINITIONS})
-target_link_libraries(strata_cloud_core PUBLIC strata::sdk PRIVATE ${STRATA_PCL_LIBRARIES})
+# strata::formats: AtomicFile (PCL writes the temporary, AtomicFile renames it).
+target_link_libraries(strata_cloud_core PUBLIC strata::sdk PRIVATE strata::formats
+                                                               ${STRATA_PCL_LIBRARIES})
 
 set(cloud_schemas schemas/depth.to_cloud.json schemas/cloud.voxel_grid.json
                   schemas/cloud.outlier_removal.json schemas/io.cloud_writer.json)

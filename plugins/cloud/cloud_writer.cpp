@@ -1,6 +1,5 @@
 #include "cloud_writer.h"
 
-#include <fcntl.h>
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/conversions.h>
 #include <pcl/io/pcd_io.h>
@@ -8,17 +7,14 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <cctype>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <exception>
 #include <system_error>
 
+#include "strata/formats/atomic_file.h"
 #include "strata_cloud_schemas.h"
 
 namespace strata::cloud {
@@ -26,47 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Distinguishes temporaries of several writers in one process (threads, stages).
-std::atomic<unsigned> g_temp_counter{0};
-
 const char* extension(CloudFormat f) { return f == CloudFormat::kPcd ? "pcd" : "ply"; }
-
-// Creates a fresh, empty temporary next to `target` (O_EXCL, so no two writers share one) and
-// returns its path.
-fs::path reserveTemp(const fs::path& target) {
-  const fs::path dir = target.parent_path();
-  int err = 0;
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    const std::string name = "." + target.filename().string() + ".tmp." +
-                             std::to_string(::getpid()) + "." +
-                             std::to_string(g_temp_counter.fetch_add(1));
-    const fs::path temp = dir.empty() ? fs::path(name) : dir / name;
-    const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd >= 0) {
-      ::close(fd);
-      return temp;
-    }
-    err = errno;
-    if (err != EEXIST) break;
-  }
-  throw RuntimeError("cannot create a temporary file in '" + dir.string() + "' for '" +
-                     target.string() + "': " + std::strerror(err));
-}
-
-// Removes the temporary unless released (after the rename).
-class TempGuard {
- public:
-  explicit TempGuard(fs::path p) : path_(std::move(p)) {}
-  ~TempGuard() {
-    if (!path_.empty()) ::unlink(path_.c_str());
-  }
-  TempGuard(const TempGuard&) = delete;
-  TempGuard& operator=(const TempGuard&) = delete;
-  void release() { path_.clear(); }
-
- private:
-  fs::path path_;
-};
 
 pcl::PointCloud<pcl::PointXYZ> toPcl(const msg::PointCloud& in) {
   pcl::PointCloud<pcl::PointXYZ> out;
@@ -104,16 +60,6 @@ int writeWithPcl(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::string&
                            kAsciiPrecision, /*use_camera=*/true);
 }
 
-void syncFile(const fs::path& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0 || ::fsync(fd) != 0) {
-    const int err = errno;
-    if (fd >= 0) ::close(fd);
-    throw RuntimeError("cannot flush '" + path.string() + "': " + std::strerror(err));
-  }
-  ::close(fd);
-}
-
 bool isCloudFileName(const std::string& name, const char* ext) {
   const std::string suffix = std::string(".") + ext;
   if (name.size() < 6 + suffix.size()) return false;
@@ -136,12 +82,12 @@ std::string cloudFileName(std::uint64_t index, CloudFormat format) {
 void writeCloudFile(const msg::PointCloud& cloud, const fs::path& target,
                     const CloudFileOptions& options) {
   const pcl::PointCloud<pcl::PointXYZ> pc = toPcl(cloud);
-  const fs::path temp = reserveTemp(target);
-  TempGuard guard(temp);
+  // PCL writes files by name: it writes the temporary in place, AtomicFile renames it.
+  formats::AtomicFile file(target);
   int status = 0;
   std::string why;
   try {
-    status = writeWithPcl(pc, temp.string(), options);
+    status = writeWithPcl(pc, file.tempPath().string(), options);
   } catch (const std::exception& e) {
     status = -1;
     why = e.what();
@@ -151,23 +97,7 @@ void writeCloudFile(const msg::PointCloud& cloud, const fs::path& target,
                        extension(options.format) + " writer failed" +
                        (why.empty() ? " (status " + std::to_string(status) + ")" : ": " + why));
   }
-  // The data must be on disk before the rename makes it visible, or a crash could leave the
-  // name pointing at an empty file.
-  syncFile(temp);
-  std::error_code ec;
-  fs::rename(temp, target, ec);
-  if (ec) {
-    throw RuntimeError("cannot rename '" + temp.string() + "' to '" + target.string() +
-                       "': " + ec.message());
-  }
-  guard.release();
-  // Make the rename itself durable; failing here loses nothing already visible, so ignore it.
-  const fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
+  file.commit();
 }
 
 StageSpec CloudWriterStage::spec() {
@@ -208,7 +138,7 @@ void CloudWriterStage::configure(StageContext& ctx) {
   // A folder we may create but not write in (permissions, read-only mount) fails here, before
   // the run, rather than at the first cloud.
   try {
-    TempGuard probe(reserveTemp(folder_ / cloudFileName(0, options_.format)));
+    formats::AtomicFile probe(folder_ / cloudFileName(0, options_.format));  // never committed
   } catch (const RuntimeError& e) {
     throw InputError("param 'path': cannot write in the folder '" + folder_.string() +
                      "': " + e.what());

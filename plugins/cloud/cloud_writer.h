@@ -10,10 +10,10 @@
 //   significant digits, enough to read back the same floats). Param `every` (N >= 1): the 1st,
 //   (N+1)th, (2N+1)th, ... clouds received are written.
 // - File names NNNNNN.pcd / NNNNNN.ply: the index of the written cloud (000000 first, more
-//   digits past 999999). Each file is written to a temporary ".NNNNNN.<ext>.tmp.<pid>.<n>" in the
-//   same folder, flushed to disk and renamed over the target (std::filesystem::rename), so a
-//   reader never sees half a file; a failed write removes the temporary and is a RuntimeError
-//   naming the file.
+//   digits past 999999). Each file is written atomically (formats::AtomicFile: PCL writes a
+//   temporary ".NNNNNN.<ext>.tmp.<pid>.<n>" in the same folder, which is flushed to disk and
+//   renamed over the target), so a reader never sees half a file; a failed write removes the
+//   temporary and is a RuntimeError naming the file.
 // - Each file holds the points as given (x, y, z, width = count, height 1; is_dense false when
 //   any point is not finite, which PCD keeps and PCL's PLY writer skips) and the cloud's
 //   sensor_origin as pcl::PointCloud::sensor_origin_ (orientation identity): PCD's VIEWPOINT

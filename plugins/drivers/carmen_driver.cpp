@@ -38,13 +38,13 @@ void CarmenDriver::configure(StageContext& ctx) {
   const std::string laser = p.get<std::string>("laser");
   if (laser == "front") {
     stream_ = Stream::kFront;
-    chosen_ = CarmenKind::kFrontLaser;
+    chosen_ = formats::CarmenKind::kFrontLaser;
   } else if (laser == "rear") {
     stream_ = Stream::kRear;
-    chosen_ = CarmenKind::kRearLaser;
+    chosen_ = formats::CarmenKind::kRearLaser;
   } else if (laser == "robotlaser1") {
     stream_ = Stream::kRobotLaser1;
-    chosen_ = CarmenKind::kRobotLaser1;
+    chosen_ = formats::CarmenKind::kRobotLaser1;
   } else if (laser == "auto") {
     stream_ = Stream::kAuto;
   } else {
@@ -69,7 +69,7 @@ void CarmenDriver::configure(StageContext& ctx) {
   unknown_counter_ = &ctx.counter("unknown_messages");
   backwards_counter_ = &ctx.counter("stamps_backwards");
 
-  CarmenReader::Options options;
+  formats::CarmenReader::Options options;
   options.strict = p.get<bool>("strict");
   options.warn = [this](const std::string& text) {
     malformed_counter_->add();
@@ -80,12 +80,12 @@ void CarmenDriver::configure(StageContext& ctx) {
     }
     ++warnings_logged_;
   };
-  reader_ =
-      std::make_unique<CarmenReader>(ctx.inputPath(p.get<std::string>("path")), std::move(options));
+  reader_ = std::make_unique<formats::CarmenReader>(ctx.inputPath(p.get<std::string>("path")),
+                                                    std::move(options));
 }
 
 bool CarmenDriver::produce() {
-  CarmenRecord record;
+  formats::CarmenRecord record;
   while (reader_->next(record)) {
     if (handle(record)) return true;
   }
@@ -94,11 +94,11 @@ bool CarmenDriver::produce() {
 
 double CarmenDriver::progress() const { return reader_ ? reader_->progress() : -1.0; }
 
-bool CarmenDriver::isSelectedLaser(CarmenKind kind) {
-  if (kind == CarmenKind::kOdom) return false;
+bool CarmenDriver::isSelectedLaser(formats::CarmenKind kind) {
+  if (kind == formats::CarmenKind::kOdom) return false;
   if (!chosen_) {
     chosen_ = kind;  // "auto": the first laser kind in the file decides
-    ctx_->log().info("laser: auto picked the {} stream", carmenKindName(kind));
+    ctx_->log().info("laser: auto picked the {} stream", formats::carmenKindName(kind));
   }
   return kind == *chosen_;
 }
@@ -116,7 +116,7 @@ void CarmenDriver::checkOrder(const char* port, Time stamp, std::optional<Time>&
   last = stamp;
 }
 
-std::shared_ptr<msg::LaserScan> CarmenDriver::makeScan(const CarmenRecord& r) const {
+std::shared_ptr<msg::LaserScan> CarmenDriver::makeScan(const formats::CarmenRecord& r) const {
   auto scan = std::make_shared<msg::LaserScan>();
   scan->header.stamp = r.stamp;
   scan->header.frame_id = frame_id_;
@@ -137,9 +137,9 @@ std::shared_ptr<msg::LaserScan> CarmenDriver::makeScan(const CarmenRecord& r) co
   return scan;
 }
 
-bool CarmenDriver::handle(const CarmenRecord& r) {
+bool CarmenDriver::handle(const formats::CarmenRecord& r) {
   bool emitted = false;
-  if (r.kind == CarmenKind::kOdom) {
+  if (r.kind == formats::CarmenKind::kOdom) {
     if (odom_from_laser_) return false;
     checkOrder("odom", r.stamp, last_odom_stamp_, r.line);
     auto odom = std::make_shared<msg::Odometry>();

@@ -32,7 +32,7 @@
 #include <optional>
 #include <string>
 
-#include "carmen_reader.h"
+#include "strata/formats/carmen.h"
 #include "strata/messages.h"
 #include "strata/stage.h"
 
@@ -54,18 +54,19 @@ class CarmenDriver : public Source {
   enum class Stream { kFront, kRear, kRobotLaser1, kAuto };
 
   // Emits what `record` produces; returns whether anything was emitted.
-  bool handle(const CarmenRecord& record);
-  bool isSelectedLaser(CarmenKind kind);
-  std::shared_ptr<msg::LaserScan> makeScan(const CarmenRecord& record) const;
+  bool handle(const formats::CarmenRecord& record);
+  bool isSelectedLaser(formats::CarmenKind kind);
+  std::shared_ptr<msg::LaserScan> makeScan(const formats::CarmenRecord& record) const;
   void checkOrder(const char* port, Time stamp, std::optional<Time>& last, std::size_t line);
 
   StageContext* ctx_ = nullptr;
-  std::unique_ptr<CarmenReader> reader_;
+  std::unique_ptr<formats::CarmenReader> reader_;
   OutputPort<msg::LaserScan> scan_out_;
   OutputPort<msg::Odometry> odom_out_;
 
   Stream stream_ = Stream::kFront;
-  std::optional<CarmenKind> chosen_;  // the laser kind played; set on first sight for kAuto
+  // The laser kind played; set on first sight for kAuto.
+  std::optional<formats::CarmenKind> chosen_;
   bool odom_from_laser_ = false;
   std::string frame_id_;
   double range_min_ = 0.0;

@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "stereo_sequence_driver.h"
+#include "true_depth.h"
 #include "strata_drivers_schemas.h"
 
 namespace strata::drivers {
@@ -14,9 +15,11 @@ namespace fs = std::filesystem;
 
 // By Stream.
 constexpr const char* kStreamNames[] = {DatasetDriver::kOdom.name, DatasetDriver::kScan.name,
-                                        DatasetDriver::kStereo.name, DatasetDriver::kTruth.name};
+                                        DatasetDriver::kStereo.name, DatasetDriver::kTruth.name,
+                                        DatasetDriver::kTrueDepth.name};
 constexpr const char* kStreamTypes[] = {msg::Odometry::kTypeName, msg::LaserScan::kTypeName,
-                                        msg::StereoFrame::kTypeName, msg::Pose2D::kTypeName};
+                                        msg::StereoFrame::kTypeName, msg::Pose2D::kTypeName,
+                                        msg::DepthImage::kTypeName};
 // As in driver.carmen: the first few problems say what is wrong, a count says how much.
 constexpr std::size_t kMaxLoggedWarnings = 20;
 
@@ -37,6 +40,9 @@ StageSpec DatasetDriver::spec() {
       portSpec(kOdom, "wheel odometry from scan.clf or scan.bag (/odom)"),
       portSpec(kStereo, "stereo/ frames (mono8) with calibration.yaml; silent without stereo/"),
       portSpec(kTruth, "true poses from trajectory.txt (frame map); silent without it"),
+      portSpec(kTrueDepth,
+               "true depth of each played stereo frame from stereo/disparity/ (as strata sim "
+               "writes it), for ablations; silent without it"),
   };
   s.params_schema = strata_schemas::driver_dataset;
   s.probe.param = "path";
@@ -58,9 +64,11 @@ void DatasetDriver::configure(StageContext& ctx) {
   scan_out_ = ctx.output(kScan);
   stereo_out_ = ctx.output(kStereo);
   truth_out_ = ctx.output(kTruth);
+  true_depth_out_ = ctx.output(kTrueDepth);
   connected_ = {odom_out_.connected(), scan_out_.connected(), stereo_out_.connected(),
-                truth_out_.connected()};
-  const char* counter_names[] = {"odometry", "scans", "stereo_frames", "truth_poses"};
+                truth_out_.connected(), true_depth_out_.connected()};
+  const char* counter_names[] = {"odometry", "scans", "stereo_frames", "truth_poses",
+                                 "true_depth_frames"};
   for (int s = 0; s < kStreams; ++s) counters_[s] = &ctx.counter(counter_names[s]);
   backwards_counter_ = &ctx.counter("stamps_backwards");
   malformed_counter_ = &ctx.counter("malformed_lines");
@@ -109,10 +117,15 @@ void DatasetDriver::configure(StageContext& ctx) {
     ctx.log().info("{} has no stereo/ folder, so the stereo port stays silent", folder_.string());
   } else {
     stereo_ = std::make_unique<StereoSequence>(stereo_dir);
-    calibration_ = loadCalibration(findCalibration(stereo_dir, {}));
+    calibration_ = formats::loadCalibration(findCalibration(stereo_dir, {}));
     for (const std::string& w : calibration_.unknown_keys) ctx.log().warn("{}", w);
     stereo_->checkSize(calibration_);
     stereo_frames_ = selectFrames(stereo_->size(), 0, p.get<std::int64_t>("stereo_stride"), -1);
+    has_true_depth_ = fs::is_directory(stereo_dir / "disparity", ec);
+    if (connected_[kTrueDepthStream] && !has_true_depth_) {
+      ctx.log().info("{} has no disparity/ folder, so the true_depth port stays silent",
+                     stereo_dir.string());
+    }
   }
 
   // Ground truth.
@@ -154,6 +167,9 @@ std::optional<Time> DatasetDriver::head(Stream s) {
     case kTruthStream:
       if (truth_next_ >= truth_.size()) return std::nullopt;
       return truth_[truth_next_].stamp;
+    case kTrueDepthStream:
+      if (!has_true_depth_ || true_depth_next_ >= stereo_frames_.size()) return std::nullopt;
+      return stereo_->stamp(stereo_frames_[true_depth_next_]);
     default:
       return std::nullopt;
   }
@@ -203,6 +219,14 @@ void DatasetDriver::emit(Stream s) {
       pose->pose = t.planar();
       checkOrder(s, t.stamp, t.line);
       truth_out_.emit(std::move(pose));
+      break;
+    }
+    case kTrueDepthStream: {
+      const std::size_t frame = stereo_frames_[true_depth_next_++];
+      auto depth = readTrueDepth(trueDisparityPath(stereo_->leftPath(frame)),
+                                 calibration_.stereo, stereo_->stamp(frame));
+      checkOrder(s, depth->header.stamp, frame + 1);
+      true_depth_out_.emit(std::move(depth));
       break;
     }
     default:
@@ -261,7 +285,7 @@ nlohmann::json DatasetDriver::summary() const {
   nlohmann::json streams = nlohmann::json::array();
   const std::size_t totals[] = {laser_->total(LaserOdomSource::Port::kOdom),
                                 laser_->total(LaserOdomSource::Port::kScan), stereo_frames_.size(),
-                                truth_.size()};
+                                truth_.size(), has_true_depth_ ? stereo_frames_.size() : 0};
   for (int s = 0; s < kStreams; ++s) {
     const nlohmann::json n = totals[s] == LaserOdomSource::kUnknownTotal
                                  ? nlohmann::json("unknown")
@@ -275,9 +299,10 @@ nlohmann::json DatasetDriver::summary() const {
 void DatasetDriver::finish() {
   if (!laser_) return;
   ctx_->log().info("{}", laser_->report());
-  ctx_->log().info("{}: emitted {} odometry, {} scans, {} stereo frames, {} true poses",
-                   folder_.string(), emitted_[kOdomStream], emitted_[kScanStream],
-                   emitted_[kStereoStream], emitted_[kTruthStream]);
+  ctx_->log().info(
+      "{}: emitted {} odometry, {} scans, {} stereo frames, {} true poses, {} true depth images",
+      folder_.string(), emitted_[kOdomStream], emitted_[kScanStream], emitted_[kStereoStream],
+      emitted_[kTruthStream], emitted_[kTrueDepthStream]);
   if (backwards_ > 0) {
     ctx_->log().warn("{}: {} stamps went backwards (kept in file order)", folder_.string(),
                      backwards_);

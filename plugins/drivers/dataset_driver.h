@@ -8,15 +8,21 @@
 //   RosbagLaserOdom: /scan and /odom). With both present scan.clf is used and a warning
 //   logged; with neither, an InputError names the folder and the files expected.
 // - stereo/ (optional) is a stereo sequence folder played with StereoSequence; its calibration
-//   is stereo/calibration.yaml, else the dataset's calibration.yaml (loadCalibration), and
-//   every frame stereo_stride-th frame from 0 is played. Without stereo/, or with
+//   is stereo/calibration.yaml, else the dataset's calibration.yaml (formats::loadCalibration),
+//   and every frame stereo_stride-th frame from 0 is played. Without stereo/, or with
 //   `stereo: false`, the stereo port stays silent (logged once at configure). Problems in
 //   stereo/ or the calibration are InputErrors as for driver.stereo_sequence.
 // - trajectory.txt (optional, TUM: strata/formats/tum.h, stamps in time order) gives `truth`
 //   (Pose2D, frame "map", child "base_link").
-// - Ports: scan (LaserScan), odom (Odometry), stereo (StereoFrame), truth (Pose2D). One
-//   message leaves per produce(): the one with the earliest stamp among the next message of
-//   each port; equal stamps leave in the order odom, scan, stereo, truth. Each port's
+// - stereo/disparity/ (optional: `strata sim` writes it) gives `true_depth`, the true depth of
+//   each played stereo frame (DepthImage at the frame's stamp, true_depth.h), for ablations
+//   that put perfect depth in a stereo matcher's place. Read only when the port is wired;
+//   without the folder the port stays silent (logged once). A frame with no map is an
+//   InputError naming the file.
+// - Ports: scan (LaserScan), odom (Odometry), stereo (StereoFrame), truth (Pose2D),
+//   true_depth (DepthImage). One message leaves per produce(): the one with the earliest stamp
+//   among the next message of each port; equal stamps leave in the order odom, scan, stereo,
+//   truth, true_depth. Each port's
 //   messages keep their file order (a log whose stamps jitter backwards is counted in
 //   "stamps_backwards" and warned about, not reordered), and every message is delivered once.
 //   Ports nobody wired cost nothing beyond reading past them; images are decoded only when
@@ -34,9 +40,9 @@
 #include <optional>
 #include <vector>
 
-#include "calibration.h"
 #include "laser_odom_source.h"
 #include "stereo_sequence.h"
+#include "strata/formats/calibration_yaml.h"
 #include "strata/formats/tum.h"
 #include "strata/messages.h"
 #include "strata/stage.h"
@@ -49,6 +55,7 @@ class DatasetDriver : public Source {
   static constexpr Port<msg::Odometry> kOdom{"odom"};
   static constexpr Port<msg::StereoFrame> kStereo{"stereo"};
   static constexpr Port<msg::Pose2D> kTruth{"truth"};
+  static constexpr Port<msg::DepthImage> kTrueDepth{"true_depth"};
 
   static StageSpec spec();
 
@@ -65,7 +72,8 @@ class DatasetDriver : public Source {
     kScanStream = 1,
     kStereoStream = 2,
     kTruthStream = 3,
-    kStreams = 4
+    kTrueDepthStream = 4,
+    kStreams = 5
   };
 
   // Stamp of the next message of `stream`, if it has one (reads the laser file ahead as
@@ -85,9 +93,11 @@ class DatasetDriver : public Source {
   bool laser_done_ = false;
 
   std::unique_ptr<StereoSequence> stereo_;
-  Calibration calibration_;
+  formats::Calibration calibration_;
   std::vector<std::size_t> stereo_frames_;
   std::size_t stereo_next_ = 0;
+  bool has_true_depth_ = false;  // stereo/disparity/ exists
+  std::size_t true_depth_next_ = 0;
 
   std::vector<formats::TumPose> truth_;
   std::size_t truth_next_ = 0;
@@ -97,6 +107,7 @@ class DatasetDriver : public Source {
   OutputPort<msg::LaserScan> scan_out_;
   OutputPort<msg::StereoFrame> stereo_out_;
   OutputPort<msg::Pose2D> truth_out_;
+  OutputPort<msg::DepthImage> true_depth_out_;
   std::array<bool, kStreams> connected_{};
   std::array<std::size_t, kStreams> emitted_{};
   std::array<std::optional<Time>, kStreams> last_stamp_{};

@@ -3,10 +3,10 @@
 #include <map>
 #include <optional>
 
-#include "carmen_reader.h"
 #include "rosbag_decode.h"
-#include "rosbag_reader.h"
 #include "strata/error.h"
+#include "strata/formats/carmen.h"
+#include "strata/formats/rosbag.h"
 #include "strata/messages.h"
 
 namespace strata::drivers {
@@ -22,11 +22,11 @@ class CarmenLaserOdom : public LaserOdomSource {
     // before the end once every port has had its last message. A strict run fails here,
     // before any message flows.
     {
-      CarmenReader::Options first;
+      formats::CarmenReader::Options first;
       first.strict = options.strict;
       first.warn = options.warn;
-      CarmenReader scan(path, first);
-      CarmenRecord r;
+      formats::CarmenReader scan(path, first);
+      formats::CarmenRecord r;
       while (scan.next(r)) {
         Stats& s = stats_[r.kind];
         if (s.count++ == 0) s.first = r.stamp;
@@ -37,20 +37,20 @@ class CarmenLaserOdom : public LaserOdomSource {
       unknown_ = scan.unknownKinds();
     }
     if (options.laser == "front") {
-      laser_ = CarmenKind::kFrontLaser;
+      laser_ = formats::CarmenKind::kFrontLaser;
     } else if (options.laser == "robotlaser1") {
-      laser_ = CarmenKind::kRobotLaser1;
+      laser_ = formats::CarmenKind::kRobotLaser1;
     } else if (options.laser == "auto") {
-      laser_ =
-          count(CarmenKind::kRobotLaser1) > 0 ? CarmenKind::kRobotLaser1 : CarmenKind::kFrontLaser;
+      laser_ = count(formats::CarmenKind::kRobotLaser1) > 0 ? formats::CarmenKind::kRobotLaser1
+                                                            : formats::CarmenKind::kFrontLaser;
     } else {
       throw InputError("param 'laser': '" + options.laser +
                        "' is not one of auto, front, robotlaser1");
     }
-    odom_from_laser_ = count(CarmenKind::kOdom) == 0;
+    odom_from_laser_ = count(formats::CarmenKind::kOdom) == 0;
 
     // The same lines are malformed again; they were reported above, so this pass is quiet.
-    reader_ = std::make_unique<CarmenReader>(path, CarmenReader::Options{});
+    reader_ = std::make_unique<formats::CarmenReader>(path, formats::CarmenReader::Options{});
   }
 
   bool next(Item& item) override {
@@ -60,9 +60,9 @@ class CarmenLaserOdom : public LaserOdomSource {
       ++handed_out_;
       return true;
     }
-    CarmenRecord r;
+    formats::CarmenRecord r;
     while (reader_->next(r)) {
-      if (r.kind == CarmenKind::kOdom) {
+      if (r.kind == formats::CarmenKind::kOdom) {
         if (odom_from_laser_) continue;  // cannot happen: no ODOM lines; kept for clarity
         item = {Port::kOdom, makeOdom(r.stamp, r.odom, r.tv, r.rv), r.line};
         ++handed_out_;
@@ -81,7 +81,7 @@ class CarmenLaserOdom : public LaserOdomSource {
 
   std::size_t total(Port port) const override {
     if (port == Port::kScan || odom_from_laser_) return count(laser_);
-    return count(CarmenKind::kOdom);
+    return count(formats::CarmenKind::kOdom);
   }
   double progress() const override {
     // Playing stops reading once every message is out; what is left is no message of ours.
@@ -94,15 +94,16 @@ class CarmenLaserOdom : public LaserOdomSource {
     nlohmann::json j = {
         {"file", path().string()},
         {"format", std::string("CARMEN log") + (reader_->gzipped() ? " (gzip)" : "")},
-        {"laser_stream", carmenKindName(laser_)},
+        {"laser_stream", formats::carmenKindName(laser_)},
         {"scans", total(Port::kScan)},
         {"odometry", total(Port::kOdom)},
-        {"odometry_from",
-         odom_from_laser_ ? std::string(carmenKindName(laser_)) + " robot poses" : "ODOM lines"},
+        {"odometry_from", odom_from_laser_
+                              ? std::string(formats::carmenKindName(laser_)) + " robot poses"
+                              : "ODOM lines"},
         {"lines", lines_},
         {"malformed_lines", malformed_}};
     for (const auto& [kind, s] : stats_) {
-      j[std::string(carmenKindName(kind)) + "_lines"] = s.count;
+      j[std::string(formats::carmenKindName(kind)) + "_lines"] = s.count;
     }
     const auto it = stats_.find(laser_);
     if (it != stats_.end()) {
@@ -119,7 +120,7 @@ class CarmenLaserOdom : public LaserOdomSource {
           (unknown.empty() ? "; skipped unknown kinds: " : ", ") + name + " x" + std::to_string(n);
     }
     return path().string() + ": " + std::to_string(lines_) + " lines, " +
-           std::to_string(total(Port::kScan)) + " " + carmenKindName(laser_) + " scans, " +
+           std::to_string(total(Port::kScan)) + " " + formats::carmenKindName(laser_) + " scans, " +
            std::to_string(total(Port::kOdom)) + " odometry messages" +
            (odom_from_laser_ ? " (from the laser lines: the log has no ODOM lines)" : "") +
            (malformed_ > 0 ? ", " + std::to_string(malformed_) + " malformed lines skipped" : "") +
@@ -132,7 +133,7 @@ class CarmenLaserOdom : public LaserOdomSource {
     Time first = 0, last = 0;
   };
 
-  std::size_t count(CarmenKind kind) const {
+  std::size_t count(formats::CarmenKind kind) const {
     const auto it = stats_.find(kind);
     return it == stats_.end() ? 0 : it->second.count;
   }
@@ -148,7 +149,7 @@ class CarmenLaserOdom : public LaserOdomSource {
     return odom;
   }
 
-  static MessagePtr makeScan(const CarmenRecord& r) {
+  static MessagePtr makeScan(const formats::CarmenRecord& r) {
     // The same conversion as driver.carmen with its default params: the dataset folder
     // format fixes the frame and takes the geometry from the log.
     auto scan = std::make_shared<msg::LaserScan>();
@@ -165,12 +166,12 @@ class CarmenLaserOdom : public LaserOdomSource {
     return scan;
   }
 
-  std::unique_ptr<CarmenReader> reader_;
-  std::map<CarmenKind, Stats> stats_;
+  std::unique_ptr<formats::CarmenReader> reader_;
+  std::map<formats::CarmenKind, Stats> stats_;
   std::size_t lines_ = 0, malformed_ = 0;  // of the whole file (first pass)
   std::map<std::string, std::size_t> unknown_;
   std::size_t handed_out_ = 0;
-  CarmenKind laser_ = CarmenKind::kFrontLaser;
+  formats::CarmenKind laser_ = formats::CarmenKind::kFrontLaser;
   bool odom_from_laser_ = false;
   std::optional<Item> pending_;  // the odometry of a laser line, handed out after its scan
 };
@@ -181,10 +182,10 @@ class RosbagLaserOdom : public LaserOdomSource {
  public:
   RosbagLaserOdom(const std::filesystem::path& path, const LaserOdomOptions& options)
       : strict_(options.strict), warn_(options.warn) {
-    RosbagReader::Options o;
+    formats::RosbagReader::Options o;
     o.strict = options.strict;
     o.warn = options.warn;
-    reader_ = std::make_unique<RosbagReader>(path, std::move(o));
+    reader_ = std::make_unique<formats::RosbagReader>(path, std::move(o));
     const struct {
       const char* topic;
       RosMessageType type;
@@ -193,7 +194,7 @@ class RosbagLaserOdom : public LaserOdomSource {
                   {kOdomTopic, kRosOdometry, Port::kOdom}};
     routes_.assign(reader_->connections().size(), -1);
     for (const auto& w : wanted) {
-      for (const RosbagConnection* c : reader_->connectionsOf(w.topic)) {
+      for (const formats::RosbagConnection* c : reader_->connectionsOf(w.topic)) {
         if (c->type != w.type.name || c->md5sum != w.type.md5sum) {
           throw InputError(path.string() + ": topic '" + w.topic + "': expected " + w.type.name +
                            " (md5sum " + w.type.md5sum + "), the bag has " +
@@ -209,7 +210,7 @@ class RosbagLaserOdom : public LaserOdomSource {
   }
 
   bool next(Item& item) override {
-    RosbagMessageView m;
+    formats::RosbagMessageView m;
     while (reader_->next(m)) {
       const std::size_t conn = m.connection->index;
       if (conn >= routes_.size() || routes_[conn] < 0) continue;
@@ -275,7 +276,7 @@ class RosbagLaserOdom : public LaserOdomSource {
   static constexpr const char* kScanTopic = "/scan";
   static constexpr const char* kOdomTopic = "/odom";
 
-  std::unique_ptr<RosbagReader> reader_;
+  std::unique_ptr<formats::RosbagReader> reader_;
   bool strict_ = false;
   std::function<void(const std::string&)> warn_;
   std::vector<int> routes_;  // by connection index: the Port, or -1

@@ -14,7 +14,8 @@
 //   stamps jitter backwards is played in file order, as driver.carmen does).
 // - Bad input is a strata::InputError naming the file (and line where there is one).
 //
-// CarmenLaserOdom (openCarmenLaserOdom): a CARMEN log read with CarmenReader.
+// CarmenLaserOdom (openCarmenLaserOdom): a CARMEN log read with formats::CarmenReader
+// (strata/formats/carmen.h).
 // - laser "front" plays FLASER lines, "robotlaser1" ROBOTLASER1 lines, "auto" ROBOTLASER1 if
 //   the log has any, else FLASER. Scans get frame id "base_laser", the line's geometry
 //   (ROBOTLASER1) or CARMEN's guess for FLASER (guessFlaserGeometry()), range_min 0 and
@@ -25,12 +26,12 @@
 //   InputError then; otherwise each is reported once through `warn` and skipped (playing
 //   skips the same lines silently).
 //
-// RosbagLaserOdom (openRosbagLaserOdom): a ROS1 bag read with RosbagReader (driver.rosbag's
-// reader and decoders): sensor_msgs/LaserScan on /scan, nav_msgs/Odometry on /odom, stamped
-// with their header stamps, frames as written; `laser` does not apply. A topic of another
-// type (or md5sum) is an InputError; a missing topic leaves its port silent. A message that
-// does not decode is warned about and skipped (InputError with `strict`), as is damaged bag
-// data.
+// RosbagLaserOdom (openRosbagLaserOdom): a ROS1 bag read with formats::RosbagReader
+// (strata/formats/rosbag.h) and driver.rosbag's decoders: sensor_msgs/LaserScan on /scan,
+// nav_msgs/Odometry on /odom, stamped with their header stamps, frames as written; `laser`
+// does not apply. A topic of another type (or md5sum) is an InputError; a missing topic
+// leaves its port silent. A message that does not decode is warned about and skipped
+// (InputError with `strict`), as is damaged bag data.
 #pragma once
 
 #include <cstddef>

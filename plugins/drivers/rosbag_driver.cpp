@@ -83,14 +83,14 @@ void RosbagDriver::configure(StageContext& ctx) {
   backwards_counter_ = &ctx.counter("stamps_backwards");
   bag_warnings_counter_ = &ctx.counter("bag_warnings");
 
-  RosbagReader::Options options;
+  formats::RosbagReader::Options options;
   options.strict = strict_;
   options.warn = [this](const std::string& text) {
     bag_warnings_counter_->add();
     warnLimited(text);
   };
-  reader_ =
-      std::make_unique<RosbagReader>(ctx.inputPath(p.get<std::string>("path")), std::move(options));
+  reader_ = std::make_unique<formats::RosbagReader>(ctx.inputPath(p.get<std::string>("path")),
+                                                    std::move(options));
   routes_.assign(reader_->connections().size(), Route{});
 
   const std::string scan_topic = p.get<std::string>("scan_topic");
@@ -153,7 +153,7 @@ bool RosbagDriver::route(const std::string& param, const std::string& topic,
     topic_names_.push_back(topic);
     topic_counts_.push_back(0);
   }
-  for (const RosbagConnection* c : connections) {
+  for (const formats::RosbagConnection* c : connections) {
     const RosMessageType* match = nullptr;
     for (const auto& t : accepted) {
       if (c->type == t.name && c->md5sum == t.md5sum) match = &t;
@@ -179,7 +179,7 @@ bool RosbagDriver::route(const std::string& param, const std::string& topic,
 }
 
 bool RosbagDriver::produce() {
-  RosbagMessageView m;
+  formats::RosbagMessageView m;
   while (reader_->next(m)) {
     if (handle(m)) return true;
   }
@@ -200,7 +200,7 @@ void RosbagDriver::checkOrder(Order& order, Time stamp, const std::string& topic
   order.last = stamp;
 }
 
-void RosbagDriver::malformed(const RosbagMessageView& m, const Route& r,
+void RosbagDriver::malformed(const formats::RosbagMessageView& m, const Route& r,
                              const std::string& reason) {
   const std::string text = reader_->path().string() + ": topic " + m.connection->topic +
                            " message #" + std::to_string(topic_counts_[r.topic]) +
@@ -212,8 +212,8 @@ void RosbagDriver::malformed(const RosbagMessageView& m, const Route& r,
 }
 
 template <class M, class Decode>
-bool RosbagDriver::emitDecoded(const RosbagMessageView& m, const OutputPort<M>& port, Order& order,
-                               std::size_t& count, Counter& counter, Decode decode) {
+bool RosbagDriver::emitDecoded(const formats::RosbagMessageView& m, const OutputPort<M>& port,
+                               Order& order, std::size_t& count, Counter& counter, Decode decode) {
   if (!port.connected()) return false;
   auto out = std::make_shared<M>();
   decode(m.data, m.size, *out);
@@ -224,7 +224,7 @@ bool RosbagDriver::emitDecoded(const RosbagMessageView& m, const OutputPort<M>& 
   return true;
 }
 
-bool RosbagDriver::handle(const RosbagMessageView& m) {
+bool RosbagDriver::handle(const formats::RosbagMessageView& m) {
   if (m.connection->index >= routes_.size()) return false;  // a connection not in the index
   const Route& r = routes_[m.connection->index];
   if (r.role == Role::kIgnore) return false;
@@ -297,7 +297,7 @@ nlohmann::json RosbagDriver::summary() const {
     Time first = 0, last = 0;
   };
   std::map<std::string, Topic> topics;
-  for (const RosbagConnection& c : reader_->connections()) {
+  for (const formats::RosbagConnection& c : reader_->connections()) {
     Topic& t = topics[c.topic];
     if (t.type.empty()) t.type = c.type;
     if (c.messages > 0) {

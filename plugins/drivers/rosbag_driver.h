@@ -1,6 +1,6 @@
 // driver.rosbag: a Source that plays a ROS1 bag (format 2.0) as LaserScan, Odometry,
-// CameraImage and Transform messages. The file format is read by RosbagReader, messages are
-// decoded by rosbag_decode.h.
+// CameraImage and Transform messages. The file format is read by formats::RosbagReader
+// (strata/formats/rosbag.h), messages are decoded by rosbag_decode.h.
 //
 // Contract
 // - configure() opens params.path (through ctx.inputPath) and reads the bag's index (no
@@ -38,7 +38,7 @@
 #include <vector>
 
 #include "rosbag_decode.h"
-#include "rosbag_reader.h"
+#include "strata/formats/rosbag.h"
 #include "strata/messages.h"
 #include "strata/stage.h"
 
@@ -74,18 +74,18 @@ class RosbagDriver : public Source {
   // Checks a configured topic and routes its connections; returns whether the bag has it.
   bool route(const std::string& param, const std::string& topic, const std::string& fallback,
              const std::vector<RosMessageType>& accepted, Role role);
-  bool handle(const RosbagMessageView& m);
-  void malformed(const RosbagMessageView& m, const Route& r, const std::string& reason);
+  bool handle(const formats::RosbagMessageView& m);
+  void malformed(const formats::RosbagMessageView& m, const Route& r, const std::string& reason);
   // Decodes m into a fresh M, checks its stamp's order, counts it and emits it on port; false
   // (nothing decoded) when the port is not wired.
   template <class M, class Decode>
-  bool emitDecoded(const RosbagMessageView& m, const OutputPort<M>& port, Order& order,
+  bool emitDecoded(const formats::RosbagMessageView& m, const OutputPort<M>& port, Order& order,
                    std::size_t& count, Counter& counter, Decode decode);
   void checkOrder(Order& order, Time stamp, const std::string& topic);
   void warnLimited(const std::string& text);
 
   StageContext* ctx_ = nullptr;
-  std::unique_ptr<RosbagReader> reader_;
+  std::unique_ptr<formats::RosbagReader> reader_;
   OutputPort<msg::LaserScan> scan_out_;
   OutputPort<msg::Odometry> odom_out_;
   OutputPort<msg::CameraImage> image_out_;

@@ -234,7 +234,7 @@ fs::path StereoSequence::rightPath(std::size_t frame) const {
   return folder_ / frameName(frame, "right");
 }
 
-void StereoSequence::checkSize(const Calibration& c) const {
+void StereoSequence::checkSize(const formats::Calibration& c) const {
   if (size() == 0) return;
   if (width_ != c.stereo.left.width || height_ != c.stereo.left.height) {
     throw InputError("image '" + leftPath(0).string() + "' is " + sizeText(width_, height_) +

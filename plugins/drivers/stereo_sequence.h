@@ -29,7 +29,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration.h"
+#include "strata/formats/calibration_yaml.h"
 #include "strata/message.h"
 #include "strata/messages.h"
 
@@ -52,7 +52,7 @@ class StereoSequence {
 
   // Throws InputError naming frame 0's left image and the calibration file if the images'
   // size is not the calibration's width x height.
-  void checkSize(const Calibration& calibration) const;
+  void checkSize(const formats::Calibration& calibration) const;
 
   // Decodes frame `frame` into 8-bit grey (or BGR with `color`) images.
   void read(std::size_t frame, bool color, cv::Mat& left, cv::Mat& right) const;

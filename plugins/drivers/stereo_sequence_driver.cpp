@@ -7,7 +7,7 @@
 namespace strata::drivers {
 
 nlohmann::json stereoSummary(const StereoSequence& seq, const std::vector<std::size_t>& frames,
-                             const Calibration& calibration) {
+                             const formats::Calibration& calibration) {
   nlohmann::json j = {{"format", "stereo sequence folder"},
                       {"path", seq.folder().string()},
                       {"frames", frames.size()},
@@ -51,7 +51,7 @@ void StereoSequenceDriver::configure(StageContext& ctx) {
   color_ = p.get<bool>("color");
 
   sequence_ = std::make_unique<StereoSequence>(folder);
-  calibration_ = loadCalibration(
+  calibration_ = formats::loadCalibration(
       findCalibration(folder, given.empty() ? std::filesystem::path() : ctx.inputPath(given)));
   for (const std::string& w : calibration_.unknown_keys) ctx.log().warn("{}", w);
   sequence_->checkSize(calibration_);

@@ -3,11 +3,11 @@
 //
 // Contract
 // - configure() indexes params.path (StereoSequence: times.txt, image names, PNG headers) and
-//   loads the calibration (loadCalibration) from param `calibration`, or when that is empty
-//   from PATH/calibration.yaml, else PATH/../calibration.yaml. Every problem found there is an
-//   InputError naming the file, before any message flows: see StereoSequence and
-//   loadCalibration for the list; images whose size is not the calibration's width x height
-//   are one too. Unknown calibration keys are logged as warnings.
+//   loads the calibration (formats::loadCalibration) from param `calibration`, or when that is
+//   empty from PATH/calibration.yaml, else PATH/../calibration.yaml. Every problem found there
+//   is an InputError naming the file, before any message flows: see StereoSequence and
+//   strata/formats/calibration_yaml.h for the list; images whose size is not the calibration's
+//   width x height are one too. Unknown calibration keys are logged as warnings.
 // - Frames played: start, start + stride, ..., at most max_frames (-1: all). start past the
 //   last frame is an InputError.
 // - `stereo` (StereoFrame): one per played frame, frame id "camera", stamp from times.txt
@@ -23,8 +23,8 @@
 #include <optional>
 #include <vector>
 
-#include "calibration.h"
 #include "stereo_sequence.h"
+#include "strata/formats/calibration_yaml.h"
 #include "strata/messages.h"
 #include "strata/stage.h"
 
@@ -45,7 +45,7 @@ class StereoSequenceDriver : public Source {
  private:
   StageContext* ctx_ = nullptr;
   std::unique_ptr<StereoSequence> sequence_;
-  Calibration calibration_;
+  formats::Calibration calibration_;
   OutputPort<msg::StereoFrame> out_;
   std::vector<std::size_t> frames_;  // indices to play
   std::size_t next_ = 0;             // into frames_
@@ -55,6 +55,6 @@ class StereoSequenceDriver : public Source {
 
 // summary() of a sequence played over `frames`, shared with driver.dataset.
 nlohmann::json stereoSummary(const StereoSequence& sequence, const std::vector<std::size_t>& frames,
-                             const Calibration& calibration);
+                             const formats::Calibration& calibration);
 
 }  // namespace strata::drivers

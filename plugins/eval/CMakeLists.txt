@@ -1,13 +1,11 @@
 # The "eval" plugin: stages that score results against ground truth (eval.detection). The metric
-# and the map_server reader are tools/eval's strata_eval, shared with `strata eval map`; the
-# atomic writer is plugins/io's, compiled in from source (issue #12 moves it to formats/).
-add_library(strata_eval_stages STATIC detection_stage.cpp
-                                      ${PROJECT_SOURCE_DIR}/plugins/io/atomic_file.cpp)
+# is metrics/' strata_metrics, shared with `strata eval map`; the map_server reader and the
+# atomic writer are strata::formats'.
+add_library(strata_eval_stages STATIC detection_stage.cpp)
 set_target_properties(strata_eval_stages PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-target_include_directories(strata_eval_stages PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                                                     ${PROJECT_SOURCE_DIR}/plugins/io)
-target_link_libraries(strata_eval_stages PUBLIC strata::sdk strata_eval)
+target_include_directories(strata_eval_stages PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(strata_eval_stages PUBLIC strata::sdk strata_metrics strata::formats)
 # The stage's spec() sits beside its class and reads its schema from
 # "strata_eval_plugin_schemas.h".
 strata_embed_schemas(strata_eval_stages NAME strata_eval_plugin SCHEMAS schemas/eval.detection.json)

@@ -4,8 +4,9 @@
 
 #include <cmath>
 
-#include "atomic_file.h"
 #include "map_eval.h"
+#include "strata/formats/atomic_file.h"
+#include "strata/formats/map_server.h"
 #include "strata_eval_plugin_schemas.h"
 
 namespace strata::evalstage {
@@ -33,7 +34,7 @@ void DetectionEval::configure(StageContext& ctx) {
   const Params& p = ctx.params();
   truth_path_ = ctx.inputPath(p.get<std::string>("ground_truth")).string();
   try {
-    truth_ = eval::loadMapServerMap(truth_path_);
+    truth_ = formats::loadMapServerMap(truth_path_).grid;
   } catch (const InputError& e) {
     throw InputError(std::string("param 'ground_truth': ") + e.what());
   }
@@ -89,7 +90,7 @@ void DetectionEval::finish() {
                         {"partial", ctx_->partial()}};
   out.update(eval::mapEvalJson(r));
   if (r.masked) out["own_mask"] = eval::mapEvalJson(own);
-  io::AtomicFile file(out_path_);
+  formats::AtomicFile file(out_path_);
   file.write(out.dump(2) + "\n");
   file.commit();
   ctx_->log().info("wrote {}", out_path_.string());

@@ -1,8 +1,9 @@
 // eval.detection: scores the map a pipeline built against a ground-truth map, as Table 1 of Lin
 // et al. (JISE 2012) does: the obstacle detection rate (laser 48.45 %, stereo 78.71 %, fused
 // 80.12 % in the paper), with the false-obstacle rate and the IoU of the obstacle sets. The
-// metric and the map_server reader are tools/eval's (map_eval.h has the rules), shared with
-// `strata eval map MAP GT`, so a run's figures and the CLI's on the saved map agree.
+// metric (metrics/map_eval.h has the rules) and the map_server reader
+// (strata/formats/map_server.h) are those of `strata eval map MAP GT`, so a run's figures and
+// the CLI's on the saved map agree.
 //
 // Contract
 // - Input `map` (OccupancyGrid2D, required): only the last map received is scored, at finish().

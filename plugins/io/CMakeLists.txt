@@ -1,9 +1,8 @@
 # The "io" plugin: stages that write results (io.trajectory_writer, io.map_writer,
-# io.octomap_writer), and the atomic-write helper other writers share. The TUM format they
-# write is strata::formats' (formats/).
+# io.octomap_writer). The formats they write (TUM, map_server maps) and the atomic file writes
+# are strata::formats' (formats/); io.map_writer's PNG render is OpenCV's, so OpenCV stays here.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
-add_library(strata_io_core STATIC atomic_file.cpp trajectory_writer.cpp map_writer.cpp
-                                  octomap_writer.cpp)
+add_library(strata_io_core STATIC trajectory_writer.cpp map_writer.cpp octomap_writer.cpp)
 set_target_properties(strata_io_core PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(strata_io_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -29,9 +28,8 @@ if(STRATA_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   enable_testing()
-  add_executable(io_tests tests/atomic_file_test.cpp tests/trajectory_writer_test.cpp
-                          tests/map_writer_test.cpp tests/octomap_writer_test.cpp
-                          tests/io_defaults_test.cpp)
+  add_executable(io_tests tests/trajectory_writer_test.cpp tests/map_writer_test.cpp
+                          tests/octomap_writer_test.cpp tests/io_defaults_test.cpp)
   # The stages run under strata::testing::StageRunner (strata/testing.h); yaml-cpp and OpenCV
   # read the written maps back as map_server and a viewer would.
   target_link_libraries(io_tests PRIVATE strata_io_core strata::testing yaml-cpp opencv_core

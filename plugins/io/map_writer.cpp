@@ -3,21 +3,17 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
-#include <cstdio>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <system_error>
 #include <vector>
 
-#include "atomic_file.h"
+#include "strata/formats/atomic_file.h"
+#include "strata/formats/map_server.h"
 #include "strata_io_schemas.h"
 
 namespace strata::io {
 namespace {
-
-constexpr unsigned char kPgmOccupied = 0;
-constexpr unsigned char kPgmFree = 254;
-constexpr unsigned char kPgmUnknown = 205;
 
 // The paper's obstacle rule (section 2.2): P > 0.5.
 bool obstacle(float p) { return p > 0.5f; }
@@ -30,13 +26,17 @@ bool laserObstacleAt(const msg::OccupancyGrid2D& laser, double x, double y) {
   return obstacle(laser.at(static_cast<std::uint32_t>(col), static_cast<std::uint32_t>(row)));
 }
 
-std::string fileName(const std::filesystem::path& prefix, const char* ext) {
-  return prefix.filename().string() + ext;
+std::filesystem::path withExtension(const std::filesystem::path& prefix, const char* ext) {
+  // Appended, not replaced: a prefix "maps/run.1" must give "maps/run.1.png", as
+  // formats::saveMapServerMap() names the PGM and the YAML.
+  return prefix.parent_path() / (prefix.filename().string() + ext);
 }
 
-std::filesystem::path withExtension(const std::filesystem::path& prefix, const char* ext) {
-  // Appended, not replaced: a prefix "maps/run.1" must give "maps/run.1.pgm".
-  return prefix.parent_path() / fileName(prefix, ext);
+formats::MapServerParams mapServerParams(double occupied_thresh, double free_thresh) {
+  formats::MapServerParams params;
+  params.occupied_thresh = occupied_thresh;
+  params.free_thresh = free_thresh;
+  return params;
 }
 
 }  // namespace
@@ -66,6 +66,9 @@ void MapWriter::configure(StageContext& ctx) {
                      ") must be below 'occupied_thresh' (" + std::to_string(occupied_thresh_) +
                      ")");
   }
+  const std::string problem =
+      formats::mapServerParamsProblem(mapServerParams(occupied_thresh_, free_thresh_));
+  if (!problem.empty()) throw InputError("params 'occupied_thresh', 'free_thresh': " + problem);
   const std::string path = p.get<std::string>("path");
   prefix_ = ctx.outputPath(path);
   if (!prefix_.has_filename() || path.back() == '/') {
@@ -89,40 +92,6 @@ void MapWriter::process(const Input& input) {
   } else if (Ptr<msg::OccupancyGrid2D> l = input.get(laser_in_)) {
     laser_ = std::move(l);
   }
-}
-
-std::string MapWriter::renderPgm(const msg::OccupancyGrid2D& map, double occupied_thresh,
-                                 double free_thresh) {
-  std::string out =
-      "P5\n" + std::to_string(map.width) + " " + std::to_string(map.height) + "\n255\n";
-  const std::size_t header = out.size();
-  out.resize(header + static_cast<std::size_t>(map.width) * map.height);
-  for (std::uint32_t row = 0; row < map.height; ++row) {
-    // Image rows run top-down, grid rows bottom-up.
-    char* line = &out[header + static_cast<std::size_t>(map.height - 1 - row) * map.width];
-    for (std::uint32_t col = 0; col < map.width; ++col) {
-      const float p = map.at(col, row);
-      unsigned char v = kPgmUnknown;
-      if (p >= 0.f && p > occupied_thresh) {
-        v = kPgmOccupied;
-      } else if (p >= 0.f && p < free_thresh) {
-        v = kPgmFree;
-      }
-      line[col] = static_cast<char>(v);
-    }
-  }
-  return out;
-}
-
-std::string MapWriter::renderYaml(const msg::OccupancyGrid2D& map, const std::string& image,
-                                  double occupied_thresh, double free_thresh, bool partial) {
-  char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "%simage: %s\nmode: trinary\nresolution: %.9g\norigin: [%.9g, %.9g, %.9g]\n"
-                "negate: 0\noccupied_thresh: %.9g\nfree_thresh: %.9g\n",
-                partial ? "# partial: the run ended early\n" : "", image.c_str(), map.resolution,
-                map.origin.x, map.origin.y, map.origin.theta, occupied_thresh, free_thresh);
-  return buf;
 }
 
 std::string MapWriter::renderPng(const msg::OccupancyGrid2D& map,
@@ -161,22 +130,19 @@ void MapWriter::finish() {
                      map_->width, map_->height, prefix_.string());
     return;
   }
-  if (map_->probability.size() != static_cast<std::size_t>(map_->width) * map_->height) {
-    throw RuntimeError("map has " + std::to_string(map_->probability.size()) +
-                       " cells, expected width * height = " +
-                       std::to_string(static_cast<std::size_t>(map_->width) * map_->height));
-  }
   if (laser_ &&
       laser_->probability.size() != static_cast<std::size_t>(laser_->width) * laser_->height) {
     throw RuntimeError("laser map's cell count does not match its width * height");
   }
   const bool partial = ctx_->partial();
-  writeFileAtomically(withExtension(prefix_, ".pgm"),
-                      renderPgm(*map_, occupied_thresh_, free_thresh_));
-  if (png_) writeFileAtomically(withExtension(prefix_, ".png"), renderPng(*map_, laser_.get()));
-  writeFileAtomically(
-      withExtension(prefix_, ".yaml"),
-      renderYaml(*map_, fileName(prefix_, ".pgm"), occupied_thresh_, free_thresh_, partial));
+  formats::MapServerComments comments;
+  if (partial) comments.yaml = "partial: the run ended early";
+  // Checks the map's cell count before the PNG render reads its cells.
+  formats::saveMapServerMap(prefix_, *map_, mapServerParams(occupied_thresh_, free_thresh_),
+                            comments);
+  if (png_) {
+    formats::writeFileAtomically(withExtension(prefix_, ".png"), renderPng(*map_, laser_.get()));
+  }
   ctx_->counter("maps_written").add();
   ctx_->log().info("wrote {} x {} map ({:.2f} x {:.2f} m) to {}.{{pgm,yaml{}}}{}", map_->width,
                    map_->height, map_->width * map_->resolution, map_->height * map_->resolution,

@@ -5,17 +5,15 @@
 // - Inputs: `map` (OccupancyGrid2D, required): the map to write; `laser` (OccupancyGrid2D,
 //   optional): the laser-only map of the same run, used by the PNG render to tell stereo-only
 //   obstacles apart. Only the last message of each is kept; finish() writes them, once.
-// - Param `path` (required) is a prefix through ctx.outputPath(): finish() writes PATH.pgm,
-//   PATH.png, then PATH.yaml (last, so that a YAML always names an image that exists), each
-//   atomically (AtomicFile). Parent directories are made in configure(), where an unusable
-//   location is an InputError.
-// - PGM: binary P5, 8 bit, width x height of the grid, image row 0 = the grid's top row (largest
-//   y), as map_server reads it. Trinary: 0 (occupied) where P > occupied_thresh, 254 (free) where
-//   P < free_thresh, 205 (unknown) elsewhere and for kUnknown cells. map_server (negate 0) reads
-//   p = (255 - v) / 255 back, which gives 1, 0.004 and 0.196: the same classes with the same
-//   thresholds.
-// - YAML: image (the PGM's file name, relative to the YAML), mode trinary, resolution,
-//   origin [x, y, yaw] (the grid's lower-left corner), negate 0, occupied_thresh, free_thresh.
+// - Param `path` (required) is a prefix through ctx.outputPath(): finish() writes PATH.pgm and
+//   PATH.yaml with strata::formats::saveMapServerMap() (strata/formats/map_server.h: trinary
+//   PGM, the YAML written last so that it always names an image that exists, each atomically),
+//   then PATH.png atomically (formats::AtomicFile). Parent directories are made in configure(),
+//   where an unusable location is an InputError.
+// - PGM and YAML: map_server's trinary map of the grid with this stage's thresholds, negate 0,
+//   origin [x, y, yaw] (the grid's lower-left corner); image row 0 is the grid's top row.
+//   P > occupied_thresh is occupied, P < free_thresh free, anything else and kUnknown cells
+//   unknown; with map_server's thresholds the grey levels are 0, 254 and 205.
 //   A PGM has no place for "partial" that map_server keeps, so when ctx.partial() the YAML's
 //   first line is "# partial: the run ended early" and the log says so.
 // - PNG (param `png`), 8-bit BGR, same orientation as the PGM: the paper's
@@ -23,7 +21,8 @@
 //   unknown grey (128, 128, 128); with `laser` wired, an obstacle of `map` whose world position is
 //   no obstacle in `laser` (or outside it) is green (0, 255, 0): an obstacle only stereo saw.
 // - Params occupied_thresh and free_thresh (schema defaults: map_server's); configure()
-//   rejects free_thresh >= occupied_thresh.
+//   rejects free_thresh >= occupied_thresh, and thresholds between which no 8-bit grey level
+//   lies (formats::mapServerParamsProblem()).
 // - No map received: nothing is written and a warning says so. A map with a rotated origin
 //   (theta != 0) is written with that yaw in the YAML.
 // - Counter "maps_written": 1 after a write.
@@ -48,12 +47,7 @@ class MapWriter : public Stage {
   void process(const Input& input) override;
   void finish() override;
 
-  // File contents (exposed for tests). renderPgm: header and pixels; renderYaml: the YAML text
-  // naming `image`; renderPng: the encoded PNG (laser may be null).
-  static std::string renderPgm(const msg::OccupancyGrid2D& map, double occupied_thresh,
-                               double free_thresh);
-  static std::string renderYaml(const msg::OccupancyGrid2D& map, const std::string& image,
-                                double occupied_thresh, double free_thresh, bool partial);
+  // The encoded PNG (exposed for tests; laser may be null).
   static std::string renderPng(const msg::OccupancyGrid2D& map, const msg::OccupancyGrid2D* laser);
 
  private:

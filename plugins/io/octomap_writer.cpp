@@ -5,8 +5,8 @@
 
 #include <sstream>
 
-#include "atomic_file.h"
 #include "strata/error.h"
+#include "strata/formats/atomic_file.h"
 #include "strata_io_schemas.h"
 
 namespace strata::io {
@@ -57,7 +57,7 @@ void OctomapWriter::finish() {
   const bool ok = binary_ ? last_->tree->writeBinaryConst(out) : last_->tree->write(out);
   if (!ok) throw RuntimeError("OctoMap could not serialise the tree for " + path_.string());
   const std::string bytes = out.str();
-  AtomicFile file(path_);
+  formats::AtomicFile file(path_);
   file.write(bytes);
   file.commit();
   bytes_->add(static_cast<std::int64_t>(bytes.size()));

@@ -6,9 +6,9 @@
 //   .bt (OcTree::writeBinary: maximum-likelihood, each node occupied or free, compact) or .ot
 //   (AbstractOcTree::write: full log-odds). Anything else is an InputError at configure().
 //   A relative path lands under `strata run --out DIR`.
-// - The file is written atomically (AtomicFile: temp file + rename) in finish(); a run that
-//   ended early writes it all the same (the tree holds what was inserted). No tree received:
-//   nothing written, and a warning.
+// - The file is written atomically (formats::AtomicFile: temp file + rename) in finish(); a
+//   run that ended early writes it all the same (the tree holds what was inserted). No tree
+//   received: nothing written, and a warning.
 // - Counters: trees_received, bytes_written.
 #pragma once
 

@@ -4,7 +4,7 @@
 
 #include <system_error>
 
-#include "atomic_file.h"
+#include "strata/formats/atomic_file.h"
 #include "strata/formats/tum.h"
 #include "strata_io_schemas.h"
 
@@ -68,7 +68,7 @@ std::string TrajectoryWriter::render(const std::vector<std::pair<Time, Pose2d>>&
 void TrajectoryWriter::finish() {
   if (ctx_ == nullptr) return;
   const bool partial = ctx_->partial();
-  writeFileAtomically(path_, render(poses_, partial));
+  formats::writeFileAtomically(path_, render(poses_, partial));
   ctx_->counter("poses").add(static_cast<std::int64_t>(poses_.size()));
   ctx_->log().info("wrote {} poses to {}{}", poses_.size(), path_.string(),
                    partial ? " (partial)" : "");

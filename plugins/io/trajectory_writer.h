@@ -6,10 +6,10 @@
 // - Param `path` (required) goes through ctx.outputPath(); configure() creates its parent
 //   directories so that an unusable output location fails before anything runs (InputError).
 // - Poses are kept in arrival order (the runtime's order; nothing is sorted or dropped) and
-//   written by finish(), once, atomically (temporary file + rename; see AtomicFile), one TUM
-//   line per pose (strata/formats/tum.h: formatTumLine). If the run ended early (ctx.partial()),
-//   the first line is the comment "# partial: run ended early", and the poses received so far
-//   follow.
+//   written by finish(), once, atomically (temporary file + rename; formats::AtomicFile), one
+//   TUM line per pose (strata/formats/tum.h: formatTumLine). If the run ended early
+//   (ctx.partial()), the first line is the comment "# partial: run ended early", and the poses
+//   received so far follow.
 // - Counter "poses": the number of poses written.
 #pragma once
 

@@ -2,7 +2,7 @@
 add_executable(strata_eval_tool eval_main.cpp eval_command.cpp)
 set_target_properties(strata_eval_tool PROPERTIES OUTPUT_NAME strata-eval)
 target_include_directories(strata_eval_tool PRIVATE ${PROJECT_SOURCE_DIR}/tools/common)
-target_link_libraries(strata_eval_tool PRIVATE strata_metrics strata::formats CLI11::CLI11 yaml-cpp)
+target_link_libraries(strata_eval_tool PRIVATE strata_metrics strata::formats CLI11::CLI11)
 
 if(STRATA_BUILD_TESTS)
   add_executable(eval_tests tests/eval_cli_test.cpp)

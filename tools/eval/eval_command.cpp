@@ -10,6 +10,7 @@
 
 #include "map_eval.h"
 #include "strata/error.h"
+#include "strata/formats/map_server.h"
 #include "strata/formats/relations.h"
 #include "strata/formats/relations_metric.h"
 #include "strata/formats/tum.h"
@@ -165,13 +166,13 @@ std::string percent(double v) {
 int evalMap(const std::string& map_arg, const std::string& gt_arg, const EvalArgs& args) {
   noVoxelOptions(args, "2D maps");
   const std::string map_path = mapYaml(map_arg), gt_path = mapYaml(gt_arg);
-  const msg::OccupancyGrid2D map = eval::loadMapServerMap(map_path);
-  const msg::OccupancyGrid2D truth = eval::loadMapServerMap(gt_path);
+  const msg::OccupancyGrid2D map = formats::loadMapServerMap(map_path).grid;
+  const msg::OccupancyGrid2D truth = formats::loadMapServerMap(gt_path).grid;
   std::string mask_path;
   msg::OccupancyGrid2D mask;
   if (!args.mask.empty()) {
     mask_path = mapYaml(args.mask);
-    mask = eval::loadMapServerMap(mask_path);
+    mask = formats::loadMapServerMap(mask_path).grid;
   }
   const eval::MapEvalResult r = eval::evaluateMap(map, truth, mask_path.empty() ? nullptr : &mask);
   if (args.json) {

@@ -9,7 +9,8 @@
 //
 // MAP and GT are map_server maps (YAML + PGM): the obstacle detection rate of Lin et al. (2012,
 // Table 1), the false-obstacle rate and the IoU of the obstacle sets, counted over ground-truth
-// cells where the map is not unknown (metrics/map_eval.h has the rules).
+// cells where the map is not unknown (metrics/map_eval.h has the rules; the files are read by
+// strata/formats/map_server.h).
 // MAP.bt and GROUND_TRUTH.bt are OctoMap trees of one resolution: precision and recall of the
 // occupied voxels within N voxels (default 1), split by range from the camera path (TUM, default
 // camera_trajectory.txt beside GROUND_TRUTH.bt when there is one; metrics/voxel_eval.h).

@@ -31,11 +31,11 @@ target_link_libraries(strata_sim_tool PRIVATE strata_sim CLI11::CLI11 spdlog::sp
 if(STRATA_BUILD_TESTS)
   find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc calib3d)
   add_executable(sim_tests tests/sim_test.cpp)
-  target_link_libraries(sim_tests PRIVATE strata_sim opencv_calib3d opencv_imgproc
+  # The CARMEN reader (strata::formats) reads the simulated log back.
+  target_link_libraries(sim_tests PRIVATE strata_sim strata::formats opencv_calib3d opencv_imgproc
                                           GTest::gtest_main)
   if(TARGET strata_drivers_core)
-    # The CARMEN reader and driver.dataset (under strata::testing::StageRunner) read the
-    # simulated dataset back.
+    # driver.dataset (under strata::testing::StageRunner) reads the simulated dataset back.
     target_link_libraries(sim_tests PRIVATE strata_drivers_core strata::testing)
     target_compile_definitions(sim_tests PRIVATE STRATA_HAVE_DRIVERS=1)
   endif()

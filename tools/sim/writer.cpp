@@ -21,6 +21,9 @@
 #include "path.h"
 #include "render.h"
 #include "strata/error.h"
+#include "strata/formats/calibration_yaml.h"
+#include "strata/formats/carmen.h"
+#include "strata/formats/map_server.h"
 #include "strata/formats/time_text.h"
 
 namespace strata::sim {
@@ -92,25 +95,34 @@ void writeScanLog(const Scene& scene, const Trajectory& traj, const fs::path& di
   const LaserConfig& lc = scene.laser;
   const int n = lc.beams();
 
-  TextFile clf(dir / "scan.clf");
+  formats::CarmenWriter clf(dir / "scan.clf");
   TextFile tum(dir / "trajectory.txt");
-  std::FILE* f = clf.get();
-  std::fprintf(f, "# CARMEN log written by strata sim: scene %s, seed %" PRIu64 "\n",
-               scene.name.c_str(), scene.seed);
-  std::fprintf(f, "# ODOM x y theta tv rv accel ipc_timestamp ipc_hostname logger_timestamp\n");
-  std::fprintf(f,
-               "# ROBOTLASER1 laser_type start_angle field_of_view angular_resolution "
-               "maximum_range accuracy remission_mode num_readings [range_readings] "
-               "num_remissions laser_pose_x laser_pose_y laser_pose_theta robot_pose_x "
-               "robot_pose_y robot_pose_theta laser_tv laser_rv forward_safety_dist "
-               "side_safty_dist turn_axis ipc_timestamp ipc_hostname logger_timestamp\n");
+  clf.comment("CARMEN log written by strata sim: scene " + scene.name + ", seed " +
+              std::to_string(scene.seed));
+  clf.comment(formats::carmenLayout(formats::CarmenKind::kOdom));
+  clf.comment(formats::carmenLayout(formats::CarmenKind::kRobotLaser1));
   std::fprintf(tum.get(), "# true pose of base_link in the world: t x y z qx qy qz qw\n");
+
+  // The resolution the simulated sensors report, as text logs record it: odometry to the
+  // micrometre (and microradian), ranges to 0.1 mm (rounded half to even, as printf rounds).
+  auto micro = [](double v) { return std::nearbyint(v * 1e6) / 1e6; };
+  auto tenth_mm = [](float r) {
+    return static_cast<float>(std::nearbyint(static_cast<double>(r) * 1e4) / 1e4);
+  };
+  formats::CarmenRecord odom_line;
+  odom_line.kind = formats::CarmenKind::kOdom;
+  odom_line.host = "sim";
+  formats::CarmenRecord scan_line;
+  scan_line.kind = formats::CarmenKind::kRobotLaser1;
+  scan_line.host = "sim";
+  scan_line.config.start_angle = lc.startAngle();
+  scan_line.config.fov = lc.step * (n - 1);
+  scan_line.config.angular_resolution = lc.step;
+  scan_line.config.max_range = lc.max_range;
+  scan_line.config.accuracy = lc.range_sigma;
 
   Pose2d prev_odom = odom.pose();
   const double dt = 1.0 / lc.rate_hz;
-  std::string line;
-  line.reserve(static_cast<std::size_t>(n) * 8 + 256);
-  char buf[128];
   for (std::size_t k = 0; k < times.size(); ++k) {
     const Pose2d truth = traj.at(times[k]);
     const Pose2d o = k == 0 ? odom.pose() : odom.step(truth);
@@ -120,26 +132,29 @@ void writeScanLog(const Scene& scene, const Trajectory& traj, const fs::path& di
     const double rv = k == 0 ? 0.0 : rel.theta / dt;
     prev_odom = o;
     const std::int64_t rel_ns = sampleNs(k, lc.rate_hz);
-    const std::string stamp = formats::formatDecimalSeconds(kEpochSeconds * 1000000000 + rel_ns);
-    const std::string logger = formats::formatDecimalSeconds(rel_ns);
+    const Time stamp = kEpochSeconds * kNanosPerSecond + rel_ns;
+    const double logger = static_cast<double>(rel_ns) / 1e9;
+    const Pose2d reported{micro(o.x), micro(o.y), micro(o.theta)};
 
-    std::fprintf(f, "ODOM %.6f %.6f %.6f %.6f %.6f 0 %s sim %s\n", o.x, o.y, o.theta, tv, rv,
-                 stamp.c_str(), logger.c_str());
-    const std::vector<float> ranges = laser.scan(truth, &range_noise);
-    std::snprintf(buf, sizeof buf, "ROBOTLASER1 0 %.9f %.9f %.9f %.3f %.3f 0 %d", lc.startAngle(),
-                  lc.step * (n - 1), lc.step, lc.max_range, lc.range_sigma, n);
-    line = buf;
-    for (float r : ranges) {
-      std::snprintf(buf, sizeof buf, " %.4f", r);
-      line += buf;
-    }
-    std::snprintf(buf, sizeof buf, " 0 %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f 0 0 0 ", o.x, o.y,
-                  o.theta, o.x, o.y, o.theta, tv, rv);
-    line += buf;
-    line += stamp + " sim " + logger + "\n";
-    std::fputs(line.c_str(), f);
+    odom_line.stamp = stamp;
+    odom_line.logger_timestamp = logger;
+    odom_line.odom = reported;
+    odom_line.tv = micro(tv);
+    odom_line.rv = micro(rv);
+    clf.write(odom_line);
 
-    std::fprintf(tum.get(), "%s %.6f %.6f 0 0 0 %.9f %.9f\n", stamp.c_str(), truth.x, truth.y,
+    scan_line.stamp = stamp;
+    scan_line.logger_timestamp = logger;
+    scan_line.ranges = laser.scan(truth, &range_noise);
+    for (float& r : scan_line.ranges) r = tenth_mm(r);
+    scan_line.laser_pose = reported;  // the laser at the robot's origin
+    scan_line.robot_pose = reported;
+    scan_line.tv = micro(tv);
+    scan_line.rv = micro(rv);
+    clf.write(scan_line);
+
+    std::fprintf(tum.get(), "%s %.6f %.6f 0 0 0 %.9f %.9f\n",
+                 formats::formatDecimalSeconds(stamp).c_str(), truth.x, truth.y,
                  std::sin(0.5 * truth.theta), std::cos(0.5 * truth.theta));
   }
   clf.close();
@@ -149,31 +164,24 @@ void writeScanLog(const Scene& scene, const Trajectory& traj, const fs::path& di
 
 void writeGroundTruth(const Scene& scene, const fs::path& dir) {
   const GroundTruthGrid g = groundTruth(scene);
-  std::string pgm = "P5\n# strata sim ground truth: scene " + scene.name + "\n" +
-                    std::to_string(g.width) + " " + std::to_string(g.height) + "\n255\n";
-  const std::size_t header = pgm.size();
-  pgm.resize(header + static_cast<std::size_t>(g.width) * g.height);
-  for (int row = 0; row < g.height; ++row) {
-    // map_server reads the first image row as the top of the map (largest y).
-    const int r = g.height - 1 - row;
-    for (int col = 0; col < g.width; ++col) {
-      pgm[header + static_cast<std::size_t>(row) * g.width + col] =
-          static_cast<char>(g.at(col, r) ? 0 : 254);
-    }
+  msg::OccupancyGrid2D grid;
+  grid.header.frame_id = "map";
+  grid.resolution = g.resolution;
+  grid.origin = {g.origin_x, g.origin_y, 0.0};
+  grid.width = static_cast<std::uint32_t>(g.width);
+  grid.height = static_cast<std::uint32_t>(g.height);
+  grid.probability.resize(g.occupied.size());
+  for (std::size_t i = 0; i < g.occupied.size(); ++i) {
+    grid.probability[i] = g.occupied[i] ? 1.f : 0.f;
   }
-  {
-    std::ofstream out(dir / "ground_truth.pgm", std::ios::binary);
-    out.write(pgm.data(), static_cast<std::streamsize>(pgm.size()));
-    if (!out) throw RuntimeError("error writing " + (dir / "ground_truth.pgm").string());
-  }
-  TextFile yaml(dir / "ground_truth.yaml");
-  std::fprintf(yaml.get(),
-               "# true occupancy of scene %s: boxes overlapping heights %.9g..%.9g m\n"
-               "image: ground_truth.pgm\nresolution: %.9g\norigin: [%.9g, %.9g, 0.0]\n"
-               "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n",
-               scene.name.c_str(), scene.ground_truth.z_min, scene.ground_truth.z_max, g.resolution,
-               g.origin_x, g.origin_y);
-  yaml.close();
+  char band[64];
+  std::snprintf(band, sizeof band, "%.9g..%.9g m", scene.ground_truth.z_min,
+                scene.ground_truth.z_max);
+  // map_server's thresholds and trinary pixels: occupied 0, free 254.
+  formats::saveMapServerMap(
+      dir / "ground_truth", grid, formats::MapServerParams{},
+      {"strata sim ground truth: scene " + scene.name,
+       "true occupancy of scene " + scene.name + ": boxes overlapping heights " + band});
 }
 
 // Voxel indices i of the lattice cubes [i * res, (i + 1) * res) that overlap [lo, hi] with
@@ -252,30 +260,18 @@ void writeGroundTruthTree(const Scene& scene, const fs::path& path) {
 
 void writeCalibration(const Scene& scene, const fs::path& path) {
   const CameraConfig& c = scene.camera;
-  const Eigen::Isometry3d t = laserToCamera(c);
-  const Eigen::Matrix3d r = t.linear();
-  auto num = [](double v) {
-    if (std::abs(v) < 1e-15) v = 0.0;  // no "-0" in the file
-    char b[32];
-    std::snprintf(b, sizeof b, "%.12g", v);
-    return std::string(b);
-  };
-  TextFile f(path);
-  std::fprintf(f.get(),
-               "# stereo calibration of scene %s (strata sim); see docs/formats.md\n"
-               "camera:\n  width: %d\n  height: %d\n  fx: %s\n  fy: %s\n  cx: %s\n  cy: %s\n"
-               "  baseline: %s\n"
-               "laser_to_camera:\n  rotation: [%s, %s, %s,\n             %s, %s, %s,\n"
-               "             %s, %s, %s]\n  translation: [%s, %s, %s]\n"
-               "laser_height: %s\n",
-               scene.name.c_str(), c.width, c.height, num(c.fx()).c_str(), num(c.fx()).c_str(),
-               num(c.cx()).c_str(), num(c.cy()).c_str(), num(c.baseline).c_str(),
-               num(r(0, 0)).c_str(), num(r(0, 1)).c_str(), num(r(0, 2)).c_str(),
-               num(r(1, 0)).c_str(), num(r(1, 1)).c_str(), num(r(1, 2)).c_str(),
-               num(r(2, 0)).c_str(), num(r(2, 1)).c_str(), num(r(2, 2)).c_str(),
-               num(t.translation().x()).c_str(), num(t.translation().y()).c_str(),
-               num(t.translation().z()).c_str(), num(scene.laser.height).c_str());
-  f.close();
+  msg::StereoCalibration cal;
+  cal.left.width = static_cast<std::uint32_t>(c.width);
+  cal.left.height = static_cast<std::uint32_t>(c.height);
+  cal.left.fx = cal.left.fy = c.fx();  // square pixels
+  cal.left.cx = c.cx();
+  cal.left.cy = c.cy();
+  cal.baseline = c.baseline;
+  cal.laser_to_camera = laserToCamera(c);
+  cal.laser_height = scene.laser.height;
+  formats::saveCalibration(
+      path, cal,
+      "stereo calibration of scene " + scene.name + " (strata sim); see docs/formats.md");
 }
 
 void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir,

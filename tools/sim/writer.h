@@ -5,15 +5,19 @@
 //   rates (Trajectory::sampleTimes), every file of the dataset folder:
 //     scan.clf          CARMEN log: per laser sample an ODOM line (noisy odometry) and a
 //                       ROBOTLASER1 line (ranges, the laser geometry, laser and robot poses in
-//                       the odometry frame). Readable by driver.carmen / CarmenReader.
+//                       the odometry frame), written by formats::CarmenWriter
+//                       (strata/formats/carmen.h): odometry to 1 um and 1 urad, ranges to
+//                       0.1 mm, the geometry exactly. Read by driver.carmen, driver.dataset.
 //     stereo/           NNNNNN_left.png, NNNNNN_right.png (8-bit grey), times.txt, and the true
 //                       left disparity as disparity/NNNNNN.png (16-bit, pixels x 256, 0 where
 //                       there is no surface or the disparity is 256 px or more).
-//     calibration.yaml  intrinsics, baseline, laser_to_camera, laser_height.
+//     calibration.yaml  intrinsics, baseline, laser_to_camera, laser_height
+//                       (formats::saveCalibration, strata/formats/calibration_yaml.h).
 //     trajectory.txt    true pose of base_link in the world at every laser sample (TUM).
 //     ground_truth.pgm  map_server trinary map over the boxes' x-y bounds: a cell is occupied
 //     ground_truth.yaml (0) when a box overlaps the cell's footprint and the height band
-//                       (z_min, z_max), else free (254); PGM row 0 is the largest y.
+//                       (z_min, z_max), else free (254); PGM row 0 is the largest y
+//                       (formats::saveMapServerMap, strata/formats/map_server.h).
 //     ground_truth.bt   the scene in 3D: an OctoMap OcTree (max-likelihood binary file,
 //                       OcTree::writeBinary) at ground_truth.resolution, on OctoMap's lattice
 //                       (voxel k spans [k * res, (k + 1) * res), centre (k + 0.5) * res, key

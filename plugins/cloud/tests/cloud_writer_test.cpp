@@ -287,7 +287,8 @@ TEST(CloudWriter, ConfigureCreatesTheFolderAndWarnsAboutOldFiles) {
 
 TEST(CloudWriter, WriteFailureIsARuntimeErrorNamingTheFile) {
   TestDir dir;
-  const fs::path target = dir.path() / "gone" / "000000.pcd";  // its folder does not exist
+  std::ofstream(dir.path() / "plain") << "x";
+  const fs::path target = dir.path() / "plain" / "000000.pcd";  // its folder is a file
   try {
     writeCloudFile(*randomCloud(3, 1), target, {});
     ADD_FAILURE() << "no error";
@@ -295,6 +296,17 @@ TEST(CloudWriter, WriteFailureIsARuntimeErrorNamingTheFile) {
     EXPECT_NE(std::string(e.what()).find(target.string()), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(target));
+  // The rename fails (the target is a folder): the error names it and no temporary is left.
+  const fs::path folder = dir.path() / "000001.pcd";
+  fs::create_directories(folder / "inner");
+  try {
+    writeCloudFile(*randomCloud(3, 1), folder, {});
+    ADD_FAILURE() << "no error";
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find(folder.string()), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"000001.pcd", "plain"}));
+  EXPECT_EQ(entries(folder), std::vector<std::string>{"inner"});
 }
 
 }  // namespace

@@ -7,6 +7,9 @@
 #include <sstream>
 
 #include "dataset_driver.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include "stereo_fixtures.h"
 #include "strata/testing.h"
 
@@ -74,7 +77,7 @@ void writeDataset(const fs::path& root, const std::string& log = defaultLog(), b
 }
 
 struct Ports {
-  bool odom = true, scan = true, stereo = true, truth = true;
+  bool odom = true, scan = true, stereo = true, truth = true, true_depth = true;
 };
 
 StageRunner makeRunner(nlohmann::json params, Ports ports = {}) {
@@ -83,6 +86,7 @@ StageRunner makeRunner(nlohmann::json params, Ports ports = {}) {
   if (!ports.odom) options.unconnected.insert(DatasetDriver::kOdom.name);
   if (!ports.stereo) options.unconnected.insert(DatasetDriver::kStereo.name);
   if (!ports.truth) options.unconnected.insert(DatasetDriver::kTruth.name);
+  if (!ports.true_depth) options.unconnected.insert(DatasetDriver::kTrueDepth.name);
   return StageRunner::of<DatasetDriver>(std::move(params), std::move(options));
 }
 
@@ -190,7 +194,10 @@ TEST(DatasetDriver, MergesAllPortsInStampOrderEachMessageOnce) {
   EXPECT_EQ(s["stereo"]["frames"], 3);
   EXPECT_EQ(s["stereo"]["size"], "16x12");
   EXPECT_EQ(s["truth"]["poses"], 4);
-  ASSERT_EQ(s["streams"].size(), 4u);
+  ASSERT_EQ(s["streams"].size(), 5u);
+  EXPECT_EQ(s["streams"][4]["port"], "true_depth");
+  EXPECT_EQ(s["streams"][4]["messages"], 0);  // no stereo/disparity/
+  EXPECT_EQ(runner.count(DatasetDriver::kTrueDepth.name), 0u);
   EXPECT_EQ(s["streams"][1]["port"], "scan");
   EXPECT_EQ(s["streams"][1]["messages"], 3);
 }
@@ -242,6 +249,55 @@ TEST(DatasetDriver, StereoSkippedAbsentOrStrided) {
   const std::string line = "has no stereo/ folder, so the stereo port stays silent";
   ASSERT_NE(log.find(line), std::string::npos) << log;
   EXPECT_EQ(log.find(line), log.rfind(line)) << "logged once";
+}
+
+// stereo/disparity/NNNNNN.png (16-bit, disparity * 256, 0 = none; as strata sim writes it) is
+// played as the true depth of each played stereo frame, right after its frame.
+TEST(DatasetDriver, TrueDepthFromTheDisparityMapsAfterEachFrame) {
+  TempDir dir("dataset");
+  writeDataset(dir.path());
+  fs::create_directories(dir / "stereo" / "disparity");
+  for (int i = 0; i < 3; ++i) {
+    cv::Mat d(12, 16, CV_16UC1, cv::Scalar(256 * (i + 2)));  // disparity i + 2 pixels
+    d.at<std::uint16_t>(3, 5) = 0;                            // no disparity
+    d.at<std::uint16_t>(4, 6) = 256 * 8 + 128;                // 8.5 pixels
+    cv::imwrite((dir / "stereo" / "disparity" / ("00000" + std::to_string(i) + ".png")).string(), d);
+  }
+  auto runner = play({{"path", dir.path().string()}, {"stereo_stride", 2}});
+  std::vector<std::string> order;
+  for (const auto& e : runner.emitted()) {
+    if (e.port == "stereo" || e.port == "true_depth") order.push_back(e.port);
+  }
+  EXPECT_EQ(order, (std::vector<std::string>{"stereo", "true_depth", "stereo", "true_depth"}));
+  const auto depth = runner.outputs(DatasetDriver::kTrueDepth);
+  ASSERT_EQ(depth.size(), 2u);
+  EXPECT_EQ(depth[1]->header.stamp, ns(100.23));  // frame 2: stride 2 plays frames 0 and 2
+  EXPECT_EQ(depth[1]->header.frame_id, "camera");
+  ASSERT_EQ(depth[1]->width, 16u);
+  ASSERT_EQ(depth[1]->height, 12u);
+  const double fb = 40.0 * 0.12;  // fx * baseline of the dataset's calibration
+  EXPECT_NEAR(depth[0]->at(0, 0), fb / 2.0, 1e-5);
+  EXPECT_NEAR(depth[1]->at(0, 0), fb / 4.0, 1e-5);
+  EXPECT_NEAR(depth[1]->at(6, 4), fb / 8.5, 1e-5);
+  EXPECT_TRUE(std::isnan(depth[1]->at(5, 3)));
+  EXPECT_DOUBLE_EQ(depth[1]->intrinsics.fx, 40.0);
+  EXPECT_DOUBLE_EQ(depth[1]->calibration.baseline, 0.12);
+  EXPECT_EQ(runner.counter("true_depth_frames"), 2);
+
+  // Unwired, nothing is read: a missing map does not matter.
+  fs::remove(dir / "stereo" / "disparity" / "000002.png");
+  Ports no_depth;
+  no_depth.true_depth = false;
+  EXPECT_EQ(play({{"path", dir.path().string()}}, no_depth).emitted().size(), 14u);
+  // Wired, a played frame without its map is an InputError naming the file.
+  auto missing = makeRunner({{"path", dir.path().string()}});
+  try {
+    while (missing.produce()) {
+    }
+    ADD_FAILURE() << "no error for the missing map";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("000002.png"), std::string::npos) << e.what();
+  }
 }
 
 TEST(DatasetDriver, UnwiredPortsAreReadPastNotEmitted) {

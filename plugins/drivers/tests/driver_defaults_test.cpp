@@ -88,10 +88,12 @@ TEST(DriverStages, EverySchemaDefaultIsWhatTheStageReadsFromEmptyParams) {
     EXPECT_EQ(runner.count(DatasetDriver::kStereo.name), 2u);
   }
   {
-    testbag::BagWriter w("none");
-    const auto scan = w.connection("/scan", kRosLaserScan.name, kRosLaserScan.md5sum);
-    w.message(scan, kNanosPerSecond, testbag::laserScan(0, kNanosPerSecond, {1.f, 2.f}));
-    const fs::path bag = testbag::writeTemp(w.write(), "defaults");
+    const fs::path bag = testbag::tempPath("defaults");
+    {
+      formats::RosbagWriter w(bag);
+      const auto scan = w.addConnection(testbag::connectionOf("/scan", kRosLaserScan));
+      w.write(scan, kNanosPerSecond, testbag::laserScan(0, kNanosPerSecond, {1.f, 2.f}));
+    }  // the destructor closes the bag
     const StageSpec spec = RosbagDriver::spec();
     EXPECT_TRUE(undocumentedOptionals(spec).empty());
     auto runner = StageRunner::of<RosbagDriver>({{"path", bag.string()}});

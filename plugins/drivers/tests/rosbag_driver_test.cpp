@@ -21,8 +21,8 @@ namespace strata::drivers {
 namespace {
 
 namespace fs = std::filesystem;
+using formats::RosbagWriter;
 using strata::testing::StageRunner;
-using testbag::BagWriter;
 
 const fs::path kIntelBag = STRATA_INTEL_BAG;
 const fs::path kIntelRelations = STRATA_INTEL_RELATIONS;
@@ -185,26 +185,37 @@ TEST(RosbagDriver, IntelOdometryFromTf) {
   EXPECT_EQ(odom[0]->child_frame_id, "base_link");
 }
 
-BagWriter syntheticBag(bool with_odom = true, const std::string& scan_md5 = kRosLaserScan.md5sum,
-                       const std::string& scan_type = kRosLaserScan.name) {
-  BagWriter w("bz2");
-  const auto scan = w.connection("/scan", scan_type, scan_md5);
-  const auto tf = w.connection("/tf", kRosTfMessage.name, kRosTfMessage.md5sum);
+// A bz2 bag of scans, transforms and (with_odom) odometry in two chunks; its path, and where
+// its chunks are.
+struct SyntheticBag {
+  fs::path path;
+  std::vector<RosbagWriter::ChunkLayout> chunks;
+};
+SyntheticBag syntheticBag(const std::string& tag, bool with_odom = true,
+                          const std::string& scan_md5 = kRosLaserScan.md5sum,
+                          const std::string& scan_type = kRosLaserScan.name) {
+  SyntheticBag bag{testbag::tempPath(tag), {}};
+  RosbagWriter::Options options;
+  options.compression = "bz2";
+  RosbagWriter w(bag.path, options);
+  const auto scan = w.addConnection(testbag::connectionOf("/scan", scan_type, scan_md5));
+  const auto tf = w.addConnection(testbag::connectionOf("/tf", kRosTfMessage));
   std::uint32_t odom = 0;
-  if (with_odom) odom = w.connection("/odom", kRosOdometry.name, kRosOdometry.md5sum);
+  if (with_odom) odom = w.addConnection(testbag::connectionOf("/odom", kRosOdometry));
   for (std::uint32_t i = 0; i < 6; ++i) {
     const Time t = 100 * kNanosPerSecond + i * 50'000'000LL;
-    w.message(scan, t, testbag::laserScan(i, t, {1.f, 2.f, 3.f}));
-    w.message(tf, t, testbag::tfMessage(t, "/odom", "/base_link", 0.1 * i, 0.0, 0.05 * i));
-    if (with_odom) w.message(odom, t, testbag::odometry(i, t, 0.1 * i, 0.0, 0.05 * i));
+    w.write(scan, t, testbag::laserScan(i, t, {1.f, 2.f, 3.f}));
+    w.write(tf, t, testbag::tfMessage(t, "/odom", "/base_link", 0.1 * i, 0.0, 0.05 * i));
+    if (with_odom) w.write(odom, t, testbag::odometry(i, t, 0.1 * i, 0.0, 0.05 * i));
     if (i == 2) w.closeChunk();
   }
-  return w;
+  w.close();
+  bag.chunks = w.chunks();
+  return bag;
 }
 
 TEST(RosbagDriver, OdomFromTfAutoWhenTheBagHasNoOdomTopic) {
-  BagWriter w = syntheticBag(false);
-  const fs::path path = testbag::writeTemp(w.write(), "tfodom");
+  const fs::path path = syntheticBag("tfodom", false).path;
   auto runner = runToEnd({{"path", path.string()}}, true, true, false, true);
   const auto odom = runner.outputs(RosbagDriver::kOdom);
   ASSERT_EQ(odom.size(), 6u);
@@ -228,8 +239,7 @@ TEST(RosbagDriver, OdomFromTfAutoWhenTheBagHasNoOdomTopic) {
 }
 
 TEST(RosbagDriver, WrongMd5OrTypeIsAnInputErrorNamingTheTopic) {
-  BagWriter w = syntheticBag(true, "0123456789abcdef0123456789abcdef");
-  const fs::path path = testbag::writeTemp(w.write(), "md5");
+  const fs::path path = syntheticBag("md5", true, "0123456789abcdef0123456789abcdef").path;
   const std::string e = errorOf([&] { makeRunner({{"path", path.string()}}); });
   EXPECT_NE(e.find("topic '/scan'"), std::string::npos) << e;
   EXPECT_NE(e.find("expected sensor_msgs/LaserScan (md5sum 90c7ef2dc6895d81024acba2ac42f369)"),
@@ -239,8 +249,7 @@ TEST(RosbagDriver, WrongMd5OrTypeIsAnInputErrorNamingTheTopic) {
             std::string::npos)
       << e;
 
-  BagWriter wt = syntheticBag(true, kRosOdometry.md5sum, kRosOdometry.name);
-  const fs::path path2 = testbag::writeTemp(wt.write(), "type");
+  const fs::path path2 = syntheticBag("type", true, kRosOdometry.md5sum, kRosOdometry.name).path;
   const std::string e2 = errorOf([&] { makeRunner({{"path", path2.string()}}); });
   EXPECT_NE(e2.find("topic '/scan'"), std::string::npos) << e2;
   EXPECT_NE(e2.find("the bag has nav_msgs/Odometry"), std::string::npos) << e2;
@@ -249,8 +258,7 @@ TEST(RosbagDriver, WrongMd5OrTypeIsAnInputErrorNamingTheTopic) {
 }
 
 TEST(RosbagDriver, ConfiguredTopicMissingListsTheBagsTopics) {
-  BagWriter w = syntheticBag();
-  const fs::path path = testbag::writeTemp(w.write(), "missing");
+  const fs::path path = syntheticBag("missing").path;
   const std::string e = errorOf([&] {
     makeRunner({{"path", path.string()}, {"scan_topic", "/base_scan"}});
   });
@@ -268,14 +276,19 @@ TEST(RosbagDriver, ConfiguredTopicMissingListsTheBagsTopics) {
 }
 
 TEST(RosbagDriver, ShortLaserScanIsAnErrorNamingTopicAndIndex) {
-  BagWriter w("lz4");
-  const auto scan = w.connection("/scan", kRosLaserScan.name, kRosLaserScan.md5sum);
-  for (std::uint32_t i = 0; i < 4; ++i) {
-    std::string payload = testbag::laserScan(i, (i + 1) * kNanosPerSecond, {1.f, 2.f});
-    if (i == 2) payload.resize(payload.size() - 7);
-    w.message(scan, (i + 1) * kNanosPerSecond, payload);
+  const fs::path path = testbag::tempPath("short");
+  {
+    RosbagWriter::Options options;
+    options.compression = "lz4";
+    RosbagWriter w(path, options);
+    const auto scan = w.addConnection(testbag::connectionOf("/scan", kRosLaserScan));
+    for (std::uint32_t i = 0; i < 4; ++i) {
+      std::string payload = testbag::laserScan(i, (i + 1) * kNanosPerSecond, {1.f, 2.f});
+      if (i == 2) payload.resize(payload.size() - 7);
+      w.write(scan, (i + 1) * kNanosPerSecond, payload);
+    }
+    w.close();
   }
-  const fs::path path = testbag::writeTemp(w.write(), "short");
   auto runner = runToEnd({{"path", path.string()}});
   EXPECT_EQ(runner.count(RosbagDriver::kScan.name), 3u);
   EXPECT_EQ(runner.counter("malformed_messages"), 1);
@@ -291,17 +304,18 @@ TEST(RosbagDriver, ShortLaserScanIsAnErrorNamingTopicAndIndex) {
 }
 
 TEST(RosbagDriver, ImagesRawAndCompressedOnTheImagePort) {
-  BagWriter w("none");
-  const auto raw = w.connection("/cam/raw", kRosImage.name, kRosImage.md5sum);
-  const auto png = w.connection("/cam/png", kRosCompressedImage.name, kRosCompressedImage.md5sum);
+  const fs::path path = testbag::tempPath("images");
+  RosbagWriter w(path);
+  const auto raw = w.addConnection(testbag::connectionOf("/cam/raw", kRosImage));
+  const auto png = w.addConnection(testbag::connectionOf("/cam/png", kRosCompressedImage));
   cv::Mat grey(3, 5, CV_8UC1, cv::Scalar(77));
   std::vector<std::uint8_t> encoded;
   ASSERT_TRUE(cv::imencode(".png", grey, encoded));
-  w.message(raw, kNanosPerSecond, testbag::image(kNanosPerSecond, 4, 2, "mono8", 1, "left"));
-  w.message(png, 2 * kNanosPerSecond,
-            testbag::compressedImage(2 * kNanosPerSecond, "png",
-                                     std::string(encoded.begin(), encoded.end()), "right"));
-  const fs::path path = testbag::writeTemp(w.write(), "images");
+  w.write(raw, kNanosPerSecond, testbag::image(kNanosPerSecond, 4, 2, "mono8", 1, "left"));
+  w.write(png, 2 * kNanosPerSecond,
+          testbag::compressedImage(2 * kNanosPerSecond, "png",
+                                   std::string(encoded.begin(), encoded.end()), "right"));
+  w.close();
   auto runner = runToEnd({{"path", path.string()}, {"image_topics", {"/cam/raw", "/cam/png"}}});
   const auto images = runner.outputs(RosbagDriver::kImage);
   ASSERT_EQ(images.size(), 2u);
@@ -317,10 +331,11 @@ TEST(RosbagDriver, ImagesRawAndCompressedOnTheImagePort) {
 }
 
 TEST(RosbagDriver, TruncatedBagPlaysWhatItHasAndWarns) {
-  BagWriter w = syntheticBag();
-  const std::string bag = w.write();
-  const std::uint64_t cut = w.chunks()[1].data_pos + 10;  // inside the second (bz2) chunk
+  const SyntheticBag whole = syntheticBag("whole");
+  const std::string bag = testbag::readBytes(whole.path);
+  const std::uint64_t cut = whole.chunks[1].data_pos + 10;  // inside the second (bz2) chunk
   const fs::path path = testbag::writeTemp(bag.substr(0, cut), "trunc");
+  fs::remove(whole.path);
   auto runner = runToEnd({{"path", path.string()}});
   EXPECT_EQ(runner.count(RosbagDriver::kScan.name), 3u);  // the first chunk's
   EXPECT_EQ(runner.count(RosbagDriver::kOdom.name), 3u);

@@ -1,25 +1,21 @@
-// Test-only helpers for driver.rosbag: a tiny ROS1 bag 2.0 writer (chunks uncompressed, bz2 or
-// lz4; with or without the index section) and serializers of the message types the driver
-// decodes. Written from the format description (ROS wiki "Bags/Format/2.0"), so that the tests
-// can build exactly the bags, and the damage, they need.
+// Test-only helpers for driver.rosbag: serializers of the message types the driver decodes
+// (ROS1 serialization, see rosbag_decode.h), the connection header of each, and temporary
+// files. The bags themselves are written with strata::formats::RosbagWriter
+// (strata/formats/rosbag.h), which tests of damage cut or patch at the offsets it reports.
 #pragma once
 
-#include <bzlib.h>
-#include <lz4frame.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <map>
-#include <stdexcept>
+#include <iterator>
 #include <string>
-#include <tuple>
 #include <vector>
 
 #include "rosbag_decode.h"
+#include "strata/formats/rosbag.h"
 #include "strata/message.h"
 
 namespace strata::drivers::testbag {
@@ -56,180 +52,6 @@ class Bytes {
 
  private:
   std::string s_;
-};
-
-// A record header field "name=value".
-inline std::string field(const std::string& name, const std::string& value) {
-  return Bytes().str(name + "=" + value).str();
-}
-inline std::string fieldU32(const std::string& name, std::uint32_t v) {
-  return field(name, std::string(reinterpret_cast<const char*>(&v), 4));
-}
-inline std::string fieldU64(const std::string& name, std::uint64_t v) {
-  return field(name, std::string(reinterpret_cast<const char*>(&v), 8));
-}
-inline std::string fieldTime(const std::string& name, Time t) {
-  return field(name, Bytes().time(t).str());
-}
-inline std::string fieldOp(std::uint8_t op) { return field("op", std::string(1, char(op))); }
-inline std::string record(const std::string& header, const std::string& data) {
-  return Bytes().str(header).str(data).str();
-}
-
-inline std::string compress(const std::string& compression, const std::string& in) {
-  if (compression == "none") return in;
-  if (compression == "bz2") {
-    std::vector<char> out(in.size() + in.size() / 100 + 1024);
-    unsigned n = static_cast<unsigned>(out.size());
-    if (BZ2_bzBuffToBuffCompress(out.data(), &n, const_cast<char*>(in.data()),
-                                 static_cast<unsigned>(in.size()), 9, 0, 0) != BZ_OK) {
-      throw std::runtime_error("bz2 compression failed");
-    }
-    return std::string(out.data(), n);
-  }
-  if (compression == "lz4") {
-    std::vector<char> out(LZ4F_compressFrameBound(in.size(), nullptr));
-    const std::size_t n = LZ4F_compressFrame(out.data(), out.size(), in.data(), in.size(), nullptr);
-    if (LZ4F_isError(n)) throw std::runtime_error("lz4 compression failed");
-    return std::string(out.data(), n);
-  }
-  return in;  // an unknown compression name: stored as is, for tests of the error
-}
-
-class BagWriter {
- public:
-  struct Message {
-    std::uint32_t conn;
-    Time time;
-    std::string payload;
-    std::size_t chunk;                // index of its chunk
-    std::uint64_t start_in_file = 0;  // for uncompressed chunks: offset of its record
-    std::uint64_t end_in_file = 0;    // for uncompressed chunks: offset just past its record
-  };
-  struct ChunkInfo {
-    std::uint64_t pos = 0;          // chunk record offset
-    std::uint64_t data_pos = 0;     // compressed data offset
-    std::uint64_t end = 0;          // just past the chunk record
-    std::uint64_t after_index = 0;  // just past its index data records
-  };
-
-  explicit BagWriter(std::string compression = "none") : compression_(std::move(compression)) {}
-
-  std::uint32_t connection(const std::string& topic, const std::string& type,
-                           const std::string& md5) {
-    conns_.push_back({topic, type, md5});
-    return static_cast<std::uint32_t>(conns_.size() - 1);
-  }
-  void message(std::uint32_t conn, Time time, const std::string& payload) {
-    messages_.push_back({conn, time, payload, chunk_, 0});
-  }
-  // Later messages go into a new chunk.
-  void closeChunk() { ++chunk_; }
-
-  // The whole bag. Without the index section, the bag header says index_pos = 0 and no
-  // counts, as a recorder that died leaves it.
-  std::string write(bool with_index = true) {
-    std::string out = "#ROSBAG V2.0\n";
-    const std::size_t header_at = out.size();
-    out += bagHeader(0, 0, 0);
-    chunks_.clear();
-    std::vector<bool> conn_written(conns_.size(), false);
-    struct Span {
-      Time start, end;
-      std::map<std::uint32_t, std::uint32_t> counts;
-    };
-    std::vector<Span> spans;
-    for (std::size_t c = 0; c <= chunk_; ++c) {
-      std::string inner;
-      std::map<std::uint32_t, std::vector<std::pair<Time, std::uint32_t>>> index;
-      std::vector<std::tuple<std::size_t, std::size_t, std::size_t>>
-          spans_in;  // message, start, end
-      Span span{0, 0, {}};
-      bool any = false;
-      for (std::size_t m = 0; m < messages_.size(); ++m) {
-        const Message& msg = messages_[m];
-        if (msg.chunk != c) continue;
-        if (!conn_written[msg.conn]) {
-          inner += connectionRecord(msg.conn);
-          conn_written[msg.conn] = true;
-        }
-        const std::size_t start = inner.size();
-        index[msg.conn].emplace_back(msg.time, static_cast<std::uint32_t>(start));
-        inner += record(fieldOp(0x02) + fieldU32("conn", msg.conn) + fieldTime("time", msg.time),
-                        msg.payload);
-        spans_in.emplace_back(m, start, inner.size());
-        span.start = any ? std::min(span.start, msg.time) : msg.time;
-        span.end = any ? std::max(span.end, msg.time) : msg.time;
-        span.counts[msg.conn]++;
-        any = true;
-      }
-      if (!any) continue;
-      ChunkInfo info;
-      info.pos = out.size();
-      const std::string data = compress(compression_, inner);
-      const std::string header = field("compression", compression_) + fieldOp(0x05) +
-                                 fieldU32("size", static_cast<std::uint32_t>(inner.size()));
-      info.data_pos = info.pos + 4 + header.size() + 4;
-      out += record(header, data);
-      info.end = out.size();
-      for (const auto& [m, s, e] : spans_in) {
-        messages_[m].start_in_file = info.data_pos + s;
-        messages_[m].end_in_file = info.data_pos + e;
-      }
-      for (const auto& [conn, entries] : index) {
-        Bytes d;
-        for (const auto& [t, off] : entries) d.time(t).u32(off);
-        out += record(fieldOp(0x04) + fieldU32("ver", 1) + fieldU32("conn", conn) +
-                          fieldU32("count", static_cast<std::uint32_t>(entries.size())),
-                      d.str());
-      }
-      info.after_index = out.size();
-      chunks_.push_back(info);
-      spans.push_back(span);
-    }
-    if (!with_index) return out;
-    const std::uint64_t index_pos = out.size();
-    for (std::uint32_t i = 0; i < conns_.size(); ++i) out += connectionRecord(i);
-    for (std::size_t k = 0; k < chunks_.size(); ++k) {
-      Bytes d;
-      for (const auto& [conn, n] : spans[k].counts) d.u32(conn).u32(n);
-      out +=
-          record(fieldOp(0x06) + fieldU32("ver", 1) + fieldU64("chunk_pos", chunks_[k].pos) +
-                     fieldTime("start_time", spans[k].start) + fieldTime("end_time", spans[k].end) +
-                     fieldU32("count", static_cast<std::uint32_t>(spans[k].counts.size())),
-                 d.str());
-    }
-    const std::string h = bagHeader(index_pos, static_cast<std::uint32_t>(conns_.size()),
-                                    static_cast<std::uint32_t>(chunks_.size()));
-    out.replace(header_at, h.size(), h);
-    return out;
-  }
-
-  const std::vector<Message>& messages() const { return messages_; }
-  const std::vector<ChunkInfo>& chunks() const { return chunks_; }
-
- private:
-  struct Conn {
-    std::string topic, type, md5;
-  };
-  std::string connectionRecord(std::uint32_t id) const {
-    const Conn& c = conns_[id];
-    return record(fieldOp(0x07) + fieldU32("conn", id) + field("topic", c.topic),
-                  field("topic", c.topic) + field("type", c.type) + field("md5sum", c.md5) +
-                      field("message_definition", "# test\n"));
-  }
-  // Fixed size (padded), so that rewriting it with the index position keeps every offset.
-  static std::string bagHeader(std::uint64_t index_pos, std::uint32_t conns, std::uint32_t chunks) {
-    const std::string h = fieldU64("index_pos", index_pos) + fieldU32("conn_count", conns) +
-                          fieldU32("chunk_count", chunks) + fieldOp(0x03);
-    return record(h, std::string(64, ' '));
-  }
-
-  std::string compression_;
-  std::vector<Conn> conns_;
-  std::vector<Message> messages_;
-  std::size_t chunk_ = 0;
-  std::vector<ChunkInfo> chunks_;
 };
 
 // ROS1 payloads of the decoded types.
@@ -280,13 +102,33 @@ inline std::string compressedImage(Time stamp, const std::string& format,
   return Bytes().header(0, stamp, frame).str(format).str(encoded).str();
 }
 
-inline std::filesystem::path writeTemp(const std::string& bytes, const std::string& tag) {
+// The connection header of a decoded type on `topic`.
+inline formats::RosbagConnectionHeader connectionOf(const std::string& topic,
+                                                    const RosMessageType& type) {
+  return {topic, type.name, type.md5sum, "# test\n", "", false};
+}
+inline formats::RosbagConnectionHeader connectionOf(const std::string& topic,
+                                                    const std::string& type,
+                                                    const std::string& md5sum) {
+  return {topic, type, md5sum, "# test\n", "", false};
+}
+
+// A fresh path in the temporary folder, "rosbag_TAG_PID_N.bag".
+inline std::filesystem::path tempPath(const std::string& tag) {
   static int n = 0;
-  const auto p =
-      std::filesystem::temp_directory_path() /
-      ("rosbag_" + tag + "_" + std::to_string(getpid()) + "_" + std::to_string(n++) + ".bag");
+  return std::filesystem::temp_directory_path() /
+         ("rosbag_" + tag + "_" + std::to_string(getpid()) + "_" + std::to_string(n++) + ".bag");
+}
+
+inline std::filesystem::path writeTemp(const std::string& bytes, const std::string& tag) {
+  const auto p = tempPath(tag);
   std::ofstream(p, std::ios::binary) << bytes;
   return p;
+}
+
+inline std::string readBytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 }  // namespace strata::drivers::testbag

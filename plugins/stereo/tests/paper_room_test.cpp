@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
-#include "calibration.h"
 #include "stereo_matcher.h"
 #include "stereo_sequence.h"
+#include "strata/formats/calibration_yaml.h"
 
 namespace strata::stereo {
 namespace {
@@ -21,7 +21,7 @@ void expectMatchesTruth(StereoAlgorithm alg, double min_good) {
     GTEST_SKIP() << dir << " has no rendered frame 100 (run strata sim)";
   }
   const drivers::StereoSequence seq(dir / "stereo");
-  const drivers::Calibration cal = drivers::loadCalibration(dir / "calibration.yaml");
+  const formats::Calibration cal = formats::loadCalibration(dir / "calibration.yaml");
   const auto frame = drivers::makeStereoFrame(seq, 100, false, cal.stereo);
   const cv::Mat truth =
       cv::imread((dir / "stereo" / "disparity" / "000100.png").string(), cv::IMREAD_UNCHANGED);

@@ -1,7 +1,7 @@
 // Tests of the simulator: laser ranges against hand-computed distances, stereo images that
 // OpenCV's block matcher reads correctly, determinism, scene-file errors, ground truth (the grid
-// and the OctoMap tree), the camera trajectory, and the CARMEN log read back with the drivers'
-// reader.
+// and the OctoMap tree), the camera trajectory, and the CARMEN log read back with the formats
+// library's reader (and the dataset with driver.dataset).
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 #include <sys/wait.h>
@@ -21,10 +21,10 @@
 #include "render.h"
 #include "scene.h"
 #include "strata/error.h"
+#include "strata/formats/carmen.h"
 #include "writer.h"
 
 #ifdef STRATA_HAVE_DRIVERS
-#include "carmen_reader.h"
 #include "dataset_driver.h"
 #include "strata/messages.h"
 #include "strata/testing.h"
@@ -403,7 +403,7 @@ TEST_F(SimDataset, GroundTruthIsAMapServerMap) {
   EXPECT_EQ(img.at<std::uint8_t>(167 - 44, 46), 0);  // (2.3, 2.2): table 1
   const std::string yaml = readFile(*dir_ / "ground_truth.yaml");
   for (const char* k :
-       {"image: ground_truth.pgm", "resolution: 0.05", "origin: [0, 0, 0.0]", "negate: 0",
+       {"image: ground_truth.pgm", "resolution: 0.05", "origin: [0, 0, 0]", "negate: 0",
         "occupied_thresh: 0.65", "free_thresh: 0.196", "mode: trinary"}) {
     EXPECT_NE(yaml.find(k), std::string::npos) << k << " in\n" << yaml;
   }
@@ -570,20 +570,19 @@ TEST_F(SimDataset, TimesAreExactNanoseconds) {
   EXPECT_EQ(times.substr(0, 42), "1000000000.000000000\n1000000010.000000000\n");
 }
 
-#ifdef STRATA_HAVE_DRIVERS
 TEST_F(SimDataset, ScanLogParsesWithTheCarmenReader) {
-  drivers::CarmenReader::Options strict;
+  formats::CarmenReader::Options strict;
   strict.strict = true;
-  drivers::CarmenReader reader(*dir_ / "scan.clf", strict);
-  drivers::CarmenRecord r;
-  std::map<drivers::CarmenKind, int> count;
+  formats::CarmenReader reader(*dir_ / "scan.clf", strict);
+  formats::CarmenRecord r;
+  std::map<formats::CarmenKind, int> count;
   Time last_scan = 0;
   int scans = 0;
   const Trajectory traj(scene_->path);
   double max_odom_error = 0;
   while (reader.next(r)) {
     ++count[r.kind];
-    if (r.kind != drivers::CarmenKind::kRobotLaser1) continue;
+    if (r.kind != formats::CarmenKind::kRobotLaser1) continue;
     ASSERT_TRUE(r.has_config);
     EXPECT_NEAR(r.config.fov, 270 * M_PI / 180, 1e-8);
     EXPECT_NEAR(r.config.angular_resolution, 0.5 * M_PI / 180, 1e-8);
@@ -601,14 +600,15 @@ TEST_F(SimDataset, ScanLogParsesWithTheCarmenReader) {
   }
   EXPECT_EQ(reader.malformed(), 0u);
   EXPECT_EQ(reader.unknownTotal(), 0u);
-  EXPECT_EQ(count[drivers::CarmenKind::kOdom], 944);
-  EXPECT_EQ(count[drivers::CarmenKind::kRobotLaser1], 944);
+  EXPECT_EQ(count[formats::CarmenKind::kOdom], 944);
+  EXPECT_EQ(count[formats::CarmenKind::kRobotLaser1], 944);
   EXPECT_EQ(last_scan, Time{1000000000} * 1000000000 + Time{94300000000});
   // Noisy odometry drifts, but stays within a metre over one loop.
   EXPECT_GT(max_odom_error, 0.01);
   EXPECT_LT(max_odom_error, 1.0);
 }
 
+#ifdef STRATA_HAVE_DRIVERS
 TEST_F(SimDataset, DriverDatasetReadsItBack) {
   using drivers::DatasetDriver;
   auto runner = strata::testing::StageRunner::of<DatasetDriver>({{"path", dir_->string()},

@@ -1,6 +1,9 @@
-// CarmenReader: a line-by-line parser of CARMEN robot logs (.clf, .log, plain or gzip).
+// CARMEN robot logs (.clf, .log; Thrun, Montemerlo et al., CARMEN, the Carnegie Mellon Robot
+// Navigation Toolkit): one message per text line, the message name first, every line ending
+// with `ipc_timestamp ipc_hostname logger_timestamp`. CarmenReader parses them line by line
+// (plain or gzip); CarmenWriter and formatCarmenLine() write the same lines.
 //
-// Contract
+// Reader contract (CarmenReader)
 // - The constructor opens the file (plain text or gzip, told apart by the gzip magic bytes
 //   1f 8b; both are read through zlib, which passes plain files through). A file that cannot
 //   be opened throws strata::InputError naming the path.
@@ -26,7 +29,34 @@
 //   decimal text to integer nanoseconds by strata/formats/time_text.h (exact decimals, so that
 //   a relations file's "1134864645.90321" equals the log's "1134864645.903210" to the
 //   nanosecond; exponents such as GMapping-corrected logs' "4.4e-38" through a double).
-//   Numbers are read by formats::parseNumber (a leading '+' accepted).
+//   Numbers are read by parseNumber (field_lines.h: a leading '+' accepted; "inf", "nan" and
+//   exponents are numbers).
+//
+// Writer contract (formatCarmenLine, CarmenWriter)
+// - formatCarmenLine() writes one record as the line of its kind (layouts above, and
+//   carmenLayout()), without the newline; what the reader reads from that line is the record:
+//     ODOM        odom, tv, rv, accel
+//     FLASER      ranges, laser_pose, robot_pose (the reader adds guessFlaserGeometry(n))
+//     RLASER      the same
+//     ROBOTLASER1 config, ranges, remissions, laser_pose, robot_pose, tv, rv, forward_safety,
+//                 side_safety, turn_axis
+//   plus, for every kind, stamp, host and logger_timestamp. Fields the kind does not carry
+//   (and `line`, `has_config`) are not written.
+// - Lossless: the stamp goes through formatDecimalSeconds() (nine decimals: the same ns back);
+//   every other number is written in the shortest text that reads back to the same value
+//   (std::to_chars: doubles as doubles, ranges and remissions as floats, except the two
+//   floats, +-7.038531e-26, whose shortest text the reader's double would round elsewhere;
+//   "inf", "-inf", "nan" included; exponents where shorter, "1e-07"); laser_type and
+//   remission_mode as integers. Quantising (a sensor's resolution) is the caller's choice,
+//   made on the values.
+// - A record the reader would not read back is refused with strata::InputError before
+//   anything is written: a host that is empty or holds whitespace, a ROBOTLASER1 whose
+//   start_angle or angular_resolution is not finite.
+// - CarmenWriter writes a plain-text file (created or truncated; "cannot write PATH: why" as
+//   strata::RuntimeError): comment() writes "# TEXT" lines (one per line of TEXT), write() one
+//   record's line. close() flushes and reports a write error as RuntimeError naming the path;
+//   the destructor closes without reporting. linesWritten() counts every line, comments
+//   included, so a record's line number is known for the reader's "FILE:LINE" messages.
 #pragma once
 
 #include <cstdint>
@@ -41,7 +71,7 @@
 #include "strata/geometry.h"
 #include "strata/message.h"
 
-namespace strata::drivers {
+namespace strata::formats {
 
 enum class CarmenKind { kOdom, kFrontLaser, kRearLaser, kRobotLaser1 };
 
@@ -89,6 +119,10 @@ CarmenLaserConfig guessFlaserGeometry(std::size_t num_readings);
 // The message name of a kind: "ODOM", "FLASER", "RLASER", "ROBOTLASER1".
 const char* carmenKindName(CarmenKind kind);
 
+// The field layout of a kind's line, as a CARMEN log's header comments list it
+// ("ODOM x y theta tv rv accel ipc_timestamp ipc_hostname logger_timestamp").
+const char* carmenLayout(CarmenKind kind);
+
 class CarmenReader {
  public:
   struct Options {
@@ -133,4 +167,31 @@ class CarmenReader {
   std::string buffer_;
 };
 
-}  // namespace strata::drivers
+// The line of `record` (see the writer contract), without the newline.
+std::string formatCarmenLine(const CarmenRecord& record);
+
+class CarmenWriter {
+ public:
+  explicit CarmenWriter(const std::filesystem::path& path);
+  ~CarmenWriter();
+  CarmenWriter(const CarmenWriter&) = delete;
+  CarmenWriter& operator=(const CarmenWriter&) = delete;
+
+  // "# TEXT", one such line per line of `text`.
+  void comment(std::string_view text);
+  void write(const CarmenRecord& record);
+  // Flushes and closes; a write error is a RuntimeError naming the path.
+  void close();
+
+  const std::filesystem::path& path() const { return path_; }
+  std::size_t linesWritten() const { return lines_; }
+
+ private:
+  void put(const std::string& line);
+
+  std::filesystem::path path_;
+  void* file_ = nullptr;  // std::FILE*
+  std::size_t lines_ = 0;
+};
+
+}  // namespace strata::formats

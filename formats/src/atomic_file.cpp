@@ -1,4 +1,4 @@
-#include "atomic_file.h"
+#include "strata/formats/atomic_file.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -12,7 +12,7 @@
 
 #include "strata/error.h"
 
-namespace strata::io {
+namespace strata::formats {
 namespace {
 
 std::string osError(int err) { return std::strerror(err); }
@@ -109,4 +109,4 @@ void writeFileAtomically(const std::filesystem::path& target, std::string_view b
   file.commit();
 }
 
-}  // namespace strata::io
+}  // namespace strata::formats

@@ -1,10 +1,11 @@
-#include "carmen_reader.h"
+#include "strata/formats/carmen.h"
 
 #include <zlib.h>
 
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <system_error>
@@ -13,7 +14,7 @@
 #include "strata/formats/field_lines.h"
 #include "strata/formats/time_text.h"
 
-namespace strata::drivers {
+namespace strata::formats {
 namespace {
 
 gzFile asGz(void* p) { return static_cast<gzFile>(p); }
@@ -34,7 +35,7 @@ class FieldCursor {
 
   double number(const char* what) {
     std::optional<double> v;
-    if (error_.empty() && !(v = formats::parseNumber(f_[pos_]))) fail(what, "is not a number");
+    if (error_.empty() && !(v = parseNumber(f_[pos_]))) fail(what, "is not a number");
     ++pos_;
     return v.value_or(0.0);
   }
@@ -47,7 +48,7 @@ class FieldCursor {
   }
   Time stamp() {
     std::optional<Time> t;
-    if (error_.empty() && !(t = formats::parseDecimalSeconds(f_[pos_]))) {
+    if (error_.empty() && !(t = parseDecimalSeconds(f_[pos_]))) {
       fail("timestamp", "is not a number");
     }
     ++pos_;
@@ -77,7 +78,68 @@ class FieldCursor {
 
 constexpr std::size_t kTrailer = 3;  // ipc_timestamp ipc_hostname logger_timestamp
 
+// Appends " VALUE" in the shortest text that reads back to the same value (std::to_chars
+// without a format: the shorter of fixed and scientific, "inf" and "nan" as they are).
+template <typename T>
+void appendNumber(std::string& line, T value) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, value);
+  line += ' ';
+  line.append(buf, r.ptr);
+}
+
+void appendPose(std::string& line, const Pose2d& p) {
+  appendNumber(line, p.x);
+  appendNumber(line, p.y);
+  appendNumber(line, p.theta);
+}
+
+// A float as the reader reads it back: through a double. The float's shortest text nearly
+// always survives that double rounding; where it does not (of all 2^32 floats, only
+// +-7.038531e-26), the double's shortest text of the same value is written instead.
+void appendFloat(std::string& line, float value) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, value);
+  double back = 0.0;
+  const auto p = std::from_chars(buf, r.ptr, back);
+  const float read = static_cast<float>(back);
+  if (p.ec == std::errc() && std::memcmp(&read, &value, sizeof value) == 0) {
+    line += ' ';
+    line.append(buf, r.ptr);
+  } else if (std::isnan(value)) {
+    appendNumber(line, value);  // any NaN reads back as a NaN
+  } else {
+    appendNumber(line, static_cast<double>(value));
+  }
+}
+
+void appendValues(std::string& line, const std::vector<float>& values) {
+  appendNumber(line, values.size());
+  for (const float v : values) appendFloat(line, v);
+}
+
 }  // namespace
+
+const char* carmenLayout(CarmenKind k) {
+  switch (k) {
+    case CarmenKind::kOdom:
+      return "ODOM x y theta tv rv accel ipc_timestamp ipc_hostname logger_timestamp";
+    case CarmenKind::kFrontLaser:
+      return "FLASER num_readings [range_readings] x y theta odom_x odom_y odom_theta "
+             "ipc_timestamp ipc_hostname logger_timestamp";
+    case CarmenKind::kRearLaser:
+      return "RLASER num_readings [range_readings] x y theta odom_x odom_y odom_theta "
+             "ipc_timestamp ipc_hostname logger_timestamp";
+    case CarmenKind::kRobotLaser1:
+      return "ROBOTLASER1 laser_type start_angle field_of_view angular_resolution "
+             "maximum_range accuracy remission_mode num_readings [range_readings] "
+             "num_remissions [remissions] laser_pose_x laser_pose_y laser_pose_theta "
+             "robot_pose_x robot_pose_y robot_pose_theta laser_tv laser_rv "
+             "forward_safety_dist side_safety_dist turn_axis ipc_timestamp ipc_hostname "
+             "logger_timestamp";
+  }
+  return "?";
+}
 
 const char* carmenKindName(CarmenKind k) {
   switch (k) {
@@ -194,7 +256,7 @@ void CarmenReader::reportMalformed(const std::string& reason) {
 
 bool CarmenReader::next(CarmenRecord& record) {
   while (readLine(buffer_)) {
-    const std::vector<std::string_view> fields = formats::splitFields(buffer_);
+    const std::vector<std::string_view> fields = splitFields(buffer_);
     if (fields.empty() || fields.front().front() == '#') continue;
     const std::string_view name = fields.front();
     CarmenKind kind;
@@ -329,4 +391,103 @@ bool CarmenReader::parse(CarmenKind kind, const std::vector<std::string_view>& f
   return true;
 }
 
-}  // namespace strata::drivers
+std::string formatCarmenLine(const CarmenRecord& r) {
+  if (r.host.empty() || r.host.find_first_of(" \t\r\n\v\f") != std::string::npos) {
+    throw InputError(std::string("a CARMEN ") + carmenKindName(r.kind) + " record's host '" +
+                     r.host + "' is not one word: the line would not read back");
+  }
+  std::string line = carmenKindName(r.kind);
+  line.reserve(64 + 10 * (r.ranges.size() + r.remissions.size()));
+  switch (r.kind) {
+    case CarmenKind::kOdom:
+      appendPose(line, r.odom);
+      appendNumber(line, r.tv);
+      appendNumber(line, r.rv);
+      appendNumber(line, r.accel);
+      break;
+    case CarmenKind::kFrontLaser:
+    case CarmenKind::kRearLaser:
+      appendValues(line, r.ranges);
+      appendPose(line, r.laser_pose);
+      appendPose(line, r.robot_pose);
+      break;
+    case CarmenKind::kRobotLaser1: {
+      const CarmenLaserConfig& c = r.config;
+      if (!(std::isfinite(c.start_angle) && std::isfinite(c.angular_resolution))) {
+        // The reader refuses such a line: no beam would have a direction.
+        throw InputError(
+            "a CARMEN ROBOTLASER1 record's start_angle or angular_resolution "
+            "is not finite: the line would not read back");
+      }
+      appendNumber(line, c.laser_type);
+      appendNumber(line, c.start_angle);
+      appendNumber(line, c.fov);
+      appendNumber(line, c.angular_resolution);
+      appendNumber(line, c.max_range);
+      appendNumber(line, c.accuracy);
+      appendNumber(line, c.remission_mode);
+      appendValues(line, r.ranges);
+      appendValues(line, r.remissions);
+      appendPose(line, r.laser_pose);
+      appendPose(line, r.robot_pose);
+      appendNumber(line, r.tv);
+      appendNumber(line, r.rv);
+      appendNumber(line, r.forward_safety);
+      appendNumber(line, r.side_safety);
+      appendNumber(line, r.turn_axis);
+      break;
+    }
+  }
+  line += ' ';
+  line += formatDecimalSeconds(r.stamp);
+  line += ' ';
+  line += r.host;
+  appendNumber(line, r.logger_timestamp);
+  return line;
+}
+
+CarmenWriter::CarmenWriter(const std::filesystem::path& path) : path_(path) {
+  std::FILE* f = std::fopen(path_.c_str(), "wb");
+  if (f == nullptr) {
+    throw RuntimeError("cannot write CARMEN log '" + path_.string() + "': " + std::strerror(errno));
+  }
+  file_ = f;
+}
+
+CarmenWriter::~CarmenWriter() {
+  if (file_ != nullptr) std::fclose(static_cast<std::FILE*>(file_));
+}
+
+void CarmenWriter::put(const std::string& line) {
+  if (file_ == nullptr) throw RuntimeError("CARMEN log '" + path_.string() + "' is closed");
+  std::FILE* f = static_cast<std::FILE*>(file_);
+  std::fwrite(line.data(), 1, line.size(), f);
+  std::fputc('\n', f);
+  ++lines_;
+}
+
+void CarmenWriter::comment(std::string_view text) {
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t end = text.find('\n', start);
+    const std::string_view part = text.substr(start, end - start);
+    put(part.empty() ? std::string("#") : "# " + std::string(part));
+    if (end == std::string_view::npos) break;
+    start = end + 1;
+  }
+}
+
+void CarmenWriter::write(const CarmenRecord& record) { put(formatCarmenLine(record)); }
+
+void CarmenWriter::close() {
+  if (file_ == nullptr) return;
+  std::FILE* f = static_cast<std::FILE*>(file_);
+  file_ = nullptr;
+  const bool bad = std::ferror(f) != 0;
+  const int rc = std::fclose(f);
+  if (bad || rc != 0) {
+    throw RuntimeError("error writing CARMEN log '" + path_.string() + "'");
+  }
+}
+
+}  // namespace strata::formats

@@ -1,5 +1,7 @@
 // Atomic file output: a reader of the target path sees either the old file or the complete new
-// one, never a half-written file, even if the process dies mid-write.
+// one, never a half-written file, even if the process dies mid-write. Every writer of a result
+// file uses it (io.trajectory_writer, io.map_writer, io.octomap_writer, io.cloud_writer,
+// eval.detection, saveMapServerMap()).
 //
 // Contract
 // - AtomicFile(target) creates the target's missing parent directories and opens a temporary
@@ -8,6 +10,9 @@
 //   open() of the target would be.
 // - write() appends bytes; commit() flushes them to disk (fsync) and renames the temporary
 //   over the target, replacing any old file. After commit() the object is spent.
+// - A library that writes files only by name (PCL's PCD and PLY writers) may write tempPath()
+//   instead of calling write(), provided it writes that file in place (opens and truncates it,
+//   does not replace it by a rename of its own): commit() flushes and renames the same file.
 // - Destroying an AtomicFile that was not committed removes the temporary and leaves the
 //   target untouched: an exception between open and commit never leaves a partial file.
 // - Every failure throws strata::RuntimeError naming the path and the OS error.
@@ -16,7 +21,7 @@
 #include <filesystem>
 #include <string_view>
 
-namespace strata::io {
+namespace strata::formats {
 
 class AtomicFile {
  public:
@@ -43,4 +48,4 @@ class AtomicFile {
 // Writes `bytes` to `target` atomically (see AtomicFile).
 void writeFileAtomically(const std::filesystem::path& target, std::string_view bytes);
 
-}  // namespace strata::io
+}  // namespace strata::formats

@@ -1,4 +1,4 @@
-#include "rosbag_reader.h"
+#include "strata/formats/rosbag.h"
 
 #include <bzlib.h>
 #include <fcntl.h>
@@ -14,7 +14,7 @@
 
 #include "strata/error.h"
 
-namespace strata::drivers {
+namespace strata::formats {
 namespace {
 
 constexpr char kMagic[] = "#ROSBAG V2.0\n";
@@ -880,4 +880,272 @@ std::string RosbagReader::compression() const {
   return out.empty() ? "none" : out;
 }
 
-}  // namespace strata::drivers
+// ---------------------------------------------------------------------------------------------
+// RosbagWriter
+
+namespace {
+
+// The bag header record's size on disk, padding included: rosbag's, so that tools that
+// rewrite the header in place find the room they expect.
+constexpr std::size_t kBagHeaderRecordLen = 4096;
+
+// Little-endian integers and the pieces of records.
+void putLe32(std::string& out, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) out += static_cast<char>((v >> (8 * i)) & 0xff);
+}
+void putLe64(std::string& out, std::uint64_t v) {
+  putLe32(out, static_cast<std::uint32_t>(v));
+  putLe32(out, static_cast<std::uint32_t>(v >> 32));
+}
+void putRosTime(std::string& out, Time t) {
+  putLe32(out, static_cast<std::uint32_t>(t / kNanosPerSecond));
+  putLe32(out, static_cast<std::uint32_t>(t % kNanosPerSecond));
+}
+// A header field "name=value", with its length.
+void putField(std::string& out, std::string_view name, std::string_view value) {
+  putLe32(out, static_cast<std::uint32_t>(name.size() + 1 + value.size()));
+  out.append(name);
+  out += '=';
+  out.append(value);
+}
+void putFieldU32(std::string& out, std::string_view name, std::uint32_t v) {
+  std::string b;
+  putLe32(b, v);
+  putField(out, name, b);
+}
+void putFieldU64(std::string& out, std::string_view name, std::uint64_t v) {
+  std::string b;
+  putLe64(b, v);
+  putField(out, name, b);
+}
+void putFieldTime(std::string& out, std::string_view name, Time t) {
+  std::string b;
+  putRosTime(b, t);
+  putField(out, name, b);
+}
+void putFieldOp(std::string& out, std::uint8_t op) {
+  putField(out, "op", std::string_view(reinterpret_cast<const char*>(&op), 1));
+}
+void putRecord(std::string& out, const std::string& header, std::string_view data) {
+  putLe32(out, static_cast<std::uint32_t>(header.size()));
+  out += header;
+  putLe32(out, static_cast<std::uint32_t>(data.size()));
+  out.append(data);
+}
+
+std::string deflateBz2(const std::string& in) {
+  // bzip2's documented bound for its output: 1% more than the input plus 600 bytes.
+  std::string out(in.size() + in.size() / 100 + 601, '\0');
+  unsigned n = static_cast<unsigned>(out.size());
+  const int rc = BZ2_bzBuffToBuffCompress(out.data(), &n, const_cast<char*>(in.data()),
+                                          static_cast<unsigned>(in.size()), 9, 0, 0);
+  if (rc != BZ_OK) throw RuntimeError("bzip2 compression failed (" + std::to_string(rc) + ")");
+  out.resize(n);
+  return out;
+}
+
+std::string deflateLz4(const std::string& in) {
+  std::string out(LZ4F_compressFrameBound(in.size(), nullptr), '\0');
+  const std::size_t n = LZ4F_compressFrame(out.data(), out.size(), in.data(), in.size(), nullptr);
+  if (LZ4F_isError(n)) {
+    throw RuntimeError(std::string("lz4 compression failed (") + LZ4F_getErrorName(n) + ")");
+  }
+  out.resize(n);
+  return out;
+}
+
+}  // namespace
+
+RosbagWriter::RosbagWriter(const std::filesystem::path& path, Options options)
+    : path_(path), options_(std::move(options)) {
+  const std::string& c = options_.compression;
+  if (c != "none" && c != "bz2" && c != "lz4") {
+    throw InputError("ROS bag '" + path_.string() + "': chunk compression '" + c +
+                     "' is not supported (none, bz2, lz4)");
+  }
+  out_.open(path_, std::ios::binary | std::ios::trunc);
+  if (!out_) {
+    throw RuntimeError("cannot write ROS bag '" + path_.string() + "': " + std::strerror(errno));
+  }
+  put(std::string(kMagic, kMagicLen));
+  writeBagHeader(0, 0, 0);
+}
+
+RosbagWriter::~RosbagWriter() {
+  try {
+    close();
+  } catch (...) {
+    // Reported only by an explicit close().
+  }
+}
+
+void RosbagWriter::put(const std::string& bytes) {
+  out_.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (!out_) throw RuntimeError("error writing ROS bag '" + path_.string() + "'");
+  pos_ += bytes.size();
+}
+
+void RosbagWriter::writeBagHeader(std::uint64_t index_pos, std::uint32_t conns,
+                                  std::uint32_t chunks) {
+  std::string header;
+  putFieldU64(header, "index_pos", index_pos);
+  putFieldU32(header, "conn_count", conns);
+  putFieldU32(header, "chunk_count", chunks);
+  putFieldOp(header, kOpBagHeader);
+  std::string record;
+  putRecord(record, header, std::string(kBagHeaderRecordLen - 8 - header.size(), ' '));
+  put(record);
+}
+
+std::string RosbagWriter::connectionRecord(std::uint32_t id) const {
+  const RosbagConnectionHeader& c = connections_[id];
+  std::string header, data;
+  putFieldOp(header, kOpConnection);
+  putFieldU32(header, "conn", id);
+  putField(header, "topic", c.topic);
+  putField(data, "topic", c.topic);
+  putField(data, "type", c.type);
+  putField(data, "md5sum", c.md5sum);
+  putField(data, "message_definition", c.message_definition);
+  if (!c.callerid.empty()) putField(data, "callerid", c.callerid);
+  if (c.latching) putField(data, "latching", "1");
+  std::string record;
+  putRecord(record, header, data);
+  return record;
+}
+
+std::uint32_t RosbagWriter::addConnection(const RosbagConnectionHeader& header) {
+  if (closed_) throw RuntimeError("ROS bag '" + path_.string() + "' is closed");
+  if (header.topic.empty()) {
+    throw InputError("ROS bag '" + path_.string() + "': a connection needs a topic");
+  }
+  connections_.push_back(header);
+  recorded_.push_back(false);
+  return static_cast<std::uint32_t>(connections_.size() - 1);
+}
+
+void RosbagWriter::write(std::uint32_t connection, Time time, const void* data, std::size_t size) {
+  if (closed_) throw RuntimeError("ROS bag '" + path_.string() + "' is closed");
+  if (connection >= connections_.size()) {
+    throw InputError("ROS bag '" + path_.string() + "': no connection " +
+                     std::to_string(connection) + " (" + std::to_string(connections_.size()) +
+                     " added)");
+  }
+  if (time < 0 || time / kNanosPerSecond > std::numeric_limits<std::uint32_t>::max()) {
+    throw InputError("ROS bag '" + path_.string() + "': time " + std::to_string(time) +
+                     " ns is not a ROS time (uint32 seconds since 1970)");
+  }
+  if (size > std::numeric_limits<std::uint32_t>::max()) {
+    throw InputError("ROS bag '" + path_.string() + "': a " + std::to_string(size) +
+                     "-byte message does not fit in a record (4 GiB at most)");
+  }
+  Pending& p = pending_;
+  if (!recorded_[connection]) {
+    p.records += connectionRecord(connection);
+    recorded_[connection] = true;
+  }
+  const std::uint64_t offset = p.records.size();
+  if (offset > std::numeric_limits<std::uint32_t>::max()) {
+    throw InputError("ROS bag '" + path_.string() + "': a chunk over 4 GiB (chunk_size " +
+                     std::to_string(options_.chunk_size) + ")");
+  }
+  std::string header;
+  putFieldOp(header, kOpMessageData);
+  putFieldU32(header, "conn", connection);
+  putFieldTime(header, "time", time);
+  putRecord(p.records, header, std::string_view(static_cast<const char*>(data), size));
+  p.start = p.index.empty() ? time : std::min(p.start, time);
+  p.end = p.index.empty() ? time : std::max(p.end, time);
+  p.index[connection].emplace_back(time, static_cast<std::uint32_t>(offset));
+  if (options_.layout) {
+    p.messages.push_back({connection, time, chunks_.size(), offset, p.records.size()});
+  }
+  if (p.records.size() >= options_.chunk_size) closeChunk();
+}
+
+void RosbagWriter::closeChunk() {
+  if (closed_) throw RuntimeError("ROS bag '" + path_.string() + "' is closed");
+  Pending& p = pending_;
+  if (p.index.empty()) return;  // nothing written since the last chunk
+  if (p.records.size() > std::numeric_limits<std::uint32_t>::max()) {
+    throw InputError("ROS bag '" + path_.string() + "': a chunk over 4 GiB");
+  }
+  const std::string& c = options_.compression;
+  const std::string data = c == "bz2"   ? deflateBz2(p.records)
+                           : c == "lz4" ? deflateLz4(p.records)
+                                        : std::string();
+  const std::string_view stored = c == "none" ? std::string_view(p.records) : data;
+  ChunkLayout chunk;
+  chunk.pos = pos_;
+  chunk.size = p.records.size();
+  chunk.data_len = stored.size();
+  chunk.start_time = p.start;
+  chunk.end_time = p.end;
+  std::string header;
+  putField(header, "compression", c);
+  putFieldOp(header, kOpChunk);
+  putFieldU32(header, "size", static_cast<std::uint32_t>(p.records.size()));
+  chunk.data_pos = chunk.pos + 4 + header.size() + 4;
+  std::string record;
+  putRecord(record, header, stored);
+  put(record);
+  chunk.end = pos_;
+  std::map<std::uint32_t, std::uint32_t> counts;
+  for (const auto& [conn, entries] : p.index) {
+    std::string index_header, index_data;
+    putFieldOp(index_header, kOpIndexData);
+    putFieldU32(index_header, "ver", 1);
+    putFieldU32(index_header, "conn", conn);
+    putFieldU32(index_header, "count", static_cast<std::uint32_t>(entries.size()));
+    for (const auto& [t, offset] : entries) {
+      putRosTime(index_data, t);
+      putLe32(index_data, offset);
+    }
+    std::string index_record;
+    putRecord(index_record, index_header, index_data);
+    put(index_record);
+    counts[conn] = static_cast<std::uint32_t>(entries.size());
+  }
+  chunk.index_end = pos_;
+  chunks_.push_back(chunk);
+  chunk_counts_.push_back(std::move(counts));
+  messages_.insert(messages_.end(), p.messages.begin(), p.messages.end());
+  pending_ = Pending{};
+}
+
+void RosbagWriter::close() {
+  if (closed_) return;
+  closeChunk();
+  closed_ = true;
+  if (options_.index) {
+    const std::uint64_t index_pos = pos_;
+    for (std::uint32_t id = 0; id < connections_.size(); ++id) put(connectionRecord(id));
+    for (std::size_t k = 0; k < chunks_.size(); ++k) {
+      std::string header, data;
+      putFieldOp(header, kOpChunkInfo);
+      putFieldU32(header, "ver", 1);
+      putFieldU64(header, "chunk_pos", chunks_[k].pos);
+      putFieldTime(header, "start_time", chunks_[k].start_time);
+      putFieldTime(header, "end_time", chunks_[k].end_time);
+      putFieldU32(header, "count", static_cast<std::uint32_t>(chunk_counts_[k].size()));
+      for (const auto& [conn, n] : chunk_counts_[k]) {
+        putLe32(data, conn);
+        putLe32(data, n);
+      }
+      std::string record;
+      putRecord(record, header, data);
+      put(record);
+    }
+    // The bag header, now that the index position is known: same size, same place.
+    const std::uint64_t end = pos_;
+    out_.seekp(static_cast<std::streamoff>(kMagicLen));
+    pos_ = kMagicLen;
+    writeBagHeader(index_pos, static_cast<std::uint32_t>(connections_.size()),
+                   static_cast<std::uint32_t>(chunks_.size()));
+    pos_ = end;
+  }
+  out_.close();
+  if (out_.fail()) throw RuntimeError("error writing ROS bag '" + path_.string() + "'");
+}
+
+}  // namespace strata::formats

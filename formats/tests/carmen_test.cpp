@@ -1,17 +1,23 @@
-// Tests of CarmenReader on the real logs in ../shared/data and on small hand-made files.
+// Tests of the CARMEN log format (carmen.h): CarmenReader on the real logs in ../shared/data and
+// on small hand-made files, and CarmenWriter's lines read back field by field.
 // The expected counts were taken independently of this code, with
 //   grep -c '^FLASER' mit-csail.clf                         -> 1988 (and 0 ODOM lines)
 //   zcat intel-corrected.log.gz | grep -c '^FLASER'        -> 910  (ODOM 14541, NEFF 910)
 //   zcat orebro-corrected.log.gz | grep -c '^FLASER'       -> 237  (ODOM 255, NEFF 237)
-#include "carmen_reader.h"
+#include "strata/formats/carmen.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <fstream>
+#include <limits>
+#include <random>
 #include <set>
 #include <sstream>
 #include <string>
@@ -20,7 +26,7 @@
 #include "strata/error.h"
 #include "strata/formats/relations.h"
 
-namespace strata::drivers {
+namespace strata::formats {
 namespace {
 
 namespace fs = std::filesystem;
@@ -133,10 +139,10 @@ TEST(CarmenReader, EveryMitCsailRelationStampIsAScanStamp) {
   ASSERT_TRUE(std::is_sorted(stamps.begin(), stamps.end()));
 
   // The relations file read as `strata eval traj` reads it: the same stamp rule as the log's.
-  const std::vector<formats::Relation> relations = formats::loadRelations(kMitRelations);
+  const std::vector<Relation> relations = loadRelations(kMitRelations);
   std::set<Time> distinct;
   Time worst = 0;
-  for (const formats::Relation& r : relations) {
+  for (const Relation& r : relations) {
     for (const Time t : {r.t1, r.t2}) {
       distinct.insert(t);
       const auto it = std::lower_bound(stamps.begin(), stamps.end(), t);
@@ -356,5 +362,316 @@ TEST(CarmenReader, TruncatedGzipEndsWithAWarningNotACrash) {
   fs::remove(p);
 }
 
+// ---------------------------------------------------------------------------------------------
+// CarmenWriter: its lines read back by CarmenReader, field by field.
+
+// Bitwise equality: NaN equals NaN, -0 differs from 0.
+template <typename T>
+bool same(T a, T b) {
+  return std::memcmp(&a, &b, sizeof(T)) == 0;
+}
+
+void expectSamePose(const Pose2d& a, const Pose2d& b, const char* what) {
+  EXPECT_TRUE(same(a.x, b.x) && same(a.y, b.y) && same(a.theta, b.theta))
+      << what << ": (" << a.x << ", " << a.y << ", " << a.theta << ") read back as (" << b.x << ", "
+      << b.y << ", " << b.theta << ")";
+}
+
+void expectSameValues(const std::vector<float>& a, const std::vector<float>& b, const char* what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_TRUE(same(a[i], b[i])) << what << "[" << i << "]: " << a[i] << " read back as " << b[i];
+  }
+}
+
+// What the reader gives back for a written record: the fields its kind carries.
+void expectReadBack(const CarmenRecord& w, const CarmenRecord& r) {
+  EXPECT_EQ(r.kind, w.kind);
+  EXPECT_EQ(r.stamp, w.stamp);
+  EXPECT_EQ(r.host, w.host);
+  EXPECT_TRUE(same(r.logger_timestamp, w.logger_timestamp))
+      << w.logger_timestamp << " read back as " << r.logger_timestamp;
+  switch (w.kind) {
+    case CarmenKind::kOdom:
+      expectSamePose(w.odom, r.odom, "odom");
+      EXPECT_TRUE(same(r.tv, w.tv) && same(r.rv, w.rv) && same(r.accel, w.accel));
+      break;
+    case CarmenKind::kFrontLaser:
+    case CarmenKind::kRearLaser: {
+      expectSameValues(w.ranges, r.ranges, "ranges");
+      expectSamePose(w.laser_pose, r.laser_pose, "laser pose");
+      expectSamePose(w.robot_pose, r.robot_pose, "robot pose");
+      EXPECT_FALSE(r.has_config);
+      const CarmenLaserConfig g = guessFlaserGeometry(w.ranges.size());
+      EXPECT_EQ(r.config.angular_resolution, g.angular_resolution);
+      EXPECT_EQ(r.config.fov, g.fov);
+      break;
+    }
+    case CarmenKind::kRobotLaser1:
+      EXPECT_TRUE(r.has_config);
+      EXPECT_EQ(r.config.laser_type, w.config.laser_type);
+      EXPECT_TRUE(same(r.config.start_angle, w.config.start_angle));
+      EXPECT_TRUE(same(r.config.fov, w.config.fov));
+      EXPECT_TRUE(same(r.config.angular_resolution, w.config.angular_resolution));
+      EXPECT_TRUE(same(r.config.max_range, w.config.max_range));
+      EXPECT_TRUE(same(r.config.accuracy, w.config.accuracy));
+      EXPECT_EQ(r.config.remission_mode, w.config.remission_mode);
+      expectSameValues(w.ranges, r.ranges, "ranges");
+      expectSameValues(w.remissions, r.remissions, "remissions");
+      expectSamePose(w.laser_pose, r.laser_pose, "laser pose");
+      expectSamePose(w.robot_pose, r.robot_pose, "robot pose");
+      EXPECT_TRUE(same(r.tv, w.tv) && same(r.rv, w.rv));
+      EXPECT_TRUE(same(r.forward_safety, w.forward_safety));
+      EXPECT_TRUE(same(r.side_safety, w.side_safety));
+      EXPECT_TRUE(same(r.turn_axis, w.turn_axis));
+      break;
+  }
+}
+
+CarmenRecord odomRecord(Time stamp, double x, double y, double theta) {
+  CarmenRecord r;
+  r.kind = CarmenKind::kOdom;
+  r.stamp = stamp;
+  r.host = "b21";
+  r.logger_timestamp = toSeconds(stamp);
+  r.odom = {x, y, theta};
+  return r;
+}
+
+// Records of every kind with the values a text format gets wrong: stamps to the nanosecond
+// (the extremes of int64 ns included), thirds, tiny and huge magnitudes, -0, infinities, NaN,
+// a 0.25-degree scan of random float ranges.
+std::vector<CarmenRecord> awkwardRecords() {
+  std::vector<CarmenRecord> out;
+  CarmenRecord odom = odomRecord(1134864629895182001, 1.0 / 3.0, -2.5e-7, M_PI);
+  odom.tv = 0.1;
+  odom.rv = -1e300;
+  odom.accel = -0.0;
+  odom.logger_timestamp = 4.4e-38;
+  out.push_back(odom);
+
+  CarmenRecord front;
+  front.kind = CarmenKind::kFrontLaser;
+  front.stamp = 1134864629981243999;
+  front.host = "nohost";
+  front.logger_timestamp = 0.086295;
+  const float inf = std::numeric_limits<float>::infinity();
+  // 0x1.5c87fap-84 (7.038531e-26) is the float whose shortest text, read as a double,
+  // rounds to the next float.
+  front.ranges = {1.40f,  81.91f,  0.0f,    inf,        -inf,        std::nanf(""),
+                  1e-30f, FLT_MAX, FLT_MIN, 3.0000002f, 1.0f / 3.0f, -0x1.5c87fap-84f};
+  front.laser_pose = {576.536523, -1e-9, -2.255213};
+  front.robot_pose = {576.4, 0.0, -0.0};
+  out.push_back(front);
+
+  CarmenRecord rear = front;
+  rear.kind = CarmenKind::kRearLaser;
+  rear.ranges.clear();  // no beams at all
+  rear.stamp = -1;      // before 1970 by 1 ns
+  out.push_back(rear);
+
+  CarmenRecord robot;
+  robot.kind = CarmenKind::kRobotLaser1;
+  robot.stamp = std::numeric_limits<Time>::max();
+  robot.host = "sim-robot_1";
+  robot.logger_timestamp = 1e22;
+  robot.config.laser_type = 4;
+  robot.config.start_angle = -2.0943951023931953;
+  robot.config.angular_resolution = M_PI / 720.0;
+  robot.config.fov = 960 * robot.config.angular_resolution;
+  robot.config.max_range = 30.0;
+  robot.config.accuracy = 0.01;
+  robot.config.remission_mode = 1;
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<float> range(0.0f, 30.0f);
+  for (int i = 0; i < 961; ++i) robot.ranges.push_back(range(rng));
+  robot.remissions = {0.0f, 0.5f, 1e6f};
+  robot.laser_pose = {1.1, 2.2, 0.3};
+  robot.robot_pose = {1.0, 2.0, 0.25};
+  robot.tv = 0.5;
+  robot.rv = -0.1;
+  robot.forward_safety = 0.4;
+  robot.side_safety = 0.2;
+  robot.turn_axis = 1e6;
+  out.push_back(robot);
+
+  out.push_back(odomRecord(std::numeric_limits<Time>::min(), -1e-320, 5e-324, -M_PI));
+  return out;
+}
+
+TEST(CarmenWriter, EveryKindReadsBackFieldByField) {
+  const fs::path p = fs::temp_directory_path() / ("carmen_roundtrip_" + std::to_string(getpid()));
+  const std::vector<CarmenRecord> records = awkwardRecords();
+  std::vector<std::size_t> lines;
+  {
+    CarmenWriter w(p);
+    w.comment("CARMEN log written by a test\n\nof every kind");  // three comment lines
+    for (const CarmenKind k : {CarmenKind::kOdom, CarmenKind::kFrontLaser, CarmenKind::kRearLaser,
+                               CarmenKind::kRobotLaser1}) {
+      w.comment(carmenLayout(k));
+    }
+    EXPECT_EQ(w.linesWritten(), 7u);
+    for (const CarmenRecord& r : records) {
+      w.write(r);
+      lines.push_back(w.linesWritten());
+    }
+    w.close();
+  }
+  CarmenReader::Options strict;
+  strict.strict = true;
+  CarmenReader reader(p, strict);
+  CarmenRecord r;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    SCOPED_TRACE("record " + std::to_string(i) + " (" + carmenKindName(records[i].kind) + ")");
+    ASSERT_TRUE(reader.next(r));
+    EXPECT_EQ(r.line, lines[i]);
+    expectReadBack(records[i], r);
+  }
+  EXPECT_FALSE(reader.next(r));
+  EXPECT_EQ(reader.linesRead(), lines.back());
+  EXPECT_EQ(reader.malformed(), 0u);
+  EXPECT_EQ(reader.unknownTotal(), 0u);
+  fs::remove(p);
+}
+
+TEST(CarmenWriter, WritesTheLinesOfEachKind) {
+  CarmenRecord odom = odomRecord(10'250'000'000, 1.0, 2.0, 0.5);
+  odom.tv = 0.1;
+  odom.rv = 0.2;
+  odom.host = "h";
+  EXPECT_EQ(formatCarmenLine(odom), "ODOM 1 2 0.5 0.1 0.2 0 10.250000000 h 10.25");
+
+  CarmenRecord front;
+  front.kind = CarmenKind::kFrontLaser;
+  front.ranges = {1.5f, 2.5f};
+  front.laser_pose = {1.0, 2.0, 0.5};
+  front.robot_pose = {1.0, 2.0, 0.5};
+  front.stamp = 10'500'000'000;
+  front.host = "h";
+  front.logger_timestamp = 10.5;
+  EXPECT_EQ(formatCarmenLine(front), "FLASER 2 1.5 2.5 1 2 0.5 1 2 0.5 10.500000000 h 10.5");
+  front.kind = CarmenKind::kRearLaser;
+  EXPECT_EQ(formatCarmenLine(front), "RLASER 2 1.5 2.5 1 2 0.5 1 2 0.5 10.500000000 h 10.5");
+
+  CarmenRecord robot;
+  robot.kind = CarmenKind::kRobotLaser1;
+  robot.config = {0, -1.5, 3.0, 1.5, 30.0, 0.01, 1};
+  robot.ranges = {1.0f, 2.0f, 30.0f};
+  robot.remissions = {10.0f};
+  robot.laser_pose = {1.1, 2.2, 0.3};
+  robot.robot_pose = {1.0, 2.0, 0.25};
+  robot.tv = 0.5;
+  robot.rv = -0.1;
+  robot.forward_safety = 0.4;
+  robot.stamp = 1234'567'890'500;
+  robot.host = "h";
+  robot.logger_timestamp = 1.0;
+  EXPECT_EQ(
+      formatCarmenLine(robot),
+      "ROBOTLASER1 0 -1.5 3 1.5 30 0.01 1 3 1 2 30 1 10 1.1 2.2 0.3 1 2 0.25 0.5 -0.1 0.4 0 0 "
+      "1234.567890500 h 1");
+}
+
+TEST(CarmenWriter, RefusesRecordsItsReaderWouldNotReadBack) {
+  CarmenRecord r = odomRecord(1, 0.0, 0.0, 0.0);
+  r.host = "";
+  EXPECT_THROW(formatCarmenLine(r), InputError);
+  r.host = "two words";
+  try {
+    formatCarmenLine(r);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'two words' is not one word"), std::string::npos)
+        << e.what();
+  }
+  r.host = "tab\there";
+  EXPECT_THROW(formatCarmenLine(r), InputError);
+  CarmenRecord robot = awkwardRecords()[3];
+  robot.config.angular_resolution = std::nan("");
+  EXPECT_THROW(formatCarmenLine(robot), InputError);
+  robot.config.angular_resolution = 0.01;
+  robot.config.start_angle = -std::numeric_limits<double>::infinity();
+  EXPECT_THROW(formatCarmenLine(robot), InputError);
+
+  // Nothing reaches the file for a refused record.
+  const fs::path p = fs::temp_directory_path() / ("carmen_refused_" + std::to_string(getpid()));
+  {
+    CarmenWriter w(p);
+    EXPECT_THROW(w.write(robot), InputError);
+    EXPECT_EQ(w.linesWritten(), 0u);
+    w.close();
+  }
+  EXPECT_EQ(fs::file_size(p), 0u);
+  fs::remove(p);
+
+  const fs::path missing = fs::temp_directory_path() / "no_such_dir_for_carmen" / "out.clf";
+  try {
+    CarmenWriter w(missing);
+    ADD_FAILURE() << "expected RuntimeError";
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find(missing.string()), std::string::npos) << e.what();
+  }
+}
+
+// A written log cut in the middle of its last line, and one with a garbage line: the reader
+// names the file and the line.
+TEST(CarmenWriter, CutOrGarbledLogsAreErrorsNamingFileAndLine) {
+  const fs::path p = fs::temp_directory_path() / ("carmen_cut_" + std::to_string(getpid()));
+  const std::vector<CarmenRecord> records = awkwardRecords();
+  {
+    CarmenWriter w(p);
+    w.comment("cut below");
+    for (const CarmenRecord& r : records) w.write(r);
+    w.close();
+  }
+  // Keep "ODOM -1e-320 5e-324" of the last line, without its newline.
+  std::string text;
+  {
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    text = s.str();
+  }
+  const std::size_t last = text.rfind("ODOM ");
+  ASSERT_NE(last, std::string::npos);
+  const std::size_t cut = text.find(' ', text.find(' ', last + 5) + 1);
+  fs::resize_file(p, cut);
+  {
+    CarmenReader::Options strict;
+    strict.strict = true;
+    CarmenReader reader(p, strict);
+    CarmenRecord r;
+    for (std::size_t i = 0; i + 1 < records.size(); ++i) ASSERT_TRUE(reader.next(r));
+    try {
+      reader.next(r);
+      ADD_FAILURE() << "expected InputError";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), p.string() +
+                                           ":6: too few fields: ODOM needs at least 9 after the "
+                                           "message name, the line has 2");
+    }
+  }
+  // Garbage where a number belongs: warned (not strict), skipped, the rest still read.
+  {
+    std::ofstream out(p, std::ios::binary | std::ios::app);
+    out << "\nODOM \xff\xfe 0 0 0 0 0 1.0 h 1.0\n" << formatCarmenLine(records[0]) << "\n";
+  }
+  std::vector<std::string> warnings;
+  CarmenReader::Options options;
+  options.warn = [&](const std::string& w) { warnings.push_back(w); };
+  CarmenReader reader(p, options);
+  CarmenRecord r;
+  std::size_t n = 0;
+  while (reader.next(r)) ++n;
+  EXPECT_EQ(n, records.size());  // all but the cut one, and the one after the garbage
+  ASSERT_EQ(warnings.size(), 2u);
+  EXPECT_EQ(warnings[0], p.string() +
+                             ":6: too few fields: ODOM needs at least 9 after the message name, "
+                             "the line has 2");
+  EXPECT_EQ(warnings[1], p.string() + ":7: field 2 of ODOM (pose) '\xff\xfe' is not a number");
+  expectReadBack(records[0], r);
+  fs::remove(p);
+}
+
 }  // namespace
-}  // namespace strata::drivers
+}  // namespace strata::formats

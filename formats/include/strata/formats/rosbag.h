@@ -1,5 +1,10 @@
-// RosbagReader: a reader of ROS1 bag files, format version 2.0, written from the public format
-// description (ROS wiki, "Bags/Format/2.0").
+// ROS1 bag files, format version 2.0 (the container: records, chunks, connections, index),
+// written from the public format description (ROS wiki, "Bags/Format/2.0"). RosbagReader
+// reads bags; RosbagWriter writes them. What the messages hold (their ROS serialization) is
+// not this file's business: plugins/drivers/rosbag_decode.h decodes the payloads.
+//
+// Its own library, strata::formats_rosbag (bzip2 and lz4 linked privately), so that what links
+// strata::formats does not need them.
 //
 // The format, in short
 // - The file starts with the line "#ROSBAG V2.0\n", then a sequence of records. A record is
@@ -15,7 +20,7 @@
 //   ver, chunk_pos, start_time, end_time, count; data = count x (uint32 conn, uint32 count)).
 // - lz4 chunks hold one LZ4 *frame* (lz4frame.h), bz2 chunks one bzip2 stream.
 //
-// Contract
+// Reader contract (RosbagReader)
 // - The constructor opens the file and reads only what is not compressed: the bag header, the
 //   index section (connections and chunk infos) and each chunk's record header (for its
 //   compression), plus the index data records after the first and last chunk of each
@@ -44,11 +49,39 @@
 //       messages are lost; the other chunks are still read;
 //     * a record inside a chunk whose lengths run past the chunk: the rest of that chunk is
 //       lost, with a warning.
+//
+// Writer contract (RosbagWriter)
+// - Writes what `rosbag record` writes: the "#ROSBAG V2.0" line; a bag header record padded
+//   to 4096 bytes (so that it is rewritten in place at close()); chunks of message records in
+//   write() order, a connection's record in the chunk of its first message, just before it,
+//   each chunk followed by one index data record (ver 1) per connection it holds; at
+//   close(), the index section: a connection record per connection (in addConnection()
+//   order), then a chunk info record (ver 1) per chunk; and the bag header's index_pos,
+//   conn_count and chunk_count. A connection record's header holds conn and topic, its data
+//   the connection header: topic, type, md5sum, message_definition, and callerid and
+//   latching=1 when set.
+// - A chunk is written once its uncompressed records reach Options::chunk_size (rosbag's
+//   default, 768 KiB), on closeChunk(), and at close(); an empty chunk is never written.
+//   Chunks are compressed with Options::compression: "none", "bz2" (one bzip2 stream, block
+//   size 900k) or "lz4" (one LZ4 frame, lz4frame.h, as roslz4 writes); any other name is an
+//   InputError at construction.
+// - With Options::index false, close() writes no index section and leaves the bag header's
+//   index_pos, conn_count and chunk_count 0: the bag a recorder leaves when it dies, which
+//   RosbagReader plays by scanning (for tests of readers).
+// - Connection ids are 0, 1, ... in addConnection() order. A message on an unknown
+//   connection, a time before 0 or past the uint32 seconds of a ROS time, or a payload over
+//   4 GiB is an InputError, and nothing is written for it.
+// - The file is created (or truncated) at construction; an I/O failure, there or later, is a
+//   RuntimeError naming the path. close() finishes the bag; the destructor does it when
+//   close() was not called, without reporting errors. After close(), chunks() (and, with
+//   Options::layout, messages()) say where every chunk and record landed: for tests that cut
+//   or damage a bag at a chosen place, and for tools that report on what they wrote.
 #pragma once
 
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <memory>
@@ -61,7 +94,7 @@
 
 #include "strata/message.h"
 
-namespace strata::drivers {
+namespace strata::formats {
 
 namespace rosbag_detail {
 struct RecordFields;
@@ -201,4 +234,91 @@ class RosbagReader {
   std::uint64_t messages_read_ = 0;
 };
 
-}  // namespace strata::drivers
+// What a publisher says about a connection: the connection header a writer stores.
+struct RosbagConnectionHeader {
+  std::string topic;
+  std::string type;    // "sensor_msgs/LaserScan"
+  std::string md5sum;  // of the message definition
+  std::string message_definition;
+  std::string callerid;   // written only when not empty
+  bool latching = false;  // written as latching=1 only when true
+};
+
+class RosbagWriter {
+ public:
+  struct Options {
+    std::string compression = "none";  // "none", "bz2", "lz4"
+    std::size_t chunk_size = 768 * 1024;
+    bool index = true;
+    bool layout = false;  // keep every message's MessageLayout (messages())
+  };
+  // Where a chunk landed; offsets in the file.
+  struct ChunkLayout {
+    std::uint64_t pos = 0;        // the chunk record
+    std::uint64_t data_pos = 0;   // its (compressed) data
+    std::uint64_t data_len = 0;   // bytes of (compressed) data
+    std::uint64_t size = 0;       // bytes of uncompressed records
+    std::uint64_t end = 0;        // just past the chunk record: its first index data record
+    std::uint64_t index_end = 0;  // just past its index data records
+    // The earliest and the latest message time.
+    Time start_time = 0, end_time = 0;
+  };
+  // Where a message record landed: offsets in its chunk's uncompressed records (in the file,
+  // for an uncompressed chunk, chunks()[chunk].data_pos + offset).
+  struct MessageLayout {
+    std::uint32_t connection = 0;
+    Time time = 0;
+    std::size_t chunk = 0;
+    std::uint64_t offset = 0;  // the message record
+    std::uint64_t end = 0;     // just past it
+  };
+
+  RosbagWriter(const std::filesystem::path& path, Options options);
+  explicit RosbagWriter(const std::filesystem::path& path) : RosbagWriter(path, Options{}) {}
+  ~RosbagWriter();
+  RosbagWriter(const RosbagWriter&) = delete;
+  RosbagWriter& operator=(const RosbagWriter&) = delete;
+
+  // The new connection's id.
+  std::uint32_t addConnection(const RosbagConnectionHeader& header);
+  // One message: `time` is its record (receipt) time, `data` its serialized payload.
+  void write(std::uint32_t connection, Time time, const void* data, std::size_t size);
+  void write(std::uint32_t connection, Time time, std::string_view data) {
+    write(connection, time, data.data(), data.size());
+  }
+  // Writes the chunk being filled now (if any): later messages go into a new chunk.
+  void closeChunk();
+  // The last chunk, the index section (unless Options::index is false), the bag header's
+  // final fields. Further calls do nothing.
+  void close();
+
+  const std::filesystem::path& path() const { return path_; }
+  const std::vector<ChunkLayout>& chunks() const { return chunks_; }
+  const std::vector<MessageLayout>& messages() const { return messages_; }
+
+ private:
+  struct Pending {  // the chunk being filled
+    std::string records;
+    std::map<std::uint32_t, std::vector<std::pair<Time, std::uint32_t>>> index;
+    std::vector<MessageLayout> messages;
+    Time start = 0, end = 0;
+  };
+  void put(const std::string& bytes);
+  void writeBagHeader(std::uint64_t index_pos, std::uint32_t conns, std::uint32_t chunks);
+  std::string connectionRecord(std::uint32_t id) const;
+
+  std::filesystem::path path_;
+  Options options_;
+  std::ofstream out_;
+  bool closed_ = false;
+  std::uint64_t pos_ = 0;  // bytes written so far
+  std::vector<RosbagConnectionHeader> connections_;
+  std::vector<bool> recorded_;  // by connection: its record is in a chunk already
+  Pending pending_;
+  std::vector<ChunkLayout> chunks_;
+  // By chunk: (connection, messages) for its chunk info record.
+  std::vector<std::map<std::uint32_t, std::uint32_t>> chunk_counts_;
+  std::vector<MessageLayout> messages_;
+};
+
+}  // namespace strata::formats
