@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration_fixture.h"
 #include "strata/error.h"
 #include "test_support.h"
 
@@ -27,30 +28,7 @@ void writeText(const fs::path& file, const std::string& text) {
   std::ofstream(file, std::ios::binary) << text;
 }
 
-// A valid calibration.yaml, one key per line, so that a test can replace line N (1-based) and
-// know which line the error must name.
-void writeCalibration(const fs::path& file, const std::map<int, std::string>& replace = {}) {
-  const std::vector<std::string> lines = {
-      "camera:",                                    // 1
-      "  width: 640",                               // 2
-      "  height: 480",                              // 3
-      "  fx: 554.256",                              // 4
-      "  fy: 554.25",                               // 5
-      "  cx: 319.5",                                // 6
-      "  cy: 239.5",                                // 7
-      "  baseline: 0.12",                           // 8
-      "laser_to_camera:",                           // 9
-      "  rotation: [0, 0, 1, -1, 0, 0, 0, -1, 0]",  // 10
-      "  translation: [0.05, -0.01, 0.23]",         // 11
-      "laser_height: 0.2",                          // 12
-  };
-  std::string text;
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    const auto it = replace.find(static_cast<int>(i + 1));
-    text += (it == replace.end() ? lines[i] : it->second) + "\n";
-  }
-  writeText(file, text);
-}
+using strata::testing::writeCalibration;
 
 // The message of the InputError that loading `file` throws ("" if it loads).
 std::string loadError(const std::filesystem::path& file) {

@@ -40,7 +40,8 @@ if(STRATA_BUILD_TESTS)
     tests/stereo_sequence_test.cpp tests/dataset_test.cpp
     tests/driver_defaults_test.cpp)
   target_sources(drivers_tests PRIVATE tests/rosbag_decode_test.cpp tests/rosbag_driver_test.cpp)
-  target_include_directories(drivers_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  target_include_directories(drivers_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests
+                                               ${PROJECT_SOURCE_DIR}/tests/support)
   # The stages run under strata::testing::StageRunner (strata/testing.h).
   target_link_libraries(drivers_tests PRIVATE strata_drivers_core strata::testing
                         GTest::gtest_main)

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "calibration_fixture.h"  // tests/support: calibrationLines(), writeCalibration()
+
 namespace strata::testing {
 
 namespace fs = std::filesystem;
@@ -51,37 +53,6 @@ inline std::string readText(const fs::path& file) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
-}
-
-// The lines of a valid calibration.yaml (1-based line numbers in the comments), so that a
-// test can replace one line and know which line the error must name.
-inline std::vector<std::string> calibrationLines(int width = 640, int height = 480) {
-  return {
-      "camera:",                                    // 1
-      "  width: " + std::to_string(width),          // 2
-      "  height: " + std::to_string(height),        // 3
-      "  fx: 554.256",                              // 4
-      "  fy: 554.25",                               // 5
-      "  cx: 319.5",                                // 6
-      "  cy: 239.5",                                // 7
-      "  baseline: 0.12",                           // 8
-      "laser_to_camera:",                           // 9
-      "  rotation: [0, 0, 1, -1, 0, 0, 0, -1, 0]",  // 10
-      "  translation: [0.05, -0.01, 0.23]",         // 11
-      "laser_height: 0.2",                          // 12
-  };
-}
-
-// Writes the calibration with line `replace.first` (1-based) replaced by the given text.
-inline void writeCalibration(const fs::path& file, std::map<int, std::string> replace = {},
-                             int width = 640, int height = 480) {
-  std::vector<std::string> lines = calibrationLines(width, height);
-  std::string text;
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    const auto it = replace.find(static_cast<int>(i + 1));
-    text += (it == replace.end() ? lines[i] : it->second) + "\n";
-  }
-  writeText(file, text);
 }
 
 // A textured grey image that differs per frame and side, so content checks are meaningful.
