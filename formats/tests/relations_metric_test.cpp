@@ -6,25 +6,15 @@
 #include <cmath>
 #include <vector>
 
+#include "trajectory_fixture.h"
+
 namespace strata::formats {
 namespace {
 
 constexpr Time kSec = kNanosPerSecond;
 
-Eigen::Isometry3d planar(double x, double y, double yaw) {
-  return poseFromXyzRpy(x, y, 0.0, 0.0, 0.0, yaw);
-}
-
-// A wavy loop, one pose per 0.1 s.
-std::vector<StampedPose> groundTruth(int n = 200) {
-  std::vector<StampedPose> out;
-  for (int i = 0; i < n; ++i) {
-    const double s = i * 0.05;
-    out.push_back({1000 * kSec + i * kSec / 10,
-                   planar(5 * std::cos(s), 3 * std::sin(s) + 0.3 * std::sin(7 * s), s + M_PI / 2)});
-  }
-  return out;
-}
+using strata::testing::groundTruth;  // tests/support/trajectory_fixture.h
+using strata::testing::planar;
 
 // Relations from a trajectory: consecutive poses and some far apart.
 std::vector<Relation> relationsOf(const std::vector<StampedPose>& truth) {
