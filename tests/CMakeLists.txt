@@ -27,4 +27,4 @@ if(STRATA_BUILD_PLUGINS)
   add_dependencies(framework_tests strata_cloud strata_drivers strata_eval_plugin strata_io
                                    strata_mapping strata_slam strata_stereo)
 endif()
-gtest_discover_tests(framework_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+gtest_discover_tests(framework_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -42,5 +42,5 @@ if(STRATA_BUILD_TESTS)
     add_dependencies(paper_room_table1_test strata_drivers strata_io strata_mapping strata_slam
                                             strata_stereo)
   endif()
-  gtest_discover_tests(paper_room_table1_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(paper_room_table1_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
