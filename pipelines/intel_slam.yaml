@@ -19,7 +19,15 @@ stages:
     # The bag's scan and odometry stamps both jitter (631 and 602 go backwards) while its order
     # is the true one: each scan follows its odometry message within a millisecond.
     params: {odom_lookup: arrival}
+  - id: graph
+    type: slam.pose_graph
+    in: {scan: log.scan, pose: slam.pose}
+    params: {constraints: constraints.txt}
   - id: trajectory
     type: io.trajectory_writer
-    in: {pose: slam.pose}
+    in: {trajectory: graph.trajectory}
     params: {path: intel_slam.tum}
+  - id: frontend_trajectory
+    type: io.trajectory_writer
+    in: {pose: slam.pose}
+    params: {path: frontend.tum}

@@ -16,7 +16,15 @@ stages:
   - id: slam
     type: slam.correlative
     in: {scan: log.scan, odom: log.odom}
+  - id: graph
+    type: slam.pose_graph
+    in: {scan: log.scan, pose: slam.pose}
+    params: {constraints: constraints.txt}
   - id: trajectory
     type: io.trajectory_writer
-    in: {pose: slam.pose}
+    in: {trajectory: graph.trajectory}
     params: {path: mit_csail_slam.tum}
+  - id: frontend_trajectory
+    type: io.trajectory_writer
+    in: {pose: slam.pose}
+    params: {path: frontend.tum}

@@ -1,8 +1,10 @@
 // io.trajectory_writer: records a pose stream and writes it as a TUM trajectory file.
 //
 // Contract
-// - Inputs `pose` (Pose2D) and `odom` (Odometry) are both optional, but exactly one must be
-//   wired: configure() throws InputError if neither or both are connected.
+// - Inputs `pose` (Pose2D), `odom` (Odometry) and `trajectory` (Trajectory2D) are all
+//   optional, but exactly one must be wired: configure() throws InputError otherwise.
+// - `trajectory`: a back end (slam.pose_graph) sends the whole trajectory again whenever it
+//   changed; the newest one received is what is written (its nodes, in their order).
 // - Param `path` (required) goes through ctx.outputPath(); configure() creates its parent
 //   directories so that an unusable output location fails before anything runs (InputError).
 // - Poses are kept in arrival order (the runtime's order; nothing is sorted or dropped) and
@@ -26,6 +28,7 @@ class TrajectoryWriter : public Stage {
  public:
   static constexpr Port<msg::Pose2D> kPose{"pose"};
   static constexpr Port<msg::Odometry> kOdom{"odom"};
+  static constexpr Port<msg::Trajectory2D> kTrajectory{"trajectory"};
 
   static StageSpec spec();
 
@@ -40,6 +43,8 @@ class TrajectoryWriter : public Stage {
   StageContext* ctx_ = nullptr;
   InputPort<msg::Pose2D> pose_in_;
   InputPort<msg::Odometry> odom_in_;
+  InputPort<msg::Trajectory2D> trajectory_in_;
+  Ptr<msg::Trajectory2D> trajectory_;
   std::filesystem::path path_;
   std::vector<std::pair<Time, Pose2d>> poses_;
 };

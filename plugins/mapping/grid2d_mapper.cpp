@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "grid_params.h"
@@ -24,6 +25,8 @@ StageSpec Grid2DMapper::spec() {
   s.inputs = {
       portSpec(kScan, true, "scans to insert"),
       portSpec(kPose, true, "robot pose in the map frame; interpolated at each scan's stamp"),
+      portSpec(kTrajectory, false,
+               "optional: a back end's whole trajectory; the map is redrawn from the newest"),
   };
   s.outputs = {
       portSpec(kMap,
@@ -38,6 +41,7 @@ void Grid2DMapper::configure(StageContext& ctx) {
   ctx_ = &ctx;
   scan_in_ = ctx.input(kScan);
   pose_in_ = ctx.input(kPose);
+  trajectory_in_ = ctx.input(kTrajectory);
   map_out_ = ctx.output(kMap);
   const Params& p = ctx.params();
 
@@ -51,6 +55,7 @@ void Grid2DMapper::configure(StageContext& ctx) {
   scans_inserted_ = &ctx.counter("scans_inserted");
   beams_invalid_ = &ctx.counter("beams_invalid");
   beams_max_range_ = &ctx.counter("beams_max_range");
+  rebuilds_ = &ctx.counter("rebuilds");
 }
 
 void Grid2DMapper::process(const Input& input) {
@@ -59,6 +64,8 @@ void Grid2DMapper::process(const Input& input) {
   } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
     sync_->push(scan);
     drain();
+  } else if (Ptr<msg::Trajectory2D> t = input.get(trajectory_in_)) {
+    if (!trajectory_ || t->revision >= trajectory_->revision) trajectory_ = std::move(t);
   }
 }
 
@@ -71,12 +78,41 @@ void Grid2DMapper::insert(const msg::LaserScan& scan, const Pose2d& robot) {
   beams_invalid_->add(static_cast<std::int64_t>(stats.invalid));
   beams_max_range_->add(static_cast<std::int64_t>(stats.max_range));
   scans_inserted_->add();
+  if (trajectory_in_.connected()) kept_.push_back({scan, robot});
   ++inserted_;
   last_stamp_ = scan.header.stamp;
   if (publish_every_ > 0 && inserted_ % publish_every_ == 0) publish();
 }
 
+void Grid2DMapper::rebuild() {
+  grid_ = makeGridFromParams(ctx_->params(), "map.grid2d");
+  const std::vector<msg::Trajectory2D::Node>& nodes = trajectory_->nodes;
+  // Join kept scans and nodes in order by stamp; a scan the back end never placed (or a node
+  // whose scan this stage never inserted) is passed over, looking a few entries ahead.
+  constexpr std::size_t kLookahead = 16;
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < kept_.size(); ++i) {
+    const Time stamp = kept_[i].scan.header.stamp;
+    std::size_t found = nodes.size();
+    for (std::size_t k = j; k < nodes.size() && k < j + kLookahead; ++k) {
+      if (nodes[k].stamp == stamp) {
+        found = k;
+        break;
+      }
+    }
+    Pose2d robot = kept_[i].robot;
+    if (found < nodes.size()) {
+      robot = nodes[found].pose;
+      j = found + 1;
+    }
+    insertScan(kept_[i].scan, robot * laser_pose_, max_free_range_, grid_.get());
+  }
+  drawn_revision_ = trajectory_->revision;
+  rebuilds_->add();
+}
+
 void Grid2DMapper::publish() {
+  if (trajectory_ && trajectory_->revision != drawn_revision_) rebuild();
   std::shared_ptr<msg::OccupancyGrid2D> m = grid_->toMessage();
   m->header.stamp = last_stamp_;
   m->header.frame_id = sync_->mapFrame();

@@ -27,14 +27,23 @@
 //   cells, kUnknown for cells inside that were never observed), and also after every
 //   `publish_every` inserted scans when that is > 0. With no scan inserted, nothing is emitted
 //   and a warning says why.
+// - Input `trajectory` (Trajectory2D, optional; a loop-closing back end's, slam.pose_graph):
+//   when wired, every inserted scan is kept with its pose, and each time the map is emitted
+//   (publish_every, finish()) after a newer trajectory arrived, the grid is rebuilt from scratch
+//   with every kept scan at its pose in the newest trajectory (node i is the back end's i-th
+//   scan: nodes and kept scans are joined in order, by stamp, skipping what only one side has);
+//   scans newer than that trajectory stay at their `pose`. Counter "rebuilds". The back end
+//   sends its final trajectory from its finish(), which runs before this stage's (finish() is
+//   in topological order), so the map of a run is drawn from the final poses.
 // - Counters: scans_inserted, scans_too_old, scans_without_pose, poses_out_of_order,
-//   beams_invalid, beams_max_range.
+//   beams_invalid, beams_max_range, rebuilds.
 #pragma once
 
 #include <deque>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "log_odds_grid_2d.h"
 #include "strata/messages.h"
@@ -47,6 +56,7 @@ class Grid2DMapper : public Stage {
  public:
   static constexpr Port<msg::LaserScan> kScan{"scan"};
   static constexpr Port<msg::Pose2D> kPose{"pose"};
+  static constexpr Port<msg::Trajectory2D> kTrajectory{"trajectory"};
   static constexpr Port<msg::OccupancyGrid2D> kMap{"map"};
   static StageSpec spec();
 
@@ -66,10 +76,13 @@ class Grid2DMapper : public Stage {
   void drain();
   void insert(const msg::LaserScan& scan, const Pose2d& robot);
   void publish();
+  // Redraws the grid from the kept scans at the newest trajectory's poses.
+  void rebuild();
 
   StageContext* ctx_ = nullptr;
   InputPort<msg::LaserScan> scan_in_;
   InputPort<msg::Pose2D> pose_in_;
+  InputPort<msg::Trajectory2D> trajectory_in_;
   OutputPort<msg::OccupancyGrid2D> map_out_;
 
   std::unique_ptr<LogOddsGrid2D> grid_;
@@ -80,6 +93,16 @@ class Grid2DMapper : public Stage {
   std::optional<PoseSync<msg::LaserScan>> sync_;
   std::int64_t inserted_ = 0;
   Time last_stamp_ = 0;
+
+  // With `trajectory` wired: every inserted scan with the pose it was inserted at.
+  struct Kept {
+    msg::LaserScan scan;
+    Pose2d robot;
+  };
+  std::vector<Kept> kept_;
+  Ptr<msg::Trajectory2D> trajectory_;
+  std::uint64_t drawn_revision_ = 0;
+  Counter* rebuilds_ = nullptr;
 
   Counter* scans_inserted_ = nullptr;
   Counter* beams_invalid_ = nullptr;

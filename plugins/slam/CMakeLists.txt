@@ -5,15 +5,19 @@
 # and the benchmark use them without the plugin loader; the plugin adds only its descriptor and
 # the embedded schemas.
 add_library(strata_slam_core STATIC scan_points.cpp likelihood_field_2d.cpp point_grid_2d.cpp
-  local_map_2d.cpp correlative_matcher.cpp icp_matcher.cpp scan_matching_stage.cpp)
+  local_map_2d.cpp correlative_matcher.cpp icp_matcher.cpp scan_matching_stage.cpp
+  branch_and_bound_matcher.cpp pose_graph_2d.cpp pose_graph_stage.cpp)
 set_target_properties(strata_slam_core PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(strata_slam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(strata_slam_core PUBLIC strata::sdk)
+# Ceres (Debian libceres-dev, with SuiteSparse) solves the loop-closure pose graph; only
+# pose_graph_2d.cpp includes its headers.
+find_package(Ceres REQUIRED)
+target_link_libraries(strata_slam_core PUBLIC strata::sdk PRIVATE Ceres::ceres strata::formats)
 
 # Each stage's spec() sits beside its class in the core library, which embeds the schemas; the
 # plugin checks and installs the same files.
-set(slam_schemas schemas/slam.icp.json schemas/slam.correlative.json)
+set(slam_schemas schemas/slam.icp.json schemas/slam.correlative.json schemas/slam.pose_graph.json)
 strata_embed_schemas(strata_slam_core NAME strata_slam SCHEMAS ${slam_schemas})
 
 strata_add_plugin(strata_slam
@@ -26,7 +30,8 @@ if(STRATA_BUILD_TESTS)
   include(GoogleTest)
   enable_testing()
   add_executable(slam_tests tests/scan_points_test.cpp tests/likelihood_field_2d_test.cpp
-    tests/matcher_test.cpp tests/scan_matching_stage_test.cpp tests/real_log_test.cpp)
+    tests/matcher_test.cpp tests/scan_matching_stage_test.cpp tests/real_log_test.cpp
+    tests/pose_graph_test.cpp)
   # The stages run under strata::testing::StageRunner (strata/testing.h); the real logs are read
   # through the drivers' readers and scored with strata::formats' relations metric (that of
   # `strata eval`).

@@ -2,6 +2,8 @@
 // stage's spec() sits beside its class (scan_matching_stage.cpp).
 #include "strata/plugin.h"
 
+#include "pose_graph_stage.h"
 #include "scan_matching_stage.h"
 
-STRATA_PLUGIN("slam", "0.1.0", strata::slam::CorrelativeStage, strata::slam::IcpStage)
+STRATA_PLUGIN("slam", "0.1.0", strata::slam::CorrelativeStage, strata::slam::IcpStage,
+              strata::slam::PoseGraphStage)

@@ -56,6 +56,23 @@ struct Pose2D : Message {
   std::array<double, 9> covariance{};
 };
 
+// A whole planar trajectory as a SLAM back end estimates it now: the pose of child_frame_id in
+// header.frame_id at each scan the back end placed, in the order the scans arrived (node i is
+// the i-th scan; stamps may repeat or go backwards on jittered logs, the order is what joins a
+// node to its scan). A back end emits a new one, with a higher revision, whenever it moved its
+// poses (an optimisation, a closed loop); a stage that built something from earlier poses
+// rebuilds from the newest. header.stamp is the newest node's stamp.
+struct Trajectory2D : Message {
+  STRATA_MESSAGE("Trajectory2D")
+  struct Node {
+    Time stamp = 0;
+    Pose2d pose;
+  };
+  std::string child_frame_id = "base_link";
+  std::vector<Node> nodes;
+  std::uint64_t revision = 0;
+};
+
 // Wheel odometry as nav_msgs/Odometry, reduced to the plane: pose of
 // child_frame_id in header.frame_id ("odom"), velocity in child_frame_id.
 struct Odometry : Message {

@@ -18,12 +18,14 @@ using strata::testing::StageRunner;
 using testing::slurp;
 using testing::TestDir;
 
-// A writer of `path` with its pose and odom inputs wired as asked, output under `out_dir`.
+// A writer of `path` with its pose, odom and trajectory inputs wired as asked, output under
+// `out_dir`.
 StageRunner makeRunner(const std::string& path, bool pose, bool odom, fs::path out_dir = {},
-                       bool partial = false) {
+                       bool partial = false, bool trajectory = false) {
   StageRunner::Options options;
   if (!pose) options.unconnected.insert(TrajectoryWriter::kPose.name);
   if (!odom) options.unconnected.insert(TrajectoryWriter::kOdom.name);
+  if (!trajectory) options.unconnected.insert(TrajectoryWriter::kTrajectory.name);
   options.out_dir = std::move(out_dir);
   options.partial = partial;
   return StageRunner::of<TrajectoryWriter>({{"path", path}}, std::move(options));
@@ -59,10 +61,32 @@ TEST(TrajectoryWriter, ExactlyOneInputMustBeWired) {
       makeRunner("traj.txt", both, both);
       FAIL() << "expected InputError";
     } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(both ? "both are" : "neither is"), std::string::npos)
+      EXPECT_NE(std::string(e.what()).find(both ? "2 are" : "none is"), std::string::npos)
           << e.what();
     }
   }
+  EXPECT_THROW(makeRunner("traj.txt", true, false, {}, false, true), InputError);
+}
+
+TEST(TrajectoryWriter, WritesTheNewestTrajectoryReceived) {
+  TestDir dir;
+  const fs::path target = dir.path() / "graph.tum";
+  auto runner = makeRunner(target.string(), false, false, {}, false, /*trajectory=*/true);
+  auto make = [](std::uint64_t revision, double x) {
+    auto t = std::make_shared<msg::Trajectory2D>();
+    t->revision = revision;
+    t->nodes = {{1000000000, {x, 0.0, 0.0}}, {2000000000, {x + 1.0, 0.0, 0.0}}};
+    return t;
+  };
+  runner.push(TrajectoryWriter::kTrajectory, make(1, 0.0));
+  runner.push(TrajectoryWriter::kTrajectory, make(2, 5.0));
+  runner.finish();
+  EXPECT_EQ(slurp(target),
+            "1.000000000 5.000000 0.000000 0.000000 0.000000000 0.000000000 0.000000000 "
+            "1.000000000\n"
+            "2.000000000 6.000000 0.000000 0.000000 0.000000000 0.000000000 0.000000000 "
+            "1.000000000\n");
+  EXPECT_EQ(runner.counter("poses"), 2);
 }
 
 TEST(TrajectoryWriter, WritesPosesAsTumUnderTheOutputDir) {

@@ -86,6 +86,37 @@ TEST(Grid2DMapper, InterpolatesThePoseBetweenStamps) {
   EXPECT_TRUE(g.known(g.cellAt(1.01, 0.025)));
 }
 
+// A back end moved the poses after the scans were inserted: the map emitted at finish() is
+// drawn from the newest trajectory, and a scan it does not hold stays at its own pose.
+TEST(Grid2DMapper, RedrawsFromTheNewestTrajectory) {
+  auto r = runner();
+  scan(r, 1 * kSec, 1.0f);
+  pose(r, 1 * kSec, {0.025, 0.025, 0.0});
+  scan(r, 2 * kSec, 1.0f);
+  pose(r, 2 * kSec, {0.025, 1.025, 0.0});
+  scan(r, 3 * kSec, 1.0f);
+  pose(r, 3 * kSec, {0.025, 2.025, 0.0});
+  auto trajectory = [](std::uint64_t revision, double shift) {
+    auto t = std::make_shared<msg::Trajectory2D>();
+    t->revision = revision;
+    // Node 0's scan is one this stage never saw (the join must pass over it).
+    t->nodes = {{500000000, {9.0, 9.0, 0.0}},
+                {1 * kSec, {0.025 + shift, 0.025, 0.0}},
+                {2 * kSec, {0.025 + shift, 1.025, 0.0}}};
+    return t;
+  };
+  r.push(Grid2DMapper::kTrajectory, trajectory(2, 2.0));
+  r.push(Grid2DMapper::kTrajectory, trajectory(1, 5.0));  // older: ignored
+  r.finish();
+  EXPECT_EQ(r.counter("rebuilds"), 1);
+  const LogOddsGrid2D& g = *r.as<Grid2DMapper>().grid();
+  EXPECT_TRUE(g.obstacle(g.cellAt(3.025, 0.025)));   // moved 2 m along x
+  EXPECT_TRUE(g.obstacle(g.cellAt(3.025, 1.025)));
+  EXPECT_FALSE(g.known(g.cellAt(1.025, 0.025)));     // where it was drawn before
+  EXPECT_TRUE(g.obstacle(g.cellAt(1.025, 2.025)));   // not in the trajectory: its own pose
+  EXPECT_FALSE(g.known(g.cellAt(6.025, 0.025)));     // revision 1 came late and lost
+}
+
 TEST(Grid2DMapper, LaserPoseParamPlacesTheSensor) {
   auto r = runner({{"laser_pose", {0.5, 0.0, M_PI / 2}}});
   pose(r, 0, {1.02, 1.02, M_PI / 2});  // robot facing +y

@@ -1,0 +1,81 @@
+// BranchAndBoundMatcher: exact correlative search of a scan over a wide window of a finished
+// submap, for loop closure.
+//
+// Hess, Kohler, Rapp and Andor, "Real-Time Loop Closure in 2D LIDAR SLAM", ICRA 2016,
+// section V-D and Algorithm 3. The score of a pose is the mean of the submap's likelihood
+// (LikelihoodField2D, in [0, 1]) at the scan's points; the search finds the best pose on the
+// grid of translations (one cell apart) and rotations (one step moves the farthest point by
+// about a cell) over the whole window, exactly, without visiting most of it:
+//   1. Precomputation (once per submap, PrecomputationStack): for each level h = 0..H, a grid
+//      whose cell (x, y) holds the maximum of the fine likelihood over the 2^h x 2^h cells
+//      [x, x + 2^h) x [y, y + 2^h). Stored as bytes (0..255), as Cartographer does, so that a
+//      submap's stack costs (H + 1) bytes per cell.
+//   2. For each rotation of the window, the points are rotated once and discretised.
+//   3. Depth-first branch and bound: a node (rotation, level h, offset (u, v)) covers the
+//      2^h x 2^h translations [u, u + 2^h) x [v, v + 2^h); its bound, the mean of level h at
+//      the points shifted by (u, v), is at least the score of every translation it covers.
+//      Children are visited best bound first; a node whose bound is not above the best score
+//      found (initially min_score) is cut with everything under it. A leaf (h = 0) is a scored
+//      pose.
+// Returns the best pose whose score exceeds min_score, or nothing. The window is centred on
+// the initial pose; translations beyond linear_window are not candidates.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "likelihood_field_2d.h"
+#include "scan_points.h"
+#include "strata/geometry.h"
+
+namespace strata::slam {
+
+class PrecomputationStack {
+ public:
+  // levels: H + 1 (H = levels - 1 is the coarsest, 2^H cells wide).
+  PrecomputationStack(const LikelihoodField2D& field, int levels);
+
+  int levels() const { return static_cast<int>(grids_.size()); }
+  double resolution() const { return resolution_; }
+  const Eigen::Vector2d& origin() const { return origin_; }
+  int cellX(double x) const { return static_cast<int>(std::floor((x - origin_.x()) / resolution_)); }
+  int cellY(double y) const { return static_cast<int>(std::floor((y - origin_.y()) / resolution_)); }
+  // Level h at fine cell (x, y): the maximum over [x, x + 2^h) x [y, y + 2^h); 0 off the grid.
+  std::uint8_t at(int h, int x, int y) const {
+    const int gx = x + pad_, gy = y + pad_;
+    if (static_cast<unsigned>(gx) >= static_cast<unsigned>(width_) ||
+        static_cast<unsigned>(gy) >= static_cast<unsigned>(height_)) {
+      return 0;
+    }
+    return grids_[static_cast<std::size_t>(h)][static_cast<std::size_t>(gy) * width_ + gx];
+  }
+  std::size_t bytes() const;
+
+ private:
+  double resolution_ = 0.05;
+  Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();
+  int pad_ = 0;  // 2^H - 1 cells before the field's first, where a coarse cell still reaches it
+  int width_ = 0, height_ = 0;
+  std::vector<std::vector<std::uint8_t>> grids_;
+};
+
+struct BranchAndBoundOptions {
+  double linear_window = 4.0;   // metres, half-width in x and y
+  double angular_window = 0.5;  // radians, half-width
+  double min_score = 0.55;      // mean likelihood
+};
+
+struct BranchAndBoundResult {
+  Pose2d pose;
+  double score = 0.0;
+  long nodes_visited = 0;  // bounds and scores evaluated (for benchmarks)
+};
+
+// points: the scan in the base frame. initial: the pose guess in the submap's frame.
+std::optional<BranchAndBoundResult> branchAndBoundMatch(const Points2d& points,
+                                                        const Pose2d& initial,
+                                                        const PrecomputationStack& stack,
+                                                        const BranchAndBoundOptions& options);
+
+}  // namespace strata::slam

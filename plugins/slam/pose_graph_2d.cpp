@@ -1,0 +1,130 @@
+#include "pose_graph_2d.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <utility>
+
+namespace strata::slam {
+
+namespace {
+
+template <typename T>
+T wrapAngle(const T& a) {
+  // a - 2 pi floor((a + pi) / 2 pi): differentiable almost everywhere, as Ceres needs.
+  const T two_pi(2.0 * M_PI);
+  return a - two_pi * ceres::floor((a + T(M_PI)) / two_pi);
+}
+
+// Residual of one edge, whitened: (R_a^T (t_b - t_a) - t_ab) / sigma_xy and
+// wrap(theta_b - theta_a - theta_ab) / sigma_theta.
+struct EdgeResidual {
+  EdgeResidual(const Pose2d& rel, double sxy, double sth)
+      : x(rel.x), y(rel.y), theta(rel.theta), inv_sxy(1.0 / sxy), inv_sth(1.0 / sth) {}
+
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    const T c = ceres::cos(a[2]), s = ceres::sin(a[2]);
+    const T dx = b[0] - a[0], dy = b[1] - a[1];
+    r[0] = (c * dx + s * dy - T(x)) * T(inv_sxy);
+    r[1] = (-s * dx + c * dy - T(y)) * T(inv_sxy);
+    r[2] = wrapAngle(b[2] - a[2] - T(theta)) * T(inv_sth);
+    return true;
+  }
+
+  double x, y, theta, inv_sxy, inv_sth;
+};
+
+}  // namespace
+
+int PoseGraph2D::addNode(const Pose2d& initial) {
+  nodes_.push_back(initial);
+  return static_cast<int>(nodes_.size()) - 1;
+}
+
+int PoseGraph2D::addEdge(const PoseGraphEdge& edge) {
+  edges_.push_back(edge);
+  return static_cast<int>(edges_.size()) - 1;
+}
+
+double PoseGraph2D::squaredMahalanobis(const PoseGraphEdge& e) const {
+  const Pose2d& a = node(e.a);
+  const Pose2d& b = node(e.b);
+  const Pose2d seen = a.inverse() * b;
+  const double dx = (seen.x - e.relative.x) / e.sigma_xy;
+  const double dy = (seen.y - e.relative.y) / e.sigma_xy;
+  const double dt = normalizeAngle(seen.theta - e.relative.theta) / e.sigma_theta;
+  return dx * dx + dy * dy + dt * dt;
+}
+
+int PoseGraph2D::solve(const PoseGraphOptimizeOptions& options, PoseGraphOptimizeResult& result) {
+  if (nodes_.size() < 2) return 0;
+  std::vector<double> state(nodes_.size() * 3);
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    state[3 * i] = nodes_[i].x;
+    state[3 * i + 1] = nodes_[i].y;
+    state[3 * i + 2] = nodes_[i].theta;
+  }
+  ceres::Problem::Options problem_options;
+  // The loss functions are shared; the problem must not delete them once per block.
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  ceres::HuberLoss huber(options.huber_scale);
+  for (const PoseGraphEdge& e : edges_) {
+    if (!e.active) continue;
+    auto* cost = new ceres::AutoDiffCostFunction<EdgeResidual, 3, 3, 3>(
+        new EdgeResidual(e.relative, e.sigma_xy, e.sigma_theta));
+    problem.AddResidualBlock(cost, e.kind == EdgeKind::kLoopClosure ? &huber : nullptr,
+                             &state[3 * static_cast<std::size_t>(e.a)],
+                             &state[3 * static_cast<std::size_t>(e.b)]);
+  }
+  if (!problem.HasParameterBlock(&state[0])) return 0;
+  problem.SetParameterBlockConstant(&state[0]);
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = options.max_iterations;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  so.function_tolerance = 1e-7;
+  so.parameter_tolerance = 1e-9;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    nodes_[i] = {state[3 * i], state[3 * i + 1], normalizeAngle(state[3 * i + 2])};
+  }
+  result.final_cost = summary.final_cost;
+  if (summary.termination_type != ceres::CONVERGENCE) result.converged = false;
+  return static_cast<int>(summary.iterations.size());
+}
+
+PoseGraphOptimizeResult PoseGraph2D::optimize(const PoseGraphOptimizeOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  PoseGraphOptimizeResult result;
+  result.iterations += solve(options, result);
+  for (int round = 0; round < options.max_rejection_rounds; ++round) {
+    std::vector<std::pair<double, std::size_t>> over;
+    int active = 0;
+    for (std::size_t i = 0; i < edges_.size(); ++i) {
+      const PoseGraphEdge& e = edges_[i];
+      if (e.kind != EdgeKind::kLoopClosure || !e.active) continue;
+      ++active;
+      const double m = squaredMahalanobis(e);
+      if (m > options.rejection_chi2) over.emplace_back(m, i);
+    }
+    if (over.empty()) break;
+    std::sort(over.begin(), over.end(), [](const auto& l, const auto& r) { return l > r; });
+    const std::size_t drop =
+        std::min(over.size(), static_cast<std::size_t>(std::max(1, active / 4)));
+    for (std::size_t k = 0; k < drop; ++k) edges_[over[k].second].active = false;
+    result.rejected += static_cast<int>(drop);
+    result.iterations += solve(options, result);
+  }
+  result.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace strata::slam
