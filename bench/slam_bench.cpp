@@ -8,13 +8,20 @@
 // and the log-odds grid update of map.grid2d (ray casting every beam of every scan into a
 // 5 cm grid that grows as the robot explores), Intel's scans at the poses slam.correlative
 // gives them: s_per_scan of the grid alone.
+// With loop closure (the *_LoopClosure benchmarks): the front end, then slam.pose_graph on its
+// poses (pipelines/intel_slam.yaml's chain), both timed; counters add the graph's optimisations
+// (count, mean ms each) and closures accepted. Intel_Reoptimize times one optimisation of the
+// whole Intel graph from the previous solution: the graph as it stands before the run's final
+// optimisation (its last 0-50 nodes and their closures new), with the run's own Ceres settings.
 // Run: build/bin/slam_bench [--benchmark_filter=Intel]. Data: ../shared/data (README there).
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
+#include <optional>
 
 #include "laser_scan_inserter_2d.h"
 #include "log_odds_grid_2d.h"
+#include "pose_graph_stage.h"
 #include "scan_matching_stage.h"
 #include "slam_test_util.h"
 
@@ -70,6 +77,87 @@ const nlohmann::json kIntelParams = {{"odom_lookup", "arrival"}};
 void Intel_Correlative(benchmark::State& s) { playLog<CorrelativeStage>(s, intel(), kIntelParams); }
 void Intel_Icp(benchmark::State& s) { playLog<IcpStage>(s, intel(), kIntelParams); }
 
+// Front end and back end over a whole log; see the header.
+template <class StageT>
+void playLogWithLoopClosure(benchmark::State& state, const std::vector<Delivery>& log,
+                            const nlohmann::json& params = nlohmann::json::object()) {
+  if (log.empty()) {
+    state.SkipWithError("log not found under ../shared/data");
+    return;
+  }
+  std::size_t scans = 0;
+  Time first = log.front().message->header.stamp, last = first;
+  for (const auto& d : log) {
+    scans += d.port == "scan" ? 1 : 0;
+    first = std::min(first, d.message->header.stamp);
+    last = std::max(last, d.message->header.stamp);
+  }
+  double optimizations = 0, optimization_ms = 0, accepted = 0;
+  for (auto _ : state) {
+    auto front = strata::testing::StageRunner::of<StageT>(params);
+    const auto poses = runStage(front, log);
+    auto graph = strata::testing::StageRunner::of<PoseGraphStage>(nlohmann::json::object());
+    const auto trajectory = runBackEnd(graph, log, poses);
+    benchmark::DoNotOptimize(trajectory.data());
+    optimizations = static_cast<double>(graph.counter("optimizations"));
+    optimization_ms = static_cast<double>(graph.counter("optimization_ms"));
+    accepted = static_cast<double>(graph.counter("closures_accepted"));
+  }
+  using C = benchmark::Counter;
+  state.counters["s_per_scan"] =
+      C(static_cast<double>(scans), C::kIsIterationInvariantRate | C::kInvert);
+  state.counters["real_time_factor"] = C(toSeconds(last - first), C::kIsIterationInvariantRate);
+  state.counters["optimizations"] = optimizations;
+  state.counters["ms_per_optimization"] = optimizations > 0 ? optimization_ms / optimizations : 0;
+  state.counters["closures_accepted"] = accepted;
+}
+
+void MitCsail_Correlative_LoopClosure(benchmark::State& s) {
+  playLogWithLoopClosure<CorrelativeStage>(s, mitCsail());
+}
+void MitCsail_Icp_LoopClosure(benchmark::State& s) { playLogWithLoopClosure<IcpStage>(s, mitCsail()); }
+void Intel_Correlative_LoopClosure(benchmark::State& s) {
+  playLogWithLoopClosure<CorrelativeStage>(s, intel(), kIntelParams);
+}
+void Intel_Icp_LoopClosure(benchmark::State& s) {
+  playLogWithLoopClosure<IcpStage>(s, intel(), kIntelParams);
+}
+
+void Intel_Reoptimize(benchmark::State& state) {
+  const auto& log = intel();
+  if (log.empty()) {
+    state.SkipWithError("log not found under ../shared/data");
+    return;
+  }
+  auto front = strata::testing::StageRunner::of<CorrelativeStage>(kIntelParams);
+  const auto poses = runStage(front, log);
+  auto graph = strata::testing::StageRunner::of<PoseGraphStage>(nlohmann::json::object());
+  std::size_t i = 0;
+  for (const auto& d : log) {
+    if (d.port != "scan") continue;
+    graph.push(PoseGraphStage::kScan, std::static_pointer_cast<const msg::LaserScan>(d.message));
+    graph.push(PoseGraphStage::kPoseIn, poses[i++]);
+  }
+  const PoseGraph2D before = graph.as<PoseGraphStage>().graph();  // not finished: not optimised
+  const PoseGraphStage& stage = graph.as<PoseGraphStage>();
+  PoseGraphOptimizeOptions o;
+  o.max_iterations = stage.options().max_iterations;
+  o.huber_scale = stage.options().optimizer.huber_scale;
+  o.sequential_huber_scale = stage.options().optimizer.sequential_huber_scale;
+  o.rejection_chi2 = stage.options().optimizer.rejection_chi2;
+  PoseGraphOptimizeResult r;
+  for (auto _ : state) {
+    state.PauseTiming();
+    PoseGraph2D g = before;
+    state.ResumeTiming();
+    r = g.optimize(o);
+    benchmark::DoNotOptimize(&g);
+  }
+  state.counters["nodes"] = static_cast<double>(before.nodeCount());
+  state.counters["edges"] = static_cast<double>(before.edges().size());
+  state.counters["iterations"] = r.iterations;
+}
+
 void Intel_Grid2dUpdate(benchmark::State& state) {
   const auto& log = intel();
   if (log.empty()) {
@@ -99,6 +187,11 @@ BENCHMARK(MitCsail_Icp)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(Intel_Correlative)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(Intel_Icp)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(Intel_Grid2dUpdate)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(MitCsail_Correlative_LoopClosure)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(MitCsail_Icp_LoopClosure)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(Intel_Correlative_LoopClosure)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(Intel_Icp_LoopClosure)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(Intel_Reoptimize)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
 

@@ -1,5 +1,6 @@
 # Laser SLAM on the simulated paper room (paper section 2.1-2.2): scan matching
-# against a local map, seeded by odometry, into a log-odds occupancy grid.
+# against a local map, seeded by odometry, loop closure behind it (slam.pose_graph), into a
+# log-odds occupancy grid drawn from the final poses.
 # Render the room first, then map it:
 #
 #   build/bin/strata sim scenes/paper_room.yaml out/paper_room
@@ -16,9 +17,13 @@ stages:
   - id: slam
     type: slam.correlative
     in: {scan: log.scan, odom: log.odom}
+  - id: graph
+    type: slam.pose_graph
+    in: {scan: log.scan, pose: slam.pose}
+    params: {constraints: constraints.txt}
   - id: laser_map
     type: map.grid2d
-    in: {scan: log.scan, pose: slam.pose}
+    in: {scan: log.scan, pose: graph.pose, trajectory: graph.trajectory}
     params: {resolution: 0.05}
   - id: save_map
     type: io.map_writer
@@ -26,8 +31,12 @@ stages:
     params: {path: laser_map}
   - id: save_slam
     type: io.trajectory_writer
-    in: {pose: slam.pose}
+    in: {trajectory: graph.trajectory}
     params: {path: slam.tum}
+  - id: save_frontend
+    type: io.trajectory_writer
+    in: {pose: slam.pose}
+    params: {path: frontend.tum}
   - id: save_odometry
     type: io.trajectory_writer
     in: {odom: log.odom}

@@ -121,10 +121,15 @@ std::optional<BranchAndBoundResult> branchAndBoundMatch(const Points2d& points,
                                                         const BranchAndBoundOptions& options) {
   if (points.empty()) return std::nullopt;
   const double res = stack.resolution();
-  // Angular step: the farthest point moves by about one cell (Hess et al. 2016, eq. (7)).
-  double d_max = 0.0;
-  for (const auto& p : points) d_max = std::max(d_max, p.norm());
-  d_max = std::max(d_max, res);
+  // Angular step: a point at the scan's 90th-percentile range moves by about one cell (Hess et
+  // al. 2016, eq. (7), take the farthest point; a few far returns would multiply the rotations
+  // searched, and the refinement that follows recovers the sub-step part).
+  std::vector<double> ranges;
+  ranges.reserve(points.size());
+  for (const auto& p : points) ranges.push_back(p.norm());
+  const std::size_t k90 = (ranges.size() * 9) / 10;
+  std::nth_element(ranges.begin(), ranges.begin() + static_cast<std::ptrdiff_t>(k90), ranges.end());
+  const double d_max = std::max(ranges[k90], res);
   const double step =
       std::acos(std::clamp(1.0 - res * res / (2.0 * d_max * d_max), -1.0, 1.0));
   const int n_angles = static_cast<int>(std::ceil(options.angular_window / step));

@@ -2,6 +2,9 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -18,23 +21,38 @@ T wrapAngle(const T& a) {
   return a - two_pi * ceres::floor((a + T(M_PI)) / two_pi);
 }
 
-// Residual of one edge, whitened: (R_a^T (t_b - t_a) - t_ab) / sigma_xy and
-// wrap(theta_b - theta_a - theta_ab) / sigma_theta.
+// U with U^T U = the edge's information (the inverse of its covariance): U r is the whitened
+// residual.
+Eigen::Matrix3d sqrtInformation(const PoseGraphEdge& e) {
+  Eigen::Matrix3d cov = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
+      e.covariance.data());
+  cov = 0.5 * (cov + cov.transpose()).eval();
+  cov.diagonal() += Eigen::Vector3d(e.sigma_xy * e.sigma_xy, e.sigma_xy * e.sigma_xy,
+                                    e.sigma_theta * e.sigma_theta);
+  const Eigen::Matrix3d information = cov.inverse();
+  return information.llt().matrixU();
+}
+
+// Residual of one edge, whitened: U (R_a^T (t_b - t_a) - t_ab, wrap(theta_b - theta_a -
+// theta_ab)).
 struct EdgeResidual {
-  EdgeResidual(const Pose2d& rel, double sxy, double sth)
-      : x(rel.x), y(rel.y), theta(rel.theta), inv_sxy(1.0 / sxy), inv_sth(1.0 / sth) {}
+  EdgeResidual(const Pose2d& rel, const Eigen::Matrix3d& u)
+      : x(rel.x), y(rel.y), theta(rel.theta), sqrt_info(u) {}
 
   template <typename T>
   bool operator()(const T* a, const T* b, T* r) const {
     const T c = ceres::cos(a[2]), s = ceres::sin(a[2]);
     const T dx = b[0] - a[0], dy = b[1] - a[1];
-    r[0] = (c * dx + s * dy - T(x)) * T(inv_sxy);
-    r[1] = (-s * dx + c * dy - T(y)) * T(inv_sxy);
-    r[2] = wrapAngle(b[2] - a[2] - T(theta)) * T(inv_sth);
+    const T e[3] = {c * dx + s * dy - T(x), -s * dx + c * dy - T(y),
+                    wrapAngle(b[2] - a[2] - T(theta))};
+    for (int i = 0; i < 3; ++i) {
+      r[i] = T(sqrt_info(i, 0)) * e[0] + T(sqrt_info(i, 1)) * e[1] + T(sqrt_info(i, 2)) * e[2];
+    }
     return true;
   }
 
-  double x, y, theta, inv_sxy, inv_sth;
+  double x, y, theta;
+  Eigen::Matrix3d sqrt_info;
 };
 
 }  // namespace
@@ -53,10 +71,9 @@ double PoseGraph2D::squaredMahalanobis(const PoseGraphEdge& e) const {
   const Pose2d& a = node(e.a);
   const Pose2d& b = node(e.b);
   const Pose2d seen = a.inverse() * b;
-  const double dx = (seen.x - e.relative.x) / e.sigma_xy;
-  const double dy = (seen.y - e.relative.y) / e.sigma_xy;
-  const double dt = normalizeAngle(seen.theta - e.relative.theta) / e.sigma_theta;
-  return dx * dx + dy * dy + dt * dt;
+  const Eigen::Vector3d r(seen.x - e.relative.x, seen.y - e.relative.y,
+                          normalizeAngle(seen.theta - e.relative.theta));
+  return (sqrtInformation(e) * r).squaredNorm();
 }
 
 int PoseGraph2D::solve(const PoseGraphOptimizeOptions& options, PoseGraphOptimizeResult& result) {
@@ -72,11 +89,14 @@ int PoseGraph2D::solve(const PoseGraphOptimizeOptions& options, PoseGraphOptimiz
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   ceres::HuberLoss huber(options.huber_scale);
+  ceres::HuberLoss sequential_huber(std::max(options.sequential_huber_scale, 1e-9));
+  ceres::LossFunction* sequential_loss =
+      options.sequential_huber_scale > 0.0 ? &sequential_huber : nullptr;
   for (const PoseGraphEdge& e : edges_) {
     if (!e.active) continue;
     auto* cost = new ceres::AutoDiffCostFunction<EdgeResidual, 3, 3, 3>(
-        new EdgeResidual(e.relative, e.sigma_xy, e.sigma_theta));
-    problem.AddResidualBlock(cost, e.kind == EdgeKind::kLoopClosure ? &huber : nullptr,
+        new EdgeResidual(e.relative, sqrtInformation(e)));
+    problem.AddResidualBlock(cost, e.kind == EdgeKind::kLoopClosure ? &huber : sequential_loss,
                              &state[3 * static_cast<std::size_t>(e.a)],
                              &state[3 * static_cast<std::size_t>(e.b)]);
   }

@@ -23,9 +23,12 @@
 // - A loop-closure edge carries a Huber loss of scale options.huber_scale (in units of its
 //   sigma): a closure that is off by a few sigma pulls linearly, not quadratically, while the
 //   rejection rounds decide whether it stays.
-// - squaredMahalanobis(edge) is the edge's residual at the current estimates.
+// - squaredMahalanobis(edge) is the edge's residual at the current estimates, whitened by the
+//   edge's information: the inverse of diag(sigma_xy^2, sigma_xy^2, sigma_theta^2) plus its
+//   covariance.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <vector>
 
@@ -40,6 +43,10 @@ struct PoseGraphEdge {
   Pose2d relative;  // pose of b in a's frame
   double sigma_xy = 0.05;
   double sigma_theta = 0.01;
+  // A match's own covariance (row-major over x, y, theta in a's frame), added to the diagonal
+  // of the sigmas above: a corridor's match is loose along the corridor and the graph must know
+  // it. Zeros: the sigmas alone.
+  std::array<double, 9> covariance{};
   EdgeKind kind = EdgeKind::kSequential;
   bool active = true;
 };
@@ -47,6 +54,9 @@ struct PoseGraphEdge {
 struct PoseGraphOptimizeOptions {
   int max_iterations = 30;
   double huber_scale = 2.0;      // sigmas
+  // Huber scale of the sequential edges (sigmas); 0: plain least squares. A front end's bad match
+  // is one sequential edge against every closure around it: with a robust loss it gives way.
+  double sequential_huber_scale = 0.0;
   double rejection_chi2 = 16.3;  // chi-square, 3 dof, p = 0.001
   int max_rejection_rounds = 4;
 };

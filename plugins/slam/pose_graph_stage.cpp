@@ -25,6 +25,25 @@ bool hasCovariance(const std::array<double, 9>& c) {
   return std::any_of(c.begin(), c.end(), [](double v) { return v != 0.0; });
 }
 
+// A covariance over (x, y, theta) of frame `from`, expressed in a frame rotated by `theta`
+// against it: R^T C R on the translation block.
+std::array<double, 9> rotateCovariance(const std::array<double, 9>& c, double theta) {
+  const double co = std::cos(theta), si = std::sin(theta);
+  // R^T as a 3x3 (rotation by -theta on x, y; identity on theta).
+  const double rt[3][3] = {{co, si, 0.0}, {-si, co, 0.0}, {0.0, 0.0, 1.0}};
+  std::array<double, 9> out{};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      double v = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        for (int l = 0; l < 3; ++l) v += rt[i][k] * c[k * 3 + l] * rt[j][l];
+      }
+      out[i * 3 + j] = v;
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 StageSpec PoseGraphStage::spec() {
@@ -64,6 +83,7 @@ PoseGraphOptions poseGraphOptions(const Params& p) {
                      "be > 0");
   }
   o.unmatched_sigma_factor = p.get<double>("unmatched_sigma_factor");
+  o.sequential_match_covariance = p.get<bool>("sequential_match_covariance");
   o.submap_nodes = p.get<int>("submap_nodes");
   o.resolution = p.get<double>("resolution");
   o.likelihood_sigma = p.get<double>("likelihood_sigma");
@@ -85,6 +105,7 @@ PoseGraphOptions poseGraphOptions(const Params& p) {
   o.max_iterations = p.get<int>("max_iterations");
   o.max_iterations_final = p.get<int>("max_iterations_final");
   o.optimizer.huber_scale = p.get<double>("huber_scale");
+  o.optimizer.sequential_huber_scale = p.get<double>("sequential_huber_scale");
   o.optimizer.rejection_chi2 = p.get<double>("rejection_chi2");
   return o;
 }
@@ -176,6 +197,10 @@ void PoseGraphStage::processPair(const msg::LaserScan& scan, const msg::Pose2D& 
       if (!hasCovariance(fe.covariance)) {
         e.sigma_xy *= options_.unmatched_sigma_factor;
         e.sigma_theta *= options_.unmatched_sigma_factor;
+      } else if (options_.sequential_match_covariance) {
+        // The match's covariance is of the pose in the map frame; the edge is in the previous
+        // node's frame.
+        e.covariance = rotateCovariance(fe.covariance, last.frontend.theta);
       }
       graph_.addEdge(e);
     }
@@ -272,9 +297,10 @@ void PoseGraphStage::tryClosures(int id) {
     e.b = id;
     e.relative = refined.pose;
     e.kind = EdgeKind::kLoopClosure;
-    e.sigma_xy = std::max(options_.closure_sigma_xy,
-                          std::sqrt(std::max(refined.covariance[0], refined.covariance[4])));
-    e.sigma_theta = std::max(options_.closure_sigma_theta, std::sqrt(refined.covariance[8]));
+    e.sigma_xy = options_.closure_sigma_xy;
+    e.sigma_theta = options_.closure_sigma_theta;
+    // The refined match's covariance is in the submap's frame, which is the anchor's.
+    e.covariance = refined.covariance;
     graph_.addEdge(e);
     accepted_->add();
     closure_since_optimization_ = true;

@@ -77,6 +77,7 @@ struct PoseGraphOptions {
   double sequential_sigma_xy[2] = {0.01, 0.02};
   double sequential_sigma_theta[2] = {0.003, 0.02};
   double unmatched_sigma_factor = 10.0;
+  bool sequential_match_covariance = true;
   int submap_nodes = 30;
   double resolution = 0.05;
   double likelihood_sigma = 0.05;
@@ -112,6 +113,7 @@ class PoseGraphStage : public Stage {
 
   // For tests and benchmarks.
   const PoseGraph2D& graph() const { return graph_; }
+  const PoseGraphOptions& options() const { return options_; }
   std::size_t submaps() const { return submaps_.size(); }
 
  private:

@@ -57,7 +57,7 @@ TEST(BranchAndBound, FindsThePoseOfAScanFromAGuessMetresOff) {
   ASSERT_TRUE(r.has_value());
   EXPECT_NEAR(r->pose.x, truth.x, 0.051);
   EXPECT_NEAR(r->pose.y, truth.y, 0.051);
-  EXPECT_NEAR(normalizeAngle(r->pose.theta - truth.theta), 0.0, 0.01);
+  EXPECT_NEAR(normalizeAngle(r->pose.theta - truth.theta), 0.0, 0.015);  // the step: 0.01 rad
   EXPECT_GT(r->score, 0.8);
 }
 
@@ -78,8 +78,10 @@ TEST(BranchAndBound, IsExactAgainstTheExhaustiveSearch) {
     const auto r = branchAndBoundMatch(pts, guess, stack, o);
     ASSERT_TRUE(r.has_value());
     // Exhaustive: the same angles and translations.
-    double d_max = 0;
-    for (const auto& p : pts) d_max = std::max(d_max, p.norm());
+    std::vector<double> ranges;
+    for (const auto& p : pts) ranges.push_back(p.norm());
+    std::sort(ranges.begin(), ranges.end());
+    const double d_max = ranges[ranges.size() * 9 / 10];
     const double step = std::acos(1.0 - 0.05 * 0.05 / (2 * d_max * d_max));
     const int na = static_cast<int>(std::ceil(0.1 / step));
     const int lim = static_cast<int>(std::ceil(0.5 / 0.05));

@@ -20,6 +20,7 @@
 #include <fstream>
 #include <string>
 
+#include "pose_graph_stage.h"
 #include "scan_matching_stage.h"
 #include "slam_test_util.h"
 #include "strata/pose_buffer.h"
@@ -88,6 +89,51 @@ RelationsScore runOnLog(const char* name, const std::vector<Delivery>& deliverie
       static_cast<long long>(runner.counter("keyframes")));
   EXPECT_EQ(e.all.unmatched, 0u);
   return e;
+}
+
+// A front end and slam.pose_graph behind it, both with the stages' defaults (the front end's
+// `params` as the pipelines set them).
+template <class StageT>
+RelationsScore runWithLoopClosure(const char* name, const std::vector<Delivery>& deliveries,
+                                  const std::string& rel,
+                                  nlohmann::json params = nlohmann::json::object()) {
+  auto front = StageRunner::of<StageT>(std::move(params));
+  auto graph = StageRunner::of<PoseGraphStage>(paramsWithOverrides(nlohmann::json::object()));
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto poses = runStage(front, deliveries);
+  const auto trajectory = runBackEnd(graph, deliveries, poses);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(trajectory.size(), poses.size());
+  const RelationsScore e = scoreRelations(trajectoryOf(trajectory), rel);
+  std::printf("%s + slam.pose_graph: %s; %.2f s wall; closures accepted %lld, rejected by the "
+              "optimisation %lld\n",
+              name, describe(e).c_str(), wall,
+              static_cast<long long>(graph.counter("closures_accepted")),
+              static_cast<long long>(graph.counter("closures_rejected_optimization")));
+  EXPECT_EQ(e.all.unmatched, 0u);
+  return e;
+}
+
+// Issue 13's targets with loop closure, shipped defaults: Intel at most 0.025 m and 0.5 deg,
+// MIT CSAIL at most 0.030 m, and below Cartographer's published figures (Hess et al. 2016,
+// Table II: Intel 0.0229 m, MIT CSAIL 0.0319 m).
+TEST(IntelLoopClosure, CorrelativeBelowCartographer) {
+  SKIP_WITHOUT(STRATA_INTEL_BAG);
+  SKIP_IN_DEBUG();
+  const auto e = runWithLoopClosure<CorrelativeStage>("intel slam.correlative", intel(),
+                                                      STRATA_INTEL_RELATIONS,
+                                                      {{"odom_lookup", "arrival"}});
+  EXPECT_LT(e.all.trans_mean, 0.025);
+  EXPECT_LT(e.all.trans_mean, 0.0229);
+  EXPECT_LT(e.all.rot_mean * kDeg, 0.5);
+}
+
+TEST(MitCsailLoopClosure, CorrelativeBelowCartographer) {
+  SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
+  const auto e = runWithLoopClosure<CorrelativeStage>("mit-csail slam.correlative", mitCsail(),
+                                                      STRATA_MIT_CSAIL_RELATIONS);
+  EXPECT_LT(e.all.trans_mean, 0.030);
+  EXPECT_LT(e.all.trans_mean, 0.0319);
 }
 
 TEST(MitCsail, CorrelativeRelationsError) {

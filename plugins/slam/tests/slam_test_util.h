@@ -19,6 +19,7 @@
 
 #include "carmen_driver.h"
 #include "rosbag_driver.h"
+#include "pose_graph_stage.h"
 #include "scan_matching_stage.h"
 #include "strata/formats/relations.h"
 #include "strata/formats/relations_metric.h"
@@ -114,6 +115,32 @@ inline std::vector<Ptr<msg::Pose2D>> runStage(strata::testing::StageRunner& runn
   }
   runner.finish();
   return runner.outputs(ScanMatchingStage::kPose);
+}
+
+// Feeds a front end's run into a slam.pose_graph runner, as the runtime would (scan i, then
+// the front end's pose i), and finishes it. Returns the graph's final trajectory as poses
+// (empty if it emitted none).
+inline std::vector<Ptr<msg::Pose2D>> runBackEnd(strata::testing::StageRunner& graph,
+                                                const std::vector<Delivery>& deliveries,
+                                                const std::vector<Ptr<msg::Pose2D>>& frontend) {
+  std::size_t i = 0;
+  for (const auto& d : deliveries) {
+    if (d.port != ScanMatchingStage::kScan.name || i >= frontend.size()) continue;
+    graph.push(PoseGraphStage::kScan, std::static_pointer_cast<const msg::LaserScan>(d.message));
+    graph.push(PoseGraphStage::kPoseIn, frontend[i++]);
+  }
+  graph.finish();
+  std::vector<Ptr<msg::Pose2D>> out;
+  const auto trajectories = graph.outputs(PoseGraphStage::kTrajectory);
+  if (trajectories.empty()) return out;
+  for (const auto& n : trajectories.back()->nodes) {
+    auto p = std::make_shared<msg::Pose2D>();
+    p->header.stamp = n.stamp;
+    p->header.frame_id = "map";
+    p->pose = n.pose;
+    out.push_back(std::move(p));
+  }
+  return out;
 }
 
 // Plays a driver to its end under StageRunner with `params`; returns what it emitted on its
