@@ -6,3 +6,9 @@ add_subdirectory(eval)
 # Built with `strata`, so that every test and command that runs `strata sim` or `strata eval` has them.
 add_dependencies(strata strata_sim_tool strata_eval_tool)
 install(TARGETS strata_sim_tool strata_eval_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+if(STRATA_BUILD_TESTS)
+  # tools/plot_constraints.py (pose-graph constraints over a map, as a PNG): Python, stdlib only.
+  add_test(NAME plot_constraints_test
+           COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/plot_constraints_test.py)
+endif()

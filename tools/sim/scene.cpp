@@ -1,6 +1,7 @@
 #include "scene.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -8,6 +9,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "param_schema.h"
 #include "path.h"
@@ -30,10 +32,110 @@ const runtime::ParamSchema& sceneSchema() {
   return schema;
 }
 
+// Where a problem is reported: a place in the file, or the --set flag that wrote the value.
+struct Where {
+  YamlMark mark;
+  int flag = -1;  // index into the overrides, or -1: the file
+};
+
 struct Problem {
-  YamlMark where;
+  Where where;
   std::string message;
 };
+
+// One --set KEY=VALUE, split and parsed.
+struct Override {
+  std::string flag;                // "--set KEY=VALUE", as messages name it
+  std::vector<std::string> key;    // the dotted path
+  json value;                      // the value parsed as YAML
+  std::vector<std::string> owned;  // the path at and below which the document is this flag's
+};
+
+// Key segments as the scene's keys are spelled; '.' separates them, so none is empty.
+bool validSegment(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+  });
+}
+
+// Splits and parses one flag; its problems throw at once, before the file's text is parsed.
+Override parseOverride(const std::string& text) {
+  Override ov;
+  ov.flag = "--set " + text;
+  // One line: the flag is recorded as a comment line in the dataset's scene.yaml.
+  if (text.find_first_of("\r\n") != std::string::npos) {
+    throw InputError(ov.flag + ": must be one line");
+  }
+  const auto eq = text.find('=');
+  const std::string key = text.substr(0, eq);
+  std::string::size_type begin = 0;
+  while (eq != std::string::npos) {
+    const auto end = key.find('.', begin);
+    ov.key.push_back(key.substr(begin, end == std::string::npos ? std::string::npos : end - begin));
+    if (end == std::string::npos) break;
+    begin = end + 1;
+  }
+  if (eq == std::string::npos || !std::all_of(ov.key.begin(), ov.key.end(), validSegment)) {
+    throw InputError(ov.flag +
+                     ": expected KEY=VALUE with KEY a dotted path of scene keys, like "
+                     "robot.laser.rate_hz=40");
+  }
+  try {
+    YamlJson parsed = runtime::parseYaml(text.substr(eq + 1));
+    if (!parsed.problems.empty()) {
+      throw InputError(ov.flag + ": " + parsed.problems.front().message);
+    }
+    ov.value = std::move(parsed.value);  // an empty value is null, which the schema refuses
+  } catch (const runtime::YamlSyntaxError& e) {
+    throw InputError(ov.flag + ": the value is not valid YAML: " + e.message);
+  }
+  return ov;
+}
+
+std::string dotted(const std::vector<std::string>& path, std::size_t n) {
+  std::string out;
+  for (std::size_t i = 0; i < n; ++i) out += (i > 0 ? "." : "") + path[i];
+  return out;
+}
+
+// Writes ov.value at ov.key in `doc`, creating the maps on the way that the file leaves out
+// (`--set ceiling.height=3` on a scene without a ceiling), and records in ov.owned the
+// shallowest path it created or replaced.
+void applyOverride(json& doc, Override& ov) {
+  json* node = &doc;
+  ov.owned.clear();
+  for (std::size_t i = 0; i < ov.key.size(); ++i) {
+    if (node->is_array()) {
+      // Boxes are a list: a box is changed in the file, or the whole list with --set boxes=[...].
+      throw InputError(ov.flag + ": '" + dotted(ov.key, i) +
+                       "' is a list; --set does not index into lists (set the whole list)");
+    }
+    if (!node->is_object()) {
+      throw InputError(ov.flag + ": '" + dotted(ov.key, i) + "' is a " + node->type_name() +
+                       ", not a mapping, so it has no '" + ov.key[i] + "'");
+    }
+    json& child = (*node)[ov.key[i]];
+    const bool last = i + 1 == ov.key.size();
+    if (ov.owned.empty() && (last || child.is_null())) {
+      ov.owned.assign(ov.key.begin(), ov.key.begin() + static_cast<std::ptrdiff_t>(i) + 1);
+    }
+    if (last) {
+      child = ov.value;
+    } else {
+      if (child.is_null()) child = json::object();
+      node = &child;
+    }
+  }
+}
+
+bool startsWith(const std::vector<std::string>& path, const std::vector<std::string>& prefix) {
+  return prefix.size() <= path.size() && std::equal(prefix.begin(), prefix.end(), path.begin());
+}
+
+// " (line 7)" for a box written in the file; nothing for one that a --set flag wrote.
+std::string lineNote(const Box& box) {
+  return box.line > 0 ? " (line " + std::to_string(box.line) + ")" : "";
+}
 
 // FNV-1a: a stable hash of a name, so a box keeps its shade when others are added.
 std::uint64_t nameHash(const std::string& s) {
@@ -157,7 +259,7 @@ std::array<double, 4> Scene::bounds() const {
   return b;
 }
 
-Scene loadScene(const fs::path& file) {
+Scene loadScene(const fs::path& file, const std::vector<std::string>& overrides) {
   std::error_code ec;
   if (fs::is_directory(file, ec)) {
     throw InputError("cannot read scene " + file.string() + ": " + std::strerror(EISDIR));
@@ -170,18 +272,27 @@ Scene loadScene(const fs::path& file) {
   }
   std::ostringstream text;
   text << in.rdbuf();
-  return parseScene(text.str(), file.string());
+  return parseScene(text.str(), file.string(), overrides);
 }
 
-Scene parseScene(const std::string& text, const std::string& name) {
+Scene parseScene(const std::string& text, const std::string& name,
+                 const std::vector<std::string>& overrides) {
+  std::vector<Override> ovs;
+  for (const std::string& o : overrides) ovs.push_back(parseOverride(o));
+
   auto fail = [&](std::vector<Problem> problems) {
+    // The flags' problems first, in flag order (as `strata run --set` does), then the file's.
     std::stable_sort(problems.begin(), problems.end(), [](const Problem& a, const Problem& b) {
-      return std::make_pair(a.where.line, a.where.column) <
-             std::make_pair(b.where.line, b.where.column);
+      const auto rank = [](const Where& w) {
+        return std::make_tuple(w.flag < 0, w.flag, w.mark.line, w.mark.column);
+      };
+      return rank(a.where) < rank(b.where);
     });
     const Problem& p = problems.front();
-    std::string msg = name + ":" + std::to_string(p.where.line) + ":" +
-                      std::to_string(p.where.column) + ": " + p.message;
+    std::string msg = (p.where.flag >= 0 ? ovs[p.where.flag].flag
+                                         : name + ":" + std::to_string(p.where.mark.line) + ":" +
+                                               std::to_string(p.where.mark.column)) +
+                      ": " + p.message;
     if (problems.size() > 1) {
       const std::size_t more = problems.size() - 1;
       msg += " (and " + std::to_string(more) + " more problem" + (more > 1 ? "s" : "") + ")";
@@ -193,27 +304,49 @@ Scene parseScene(const std::string& text, const std::string& name) {
   try {
     y = runtime::parseYaml(text);
   } catch (const runtime::YamlSyntaxError& e) {
-    fail({{e.where, "YAML syntax error: " + e.message}});
+    fail({{{e.where}, "YAML syntax error: " + e.message}});
   }
-  if (y.empty) fail({{YamlMark{1, 1}, "empty scene file"}});
+  if (y.empty) fail({{{YamlMark{1, 1}}, "empty scene file"}});
+
+  // Before the schema, so that a flag's value is checked like the file's. A document that is
+  // not a mapping gets none: the schema's complaint about the file is the one that matters.
+  if (y.value.is_object()) {
+    for (Override& ov : ovs) applyOverride(y.value, ov);
+  }
+  // A value at or below what a flag wrote is the flag's (the last such flag: later flags win);
+  // y's marks there are stale, they point at what the file had before.
+  auto at = [&](const std::vector<std::string>& path) {
+    for (int i = static_cast<int>(ovs.size()) - 1; i >= 0; --i) {
+      if (!ovs[i].owned.empty() && startsWith(path, ovs[i].owned)) return Where{YamlMark{}, i};
+    }
+    return Where{y.locate(path)};
+  };
 
   std::vector<Problem> problems;
-  for (const auto& p : y.problems) problems.push_back({p.where, p.message});
+  for (const auto& p : y.problems) problems.push_back({{p.where}, p.message});
   for (const auto& v : sceneSchema().validate(y.value)) {
     const bool unknown_key = v.message.rfind("unknown key", 0) == 0;
     const std::string subject = readablePath(
         y.value, unknown_key ? std::vector<std::string>(v.path.begin(), v.path.end() - 1) : v.path);
-    problems.push_back({y.locate(v.path), (subject.empty() ? "" : subject + ": ") + v.message});
+    problems.push_back({at(v.path), (subject.empty() ? "" : subject + ": ") + v.message});
   }
   if (!problems.empty()) fail(problems);
 
   json doc = y.value;
   sceneSchema().fillDefaults(doc);
-  auto at = [&](std::vector<std::string> path) { return y.locate(path); };
 
   Scene s;
   s.file = name;
-  s.text = text;
+  // The dataset's copy of the scene records the flags as comments: the text stays the file's,
+  // valid YAML, and the comment lines say how it was varied. After a byte order mark, which
+  // YAML allows only at the very start.
+  const std::size_t bom = text.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
+  s.text = text.substr(0, bom);
+  for (const Override& ov : ovs) s.text += "# strata sim " + ov.flag + "\n";
+  if (!ovs.empty()) {
+    s.text += "# (this file, rendered with the --set overrides above applied in order)\n";
+  }
+  s.text += text.substr(bom);
   s.name = doc["scene"].get<std::string>();
   s.seed = doc["seed"].get<std::uint64_t>();
 
@@ -226,7 +359,7 @@ Scene parseScene(const std::string& text, const std::string& name) {
     box.name = b["name"].get<std::string>();
     box.min = vec3(b["min"]);
     box.max = vec3(b["max"]);
-    box.line = at({"boxes", idx}).line;
+    box.line = at({"boxes", idx}).mark.line;  // 0 for a box that a flag wrote
     const double shade = 70.0 + static_cast<double>(nameHash(box.name) % 121);
     box.texture = b.contains("texture") ? readTexture(b["texture"], shade) : Texture{};
     if (!b.contains("texture")) box.texture.shade = shade;
@@ -240,10 +373,11 @@ Scene parseScene(const std::string& text, const std::string& name) {
       }
     }
     if (auto [it, fresh] = first_of.emplace(box.name, i); !fresh) {
-      problems.push_back({at({"boxes", idx, "name"}),
-                          "box name '" + box.name + "' is used twice (first at line " +
-                              std::to_string(at({"boxes", std::to_string(it->second)}).line) +
-                              ")"});
+      const int first_line = at({"boxes", std::to_string(it->second)}).mark.line;
+      problems.push_back(
+          {at({"boxes", idx, "name"}),
+           "box name '" + box.name + "' is used twice" +
+               (first_line > 0 ? " (first at line " + std::to_string(first_line) + ")" : "")});
     }
     s.boxes.push_back(std::move(box));
   }
@@ -293,9 +427,11 @@ Scene parseScene(const std::string& text, const std::string& name) {
   s.ground_truth.z_min = g["z_min"].get<double>();
   s.ground_truth.z_max = g["z_max"].get<double>();
   if (!(s.ground_truth.z_min < s.ground_truth.z_max)) {
-    problems.push_back(
-        {at({"ground_truth", "z_max"}), "ground_truth: z_min " + fmt(s.ground_truth.z_min) +
-                                            " is not below z_max " + fmt(s.ground_truth.z_max)});
+    // At z_max, unless only z_min came from a flag: then the flag is the one to name.
+    Where w = at({"ground_truth", "z_max"});
+    if (const Where w_min = at({"ground_truth", "z_min"}); w.flag < 0 && w_min.flag >= 0) w = w_min;
+    problems.push_back({w, "ground_truth: z_min " + fmt(s.ground_truth.z_min) +
+                               " is not below z_max " + fmt(s.ground_truth.z_max)});
   }
 
   // The path: consecutive waypoints must differ (a heading needs a direction), and the
@@ -313,12 +449,11 @@ Scene parseScene(const std::string& text, const std::string& name) {
       if (!(box.min.x() < box.max.x() && box.min.y() < box.max.y())) continue;
       const double d = segmentRectDistance(wp[i], wp[i + 1], box.min.head<2>(), box.max.head<2>());
       if (d < s.robot_radius) {
-        problems.push_back({mark, "robot.path: the leg from waypoint " + std::to_string(i) +
-                                      " to " + std::to_string(i + 1) + " runs into box '" +
-                                      box.name + "' (line " + std::to_string(box.line) +
-                                      "): it passes " + fmt(std::round(d * 1000) / 1000) +
-                                      " m from it, closer than robot.radius " +
-                                      fmt(s.robot_radius) + " m"});
+        problems.push_back(
+            {mark, "robot.path: the leg from waypoint " + std::to_string(i) + " to " +
+                       std::to_string(i + 1) + " runs into box '" + box.name + "'" + lineNote(box) +
+                       ": it passes " + fmt(std::round(d * 1000) / 1000) +
+                       " m from it, closer than robot.radius " + fmt(s.robot_radius) + " m"});
       }
     }
   }
@@ -358,8 +493,8 @@ std::vector<std::string> unseenBoxes(const Scene& scene, double max_distance) {
       }
     }
     if (!seen) {
-      out.push_back("box '" + box.name + "' (line " + std::to_string(box.line) +
-                    ") is above the laser plane and never in the camera's view within " +
+      out.push_back("box '" + box.name + "'" + lineNote(box) +
+                    " is above the laser plane and never in the camera's view within " +
                     fmt(max_distance) + " m");
     }
   }

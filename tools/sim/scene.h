@@ -1,9 +1,9 @@
 // Scene files of the simulator: parsing, validation and the in-memory scene.
 //
 // Contract
-// - loadScene(file) / parseScene(text, name) read one YAML document, check it against
-//   schemas/scene.schema.json (embedded at build time), fill in the schema's defaults, and then
-//   check what a schema cannot say:
+// - loadScene(file, overrides) / parseScene(text, name, overrides) read one YAML document,
+//   apply the overrides, check it against schemas/scene.schema.json (embedded at build time),
+//   fill in the schema's defaults, and then check what a schema cannot say:
 //   - every box has min < max on each axis ("box 'wall_s': min.z 2.5 is not below max.z 0.1");
 //   - box names are unique;
 //   - consecutive waypoints differ;
@@ -15,6 +15,18 @@
 //   has several problems, the first in file order is reported and the count of the others is
 //   appended ("(and 2 more problems)").
 // - Units in the Scene are SI (metres, radians, seconds); the file's *_deg keys are converted.
+// - `overrides` are `strata sim --set` flags, "KEY=VALUE": KEY a dotted path of mapping keys
+//   (robot.laser.step_deg, seed; segments of letters, digits, '_' and '-'), VALUE parsed as
+//   YAML (5, 0.5, true, [1, 2], text; empty is null). In order, each replaces or adds its value
+//   in the parsed document before the schema check, creating missing mappings on the way, so
+//   its value is checked like the file's. A flag without '=', with an empty or odd key segment,
+//   a line break or a value that is not YAML, or whose key walks into a list (boxes: set the
+//   whole list) or into a value that is not a mapping, is an InputError "--set KEY=VALUE:
+//   what". Any other problem at or below what a flag wrote (schema or scene check) is reported
+//   as "--set KEY=VALUE: what" instead of FILE:LINE:COL, the flags' problems before the file's.
+// - Scene::text is the file's text; with overrides, one comment line "# strata sim --set
+//   KEY=VALUE" per flag and a note come first. It stays the same YAML: re-read without the
+//   flags it is the unvaried scene; the comments say how to render the variant again.
 #pragma once
 
 #include <Eigen/Core>
@@ -105,14 +117,15 @@ struct Scene {
   OdometryNoise odometry;
   PathConfig path;
   GroundTruthConfig ground_truth;
-  std::string text;  // the file's text, copied into the dataset for provenance
+  std::string text;  // the file's text (and the overrides as comments), copied into the dataset
 
   // x-y bounds of all boxes: (min x, min y, max x, max y).
   std::array<double, 4> bounds() const;
 };
 
-Scene loadScene(const std::filesystem::path& file);
-Scene parseScene(const std::string& text, const std::string& name);
+Scene loadScene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+Scene parseScene(const std::string& text, const std::string& name,
+                 const std::vector<std::string>& overrides = {});
 
 // Boxes entirely above the laser plane (table tops, seats) that no camera frame of the path
 // ever has in view within `max_distance` metres: one line each, "box 'x' ...". The scene is

@@ -1,7 +1,8 @@
-// strata sim SCENE OUT_DIR: the simulator (tools/sim) behind a command. The scene is checked
-// completely before anything is written (one error line with FILE:LINE:COL, exit 2); then the
-// dataset is rendered into a temporary folder that replaces OUT_DIR at the end, with a
-// progress line on a terminal and a one-line summary on stderr.
+// strata sim SCENE OUT_DIR: the simulator (tools/sim) behind a command. The scene, with the
+// --set flags applied, is checked completely before anything is written (one error line with
+// FILE:LINE:COL or the --set flag, exit 2); then the dataset is rendered into a temporary folder
+// that replaces OUT_DIR at the end, with a progress line on a terminal and a one-line summary on
+// stderr.
 #include "sim_command.h"
 
 #include <cinttypes>
@@ -13,7 +14,7 @@
 namespace strata::cli {
 
 int runSim(const SimArgs& args) {
-  sim::Scene scene = sim::loadScene(args.scene);
+  sim::Scene scene = sim::loadScene(args.scene, args.sets);
   if (args.seed) scene.seed = *args.seed;
   for (const auto& w : sim::unseenBoxes(scene)) {
     std::fprintf(stderr, "strata: warning: %s: %s\n", args.scene.c_str(), w.c_str());

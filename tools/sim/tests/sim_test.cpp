@@ -293,6 +293,112 @@ TEST(SimSceneFile, OtherMistakes) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// --set overrides
+
+std::string errorOf(const std::string& text, const std::vector<std::string>& sets) {
+  try {
+    parseScene(text, "scene.yaml", sets);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SimSceneOverride, ChangesTheParsedValues) {
+  // The Hokuyo UTM-30LX geometry on the paper room: 1081 beams over 270 deg, 40 Hz, 30 m.
+  const Scene s = loadScene(kPaperRoom, {"robot.laser.step_deg=0.25", "robot.laser.rate_hz=40",
+                                         "robot.laser.max_range=30"});
+  EXPECT_NEAR(s.laser.step, 0.25 * M_PI / 180.0, 1e-12);
+  EXPECT_EQ(s.laser.beams(), 1081);
+  EXPECT_DOUBLE_EQ(s.laser.rate_hz, 40.0);
+  EXPECT_DOUBLE_EQ(s.laser.max_range, 30.0);
+  EXPECT_DOUBLE_EQ(s.camera.rate_hz, 4.0);  // the rest is the file's
+  EXPECT_EQ(s.seed, 7u);
+
+  // A key the file leaves out is added, missing mappings on the way too; later flags win.
+  const Scene t = parseScene(smallScene(), "s.yaml",
+                             {"robot.laser.rate_hz=25", "ceiling.height=3", "seed=5", "seed=6"});
+  EXPECT_DOUBLE_EQ(t.laser.rate_hz, 25.0);
+  EXPECT_TRUE(t.ceiling.present);
+  EXPECT_DOUBLE_EQ(t.ceiling.height, 3.0);
+  EXPECT_EQ(t.seed, 6u);
+  // Values are YAML: a list replaces a list.
+  const Scene u = parseScene(smallScene(), "s.yaml", {"robot.path.waypoints=[[0, 0], [2, 0]]"});
+  ASSERT_EQ(u.path.waypoints.size(), 2u);
+  EXPECT_DOUBLE_EQ(u.path.waypoints[1].x(), 2.0);
+}
+
+TEST(SimSceneOverride, SchemaRejectionNamesTheFlag) {
+  const std::string e = errorOf(smallScene(), {"robot.laser.rate_hz=-2"});
+  EXPECT_EQ(e.rfind("--set robot.laser.rate_hz=-2: robot.laser.rate_hz: must be > 0", 0), 0u) << e;
+  EXPECT_EQ(e.find("scene.yaml"), std::string::npos) << "the file has no rate_hz: " << e;
+  // A value that the file has, replaced: the flag is named, not the file's line of the old one.
+  EXPECT_EQ(errorOf(smallScene(), {"robot.camera.rate_hz=fast"})
+                .rfind("--set robot.camera.rate_hz=fast: robot.camera.rate_hz: ", 0),
+            0u);
+  EXPECT_NE(
+      errorOf(smallScene(), {"robot.lidar.rate_hz=40"}).find("--set robot.lidar.rate_hz=40: "),
+      std::string::npos);
+  EXPECT_NE(errorOf(smallScene(), {"robot.lidar.rate_hz=40"}).find("unknown key \"lidar\""),
+            std::string::npos);
+  EXPECT_NE(errorOf(smallScene(), {"seed="}).find("--set seed=: seed: "), std::string::npos);
+  // A scene check (not the schema's) on a value a flag wrote names the flag too.
+  EXPECT_EQ(errorOf(smallScene(), {"ground_truth.z_min=2"})
+                .rfind("--set ground_truth.z_min=2: ground_truth: z_min 2 is not below z_max", 0),
+            0u);
+  // The file's own problems keep FILE:LINE:COL, after the flags' problems.
+  const std::string bad_box = "  - {name: upside, min: [4.0, 4.0, 1.0], max: [4.5, 4.5, 0.5]}\n";
+  EXPECT_NE(errorOf(smallScene(bad_box), {"robot.laser.rate_hz=40"}).find("scene.yaml:7:"),
+            std::string::npos);
+  const std::string both = errorOf(smallScene("", "  speeed: 3\n"), {"robot.laser.rate_hz=0"});
+  EXPECT_EQ(both.rfind("--set robot.laser.rate_hz=0: ", 0), 0u) << both;
+  EXPECT_NE(both.find("(and 1 more problem)"), std::string::npos) << both;
+}
+
+TEST(SimSceneOverride, MalformedFlagsThrow) {
+  EXPECT_EQ(errorOf(smallScene(), {"robot.laser.step_deg"})
+                .rfind("--set robot.laser.step_deg: expected KEY=VALUE", 0),
+            0u);
+  EXPECT_EQ(errorOf(smallScene(), {"robot..step_deg=1"}).rfind("--set robot..step_deg=1: ", 0), 0u);
+  EXPECT_EQ(errorOf(smallScene(), {"=1"}).rfind("--set =1: expected KEY=VALUE", 0), 0u);
+  EXPECT_EQ(errorOf(smallScene(), {"robot.laser.=1"}).rfind("--set robot.laser.=1: ", 0), 0u);
+  const std::string e = errorOf(smallScene(), {"robot.laser.fov_deg=[270"});
+  EXPECT_EQ(e.rfind("--set robot.laser.fov_deg=[270: the value is not valid YAML", 0), 0u) << e;
+  EXPECT_EQ(errorOf(smallScene(), {"scene=a\nseed: 3"}).rfind("--set scene=a", 0), 0u);
+  EXPECT_THROW(loadScene(kPaperRoom, {"robot.laser.step_deg"}), InputError);
+}
+
+TEST(SimSceneOverride, WalkingIntoANonMappingThrows) {
+  const std::string e = errorOf(smallScene(), {"robot.laser.step_deg.x=1"});
+  EXPECT_EQ(e.rfind("--set robot.laser.step_deg.x=1: 'robot.laser.step_deg' is a number, not a "
+                    "mapping, so it has no 'x'",
+                    0),
+            0u)
+      << e;
+  const std::string list = errorOf(smallScene(), {"boxes.0.name=w"});
+  EXPECT_EQ(
+      list.rfind("--set boxes.0.name=w: 'boxes' is a list; --set does not index into lists", 0), 0u)
+      << list;
+  EXPECT_NE(errorOf(smallScene(), {"scene.x=1"}).find("'scene' is a string, not a mapping"),
+            std::string::npos);
+}
+
+TEST(SimSceneOverride, TextRecordsTheOverrides) {
+  const std::string file = smallScene();
+  const Scene s = parseScene(file, "s.yaml", {"robot.laser.rate_hz=40", "seed=9"});
+  EXPECT_EQ(
+      s.text.rfind("# strata sim --set robot.laser.rate_hz=40\n# strata sim --set seed=9\n#", 0),
+      0u)
+      << s.text;
+  EXPECT_NE(s.text.find(file), std::string::npos) << "the file's text follows the comments";
+  // The recorded text is the unvaried scene, valid YAML; with the recorded flags, the variant.
+  const Scene again = parseScene(s.text, "scene.yaml");
+  EXPECT_DOUBLE_EQ(again.laser.rate_hz, 10.0);
+  EXPECT_EQ(again.seed, 3u);
+  EXPECT_EQ(parseScene(file, "s.yaml").text, file) << "no flags, the text unchanged";
+}
+
+// ---------------------------------------------------------------------------------------------
 // Path and odometry
 
 TEST(SimPath, DrivesStraightAndTurnsInPlace) {
@@ -692,6 +798,25 @@ TEST(SimCommand, BadSceneExitsTwoWithOneLine) {
       << err;
   EXPECT_NE(err.find("71 scans, 8 stereo frames"), std::string::npos) << err;  // 7 s of driving
   EXPECT_NE(readFile(dir / "out/.strata-sim").find("seed: 9"), std::string::npos);
+
+  // --set: a bad one exits 2 with one line naming it; a good one varies the dataset and is
+  // recorded in its scene.yaml.
+  const std::string sim = std::string(STRATA_BINARY) + " sim " + (dir / "good.yaml").string() +
+                          " " + (dir / "out").string();
+  EXPECT_EQ(runCommand(sim + " --set robot.laser.rate_hz=-1", &err), 2);
+  EXPECT_NE(err.find("--set robot.laser.rate_hz=-1: robot.laser.rate_hz: must be > 0"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_EQ(runCommand(sim + " --set robot.laser.rate_hz=20 --set robot.camera.rate_hz=0.5", &err),
+            0)
+      << err;
+  EXPECT_NE(err.find("141 scans, 4 stereo frames"), std::string::npos) << err;
+  EXPECT_EQ(readFile(dir / "out/scene.yaml")
+                .rfind("# strata sim --set robot.laser.rate_hz=20\n"
+                       "# strata sim --set robot.camera.rate_hz=0.5\n",
+                       0),
+            0u);
   fs::remove_all(dir);
 }
 
