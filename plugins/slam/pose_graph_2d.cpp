@@ -142,6 +142,22 @@ PoseGraphOptimizeResult PoseGraph2D::optimize(const PoseGraphOptimizeOptions& op
     result.rejected += static_cast<int>(drop);
     result.iterations += solve(options, result);
   }
+  // Re-admission: a closure dropped while a worse one still bent the graph may agree with the
+  // graph once that one is gone. Every rejected closure within the gate at the solution comes
+  // back (also those of earlier optimisations), and the graph is solved once more.
+  int readmitted = 0;
+  for (PoseGraphEdge& e : edges_) {
+    if (e.kind == EdgeKind::kLoopClosure && !e.active &&
+        squaredMahalanobis(e) <= options.rejection_chi2) {
+      e.active = true;
+      ++readmitted;
+    }
+  }
+  if (readmitted > 0) {
+    result.rejected -= std::min(result.rejected, readmitted);
+    result.readmitted = readmitted;
+    result.iterations += solve(options, result);
+  }
   result.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

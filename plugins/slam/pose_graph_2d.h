@@ -18,7 +18,9 @@
 //   options.rejection_chi2 is deactivated (the worst first, at most a quarter of the remaining
 //   ones per round, so that one bad closure does not take its good neighbours with it while it
 //   still bends the graph), and the graph is re-solved, until no edge exceeds the gate or
-//   options.max_rejection_rounds is reached. Sequential edges are never rejected: they are the
+//   options.max_rejection_rounds is reached. Then every inactive closure (of this or an earlier
+//   call) whose residual is within the gate at the solution is re-admitted, and the graph is
+//   solved once more. Sequential edges are never rejected: they are the
 //   backbone the closures are judged against. Returns what it did.
 // - A loop-closure edge carries a Huber loss of scale options.huber_scale (in units of its
 //   sigma): a closure that is off by a few sigma pulls linearly, not quadratically, while the
@@ -63,7 +65,8 @@ struct PoseGraphOptimizeOptions {
 
 struct PoseGraphOptimizeResult {
   int iterations = 0;       // Ceres iterations, all rounds
-  int rejected = 0;         // loop closures deactivated
+  int rejected = 0;         // loop closures deactivated (net of those re-admitted)
+  int readmitted = 0;       // rejected closures (of any earlier call too) that came back
   double seconds = 0.0;     // wall time
   double final_cost = 0.0;  // Ceres' cost of the last round
   bool converged = true;    // false: a round ended without convergence
