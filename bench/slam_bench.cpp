@@ -13,11 +13,23 @@
 // (count, mean ms each) and closures accepted. Intel_Reoptimize times one optimisation of the
 // whole Intel graph from the previous solution: the graph as it stands before the run's final
 // optimisation (its last 0-50 nodes and their closures new), with the run's own Ceres settings.
+// Utm30_*: the simulated paper room rendered with a Hokuyo UTM-30LX's geometry (1081 beams over
+// 270 deg, 40 Hz, 30 m), front end and loop closure, read from $STRATA_UTM30_DATASET (default
+// out/paper_room_utm30), rendered by
+//   build/bin/strata sim scenes/paper_room.yaml out/paper_room_utm30 --set robot.laser.step_deg=0.25 \
+//     --set robot.laser.rate_hz=40 --set robot.laser.max_range=30 --set robot.camera.rate_hz=0.5
+// with ate_m, the ATE RMSE (SE(2)-aligned) of the final trajectory against the simulator's.
 // Run: build/bin/slam_bench [--benchmark_filter=Intel]. Data: ../shared/data (README there).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <map>
 #include <optional>
+#include <sstream>
+#include <string>
 
 #include "laser_scan_inserter_2d.h"
 #include "log_odds_grid_2d.h"
@@ -35,6 +47,15 @@ const std::vector<Delivery>& mitCsail() {
   static const std::vector<Delivery> d = std::filesystem::exists(STRATA_MIT_CSAIL_CLF)
                                              ? readCarmen(STRATA_MIT_CSAIL_CLF)
                                              : std::vector<Delivery>{};
+  return d;
+}
+const std::vector<Delivery>& utm30() {
+  static const std::vector<Delivery> d = [] {
+    const char* env = std::getenv("STRATA_UTM30_DATASET");
+    const std::filesystem::path dir = env ? env : "out/paper_room_utm30";
+    if (!std::filesystem::exists(dir / "scan.clf")) return std::vector<Delivery>{};
+    return playDriver<drivers::CarmenDriver>({{"path", (dir / "scan.clf").string()}}, {});
+  }();
   return d;
 }
 const std::vector<Delivery>& intel() {
@@ -78,9 +99,54 @@ void Intel_Correlative(benchmark::State& s) { playLog<CorrelativeStage>(s, intel
 void Intel_Icp(benchmark::State& s) { playLog<IcpStage>(s, intel(), kIntelParams); }
 
 // Front end and back end over a whole log; see the header.
+// ATE RMSE of `estimate` against the TUM file `truth` (stamps matched exactly), after the
+// least-squares SE(2) alignment (Umeyama without scale), as `strata eval traj` computes it.
+double ateRmse(const std::vector<Ptr<msg::Pose2D>>& estimate, const std::string& truth) {
+  std::map<long long, Eigen::Vector2d> gt;
+  std::ifstream in(truth);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream f(line);
+    double t, x, y;
+    f >> t >> x >> y;
+    gt[std::llround(t * 1e3)] = {x, y};
+  }
+  std::vector<Eigen::Vector2d> a, b;
+  for (const auto& p : estimate) {
+    const auto it = gt.find(std::llround(toSeconds(p->header.stamp) * 1e3));
+    if (it == gt.end()) continue;
+    a.emplace_back(p->pose.x, p->pose.y);
+    b.push_back(it->second);
+  }
+  if (a.size() < 2) return -1.0;
+  Eigen::Vector2d ca = Eigen::Vector2d::Zero(), cb = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ca += a[i];
+    cb += b[i];
+  }
+  ca /= static_cast<double>(a.size());
+  cb /= static_cast<double>(b.size());
+  double sxx = 0, sxy = 0;  // the rotation that best maps a - ca onto b - cb
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const Eigen::Vector2d p = a[i] - ca, q = b[i] - cb;
+    sxx += p.dot(q);
+    sxy += p.x() * q.y() - p.y() * q.x();
+  }
+  const double th = std::atan2(sxy, sxx), c = std::cos(th), s = std::sin(th);
+  double sum = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const Eigen::Vector2d p = a[i] - ca;
+    const Eigen::Vector2d r(c * p.x() - s * p.y(), s * p.x() + c * p.y());
+    sum += (r + cb - b[i]).squaredNorm();
+  }
+  return std::sqrt(sum / static_cast<double>(a.size()));
+}
+
 template <class StageT>
 void playLogWithLoopClosure(benchmark::State& state, const std::vector<Delivery>& log,
-                            const nlohmann::json& params = nlohmann::json::object()) {
+                            const nlohmann::json& params = nlohmann::json::object(),
+                            const std::string* truth = nullptr) {
   if (log.empty()) {
     state.SkipWithError("log not found under ../shared/data");
     return;
@@ -93,11 +159,12 @@ void playLogWithLoopClosure(benchmark::State& state, const std::vector<Delivery>
     last = std::max(last, d.message->header.stamp);
   }
   double optimizations = 0, optimization_ms = 0, accepted = 0;
+  std::vector<Ptr<msg::Pose2D>> trajectory;
   for (auto _ : state) {
     auto front = strata::testing::StageRunner::of<StageT>(params);
     const auto poses = runStage(front, log);
     auto graph = strata::testing::StageRunner::of<PoseGraphStage>(nlohmann::json::object());
-    const auto trajectory = runBackEnd(graph, log, poses);
+    trajectory = runBackEnd(graph, log, poses);
     benchmark::DoNotOptimize(trajectory.data());
     optimizations = static_cast<double>(graph.counter("optimizations"));
     optimization_ms = static_cast<double>(graph.counter("optimization_ms"));
@@ -110,6 +177,7 @@ void playLogWithLoopClosure(benchmark::State& state, const std::vector<Delivery>
   state.counters["optimizations"] = optimizations;
   state.counters["ms_per_optimization"] = optimizations > 0 ? optimization_ms / optimizations : 0;
   state.counters["closures_accepted"] = accepted;
+  if (truth != nullptr) state.counters["ate_m"] = ateRmse(trajectory, *truth);
 }
 
 void MitCsail_Correlative_LoopClosure(benchmark::State& s) {
@@ -121,6 +189,21 @@ void Intel_Correlative_LoopClosure(benchmark::State& s) {
 }
 void Intel_Icp_LoopClosure(benchmark::State& s) {
   playLogWithLoopClosure<IcpStage>(s, intel(), kIntelParams);
+}
+
+// The simulator's ground truth beside the UTM-30LX dataset.
+const std::string& utm30Truth() {
+  static const std::string t = [] {
+    const char* env = std::getenv("STRATA_UTM30_DATASET");
+    return (std::filesystem::path(env ? env : "out/paper_room_utm30") / "trajectory.txt").string();
+  }();
+  return t;
+}
+void Utm30_Correlative_LoopClosure(benchmark::State& s) {
+  playLogWithLoopClosure<CorrelativeStage>(s, utm30(), nlohmann::json::object(), &utm30Truth());
+}
+void Utm30_Icp_LoopClosure(benchmark::State& s) {
+  playLogWithLoopClosure<IcpStage>(s, utm30(), nlohmann::json::object(), &utm30Truth());
 }
 
 void Intel_Reoptimize(benchmark::State& state) {
@@ -192,6 +275,8 @@ BENCHMARK(MitCsail_Icp_LoopClosure)->Unit(benchmark::kMillisecond)->Iterations(1
 BENCHMARK(Intel_Correlative_LoopClosure)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(Intel_Icp_LoopClosure)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(Intel_Reoptimize)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(Utm30_Correlative_LoopClosure)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(Utm30_Icp_LoopClosure)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 

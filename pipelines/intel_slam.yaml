@@ -17,8 +17,8 @@ stages:
     type: slam.correlative
     in: {scan: log.scan, odom: log.odom}
     # The bag's scan and odometry stamps both jitter (631 and 602 go backwards) while its order
-    # is the true one: each scan follows its odometry message within a millisecond.
-    params: {odom_lookup: arrival}
+    # is the true one: odom_lookup's default, auto, reads that from the log and switches to the
+    # arrival lookup (each scan takes the odometry message received just before it).
   - id: graph
     type: slam.pose_graph
     in: {scan: log.scan, pose: slam.pose}

@@ -3,8 +3,10 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <utility>
+#include <vector>
 
 #include "grid_params.h"
 #include "strata/error.h"
@@ -20,6 +22,39 @@ octomap::point3d toWorld(const Pose2d& laser_in_map, double laser_height,
   const Eigen::Vector2d xy = laser_in_map * Eigen::Vector2d(p.head<2>());
   return octomap::point3d(static_cast<float>(xy.x()), static_cast<float>(xy.y()),
                           static_cast<float>(p.z() + laser_height));
+}
+
+// A cloud's finite points as stereo points in the laser frame (`to_laser`: the cloud's frame
+// there); its NaN and infinite points are counted in `not_finite`.
+std::vector<StereoPoint> cloudPoints(const msg::PointCloud& cloud,
+                                     const Eigen::Isometry3d& to_laser, const StereoModel& model,
+                                     double focal, double baseline, std::int64_t* not_finite) {
+  const Eigen::Vector3d origin = to_laser * cloud.sensor_origin.cast<double>();
+  std::vector<StereoPoint> points;
+  points.reserve(cloud.points.size());
+  for (const Eigen::Vector3f& q : cloud.points) {
+    if (!q.allFinite()) {
+      ++*not_finite;
+      continue;
+    }
+    StereoPoint p;
+    p.point3 = to_laser * q.cast<double>();
+    p.origin3 = origin;
+    p.xy = p.point3.head<2>();
+    p.origin = origin.head<2>();
+    const double range = (p.point3 - origin).norm();
+    if (!(range > 0.0)) continue;
+    if (model.max_depth > 0.0 && range > model.max_depth) continue;
+    // A cloud has no optical axis: its range stands for the depth (a little larger, so the
+    // band is a little wider than eq. (8)'s).
+    p.depth = range;
+    p.sigma = focal > 0.0 && baseline > 0.0
+                  ? depthSigma(range, model.disparity_sigma, focal, baseline)
+                  : 0.0;
+    p.sigma_plane = p.sigma * (p.xy - p.origin).norm() / range;
+    points.push_back(p);
+  }
+  return points;
 }
 
 }  // namespace
@@ -43,6 +78,8 @@ StageSpec Octomap3DMapper::spec() {
                "tf"),
       portSpec(kTf, false,
                "static poses of cloud frames in the laser frame (header.frame_id = laser_frame)"),
+      portSpec(kTrajectory, false,
+               "optional: a back end's whole trajectory; the tree is redrawn from the newest"),
   };
   s.outputs = {
       portSpec(kOctree,
@@ -79,27 +116,29 @@ void Octomap3DMapper::configure(StageContext& ctx) {
   depth_in_ = ctx.input(kDepth);
   cloud_in_ = ctx.input(kCloud);
   tf_in_ = ctx.input(kTf);
+  trajectory_in_ = ctx.input(kTrajectory);
+  keep_ = trajectory_in_.connected();
   octree_out_ = ctx.output(kOctree);
   const Params& p = ctx.params();
 
-  const double resolution = p.get<double>("resolution");
-  if (!(resolution > 0.0)) throw InputError("param 'resolution' must be positive");
-  tree_ = std::make_unique<octomap::OcTree>(resolution);
-  const double hit = p.get<double>("prob_hit"), miss = p.get<double>("prob_miss");
-  const double cmin = p.get<double>("clamping_thres_min");
-  const double cmax = p.get<double>("clamping_thres_max");
-  const double occ = p.get<double>("occupancy_thres");
-  if (!(hit > 0.5)) throw InputError("param 'prob_hit' must be above 0.5 (a hit is evidence)");
-  if (!(miss < 0.5)) throw InputError("param 'prob_miss' must be below 0.5 (a miss is evidence)");
-  if (!(cmin < occ && occ < cmax)) {
+  resolution_ = p.get<double>("resolution");
+  if (!(resolution_ > 0.0)) throw InputError("param 'resolution' must be positive");
+  prob_hit_ = p.get<double>("prob_hit");
+  prob_miss_ = p.get<double>("prob_miss");
+  clamping_min_ = p.get<double>("clamping_thres_min");
+  clamping_max_ = p.get<double>("clamping_thres_max");
+  occupancy_thres_ = p.get<double>("occupancy_thres");
+  if (!(prob_hit_ > 0.5)) {
+    throw InputError("param 'prob_hit' must be above 0.5 (a hit is evidence)");
+  }
+  if (!(prob_miss_ < 0.5)) {
+    throw InputError("param 'prob_miss' must be below 0.5 (a miss is evidence)");
+  }
+  if (!(clamping_min_ < occupancy_thres_ && occupancy_thres_ < clamping_max_)) {
     throw InputError(
         "params 'clamping_thres_min' < 'occupancy_thres' < 'clamping_thres_max' must hold");
   }
-  tree_->setProbHit(hit);
-  tree_->setProbMiss(miss);
-  tree_->setClampingThresMin(cmin);
-  tree_->setClampingThresMax(cmax);
-  tree_->setOccupancyThres(occ);
+  tree_ = newTree();
 
   stereoParamsFrom(p, &stereo_.model, &stereo_.filter);
   stereo_.paper_band = p.get<std::string>("stereo_band") == "paper";
@@ -144,6 +183,17 @@ void Octomap3DMapper::configure(StageContext& ctx) {
   points_laser_explained_ = &ctx.counter("points_laser_explained");
   voxel_updates_free_ = &ctx.counter("voxel_updates_free");
   voxel_updates_occupied_ = &ctx.counter("voxel_updates_occupied");
+  rebuilds_ = &ctx.counter("rebuilds");
+}
+
+std::unique_ptr<octomap::OcTree> Octomap3DMapper::newTree() const {
+  auto tree = std::make_unique<octomap::OcTree>(resolution_);
+  tree->setProbHit(prob_hit_);
+  tree->setProbMiss(prob_miss_);
+  tree->setClampingThresMin(clamping_min_);
+  tree->setClampingThresMax(clamping_max_);
+  tree->setOccupancyThres(occupancy_thres_);
+  return tree;
 }
 
 void Octomap3DMapper::process(const Input& input) {
@@ -153,6 +203,10 @@ void Octomap3DMapper::process(const Input& input) {
     cloud_sync_->addPose(*pose, false);
     if (ok) drainAll();
   } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
+    if (keep_) {
+      scan_ptrs_.add(scan, scans_.history());
+      placed_scans_.push(scan);
+    }
     scans_.add(scan);
     scan_sync_->push(scan);
     drainAll();
@@ -162,15 +216,19 @@ void Octomap3DMapper::process(const Input& input) {
       stereo_.laser_height = depth->calibration.laser_height;
       laser_height_known_ = true;
     }
+    if (keep_) placed_frames_.push(depth);
     depth_sync_->push(depth);
     drainAll();
   } else if (const Ptr<msg::PointCloud> cloud = input.get(cloud_in_)) {
+    if (keep_) placed_clouds_.push(cloud);
     cloud_sync_->push(cloud);
     drainAll();
   } else if (const Ptr<msg::Transform> tf = input.get(tf_in_)) {
     if (tf->header.frame_id == laser_frame_ && !tf->child_frame_id.empty()) {
-      frames_[tf->child_frame_id] = tf->transform;
+      frames_[tf->child_frame_id] = tf;
     }
+  } else if (Ptr<msg::Trajectory2D> t = input.get(trajectory_in_)) {
+    redraw_.offer(std::move(t));
   }
 }
 
@@ -186,7 +244,7 @@ void Octomap3DMapper::drainAll() {
       [this](const msg::PointCloud& c) { return scans_.covers(c.header.stamp); });
 }
 
-void Octomap3DMapper::insertScan(const msg::LaserScan& scan, const Pose2d& robot) {
+FrameUpdateStats Octomap3DMapper::drawScan(const msg::LaserScan& scan, const Pose2d& robot) {
   const Pose2d laser = robot * laser_pose_;
   const octomap::point3d origin(static_cast<float>(laser.x), static_cast<float>(laser.y),
                                 static_cast<float>(stereo_.laser_height));
@@ -200,12 +258,17 @@ void Octomap3DMapper::insertScan(const msg::LaserScan& scan, const Pose2d& robot
                                static_cast<float>(laser.y + r * std::sin(a)), origin.z());
     update.addRangeRay(origin, end, r, margin);
   }
-  const FrameUpdateStats s = update.apply(tree_.get(), true);
+  return update.apply(tree_.get(), true);
+}
+
+void Octomap3DMapper::insertScan(const msg::LaserScan& scan, const Pose2d& robot) {
+  const FrameUpdateStats s = drawScan(scan, robot);
   voxel_updates_free_->add(static_cast<std::int64_t>(s.free_voxels));
   voxel_updates_occupied_->add(static_cast<std::int64_t>(s.occupied_voxels));
   scans_inserted_->add();
   ++inserted_;
   last_stamp_ = std::max(last_stamp_, scan.header.stamp);
+  if (keep_) kept_.push_back({placed_scans_.take(scan), nullptr, nullptr, robot, Kind::kScan});
 }
 
 Octomap3DMapper::StereoStats Octomap3DMapper::insertStereo(const std::vector<StereoPoint>& points,
@@ -273,8 +336,8 @@ Octomap3DMapper::StereoStats Octomap3DMapper::insertStereo(const std::vector<Ste
   return stats;
 }
 
-void Octomap3DMapper::insertPoints(const std::vector<StereoPoint>& points, Time stamp,
-                                   const Pose2d& robot) {
+const msg::LaserScan* Octomap3DMapper::insertPoints(const std::vector<StereoPoint>& points,
+                                                    Time stamp, const Pose2d& robot) {
   const msg::LaserScan* scan = scans_.nearest(stamp);
   if (scan == nullptr) {
     if (frames_without_scan_->value() == 0) {
@@ -282,7 +345,7 @@ void Octomap3DMapper::insertPoints(const std::vector<StereoPoint>& points, Time 
                        toSeconds(stamp), toSeconds(scans_.maxDt()));
     }
     frames_without_scan_->add();
-    return;
+    return nullptr;
   }
   const StereoStats s = insertStereo(points, *scan, robot * laser_pose_, stereo_, tree_.get());
   points_projected_->add(static_cast<std::int64_t>(points.size()));
@@ -295,17 +358,29 @@ void Octomap3DMapper::insertPoints(const std::vector<StereoPoint>& points, Time 
   ++inserted_;
   ++stereo_inserted_;
   last_stamp_ = std::max(last_stamp_, stamp);
+  return scan;
+}
+
+void Octomap3DMapper::stereoInserted() {
   if (publish_every_ > 0 && stereo_inserted_ % publish_every_ == 0) publish(true);
 }
 
 void Octomap3DMapper::insertDepth(const msg::DepthImage& depth, const Pose2d& robot) {
-  const std::int64_t before = inserted_;
-  insertPoints(projectDepth(depth, stereo_.model), depth.header.stamp, robot);
-  if (inserted_ > before) frames_inserted_->add();
+  // The frame's Ptr (releasing those depth_sync_ dropped before it), also when it is skipped.
+  Ptr<msg::DepthImage> held = keep_ ? placed_frames_.take(depth) : nullptr;
+  const msg::LaserScan* scan =
+      insertPoints(projectDepth(depth, stereo_.model), depth.header.stamp, robot);
+  if (scan == nullptr) return;
+  frames_inserted_->add();
+  if (keep_) {
+    kept_.push_back({std::move(held), scan_ptrs_.ptrOf(*scan), nullptr, robot, Kind::kDepth});
+  }
+  stereoInserted();
 }
 
 void Octomap3DMapper::insertCloud(const msg::PointCloud& cloud, const Pose2d& robot) {
-  Eigen::Isometry3d to_laser = Eigen::Isometry3d::Identity();
+  Ptr<msg::PointCloud> held = keep_ ? placed_clouds_.take(cloud) : nullptr;
+  Ptr<msg::Transform> tf;  // null: the laser frame
   if (cloud.header.frame_id != laser_frame_) {
     const auto it = frames_.find(cloud.header.frame_id);
     if (it == frames_.end()) {
@@ -318,34 +393,12 @@ void Octomap3DMapper::insertCloud(const msg::PointCloud& cloud, const Pose2d& ro
       clouds_unknown_frame_->add();
       return;
     }
-    to_laser = it->second;
+    tf = it->second;
   }
-  const Eigen::Vector3d origin = to_laser * cloud.sensor_origin.cast<double>();
-  std::vector<StereoPoint> points;
-  points.reserve(cloud.points.size());
   std::int64_t not_finite = 0;
-  for (const Eigen::Vector3f& q : cloud.points) {
-    if (!q.allFinite()) {
-      ++not_finite;
-      continue;
-    }
-    StereoPoint p;
-    p.point3 = to_laser * q.cast<double>();
-    p.origin3 = origin;
-    p.xy = p.point3.head<2>();
-    p.origin = origin.head<2>();
-    const double range = (p.point3 - origin).norm();
-    if (!(range > 0.0)) continue;
-    if (stereo_.model.max_depth > 0.0 && range > stereo_.model.max_depth) continue;
-    // A cloud has no optical axis: its range stands for the depth (a little larger, so the
-    // band is a little wider than eq. (8)'s).
-    p.depth = range;
-    p.sigma = cloud_focal_ > 0.0 && cloud_baseline_ > 0.0
-                  ? depthSigma(range, stereo_.model.disparity_sigma, cloud_focal_, cloud_baseline_)
-                  : 0.0;
-    p.sigma_plane = p.sigma * (p.xy - p.origin).norm() / range;
-    points.push_back(p);
-  }
+  const std::vector<StereoPoint> points =
+      cloudPoints(cloud, tf != nullptr ? tf->transform : Eigen::Isometry3d::Identity(),
+                  stereo_.model, cloud_focal_, cloud_baseline_, &not_finite);
   if (not_finite > 0) {
     if (points_not_finite_->value() == 0) {
       ctx_->log().warn("cloud at {:.6f} s has {} NaN or infinite points: skipped",
@@ -353,12 +406,49 @@ void Octomap3DMapper::insertCloud(const msg::PointCloud& cloud, const Pose2d& ro
     }
     points_not_finite_->add(not_finite);
   }
-  const std::int64_t before = inserted_;
-  insertPoints(points, cloud.header.stamp, robot);
-  if (inserted_ > before) clouds_inserted_->add();
+  const msg::LaserScan* scan = insertPoints(points, cloud.header.stamp, robot);
+  if (scan == nullptr) return;
+  clouds_inserted_->add();
+  if (keep_) {
+    kept_.push_back({std::move(held), scan_ptrs_.ptrOf(*scan), std::move(tf), robot, Kind::kCloud});
+  }
+  stereoInserted();
+}
+
+void Octomap3DMapper::rebuild() {
+  const TrajectoryPoses poses = redraw_.take();
+  tree_ = newTree();
+  for (const Kept& k : kept_) {
+    switch (k.kind) {
+      case Kind::kScan: {
+        const auto& scan = static_cast<const msg::LaserScan&>(*k.message);
+        drawScan(scan, poses.at(scan.header.stamp, k.robot));
+        break;
+      }
+      case Kind::kDepth: {
+        const auto& depth = static_cast<const msg::DepthImage&>(*k.message);
+        const Pose2d robot = poses.at(depth.header.stamp, k.robot);
+        insertStereo(projectDepth(depth, stereo_.model), *k.filter_scan, robot * laser_pose_,
+                     stereo_, tree_.get());
+        break;
+      }
+      case Kind::kCloud: {
+        const auto& cloud = static_cast<const msg::PointCloud&>(*k.message);
+        const Pose2d robot = poses.at(cloud.header.stamp, k.robot);
+        std::int64_t not_finite = 0;  // counted and warned about at the live insertion
+        const std::vector<StereoPoint> points =
+            cloudPoints(cloud, k.tf != nullptr ? k.tf->transform : Eigen::Isometry3d::Identity(),
+                        stereo_.model, cloud_focal_, cloud_baseline_, &not_finite);
+        insertStereo(points, *k.filter_scan, robot * laser_pose_, stereo_, tree_.get());
+        break;
+      }
+    }
+  }
+  rebuilds_->add();
 }
 
 void Octomap3DMapper::publish(bool copy) {
+  if (redraw_.due()) rebuild();
   finishLazyUpdates(tree_.get());
   auto m = std::make_shared<msg::OcTree>();
   m->header.stamp = last_stamp_;
@@ -381,10 +471,14 @@ void Octomap3DMapper::finish() {
   scan_sync_->finish([this](const msg::LaserScan& s, const Pose2d& r) { insertScan(s, r); });
   depth_sync_->finish([this](const msg::DepthImage& d, const Pose2d& r) { insertDepth(d, r); });
   cloud_sync_->finish([this](const msg::PointCloud& c, const Pose2d& r) { insertCloud(c, r); });
+  placed_scans_.clear();  // what the PoseSyncs could not place
+  placed_frames_.clear();
+  placed_clouds_.clear();
   if (inserted_ == 0) {
     ctx_->log().warn("nothing was inserted (no pose covers any scan, frame or cloud): no octree");
     return;
   }
+  if (redraw_.due()) rebuild();  // the summary below describes the tree emitted
   finishLazyUpdates(tree_.get());
   const std::size_t nodes = tree_->size();
   const std::size_t bytes = tree_->memoryUsage();

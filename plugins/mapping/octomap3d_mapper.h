@@ -8,8 +8,8 @@
 // - Inputs: `scan` (LaserScan, required), `pose` (Pose2D, required: base_link in the map frame),
 //   `depth` (DepthImage, optional: depth along the optical axis, NaN = none), `cloud`
 //   (PointCloud, optional: camera points with their sensor_origin), `tf` (Transform, optional:
-//   the pose of a cloud's frame in the laser frame). Output: `octree` (OcTree in the poses'
-//   frame; z up from the floor).
+//   the pose of a cloud's frame in the laser frame), `trajectory` (Trajectory2D, optional: see
+//   below). Output: `octree` (OcTree in the poses' frame; z up from the floor).
 // - Poses: every scan, frame and cloud is placed at the robot pose interpolated at its own stamp
 //   (strata/pose_sync.h: held until covered; too old or after the last pose: skipped and
 //   counted, scans_/frames_/clouds_too_old, _without_pose). The laser sits at `laser_pose`
@@ -54,10 +54,27 @@
 //   cloud_baseline, no depth input and no laser_height.
 // - `octree` is emitted by finish() (and after every `publish_every` stereo inserts, a copy);
 //   nothing inserted: nothing emitted, with a warning.
+// - Input `trajectory` (Trajectory2D, optional; a loop-closing back end's, e.g. slam.pose_graph):
+//   when wired, every inserted scan, frame and cloud is kept, and each time the octree is
+//   emitted (publish_every, finish()) after a trajectory of a higher revision arrived than the
+//   one last drawn (older or repeated revisions are ignored), the tree is rebuilt from scratch:
+//   everything kept inserted again in insertion order, a frame or cloud with the same scan for
+//   its beam filter and a cloud with the same tf as at its insertion, at its corrected pose, the
+//   newest trajectory interpolated at the message's stamp (trajectory_redraw.h; nodes not after
+//   the previous one are skipped). A message outside the trajectory's stamps keeps the pose it
+//   was inserted at. Counter "rebuilds". The back end sends its final trajectory from its
+//   finish(), which runs before this stage's, so the tree of a run is drawn from the final
+//   poses. The per-message counters (inserted, points_*, voxel_updates_*) count the live
+//   insertion only; a rebuild adds to none of them and warns about nothing.
+// - Memory: not wired, nothing is kept. Wired, per inserted scan, frame or cloud: the shared Ptr
+//   of the message, for a frame or cloud also the Ptr of the scan of its beam filter, for a cloud
+//   in a tf-placed frame the Ptr of that Transform message, and the live pose (80 bytes of
+//   bookkeeping each). The messages themselves (depth buffers, clouds' points, scans' ranges)
+//   thus stay alive for the run, shared, never copied. The trajectory held is the newest only.
 // - Counters: scans_inserted, frames_inserted, clouds_inserted, frames_bad_image,
 //   frames_without_scan, clouds_unknown_frame, points_not_finite, points_projected, points_floor,
 //   points_beyond_laser, points_quantile, points_laser_explained,
-//   voxel_updates_free, voxel_updates_occupied, and PoseSync's.
+//   voxel_updates_free, voxel_updates_occupied, rebuilds, and PoseSync's.
 #pragma once
 
 #include <octomap/OcTree.h>
@@ -74,6 +91,7 @@
 #include "strata/messages.h"
 #include "strata/pose_sync.h"
 #include "strata/stage.h"
+#include "trajectory_redraw.h"
 
 namespace strata::mapping {
 
@@ -88,6 +106,7 @@ class Octomap3DMapper : public Stage {
   static constexpr Port<msg::DepthImage> kDepth{"depth"};
   static constexpr Port<msg::PointCloud> kCloud{"cloud"};
   static constexpr Port<msg::Transform> kTf{"tf"};
+  static constexpr Port<msg::Trajectory2D> kTrajectory{"trajectory"};
   static constexpr Port<msg::OcTree> kOctree{"octree"};
   static StageSpec spec();
 
@@ -115,6 +134,9 @@ class Octomap3DMapper : public Stage {
   double cloudFocal() const { return cloud_focal_; }
   double cloudBaseline() const { return cloud_baseline_; }
   const RecentScans& recentScans() const { return scans_; }
+  // The scans, frames and clouds kept for a redraw (for tests; none unless `trajectory` is
+  // wired).
+  std::size_t keptForRedraw() const { return kept_.size(); }
   int publishEvery() const { return publish_every_; }
 
   // The laser-frame points of one frame or cloud into the tree at the laser's map pose: the
@@ -134,8 +156,18 @@ class Octomap3DMapper : public Stage {
   void insertScan(const msg::LaserScan& scan, const Pose2d& robot);
   void insertDepth(const msg::DepthImage& depth, const Pose2d& robot);
   void insertCloud(const msg::PointCloud& cloud, const Pose2d& robot);
-  void insertPoints(const std::vector<StereoPoint>& points, Time stamp, const Pose2d& robot);
+  // The stereo points into the tree with the scan nearest to `stamp` (counted); returns that
+  // scan, or null when none is near enough (the frame or cloud is skipped).
+  const msg::LaserScan* insertPoints(const std::vector<StereoPoint>& points, Time stamp,
+                                     const Pose2d& robot);
+  // A scan's rays into the tree, no counter touched (the live insertion and rebuild() share it).
+  FrameUpdateStats drawScan(const msg::LaserScan& scan, const Pose2d& robot);
+  // After a frame or cloud was inserted: the copy every publish_every stereo inserts.
+  void stereoInserted();
+  std::unique_ptr<octomap::OcTree> newTree() const;
   void publish(bool copy);
+  // Redraws the tree from the kept messages at the newest trajectory's poses.
+  void rebuild();
 
   StageContext* ctx_ = nullptr;
   InputPort<msg::LaserScan> scan_in_;
@@ -143,9 +175,12 @@ class Octomap3DMapper : public Stage {
   InputPort<msg::DepthImage> depth_in_;
   InputPort<msg::PointCloud> cloud_in_;
   InputPort<msg::Transform> tf_in_;
+  InputPort<msg::Trajectory2D> trajectory_in_;
   OutputPort<msg::OcTree> octree_out_;
 
   std::unique_ptr<octomap::OcTree> tree_;
+  double resolution_ = 0.0, prob_hit_ = 0.0, prob_miss_ = 0.0;
+  double clamping_min_ = 0.0, clamping_max_ = 0.0, occupancy_thres_ = 0.0;
   StereoOptions stereo_;
   bool laser_height_known_ = false;
   Pose2d laser_pose_;
@@ -153,7 +188,8 @@ class Octomap3DMapper : public Stage {
   int publish_every_ = 0;
   std::string laser_frame_;
   double cloud_focal_ = 0.0, cloud_baseline_ = 0.0;
-  std::map<std::string, Eigen::Isometry3d> frames_;  // cloud frame -> its pose in the laser frame
+  // cloud frame -> the tf that places it in the laser frame (the newest)
+  std::map<std::string, Ptr<msg::Transform>> frames_;
 
   std::optional<PoseSync<msg::LaserScan>> scan_sync_;
   std::optional<PoseSync<msg::DepthImage>> depth_sync_;
@@ -162,6 +198,25 @@ class Octomap3DMapper : public Stage {
   std::int64_t stereo_inserted_ = 0;
   std::int64_t inserted_ = 0;
   Time last_stamp_ = 0;
+
+  // With `trajectory` wired (keep_): every inserted message, what it was inserted with, in
+  // insertion order.
+  enum class Kind : std::uint8_t { kScan, kDepth, kCloud };
+  struct Kept {
+    MessagePtr message;               // the LaserScan, DepthImage or PointCloud
+    Ptr<msg::LaserScan> filter_scan;  // a frame's or cloud's beam filter scan
+    Ptr<msg::Transform> tf;           // a cloud's frame in the laser frame; null: the laser frame
+    Pose2d robot;                     // the live pose
+    Kind kind = Kind::kScan;
+  };
+  bool keep_ = false;
+  std::vector<Kept> kept_;
+  PlacedPtrs<msg::LaserScan> placed_scans_;  // the Ptrs of what the PoseSyncs hold
+  PlacedPtrs<msg::DepthImage> placed_frames_;
+  PlacedPtrs<msg::PointCloud> placed_clouds_;
+  RecentScanPtrs scan_ptrs_;  // the Ptrs of the scans scans_ holds
+  TrajectoryRedraw redraw_;
+  Counter* rebuilds_ = nullptr;
 
   Counter* scans_inserted_ = nullptr;
   Counter* frames_inserted_ = nullptr;

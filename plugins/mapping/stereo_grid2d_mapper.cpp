@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "grid_params.h"
@@ -28,6 +29,8 @@ StageSpec StereoGrid2DMapper::spec() {
       portSpec(kScan, true,
                "laser scans; the one nearest to each frame's stamp filters its points"),
       portSpec(kPose, true, "robot pose in the map frame; interpolated at each frame's stamp"),
+      portSpec(kTrajectory, false,
+               "optional: a back end's whole trajectory; the map is redrawn from the newest"),
   };
   s.outputs = {
       portSpec(kMap,
@@ -43,6 +46,8 @@ void StereoGrid2DMapper::configure(StageContext& ctx) {
   depth_in_ = ctx.input(kDepth);
   scan_in_ = ctx.input(kScan);
   pose_in_ = ctx.input(kPose);
+  trajectory_in_ = ctx.input(kTrajectory);
+  keep_ = trajectory_in_.connected();
   map_out_ = ctx.output(kMap);
   const Params& p = ctx.params();
 
@@ -65,18 +70,23 @@ void StereoGrid2DMapper::configure(StageContext& ctx) {
   points_quantile_ = &ctx.counter("points_quantile");
   points_laser_explained_ = &ctx.counter("points_laser_explained");
   cells_occupied_ = &ctx.counter("cells_occupied");
+  rebuilds_ = &ctx.counter("rebuilds");
 }
 
 void StereoGrid2DMapper::process(const Input& input) {
   if (const Ptr<msg::Pose2D> pose = input.get(pose_in_)) {
     if (sync_->addPose(*pose)) drain();
   } else if (const Ptr<msg::LaserScan> scan = input.get(scan_in_)) {
+    if (keep_) scan_ptrs_.add(scan, scans_.history());
     scans_.add(scan);
     drain();
   } else if (const Ptr<msg::DepthImage> depth = input.get(depth_in_)) {
     if (!usableDepthFrame(*depth, ctx_->log(), *frames_bad_image_)) return;
+    if (keep_) placed_.push(depth);
     sync_->push(depth);
     drain();
+  } else if (Ptr<msg::Trajectory2D> t = input.get(trajectory_in_)) {
+    redraw_.offer(std::move(t));
   }
 }
 
@@ -89,7 +99,21 @@ void StereoGrid2DMapper::drain() {
                });
 }
 
+StereoGrid2DMapper::FrameStats StereoGrid2DMapper::draw(const msg::DepthImage& depth,
+                                                        const msg::LaserScan& scan,
+                                                        const Pose2d& laser_in_map) {
+  FrameStats s;
+  const std::vector<StereoPoint> points = projectDepth(depth, model_);
+  s.points = points.size();
+  const std::vector<StereoPoint> kept = filterByLaserBeams(points, scan, filter_, &s.filter);
+  s.insert = insertStereoPoints(kept, laser_in_map, model_.bound_sigmas, clear_free_, grid_.get(),
+                                free_min_range_);
+  return s;
+}
+
 void StereoGrid2DMapper::insert(const msg::DepthImage& depth, const Pose2d& robot) {
+  // The frame's Ptr (releasing those sync_ dropped before it), also when it is skipped.
+  Ptr<msg::DepthImage> held = keep_ ? placed_.take(depth) : nullptr;
   const msg::LaserScan* scan = scans_.nearest(depth.header.stamp);
   if (scan == nullptr) {
     if (frames_without_scan_->value() == 0) {
@@ -99,24 +123,31 @@ void StereoGrid2DMapper::insert(const msg::DepthImage& depth, const Pose2d& robo
     frames_without_scan_->add();
     return;
   }
-  const std::vector<StereoPoint> points = projectDepth(depth, model_);
-  BeamFilterStats fs;
-  const std::vector<StereoPoint> kept = filterByLaserBeams(points, *scan, filter_, &fs);
-  const StereoInsertStats is = insertStereoPoints(kept, robot * laser_pose_, model_.bound_sigmas,
-                                                  clear_free_, grid_.get(), free_min_range_);
-  points_projected_->add(static_cast<std::int64_t>(points.size()));
-  points_beyond_laser_->add(static_cast<std::int64_t>(fs.beyond_laser));
-  points_quantile_->add(static_cast<std::int64_t>(fs.quantile));
-  points_laser_explained_->add(static_cast<std::int64_t>(fs.laser_explained));
-  cells_occupied_->add(static_cast<std::int64_t>(is.occupied_cells));
+  const FrameStats s = draw(depth, *scan, robot * laser_pose_);
+  points_projected_->add(static_cast<std::int64_t>(s.points));
+  points_beyond_laser_->add(static_cast<std::int64_t>(s.filter.beyond_laser));
+  points_quantile_->add(static_cast<std::int64_t>(s.filter.quantile));
+  points_laser_explained_->add(static_cast<std::int64_t>(s.filter.laser_explained));
+  cells_occupied_->add(static_cast<std::int64_t>(s.insert.occupied_cells));
   frames_inserted_->add();
   frame_poses_.push_back(robot);
+  if (keep_) kept_.push_back({std::move(held), scan_ptrs_.ptrOf(*scan), robot});
   ++inserted_;
   last_stamp_ = depth.header.stamp;
   if (publish_every_ > 0 && inserted_ % publish_every_ == 0) publish();
 }
 
+void StereoGrid2DMapper::rebuild() {
+  const TrajectoryPoses poses = redraw_.take();
+  grid_ = makeGridFromParams(ctx_->params(), "map.stereo_grid2d");
+  for (const Kept& k : kept_) {
+    draw(*k.depth, *k.scan, poses.at(k.depth->header.stamp, k.robot) * laser_pose_);
+  }
+  rebuilds_->add();
+}
+
 void StereoGrid2DMapper::publish() {
+  if (redraw_.due()) rebuild();
   std::shared_ptr<msg::OccupancyGrid2D> m = grid_->toMessage();
   m->header.stamp = last_stamp_;
   m->header.frame_id = sync_->mapFrame();
@@ -127,6 +158,7 @@ void StereoGrid2DMapper::finish() {
   if (ctx_ == nullptr) return;
   // Frames that have their pose but wait for a later scan take the nearest one held.
   sync_->finish([this](const msg::DepthImage& depth, const Pose2d& robot) { insert(depth, robot); });
+  placed_.clear();  // the frames sync_ could not place
   if (inserted_ == 0) {
     ctx_->log().warn("no depth frame was inserted (no pose or scan covers any frame): no map");
     return;

@@ -6,7 +6,8 @@
 // Contract
 // - Inputs: `depth` (DepthImage, required; the filtered, downsampled depth, NaN = no depth),
 //   `scan` (LaserScan, required; for the per-beam filter), `pose` (Pose2D, required; the robot's
-//   base_link in the map frame). Output: `map` (OccupancyGrid2D in the poses' frame).
+//   base_link in the map frame), `trajectory` (Trajectory2D, optional: see below). Output: `map`
+//   (OccupancyGrid2D in the poses' frame).
 // - Pose: each frame is placed at the robot pose at the frame's own stamp, looked up in a
 //   PoseBuffer (strata/pose_buffer.h), i.e. INTERPOLATED between the poses around it, never the
 //   nearest scan's pose. A frame newer than every pose waits (in arrival order) until a pose at
@@ -34,21 +35,39 @@
 // - `map` is emitted by finish() (stamped with the last inserted frame, cropped to the observed
 //   cells) and after every `publish_every` inserted frames when that is > 0. No frame inserted:
 //   nothing emitted, and a warning says why.
+// - Input `trajectory` (Trajectory2D, optional; a loop-closing back end's, e.g. slam.pose_graph):
+//   when wired, every inserted frame is kept, and each time the map is emitted (publish_every,
+//   finish()) after a trajectory of a higher revision arrived than the one last drawn (older or
+//   repeated revisions are ignored), the grid is rebuilt from scratch: every kept frame inserted
+//   again, in insertion order, with the same scan for its beam filter, at its corrected pose, the
+//   newest trajectory interpolated at the frame's stamp (trajectory_redraw.h; nodes not after
+//   the previous one are skipped). A frame outside the trajectory's stamps keeps the pose it was
+//   inserted at. Counter "rebuilds". The back end sends its final trajectory from its finish(),
+//   which runs before this stage's, so the map of a run is drawn from the final poses. The
+//   per-frame counters count the live insertion only (a rebuild adds to none of them), and
+//   framePoses() stays the live poses.
+// - Memory: not wired, nothing is kept. Wired, per inserted frame: the shared Ptrs of the depth
+//   image and of the scan chosen for its filter (the messages themselves stay alive for the run:
+//   the depth buffer, width x height floats, and the scan's ranges, shared with every other
+//   reader, never copied) and the live pose, 56 bytes of bookkeeping each; a scan filtering
+//   several frames is held once. The trajectory held is the newest one only.
 // - Counters: frames_inserted, frames_too_old, frames_without_pose, frames_without_scan,
 //   frames_bad_image, poses_out_of_order, points_projected, points_beyond_laser,
-//   points_laser_explained, points_quantile, cells_occupied.
+//   points_laser_explained, points_quantile, cells_occupied, rebuilds.
 #pragma once
 
 #include <deque>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "log_odds_grid_2d.h"
 #include "stereo_inserter_2d.h"
 #include "strata/messages.h"
 #include "strata/pose_sync.h"
 #include "strata/stage.h"
+#include "trajectory_redraw.h"
 
 namespace strata::mapping {
 
@@ -57,6 +76,7 @@ class StereoGrid2DMapper : public Stage {
   static constexpr Port<msg::DepthImage> kDepth{"depth"};
   static constexpr Port<msg::LaserScan> kScan{"scan"};
   static constexpr Port<msg::Pose2D> kPose{"pose"};
+  static constexpr Port<msg::Trajectory2D> kTrajectory{"trajectory"};
   static constexpr Port<msg::OccupancyGrid2D> kMap{"map"};
   static StageSpec spec();
 
@@ -74,17 +94,31 @@ class StereoGrid2DMapper : public Stage {
   double freeMinRange() const { return free_min_range_; }
   const Pose2d& laserPose() const { return laser_pose_; }
   const RecentScans& recentScans() const { return scans_; }
+  // The frames kept for a redraw (for tests; none unless `trajectory` is wired).
+  std::size_t keptForRedraw() const { return kept_.size(); }
   int publishEvery() const { return publish_every_; }
 
  private:
   void drain();
   void insert(const msg::DepthImage& depth, const Pose2d& robot);
+  // One frame into the grid with the laser at `laser_in_map`: the steps of stereo_inserter_2d.h,
+  // no counter touched (the live insertion and rebuild() share it).
+  struct FrameStats {
+    std::size_t points = 0;
+    BeamFilterStats filter;
+    StereoInsertStats insert;
+  };
+  FrameStats draw(const msg::DepthImage& depth, const msg::LaserScan& scan,
+                  const Pose2d& laser_in_map);
   void publish();
+  // Redraws the grid from the kept frames at the newest trajectory's poses.
+  void rebuild();
 
   StageContext* ctx_ = nullptr;
   InputPort<msg::DepthImage> depth_in_;
   InputPort<msg::LaserScan> scan_in_;
   InputPort<msg::Pose2D> pose_in_;
+  InputPort<msg::Trajectory2D> trajectory_in_;
   OutputPort<msg::OccupancyGrid2D> map_out_;
 
   std::unique_ptr<LogOddsGrid2D> grid_;
@@ -100,6 +134,19 @@ class StereoGrid2DMapper : public Stage {
   std::int64_t inserted_ = 0;
   Time last_stamp_ = 0;
   std::vector<Pose2d> frame_poses_;
+
+  // With `trajectory` wired (keep_): every inserted frame, what it was inserted with.
+  struct Kept {
+    Ptr<msg::DepthImage> depth;
+    Ptr<msg::LaserScan> scan;  // the scan of its beam filter
+    Pose2d robot;              // the live pose
+  };
+  bool keep_ = false;
+  std::vector<Kept> kept_;
+  PlacedPtrs<msg::DepthImage> placed_;  // the Ptrs of the frames sync_ holds
+  RecentScanPtrs scan_ptrs_;            // the Ptrs of the scans scans_ holds
+  TrajectoryRedraw redraw_;
+  Counter* rebuilds_ = nullptr;
 
   Counter* frames_inserted_ = nullptr;
   Counter* frames_without_scan_ = nullptr;

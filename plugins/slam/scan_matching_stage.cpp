@@ -63,10 +63,21 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   const std::string lookup = p.get<std::string>("odom_lookup");
   if (lookup == "arrival") {
     o.odom_lookup = OdomLookup::kArrival;
-  } else if (lookup != "stamp") {
-    throw InputError("param 'odom_lookup': expected 'stamp' or 'arrival', got '" + lookup + "'");
+  } else if (lookup == "stamp") {
+    o.odom_lookup = OdomLookup::kStamp;
+  } else if (lookup != "auto") {
+    throw InputError("param 'odom_lookup': expected 'auto', 'stamp' or 'arrival', got '" +
+                     lookup + "'");
   }
+  const auto jump = p.get<std::vector<double>>("odometry_jump");
+  if (jump.size() != 4) {
+    throw InputError("param 'odometry_jump': expected [metres, m/s, radians, rad/s]");
+  }
+  for (int i = 0; i < 4; ++i) o.odometry_jump[i] = jump[static_cast<std::size_t>(i)];
   o.voxel_size = p.get<double>("voxel_size");
+  o.adaptive_min_points = p.get<int>("adaptive_min_points");
+  o.adaptive_max_voxel = p.get<double>("adaptive_max_voxel");
+  o.keyframe_min_points = p.get<int>("keyframe_min_points");
   o.min_points = p.get<int>("min_points");
   readPair(p, "motion_sigma_xy", o.motion_sigma_xy);
   readPair(p, "motion_sigma_theta", o.motion_sigma_theta);
@@ -136,10 +147,13 @@ void ScanMatchingStage::configure(StageContext& ctx) {
   jitter_ = &ctx.counter("scan_stamps_jittered");
   odom_out_of_order_ = &ctx.counter("odom_out_of_order");
   stale_ = &ctx.counter("odometry_stale");
+  jumps_ = &ctx.counter("odometry_jumps");
+  switched_ = &ctx.counter("odom_lookup_switched");
+  arrival_ = options_.odom_lookup == OdomLookup::kArrival;
 }
 
 void ScanMatchingStage::process(const Input& input) {
-  if (options_.odom_lookup == OdomLookup::kArrival) {
+  if (arrival_) {
     if (auto odom = input.get(odom_in_)) {
       arrived_odom_ = odom->pose;
     } else if (auto scan = input.get(scan_in_)) {
@@ -149,6 +163,7 @@ void ScanMatchingStage::process(const Input& input) {
     return;
   }
   if (auto odom = input.get(odom_in_)) {
+    arrived_odom_ = odom->pose;
     if (!odom_.add(odom->header.stamp, odom->pose)) odom_out_of_order_->add();
     drain(false);
   } else if (auto scan = input.get(scan_in_)) {
@@ -156,6 +171,20 @@ void ScanMatchingStage::process(const Input& input) {
     pending_.push_back(
         {std::move(scan), odom_.empty() ? std::nullopt : std::optional<Time>(odom_.newest())});
     drain(false);
+  }
+  if (options_.odom_lookup != OdomLookup::kAuto) return;
+  const std::int64_t scans = scans_->value();
+  const std::int64_t out_of_step = jitter_->value() + odom_out_of_order_->value();
+  if (out_of_step >= 5 && out_of_step * 100 >= scans) {
+    // The log's stamps cannot be trusted while its order can: the scans still waiting take
+    // the stamp lookup, every later one the last odometry received before it.
+    drain(true);
+    arrival_ = true;
+    switched_->add();
+    ctx_->log().info("odom_lookup auto: {} of the first {} scans had jittered stamps and {} "
+                     "odometry messages arrived out of stamp order; from here on each scan "
+                     "takes the last odometry received before it (odom_lookup: arrival)",
+                     jitter_->value(), scans, odom_out_of_order_->value());
   }
 }
 
@@ -223,7 +252,9 @@ void ScanMatchingStage::drain(bool force) {
 void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& odom, bool jittered) {
   scans_->add();
   const Points2d points = scanToPoints(scan, options_.scan);
-  const Points2d filtered = voxelFilter(points, options_.voxel_size);
+  const Points2d filtered = adaptiveVoxelFilter(points, options_.voxel_size,
+                                                options_.adaptive_max_voxel,
+                                                static_cast<std::size_t>(options_.adaptive_min_points));
 
   MotionPrior prior;
   const Pose2d delta = last_odom_ ? last_odom_->inverse() * odom : Pose2d{};
@@ -236,8 +267,25 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
   const Pose2d unseen = jittered ? Pose2d{} : unaccounted_;
   // After stale odometry, the delta since the last fresh reading is predicted from the pose
   // of that reading's scan: the matches during the stall do not count the motion twice.
-  const Pose2d moved = ref_odom_ && !stale ? ref_odom_->inverse() * odom : delta;
-  if (stale) {
+  Pose2d moved = ref_odom_ && !stale ? ref_odom_->inverse() * odom : delta;
+  // A jump (see the contract): odometry that moved farther than a robot can since its last
+  // fresh reading was reset or glitched; its delta says nothing about this scan's motion.
+  const double since =
+      ref_stamp_ ? std::max(0.0, toSeconds(scan.header.stamp - *ref_stamp_)) : 0.0;
+  const double* j = options_.odometry_jump;
+  const bool jump = ref_odom_ && !stale &&
+                    (std::hypot(moved.x, moved.y) > std::max(j[0], j[1] * since) ||
+                     std::abs(moved.theta) > std::max(j[2], j[3] * since));
+  if (jump) {
+    jumps_->add();
+    if (jumps_->value() <= 3) {
+      ctx_->log().warn("scan at {:.6f}: odometry jumped by ({:.3f} m, {:.3f} m, {:.3f} rad) since "
+                       "the last reading; predicted at the previous pose instead",
+                       toSeconds(scan.header.stamp), moved.x, moved.y, moved.theta);
+    }
+    moved = Pose2d{};
+  }
+  if (stale || jump) {
     prior.prediction = *last_pose_;
   } else {
     prior.prediction = ref_pose_ ? *ref_pose_ * (unseen.inverse() * moved) : odom;
@@ -286,9 +334,14 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
   if (matched) {
     const Points2d normals =
         estimateNormals(points, options_.normal_max_neighbor_distance, options_.normal_half_window);
-    if (map_->insert(out->pose, points, normals)) keyframes_->add();
+    // A dense scan (1081 beams at a few metres) would crowd the map: thinned, in beam order,
+    // with its normals; a sparse one (Intel's 180 beams, MIT CSAIL's 361) stays whole.
+    Points2d kept = points, kept_normals = normals;
+    adaptiveThin(kept, kept_normals, options_.adaptive_max_voxel,
+                 static_cast<std::size_t>(options_.keyframe_min_points));
+    if (map_->insert(out->pose, kept, kept_normals)) keyframes_->add();
   }
-  if (jittered && last_pose_) {
+  if (jittered && last_pose_ && !jump) {
     unaccounted_ = unaccounted_ * (delta.inverse() * (last_pose_->inverse() * out->pose));
   } else {
     unaccounted_ = Pose2d{};
@@ -298,6 +351,7 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
   if (!stale) {
     ref_odom_ = odom;
     ref_pose_ = out->pose;
+    ref_stamp_ = scan.header.stamp;
   }
   pose_out_.emit(std::move(out));
 }

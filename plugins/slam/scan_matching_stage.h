@@ -25,7 +25,10 @@
 // - Per scan: prediction = previous pose * (odometry at previous scan)^-1 * (odometry now) (see
 //   stale odometry for the exception). The
 //   scan's valid beams within [min_range, max_range] become points in the base frame
-//   (laser_pose), thinned by a voxel filter of voxel_size. Fewer than min_points points: the
+//   (laser_pose), thinned by a voxel filter of voxel_size, coarsened up to adaptive_max_voxel
+//   while at least adaptive_min_points remain (adaptiveVoxelFilter: a dense scan costs what a
+//   sparse one does). A keyframe keeps its points in beam order, thinned only when it has more
+//   than keyframe_min_points (adaptiveThin: the first point per cell, at least that many left). Fewer than min_points points: the
 //   prediction is the pose (counter "scans_too_few_points"). Otherwise the matcher runs; a
 //   rejected match also falls back to the prediction (counter "matches_rejected"). Matched
 //   scans are offered to the local map (LocalMap2D's keyframe policy; counter "keyframes").
@@ -41,6 +44,15 @@
 //   jittered stamps or odometry arrived out of stamp order ends with a warning that names
 //   odom_lookup "arrival" (on Intel, where it fires: 0.126 m on the relations with "stamp", 0.119 m
 //   with "arrival").
+// - odom_lookup "auto" (the default: what a log needs is read from the log): "stamp" until the
+//   same test holds for the scans so far (at least 5 out of step, at least 1 % of them), then
+//   "arrival" for the rest of the run, with one info line and counter "odom_lookup_switched"
+//   (Intel switches within its first minute; MIT CSAIL and the simulator's logs never do).
+// - Odometry jump (counter "odometry_jumps", a warning for the first few): odometry that moved
+//   more than odometry_jump allows since the last fresh reading (a reset to zero, a wheel
+//   encoder glitch) is not believed: the scan is predicted at the previous pose, with the
+//   matcher's recovery search behind it if it does not fit there, and odometry deltas start
+//   again from the new reading.
 // - Stale odometry (counter "odometry_stale"): a scan whose odometry pose is bit for bit the
 //   previous scan's (MIT CSAIL's freezes for up to five scans mid-turn, then jumps; a robot
 //   standing still reads the same) is predicted at the previous pose. The first fresh reading
@@ -68,15 +80,21 @@
 
 namespace strata::slam {
 
-enum class OdomLookup { kStamp, kArrival };
+enum class OdomLookup { kAuto, kStamp, kArrival };
 
 // The params both stages share. The schemas (slam.correlative.json, slam.icp.json) own their
 // defaults: scanMatchingOptions() sets every field from the params, and nothing here restates
 // a default.
 struct ScanMatchingOptions {
   ScanPointsOptions scan;  // laser_pose, min_range, max_range
-  OdomLookup odom_lookup = OdomLookup::kStamp;
+  OdomLookup odom_lookup = OdomLookup::kAuto;
+  // Odometry jump (a reset): more than [0] metres (or [1] m/s times the time since the last
+  // fresh reading, if more) or [2] radians (or [3] rad/s times that time).
+  double odometry_jump[4] = {1.0, 2.0, 1.0, 3.0};
   double voxel_size = 0.0;
+  int adaptive_min_points = 0;   // adaptiveVoxelFilter: 0 = the plain voxel filter
+  double adaptive_max_voxel = 0.0;
+  int keyframe_min_points = 0;   // adaptiveThin of keyframes: 0 = every point
   int min_points = 0;
   double motion_sigma_xy[2] = {};     // metres, metres per metre
   double motion_sigma_theta[2] = {};  // radians, radians per radian
@@ -157,6 +175,10 @@ class ScanMatchingStage : public Stage {
   int consecutive_rejections_ = 0;
   Counter* odom_out_of_order_ = nullptr;
   Counter* stale_ = nullptr;
+  Counter* jumps_ = nullptr;
+  Counter* switched_ = nullptr;
+  bool arrival_ = false;  // the arrival lookup is in force (param, or "auto" switched)
+  std::optional<Time> ref_stamp_;  // stamp of the last fresh reading's scan
 };
 
 class CorrelativeStage : public ScanMatchingStage {

@@ -76,4 +76,67 @@ Points2d voxelFilter(const Points2d& points, double cell) {
   return out;
 }
 
+namespace {
+
+// The largest side in [cell, max_cell] whose count(side) is still >= min_points, by bisection
+// (6 steps); count must not grow with the side. cell itself if even it keeps no more.
+template <class Count>
+double adaptiveSide(double cell, double max_cell, std::size_t min_points, Count count) {
+  if (count(max_cell) >= min_points) return max_cell;
+  double lo = cell, hi = max_cell;  // lo keeps >= min_points, hi fewer
+  for (int i = 0; i < 6; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (count(mid) >= min_points ? lo : hi) = mid;
+  }
+  return lo;
+}
+
+// Indices of the first point (in the given order) of each square cell of side `cell`, sorted.
+std::vector<int> firstPerCell(const Points2d& points, double cell) {
+  std::vector<std::pair<std::uint64_t, int>> keyed;
+  keyed.reserve(points.size());
+  for (int i = 0; i < static_cast<int>(points.size()); ++i) {
+    const auto ix = static_cast<std::int64_t>(std::floor(points[i].x() / cell)) + (1 << 30);
+    const auto iy = static_cast<std::int64_t>(std::floor(points[i].y() / cell)) + (1 << 30);
+    keyed.emplace_back((static_cast<std::uint64_t>(ix) << 32) | static_cast<std::uint64_t>(iy), i);
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<int> out;
+  for (std::size_t b = 0; b < keyed.size(); ++b) {
+    if (b == 0 || keyed[b].first != keyed[b - 1].first) out.push_back(keyed[b].second);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+Points2d adaptiveVoxelFilter(const Points2d& points, double cell, double max_cell,
+                             std::size_t min_points) {
+  Points2d fine = voxelFilter(points, cell);
+  if (min_points == 0 || fine.size() <= min_points || max_cell <= cell) return fine;
+  const double side = adaptiveSide(cell, max_cell, min_points, [&](double c) {
+    return voxelFilter(points, c).size();
+  });
+  return side == cell ? fine : voxelFilter(points, side);
+}
+
+void adaptiveThin(Points2d& points, Points2d& normals, double max_cell, std::size_t min_points) {
+  if (min_points == 0 || points.size() <= min_points) return;
+  // From one hundredth of the largest side: the first cells keep nearly every point.
+  const double side = adaptiveSide(0.01 * max_cell, max_cell, min_points, [&](double c) {
+    return firstPerCell(points, c).size();
+  });
+  const std::vector<int> keep = firstPerCell(points, side);
+  Points2d p, n;
+  p.reserve(keep.size());
+  n.reserve(keep.size());
+  for (int i : keep) {
+    p.push_back(points[static_cast<std::size_t>(i)]);
+    n.push_back(normals[static_cast<std::size_t>(i)]);
+  }
+  points = std::move(p);
+  normals = std::move(n);
+}
+
 }  // namespace strata::slam

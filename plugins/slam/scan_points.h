@@ -37,4 +37,18 @@ Points2d estimateNormals(const Points2d& points, double max_neighbor_distance, i
 
 Points2d voxelFilter(const Points2d& points, double cell);
 
+// Cartographer's adaptive voxel filter (Hess et al. 2016; its AdaptiveVoxelFilter): the voxel
+// filter of side `cell`; if that keeps more than `min_points`, the largest side up to
+// `max_cell` that still keeps at least `min_points` (bisection, 6 steps), so that a dense
+// scan (a 1081-beam UTM-30LX at close range) costs the matcher what a sparse one does, while
+// a sparse scan keeps every point it has. min_points 0: the plain filter.
+Points2d adaptiveVoxelFilter(const Points2d& points, double cell, double max_cell,
+                             std::size_t min_points);
+
+// The same choice of side for a keyframe that must keep its beam order and normals: thins
+// `points` and `normals` (same size) in place to the first point of each square cell, in beam
+// order, with the largest side up to `max_cell` that keeps at least `min_points`; nothing
+// happens to a scan of at most min_points points (or min_points 0).
+void adaptiveThin(Points2d& points, Points2d& normals, double max_cell, std::size_t min_points);
+
 }  // namespace strata::slam

@@ -42,7 +42,7 @@ TEST(IoStages, EverySchemaDefaultIsWhatTheStageReadsFromEmptyParams) {
   {
     EXPECT_TRUE(optionalsWithoutDefault(TrajectoryWriter::spec()).empty());
     StageRunner::Options options;
-    options.unconnected = {TrajectoryWriter::kOdom.name};
+    options.unconnected = {TrajectoryWriter::kOdom.name, TrajectoryWriter::kTrajectory.name};
     auto runner = StageRunner::of<TrajectoryWriter>({{"path", (dir.path() / "traj.tum").string()}},
                                                     std::move(options));
     runner.finish();

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <optional>
 #include <random>
+#include <sstream>
 
 #include "mapping_test_util.h"
 #include "octomap3d_mapper.h"
@@ -240,8 +241,9 @@ std::shared_ptr<msg::LaserScan> scanAt(Time stamp, float range) {
 
 class Octomap3DStage : public ::testing::Test {
  protected:
-  // Clouds and tf wired, depth not (so laser_height is a param).
-  void make(nlohmann::json params) {
+  // Clouds, tf and trajectory (unless `trajectory` is false) wired, depth not (so laser_height
+  // is a param).
+  void make(nlohmann::json params, bool trajectory = true) {
     params["laser_height"] = 0.2;
     if (!params.contains("cloud_focal")) {
       params["cloud_focal"] = 400.0;
@@ -249,6 +251,7 @@ class Octomap3DStage : public ::testing::Test {
     }
     StageRunner::Options options;
     options.unconnected = {Octomap3DMapper::kDepth.name};
+    if (!trajectory) options.unconnected.insert(Octomap3DMapper::kTrajectory.name);
     runner.emplace(StageRunner::of<Octomap3DMapper>(params, options));
   }
   void pose(Time t, Pose2d p) { testing::pushPose(*runner, Octomap3DMapper::kPose, t, p); }
@@ -271,6 +274,30 @@ class Octomap3DStage : public ::testing::Test {
     return n == nullptr ? -1 : t->isNodeOccupied(n) ? 1 : 0;
   }
   std::int64_t counter(const std::string& name) const { return runner->counter(name); }
+  // The same for the last octree emitted (finish() hands the stage's own tree on).
+  int emittedState(double x, double y, double z) const {
+    const auto trees = runner->outputs(Octomap3DMapper::kOctree);
+    if (trees.empty()) return -2;
+    const octomap::OcTree& t = *trees.back()->tree;
+    const octomap::OcTreeNode* n = t.search(x, y, z);
+    return n == nullptr ? -1 : t.isNodeOccupied(n) ? 1 : 0;
+  }
+  // TableTopOccupiedSpaceUnderItFreeUnobservedUnknown's scene: the robot at the origin from 0
+  // to 0.3 s, a wall 4 m around, the table top 1.5-2.5 m ahead (the second cloud in a "camera"
+  // frame that tf places at the laser's origin).
+  void tableScene() {
+    auto tf = std::make_shared<msg::Transform>();
+    tf->header.frame_id = "base_laser";
+    tf->child_frame_id = "camera";
+    runner->push(Octomap3DMapper::kTf, tf);
+    pose(0, Pose2d{});
+    scan(50'000'000, 4.01f);
+    table(100'000'000);
+    table(101'000'000, "camera");
+    table(102'000'000);
+    scan(200'000'000, 4.01f);
+    pose(300'000'000, Pose2d{});
+  }
   std::optional<StageRunner> runner;
 };
 
@@ -323,6 +350,74 @@ TEST_F(Octomap3DStage, BadInputIsSkippedAndCounted) {
   table(1'500'000'000, "camera");
   scan(1'600'000'000, 4.f);
   EXPECT_EQ(counter("clouds_inserted"), 2);
+}
+
+// A back end's trajectory over the scene's 0-0.3 s: the robot `shift` metres along x, with a
+// repeated stamp at the end (a jittered log) that must be skipped.
+std::shared_ptr<msg::Trajectory2D> trajectory(std::uint64_t revision, double shift) {
+  auto t = std::make_shared<msg::Trajectory2D>();
+  t->revision = revision;
+  t->nodes = {{0, {shift, 0.0, 0.0}},
+              {300'000'000, {shift, 0.0, 0.0}},
+              {300'000'000, {9.0, 9.0, 1.0}}};
+  return t;
+}
+
+// A back end moved the robot after everything was inserted: the octree emitted at finish() is
+// drawn from the newest trajectory; an older revision that comes later is ignored.
+TEST_F(Octomap3DStage, RedrawsFromTheNewestTrajectory) {
+  make({});
+  tableScene();
+  ASSERT_EQ(counter("scans_inserted"), 2);
+  ASSERT_EQ(counter("clouds_inserted"), 3);
+  EXPECT_EQ(state(2.0, 0.0, 0.775), 1);
+  const std::int64_t free = counter("voxel_updates_free");
+  const std::int64_t occupied = counter("voxel_updates_occupied");
+  const std::int64_t projected = counter("points_projected");
+  runner->push(Octomap3DMapper::kTrajectory, trajectory(2, 1.0));
+  runner->push(Octomap3DMapper::kTrajectory, trajectory(1, 5.0));  // older: ignored
+  EXPECT_EQ(counter("rebuilds"), 0);  // redrawn when the tree is emitted
+  runner->finish();
+  EXPECT_EQ(counter("rebuilds"), 1);
+  // The live insertion's counters only.
+  EXPECT_EQ(counter("scans_inserted"), 2);
+  EXPECT_EQ(counter("clouds_inserted"), 3);
+  EXPECT_EQ(counter("voxel_updates_free"), free);
+  EXPECT_EQ(counter("voxel_updates_occupied"), occupied);
+  EXPECT_EQ(counter("points_projected"), projected);
+  ASSERT_EQ(runner->count(Octomap3DMapper::kOctree.name), 1u);
+  // The table top moved 1 m along x with the trajectory (the repeated stamp's node, which would
+  // have pulled it towards (9, 9), was skipped); where it was is unknown now: no ray from the
+  // camera at x = 1 passes there.
+  EXPECT_EQ(emittedState(3.0, 0.0, 0.775), 1);
+  EXPECT_EQ(emittedState(2.0, 0.0, 0.775), -1);
+  EXPECT_EQ(emittedState(2.0, 0.0, 0.6), 0);  // on the moved rays, before the table
+  // The wall, 4 m from the moved laser.
+  EXPECT_EQ(std::max(emittedState(5.025, 0.001, 0.225), emittedState(5.025, -0.001, 0.225)), 1);
+  // Where the wall was, the moved rays pass: free.
+  EXPECT_EQ(std::max(emittedState(4.025, 0.001, 0.225), emittedState(4.025, -0.001, 0.225)), 0);
+  EXPECT_EQ(emittedState(7.0, 0.0, 0.775), -1);   // revision 1 came late and lost
+}
+
+// Without `trajectory` wired nothing is kept, and the tree is the one a wired stage that never
+// receives a trajectory builds.
+TEST_F(Octomap3DStage, WithoutTrajectoryNothingIsKeptNorChanged) {
+  std::string trees[2];
+  for (int wired = 0; wired < 2; ++wired) {
+    make({}, wired == 1);
+    tableScene();
+    runner->finish();
+    EXPECT_EQ(runner->as<Octomap3DMapper>().keptForRedraw(), wired == 1 ? 5u : 0u);
+    EXPECT_EQ(counter("rebuilds"), 0);
+    EXPECT_EQ(counter("clouds_inserted"), 3);
+    const auto emitted = runner->outputs(Octomap3DMapper::kOctree);
+    ASSERT_EQ(emitted.size(), 1u);
+    std::ostringstream out;
+    ASSERT_TRUE(emitted.front()->tree->write(out));
+    trees[wired] = out.str();
+  }
+  EXPECT_FALSE(trees[0].empty());
+  EXPECT_EQ(trees[0], trees[1]);
 }
 
 TEST_F(Octomap3DStage, ConfigureRefusesWhatTheSchemaCannotSay) {

@@ -451,6 +451,124 @@ TEST(StereoGrid2DMapper, PublishEveryNFramesAndAtFinish) {
   EXPECT_EQ(maps(r), 3u);
 }
 
+// A back end's trajectory from 0.5 s to 1.5 s: at 1 s, interpolated halfway between its two
+// nodes, the robot is `shift` metres along x from (0.025, 0.025). The node with a repeated
+// stamp at the end (a jittered log) must be skipped.
+std::shared_ptr<msg::Trajectory2D> trajectory(std::uint64_t revision, double shift) {
+  auto t = std::make_shared<msg::Trajectory2D>();
+  t->revision = revision;
+  t->nodes = {{kSec / 2, {0.025 + shift - 0.5, 0.025, 0.0}},
+              {kSec * 3 / 2, {0.025 + shift + 0.5, 0.025, 0.0}},
+              {kSec * 3 / 2, {9.0, 9.0, 1.0}}};
+  return t;
+}
+
+// The value of the emitted map's cell at (x, y), or -2 outside it.
+float cellOf(const msg::OccupancyGrid2D& map, double x, double y) {
+  const double col = std::floor((x - map.origin.x) / map.resolution);
+  const double row = std::floor((y - map.origin.y) / map.resolution);
+  if (col < 0 || row < 0 || col >= map.width || row >= map.height) return -2.f;
+  return map.at(static_cast<std::uint32_t>(col), static_cast<std::uint32_t>(row));
+}
+
+// A back end moved the robot after the frames were inserted: the map emitted at finish() is
+// drawn from the newest trajectory (interpolated at each frame's stamp), an older revision that
+// comes later is ignored, and a frame outside the trajectory's stamps stays at its own pose.
+TEST(StereoGrid2DMapper, RedrawsFromTheNewestTrajectory) {
+  auto r = runner();
+  pose(r, 1 * kSec, {0.025, 0.025, 0.0});
+  scan(r, 1 * kSec, 30.f);
+  depth(r, 1 * kSec, depthImage(1, 1, 2.0f));  // a point 2 m ahead: (2.025, 0.025)
+  pose(r, 2 * kSec, {0.025, 1.025, 0.0});
+  scan(r, 2 * kSec, 30.f);
+  depth(r, 2 * kSec, depthImage(1, 1, 2.0f));  // (2.025, 1.025); after the trajectory's nodes
+  ASSERT_EQ(r.counter("frames_inserted"), 2);
+  const LogOddsGrid2D& live = *r.as<StereoGrid2DMapper>().grid();
+  EXPECT_TRUE(live.obstacle(live.cellAt(2.025, 0.025)));
+  const std::int64_t cells = r.counter("cells_occupied");
+  r.push(StereoGrid2DMapper::kTrajectory, trajectory(2, 1.0));
+  r.push(StereoGrid2DMapper::kTrajectory, trajectory(1, 5.0));  // older: ignored
+  // Redrawn when the map is emitted.
+  EXPECT_EQ(r.counter("rebuilds"), 0);
+  r.finish();
+  EXPECT_EQ(r.counter("rebuilds"), 1);
+  // The live insertion's counters only.
+  EXPECT_EQ(r.counter("frames_inserted"), 2);
+  EXPECT_EQ(r.counter("points_projected"), 2);
+  EXPECT_EQ(r.counter("cells_occupied"), cells);
+  EXPECT_NEAR(r.as<StereoGrid2DMapper>().framePoses()[0].x, 0.025, 1e-12);  // the live pose
+  const LogOddsGrid2D& g = *r.as<StereoGrid2DMapper>().grid();
+  // Moved 1 m along x with the trajectory, interpolated at the frame's stamp (the repeated
+  // stamp's node, which would have pulled the frame towards (9, 9), was skipped).
+  EXPECT_TRUE(g.obstacle(g.cellAt(3.025, 0.025)));
+  EXPECT_FALSE(g.known(g.cellAt(2.025, 0.025)));    // where it was drawn before
+  EXPECT_TRUE(g.obstacle(g.cellAt(2.025, 1.025)));  // outside the trajectory: its own pose
+  EXPECT_FALSE(g.known(g.cellAt(7.025, 0.025)));    // revision 1 came late and lost
+  ASSERT_EQ(maps(r), 1u);
+  const auto map = r.outputs(StereoGrid2DMapper::kMap).front();
+  EXPECT_GT(cellOf(*map, 3.025, 0.025), 0.5f);
+  EXPECT_EQ(cellOf(*map, 2.025, 0.025), -1.f);
+  EXPECT_GT(cellOf(*map, 2.025, 1.025), 0.5f);
+}
+
+// With publish_every, the map is redrawn at the first emission after a newer trajectory, once.
+TEST(StereoGrid2DMapper, RedrawsOncePerNewerTrajectory) {
+  auto r = runner({{"publish_every", 1}});
+  pose(r, 1 * kSec, {0.025, 0.025, 0.0});
+  scan(r, 1 * kSec, 30.f);
+  depth(r, 1 * kSec, depthImage(1, 1, 2.0f));
+  EXPECT_EQ(maps(r), 1u);
+  r.push(StereoGrid2DMapper::kTrajectory, trajectory(1, 1.0));
+  pose(r, 2 * kSec, {0.025, 1.025, 0.0});
+  scan(r, 2 * kSec, 30.f);
+  depth(r, 2 * kSec, depthImage(1, 1, 2.0f));
+  ASSERT_EQ(maps(r), 2u);
+  EXPECT_EQ(r.counter("rebuilds"), 1);
+  const auto second = r.outputs(StereoGrid2DMapper::kMap).back();
+  EXPECT_GT(cellOf(*second, 3.025, 0.025), 0.5f);
+  EXPECT_GT(cellOf(*second, 2.025, 1.025), 0.5f);
+  r.push(StereoGrid2DMapper::kTrajectory, trajectory(1, 3.0));  // the same revision: ignored
+  depth(r, 2 * kSec, depthImage(1, 1, 2.0f));
+  r.finish();
+  EXPECT_EQ(maps(r), 4u);
+  EXPECT_EQ(r.counter("rebuilds"), 1);
+  EXPECT_EQ(r.counter("frames_inserted"), 3);
+  EXPECT_EQ(r.as<StereoGrid2DMapper>().keptForRedraw(), 3u);
+}
+
+// Without `trajectory` wired nothing is kept, and the map is the one a wired stage that never
+// receives a trajectory draws.
+TEST(StereoGrid2DMapper, WithoutTrajectoryNothingIsKeptNorChanged) {
+  StageRunner::Options unwired;
+  unwired.unconnected = {StereoGrid2DMapper::kTrajectory.name};
+  auto a = StageRunner::of<StereoGrid2DMapper>({{"clear_free", true}}, unwired);
+  auto b = runner({{"clear_free", true}});
+  for (StageRunner* r : {&a, &b}) {
+    pose(*r, 1 * kSec, {0.025, 0.025, 0.0});
+    scan(*r, 1 * kSec, 30.f);
+    depth(*r, 1 * kSec + kSec / 4, depthImage(8, 6, 2.0f, 50.0));
+    scan(*r, 2 * kSec, 3.f);
+    pose(*r, 2 * kSec, {0.5, 0.2, 0.3});
+    depth(*r, 2 * kSec, depthImage(8, 6, 2.5f, 50.0));
+    r->finish();
+  }
+  EXPECT_EQ(a.as<StereoGrid2DMapper>().keptForRedraw(), 0u);
+  EXPECT_EQ(b.as<StereoGrid2DMapper>().keptForRedraw(), 2u);
+  EXPECT_EQ(a.counter("rebuilds"), 0);
+  EXPECT_EQ(b.counter("rebuilds"), 0);
+  EXPECT_EQ(a.counter("frames_inserted"), 2);
+  ASSERT_EQ(maps(a), 1u);
+  ASSERT_EQ(maps(b), 1u);
+  const auto ma = a.outputs(StereoGrid2DMapper::kMap).front();
+  const auto mb = b.outputs(StereoGrid2DMapper::kMap).front();
+  EXPECT_EQ(ma->width, mb->width);
+  EXPECT_EQ(ma->height, mb->height);
+  EXPECT_EQ(ma->origin.x, mb->origin.x);
+  EXPECT_EQ(ma->origin.y, mb->origin.y);
+  EXPECT_EQ(ma->probability, mb->probability);
+  EXPECT_EQ(ma->header.stamp, mb->header.stamp);
+}
+
 TEST(StereoGrid2DMapper, RejectsQuantilesOutOfOrder) {
   EXPECT_THROW(runner({{"beam_quantiles", {0.8, 0.2}}}), InputError);
 }

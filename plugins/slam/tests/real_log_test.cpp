@@ -121,8 +121,7 @@ TEST(IntelLoopClosure, CorrelativeBelowCartographer) {
   SKIP_WITHOUT(STRATA_INTEL_BAG);
   SKIP_IN_DEBUG();
   const auto e = runWithLoopClosure<CorrelativeStage>("intel slam.correlative", intel(),
-                                                      STRATA_INTEL_RELATIONS,
-                                                      {{"odom_lookup", "arrival"}});
+                                                      STRATA_INTEL_RELATIONS);
   EXPECT_LT(e.all.trans_mean, 0.025);
   EXPECT_LT(e.all.trans_mean, 0.0229);
   EXPECT_LT(e.all.rot_mean * kDeg, 0.5);

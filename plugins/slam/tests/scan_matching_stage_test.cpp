@@ -197,15 +197,60 @@ TEST(ScanMatchingStage, ArrivalLookupIgnoresJitteredStampsAndUsesTheLastOdometry
 TEST(ScanMatchingStage, StampLookupOnJitteredStampsWarnsAndNamesArrival) {
   std::vector<Time> stamps;
   const Drive jittered = jitteredDrive(&stamps);
-  auto runner = StageRunner::of<CorrelativeStage>(nlohmann::json::object());
+  const nlohmann::json stamp = {{"odom_lookup", "stamp"}};
+  auto runner = StageRunner::of<CorrelativeStage>(stamp);
   ASSERT_EQ(runStage(runner, jittered.deliveries).size(), 30u);
   EXPECT_GE(runner.counter("scan_stamps_jittered") + runner.counter("odom_out_of_order"), 5);
   EXPECT_NE(runner.log().find("set odom_lookup: arrival"), std::string::npos) << runner.log();
   // Clean stamps: no such warning.
-  auto clean_runner = StageRunner::of<CorrelativeStage>(nlohmann::json::object());
+  auto clean_runner = StageRunner::of<CorrelativeStage>(stamp);
   ASSERT_EQ(runStage(clean_runner, drive(30).deliveries).size(), 30u);
   EXPECT_EQ(clean_runner.log().find("odom_lookup"), std::string::npos) << clean_runner.log();
 }
+
+// The default, odom_lookup "auto": the jittered log is detected from its own stamps and the
+// run goes on with the arrival lookup, once; the clean log is left with the stamp lookup.
+TEST(ScanMatchingStage, AutoLookupSwitchesToArrivalOnAJitteredLogOnly) {
+  std::vector<Time> stamps;
+  const Drive jittered = jitteredDrive(&stamps);
+  auto runner = StageRunner::of<CorrelativeStage>(nlohmann::json::object());
+  const auto poses = runStage(runner, jittered.deliveries);
+  ASSERT_EQ(poses.size(), 30u);
+  EXPECT_EQ(runner.counter("odom_lookup_switched"), 1);
+  EXPECT_NE(runner.log().find("odom_lookup auto"), std::string::npos) << runner.log();
+  EXPECT_EQ(runner.log().find("set odom_lookup: arrival"), std::string::npos) << runner.log();
+  EXPECT_LT(maxError(poses, jittered.truth), 0.05);
+  auto clean = StageRunner::of<CorrelativeStage>(nlohmann::json::object());
+  const Drive d = drive(30);
+  const auto clean_poses = runStage(clean, d.deliveries);
+  EXPECT_EQ(clean.counter("odom_lookup_switched"), 0);
+  EXPECT_LT(maxError(clean_poses, d.truth), 0.03);
+}
+
+// Odometry reset to zero mid-run (a driver restart): the jump is counted and not believed, the
+// scan is placed by matching from the previous pose, and the run goes on at the right place.
+template <class StageT>
+void checkOdometryReset() {
+  Drive d = drive(60);
+  Pose2d offset;  // odometry from scan 30 on restarts at the origin
+  for (std::size_t i = 0; i < d.deliveries.size(); ++i) {
+    if (d.deliveries[i].port != "odom") continue;
+    auto o = std::make_shared<msg::Odometry>(
+        *std::static_pointer_cast<const msg::Odometry>(d.deliveries[i].message));
+    if (i / 2 == 30) offset = o->pose.inverse();
+    if (i / 2 >= 30) o->pose = offset * o->pose;
+    d.deliveries[i].message = o;
+  }
+  auto runner = StageRunner::of<StageT>(nlohmann::json::object());
+  const auto poses = runStage(runner, d.deliveries);
+  ASSERT_EQ(poses.size(), 60u);
+  EXPECT_EQ(runner.counter("odometry_jumps"), 1);
+  EXPECT_NE(runner.log().find("odometry jumped"), std::string::npos) << runner.log();
+  EXPECT_LT(maxError(poses, d.truth), 0.05);
+}
+
+TEST(CorrelativeStage, OdometryResetIsAJumpNotAMove) { checkOdometryReset<CorrelativeStage>(); }
+TEST(IcpStage, OdometryResetIsAJumpNotAMove) { checkOdometryReset<IcpStage>(); }
 
 // Odometry that stalls mid-turn (MIT CSAIL's freezes for up to five scans, then jumps): the
 // scans during the stall are matched from the previous pose, and the jump after it is applied
@@ -276,8 +321,15 @@ void checkDefaults() {
   EXPECT_EQ(a.scan.laser_pose.theta, d["laser_pose"][2].get<double>());
   EXPECT_EQ(a.scan.min_range, d["min_range"].get<double>());
   EXPECT_EQ(a.scan.max_range, d["max_range"].get<double>());
-  EXPECT_EQ(a.odom_lookup == OdomLookup::kArrival ? "arrival" : "stamp", d["odom_lookup"]);
+  EXPECT_EQ(a.odom_lookup == OdomLookup::kArrival ? "arrival"
+            : a.odom_lookup == OdomLookup::kStamp ? "stamp"
+                                                  : "auto",
+            d["odom_lookup"]);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(a.odometry_jump[i], d["odometry_jump"][i].get<double>());
   EXPECT_EQ(a.voxel_size, d["voxel_size"].get<double>());
+  EXPECT_EQ(a.adaptive_min_points, d["adaptive_min_points"].get<int>());
+  EXPECT_EQ(a.adaptive_max_voxel, d["adaptive_max_voxel"].get<double>());
+  EXPECT_EQ(a.keyframe_min_points, d["keyframe_min_points"].get<int>());
   EXPECT_EQ(a.min_points, d["min_points"].get<int>());
   EXPECT_EQ(a.motion_sigma_xy[0], d["motion_sigma_xy"][0].get<double>());
   EXPECT_EQ(a.motion_sigma_xy[1], d["motion_sigma_xy"][1].get<double>());
