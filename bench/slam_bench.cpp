@@ -54,7 +54,8 @@ const std::vector<Delivery>& utm30() {
     const char* env = std::getenv("STRATA_UTM30_DATASET");
     const std::filesystem::path dir = env ? env : "out/paper_room_utm30";
     if (!std::filesystem::exists(dir / "scan.clf")) return std::vector<Delivery>{};
-    return playDriver<drivers::CarmenDriver>({{"path", (dir / "scan.clf").string()}}, {});
+    return playDriver<drivers::CarmenDriver>(
+        {{"path", (dir / "scan.clf").string()}, {"laser", "robotlaser1"}}, {});
   }();
   return d;
 }

@@ -7,14 +7,15 @@
 
 namespace strata::slam {
 
+bool LocalMap2D::accepts(const Pose2d& pose) const {
+  if (keyframes_.empty()) return true;
+  const Pose2d delta = keyframes_.back().pose.inverse() * pose;
+  return std::hypot(delta.x, delta.y) >= options_.keyframe_distance ||
+         std::abs(delta.theta) >= options_.keyframe_angle;
+}
+
 bool LocalMap2D::insert(const Pose2d& pose, const Points2d& points, const Points2d& normals) {
-  if (!keyframes_.empty()) {
-    const Pose2d delta = keyframes_.back().pose.inverse() * pose;
-    if (std::hypot(delta.x, delta.y) < options_.keyframe_distance &&
-        std::abs(delta.theta) < options_.keyframe_angle) {
-      return false;
-    }
-  }
+  if (!accepts(pose)) return false;
   keyframes_.push_back({pose, points, normals});
   while (static_cast<int>(keyframes_.size()) > options_.max_keyframes) keyframes_.pop_front();
   grid_dirty_ = true;

@@ -59,6 +59,8 @@ class LocalMap2D {
   explicit LocalMap2D(LocalMapOptions options = {}) : options_(options) {}
 
   bool insert(const Pose2d& pose, const Points2d& points, const Points2d& normals);
+  // Whether insert() at this pose would keep a keyframe (so that a caller prepares one only then).
+  bool accepts(const Pose2d& pose) const;
   bool empty() const { return keyframes_.empty(); }
   // Forgets every keyframe and submap (the next insert starts a new map).
   void clear();

@@ -331,15 +331,15 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
       }
     }
   }
-  if (matched) {
-    const Points2d normals =
-        estimateNormals(points, options_.normal_max_neighbor_distance, options_.normal_half_window);
+  if (matched && map_->accepts(out->pose)) {
+    Points2d kept = points;
+    Points2d normals =
+        estimateNormals(kept, options_.normal_max_neighbor_distance, options_.normal_half_window);
     // A dense scan (1081 beams at a few metres) would crowd the map: thinned, in beam order,
     // with its normals; a sparse one (Intel's 180 beams, MIT CSAIL's 361) stays whole.
-    Points2d kept = points, kept_normals = normals;
-    adaptiveThin(kept, kept_normals, options_.adaptive_max_voxel,
+    adaptiveThin(kept, normals, options_.adaptive_max_voxel,
                  static_cast<std::size_t>(options_.keyframe_min_points));
-    if (map_->insert(out->pose, kept, kept_normals)) keyframes_->add();
+    if (map_->insert(out->pose, kept, normals)) keyframes_->add();
   }
   if (jittered && last_pose_ && !jump) {
     unaccounted_ = unaccounted_ * (delta.inverse() * (last_pose_->inverse() * out->pose));

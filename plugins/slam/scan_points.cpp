@@ -115,10 +115,16 @@ Points2d adaptiveVoxelFilter(const Points2d& points, double cell, double max_cel
                              std::size_t min_points) {
   Points2d fine = voxelFilter(points, cell);
   if (min_points == 0 || fine.size() <= min_points || max_cell <= cell) return fine;
+  // Coarser cells keep one of the fine points each, not their centroid: the centroid of a
+  // 10-20 cm cell across a corner or a curved wall lies off every surface, and a matcher fitting
+  // such points to the map is pulled off too (MIT CSAIL's front end alone went from 0.068 to
+  // 0.44 m on the relations with centroids).
   const double side = adaptiveSide(cell, max_cell, min_points, [&](double c) {
-    return voxelFilter(points, c).size();
+    return firstPerCell(fine, c).size();
   });
-  return side == cell ? fine : voxelFilter(points, side);
+  Points2d out;
+  for (int i : firstPerCell(fine, side)) out.push_back(fine[static_cast<std::size_t>(i)]);
+  return out;
 }
 
 void adaptiveThin(Points2d& points, Points2d& normals, double max_cell, std::size_t min_points) {

@@ -38,10 +38,11 @@ Points2d estimateNormals(const Points2d& points, double max_neighbor_distance, i
 Points2d voxelFilter(const Points2d& points, double cell);
 
 // Cartographer's adaptive voxel filter (Hess et al. 2016; its AdaptiveVoxelFilter): the voxel
-// filter of side `cell`; if that keeps more than `min_points`, the largest side up to
-// `max_cell` that still keeps at least `min_points` (bisection, 6 steps), so that a dense
-// scan (a 1081-beam UTM-30LX at close range) costs the matcher what a sparse one does, while
-// a sparse scan keeps every point it has. min_points 0: the plain filter.
+// filter of side `cell`; if that keeps more than `min_points`, one of those points per square of
+// the largest side up to `max_cell` that still keeps at least `min_points` (bisection, 6 steps;
+// a kept point, not a centroid, so that it stays on its surface), so that a dense scan (a
+// 1081-beam UTM-30LX at close range) costs the matcher what a sparse one does, while a sparse
+// scan keeps every point it has. min_points 0: the plain filter.
 Points2d adaptiveVoxelFilter(const Points2d& points, double cell, double max_cell,
                              std::size_t min_points);
 
