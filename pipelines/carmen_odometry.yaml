@@ -11,7 +11,7 @@ stages:
   - id: log
     type: driver.carmen
     # MIT CSAIL has no ODOM lines: its odometry is the pose inside each FLASER line.
-    params: {path: ../shared/data/mit-csail/mit-csail.clf, laser: front, odom_from_laser: true}
+    params: {path: ../shared/data/mit-csail/mit-csail.clf}
   - id: odometry
     type: io.trajectory_writer
     in: {odom: log.odom}

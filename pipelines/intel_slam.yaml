@@ -1,14 +1,16 @@
-# Laser scan matching on the Intel Research Lab benchmark log (ROS bag): scans matched against
-# a local map of recent scans, seeded by wheel odometry, no loop closure. Writes the pose of
-# every scan as a TUM trajectory, scored with the relations metric (Kummerle et al. 2009):
+# Laser SLAM on a ROS bag, by default the Intel Research Lab benchmark log: scans matched against
+# a local map of recent scans, seeded by wheel odometry, with loop closure behind it
+# (slam.pose_graph). Point it at any bag with --set log.path=FILE (and log.scan_topic /
+# log.odom_topic if the bag names them otherwise). Writes the pose of every scan as a TUM
+# trajectory, scored with the relations metric (Kummerle et al. 2009):
 #
 #   build/bin/strata run pipelines/intel_slam.yaml --out out/intel
 #   build/bin/strata eval traj out/intel/intel_slam.tum ../shared/data/intel/intel.relations
 #
-# Ablation: --set slam.type=slam.icp swaps the matcher.
+# Ablation: --set slam.type=slam.icp swaps the front end; frontend.tum is the front end alone.
 pipeline: intel-slam
 version: 1
-description: Intel bag -> slam.correlative -> TUM trajectory
+description: ROS bag -> slam.correlative -> slam.pose_graph -> TUM trajectory
 stages:
   - id: log
     type: driver.rosbag

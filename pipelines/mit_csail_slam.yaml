@@ -1,18 +1,20 @@
-# Laser scan matching on the MIT CSAIL benchmark log (CARMEN): scans matched against a local
-# map of recent scans, seeded by odometry, no loop closure. The log has no ODOM lines: its
-# odometry is the pose inside each FLASER line. Scored with the relations metric:
+# Laser SLAM on a CARMEN log, by default the MIT CSAIL benchmark: scans matched against a local
+# map of recent scans, seeded by odometry, with loop closure behind it (slam.pose_graph). Point
+# it at any CARMEN log with --set log.path=FILE: the driver reads which laser stream the log has
+# (laser: auto) and where its odometry is (odom_from_laser's default, auto: MIT CSAIL has no ODOM
+# lines, its odometry is the pose inside each FLASER line). Scored with the relations metric:
 #
 #   build/bin/strata run pipelines/mit_csail_slam.yaml --out out/mit_csail
 #   build/bin/strata eval traj out/mit_csail/mit_csail_slam.tum ../shared/data/mit-csail/mit-csail.relations
 #
-# Ablation: --set slam.type=slam.icp swaps the matcher.
+# Ablation: --set slam.type=slam.icp swaps the front end; frontend.tum is the front end alone.
 pipeline: mit-csail-slam
 version: 1
-description: MIT CSAIL CARMEN log -> slam.correlative -> TUM trajectory
+description: CARMEN log -> slam.correlative -> slam.pose_graph -> TUM trajectory
 stages:
   - id: log
     type: driver.carmen
-    params: {path: ../shared/data/mit-csail/mit-csail.clf, laser: front, odom_from_laser: true}
+    params: {path: ../shared/data/mit-csail/mit-csail.clf, laser: auto}
   - id: slam
     type: slam.correlative
     in: {scan: log.scan, odom: log.odom}

@@ -644,9 +644,11 @@ TEST_F(CliTest, InfoOnAFolderTwoDriversReadAsksForDriver) {
       << r.err;
 }
 
-// Issue #5 on the simulated paper room, end to end as a user runs it: render
-// the default scene, map it with each matcher (a one-word --set swap), score
-// both and the raw odometry against the simulator's true trajectory.
+// Issues #5 and #13 on the simulated paper room, end to end as a user runs it:
+// render the default scene, map it with each front end (a one-word --set swap)
+// and loop closure behind it, score the final trajectory, the front end alone
+// and the raw odometry against the simulator's true trajectory. Issue #13: ATE
+// RMSE at most 1 cm with loop closure.
 TEST_F(CliTest, PaperRoomLaserSlamBothMatchersWithinThreeCentimetres) {
   if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
   const std::string room = (dir_ / "room").string();
@@ -665,8 +667,10 @@ TEST_F(CliTest, PaperRoomLaserSlamBothMatchersWithinThreeCentimetres) {
                              "-q"});
     ASSERT_EQ(run.exit_code, 0) << matcher << ": " << run.err;
     const double slam = ate(out + "/slam.tum");
+    const double frontend = ate(out + "/frontend.tum");
     odometry = ate(out + "/odometry.tum");
-    EXPECT_LE(slam, 0.03) << matcher;
+    EXPECT_LE(slam, 0.01) << matcher << " with loop closure";
+    EXPECT_LE(frontend, 0.03) << matcher << " alone";
     EXPECT_GE(odometry, 3.0 * slam) << matcher << ": raw odometry must be at least 3x worse";
   }
   EXPECT_GT(odometry, 0.0);

@@ -50,7 +50,12 @@ void CarmenDriver::configure(StageContext& ctx) {
   } else {
     throw InputError("param 'laser': '" + laser + "' is not one of front, rear, robotlaser1, auto");
   }
-  odom_from_laser_ = p.get<bool>("odom_from_laser");
+  const nlohmann::json& from_laser = p.json().at("odom_from_laser");
+  if (from_laser.is_boolean()) {
+    odom_from_laser_ = from_laser.get<bool>();
+  } else if (from_laser != "auto") {
+    throw InputError("param 'odom_from_laser': expected true, false or \"auto\"");
+  }
   frame_id_ = p.get<std::string>("frame_id");
   range_min_ = p.get<double>("range_min");
   if (p.has("range_max")) range_max_ = p.get<double>("range_max");
@@ -139,8 +144,16 @@ std::shared_ptr<msg::LaserScan> CarmenDriver::makeScan(const formats::CarmenReco
 
 bool CarmenDriver::handle(const formats::CarmenRecord& r) {
   bool emitted = false;
+  if (!odom_from_laser_ && (r.kind == formats::CarmenKind::kOdom || isSelectedLaser(r.kind))) {
+    // "auto": the log's first odometry-carrying line says where its odometry is.
+    odom_from_laser_ = r.kind != formats::CarmenKind::kOdom;
+    ctx_->log().info("odom_from_laser auto: {}", *odom_from_laser_
+                                                     ? "the laser lines come first: odometry from "
+                                                       "them (ODOM lines, if any, ignored)"
+                                                     : "odometry from the ODOM lines");
+  }
   if (r.kind == formats::CarmenKind::kOdom) {
-    if (odom_from_laser_) return false;
+    if (*odom_from_laser_) return false;
     checkOrder("odom", r.stamp, last_odom_stamp_, r.line);
     auto odom = std::make_shared<msg::Odometry>();
     odom->header.stamp = r.stamp;
@@ -165,7 +178,7 @@ bool CarmenDriver::handle(const formats::CarmenRecord& r) {
     scan_out_.emit(makeScan(r));
     emitted = true;
   }
-  if (odom_from_laser_) {
+  if (*odom_from_laser_) {
     checkOrder("odom", r.stamp, last_odom_stamp_, r.line);
     auto odom = std::make_shared<msg::Odometry>();
     odom->header.stamp = r.stamp;
@@ -206,7 +219,8 @@ void CarmenDriver::finish() {
     // MIT CSAIL, for one, has only FLASER lines; their odometry poses are still usable.
     ctx_->log().warn(
         "{}: no ODOM lines, so no odometry was emitted{}", reader_->path().string(),
-        odom_from_laser_ ? "" : "; odom_from_laser: true takes it from the laser lines");
+        odom_from_laser_.value_or(false) ? ""
+                                         : "; odom_from_laser: true takes it from the laser lines");
   }
   if (scans_ == 0) {
     ctx_->log().warn("{}: no scans of the chosen laser stream", reader_->path().string());

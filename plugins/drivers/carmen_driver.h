@@ -18,6 +18,9 @@
 //   vx = tv, wz = rv). With odom_from_laser, ODOM lines are ignored and the odometry pose
 //   embedded in each line of the chosen laser stream is emitted instead (FLASER odom_x/y/theta,
 //   ROBOTLASER1 robot pose and tv/rv), for logs that have no ODOM lines (MIT CSAIL).
+//   odom_from_laser "auto" (the default) reads that from the log: the first ODOM line or chosen
+//   laser line decides (an ODOM line first: ODOM lines; a laser line first: the laser lines'
+//   odometry, as in a log without ODOM lines), logged once.
 // - Stamps are the lines' IPC timestamps (third field from the end), in ns, rounded.
 // - Order: messages leave in file order. Some logs (Intel) have stamps that jitter backwards;
 //   the file order is the true sequence there, so nothing is reordered: each backwards step
@@ -67,7 +70,7 @@ class CarmenDriver : public Source {
   Stream stream_ = Stream::kFront;
   // The laser kind played; set on first sight for kAuto.
   std::optional<formats::CarmenKind> chosen_;
-  bool odom_from_laser_ = false;
+  std::optional<bool> odom_from_laser_;  // unset: "auto", not decided yet
   std::string frame_id_;
   double range_min_ = 0.0;
   std::optional<double> range_max_;

@@ -52,7 +52,7 @@ TEST(CarmenDriverSchema, IsDraft7WithDefaultsAndNoExtraKeys) {
   EXPECT_EQ(schema["required"], nlohmann::json::array({"path"}));
   EXPECT_EQ(schema["properties"]["laser"]["default"], "front");
   EXPECT_EQ(schema["properties"]["strict"]["default"], false);
-  EXPECT_EQ(schema["properties"]["odom_from_laser"]["default"], false);
+  EXPECT_EQ(schema["properties"]["odom_from_laser"]["default"], "auto");
 }
 
 TEST(CarmenDriver, MitCsailScansAndOdometryFromLaserLines) {
@@ -111,10 +111,32 @@ TEST(CarmenDriver, IntelCorrectedKeepsFileOrderAndCountsBackwardStamps) {
   EXPECT_NE(runner.log().find("stamps went backwards"), std::string::npos);
 }
 
+// The default odom_from_laser "auto": MIT CSAIL (FLASER lines only) gets the laser lines'
+// odometry, one per scan; a log whose ODOM lines come first keeps them.
+TEST(CarmenDriver, OdomFromLaserAutoReadsWhereTheLogKeepsItsOdometry) {
+  SKIP_WITHOUT(kMitClf);
+  auto mit = runToEnd({{"path", kMitClf.string()}, {"laser", "auto"}});
+  EXPECT_EQ(mit.count(CarmenDriver::kScan.name), 1988u);
+  EXPECT_EQ(mit.count(CarmenDriver::kOdom.name), 1988u);
+  EXPECT_NE(mit.log().find("odom_from_laser auto: the laser lines come first"), std::string::npos)
+      << mit.log();
+  EXPECT_EQ(mit.log().find("no ODOM lines"), std::string::npos) << mit.log();
+  const fs::path log = writeTemp(
+      "ODOM 0.0 0.0 0.0 0.0 0.0 0.0 1.0 host 1.0\n"
+      "FLASER 3 1.0 1.0 1.0 5.0 5.0 0.5 9.0 9.0 0.5 1.1 host 1.1\n"
+      "ODOM 0.1 0.0 0.0 0.0 0.0 0.0 1.2 host 1.2\n");
+  auto runner = runToEnd({{"path", log.string()}});
+  fs::remove(log);
+  ASSERT_EQ(runner.count(CarmenDriver::kOdom.name), 2u);
+  EXPECT_NEAR(runner.outputs(CarmenDriver::kOdom).back()->pose.x, 0.1, 1e-12);
+  EXPECT_NE(runner.log().find("odometry from the ODOM lines"), std::string::npos) << runner.log();
+}
+
 TEST(CarmenDriver, LaserChoiceAutoAndRear) {
   SKIP_WITHOUT(kMitClf);
   {
-    auto runner = runToEnd({{"path", kMitClf.string()}, {"laser", "auto"}});
+    auto runner =
+        runToEnd({{"path", kMitClf.string()}, {"laser", "auto"}, {"odom_from_laser", false}});
     EXPECT_EQ(runner.count(CarmenDriver::kScan.name), 1988u);
     EXPECT_EQ(runner.count(CarmenDriver::kOdom.name), 0u);
     EXPECT_NE(runner.log().find("auto picked the FLASER stream"), std::string::npos);
