@@ -172,10 +172,10 @@ void ScanMatchingStage::process(const Input& input) {
         {std::move(scan), odom_.empty() ? std::nullopt : std::optional<Time>(odom_.newest())});
     drain(false);
   }
-  if (options_.odom_lookup != OdomLookup::kAuto) return;
+  if (options_.odom_lookup != OdomLookup::kAuto || arrival_) return;
   const std::int64_t scans = scans_->value();
   const std::int64_t out_of_step = jitter_->value() + odom_out_of_order_->value();
-  if (out_of_step >= 5 && out_of_step * 100 >= scans) {
+  if (scans >= 5 && out_of_step >= 5 && out_of_step * 100 >= scans) {
     // The log's stamps cannot be trusted while its order can: the scans still waiting take
     // the stamp lookup, every later one the last odometry received before it.
     drain(true);

@@ -45,7 +45,8 @@
 //   odom_lookup "arrival" (on Intel, where it fires: 0.126 m on the relations with "stamp", 0.119 m
 //   with "arrival").
 // - odom_lookup "auto" (the default: what a log needs is read from the log): "stamp" until the
-//   same test holds for the scans so far (at least 5 out of step, at least 1 % of them), then
+//   same test holds for the scans so far (at least 5 scans, at least 5 out of step, at least 1 %
+//   of them), then
 //   "arrival" for the rest of the run, with one info line and counter "odom_lookup_switched"
 //   (Intel switches within its first minute; MIT CSAIL and the simulator's logs never do).
 // - Odometry jump (counter "odometry_jumps", a warning for the first few): odometry that moved
