@@ -66,6 +66,20 @@ const std::vector<Delivery>& intel() {
   return d;
 }
 
+// A log's scan count and stamp range.
+struct LogSpan {
+  explicit LogSpan(const std::vector<Delivery>& log)
+      : first(log.front().message->header.stamp), last(first) {
+    for (const auto& d : log) {
+      scans += d.port == "scan" ? 1 : 0;
+      first = std::min(first, d.message->header.stamp);
+      last = std::max(last, d.message->header.stamp);
+    }
+  }
+  std::size_t scans = 0;
+  Time first, last;
+};
+
 template <class StageT>
 void playLog(benchmark::State& state, const std::vector<Delivery>& log,
              const nlohmann::json& params = nlohmann::json::object()) {
@@ -73,13 +87,9 @@ void playLog(benchmark::State& state, const std::vector<Delivery>& log,
     state.SkipWithError("log not found under ../shared/data");
     return;
   }
-  std::size_t scans = 0;
-  Time first = log.front().message->header.stamp, last = first;
-  for (const auto& d : log) {
-    scans += d.port == "scan" ? 1 : 0;
-    first = std::min(first, d.message->header.stamp);
-    last = std::max(last, d.message->header.stamp);
-  }
+  const LogSpan span(log);
+  const std::size_t scans = span.scans;
+  const Time first = span.first, last = span.last;
   for (auto _ : state) {
     auto runner = strata::testing::StageRunner::of<StageT>(params);
     const auto poses = runStage(runner, log);
@@ -94,8 +104,9 @@ void playLog(benchmark::State& state, const std::vector<Delivery>& log,
 
 void MitCsail_Correlative(benchmark::State& s) { playLog<CorrelativeStage>(s, mitCsail()); }
 void MitCsail_Icp(benchmark::State& s) { playLog<IcpStage>(s, mitCsail()); }
-// As pipelines/intel_slam.yaml: the bag's stamps jitter, its order is true.
-const nlohmann::json kIntelParams = {{"odom_lookup", "arrival"}};
+// As pipelines/intel_slam.yaml: the defaults (the bag's stamps jitter while its order is true;
+// odom_lookup auto switches to the arrival lookup at its 7th scan).
+const nlohmann::json kIntelParams = nlohmann::json::object();
 void Intel_Correlative(benchmark::State& s) { playLog<CorrelativeStage>(s, intel(), kIntelParams); }
 void Intel_Icp(benchmark::State& s) { playLog<IcpStage>(s, intel(), kIntelParams); }
 
@@ -152,13 +163,9 @@ void playLogWithLoopClosure(benchmark::State& state, const std::vector<Delivery>
     state.SkipWithError("log not found under ../shared/data");
     return;
   }
-  std::size_t scans = 0;
-  Time first = log.front().message->header.stamp, last = first;
-  for (const auto& d : log) {
-    scans += d.port == "scan" ? 1 : 0;
-    first = std::min(first, d.message->header.stamp);
-    last = std::max(last, d.message->header.stamp);
-  }
+  const LogSpan span(log);
+  const std::size_t scans = span.scans;
+  const Time first = span.first, last = span.last;
   double optimizations = 0, optimization_ms = 0, accepted = 0;
   std::vector<Ptr<msg::Pose2D>> trajectory;
   for (auto _ : state) {

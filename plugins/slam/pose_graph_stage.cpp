@@ -14,13 +14,6 @@ namespace strata::slam {
 
 namespace {
 
-void readPair(const Params& p, const std::string& key, double out[2]) {
-  const auto v = p.get<std::vector<double>>(key);
-  if (v.size() != 2) throw InputError("param '" + key + "': expected [base, per unit]");
-  out[0] = v[0];
-  out[1] = v[1];
-}
-
 bool hasCovariance(const std::array<double, 9>& c) {
   return std::any_of(c.begin(), c.end(), [](double v) { return v != 0.0; });
 }
@@ -64,14 +57,7 @@ StageSpec PoseGraphStage::spec() {
 
 PoseGraphOptions poseGraphOptions(const Params& p) {
   PoseGraphOptions o;
-  const auto v = p.get<std::vector<double>>("laser_pose");
-  if (v.size() != 3) throw InputError("param 'laser_pose': expected [x, y, theta]");
-  o.scan.laser_pose = {v[0], v[1], v[2]};
-  o.scan.min_range = p.get<double>("min_range");
-  o.scan.max_range = p.get<double>("max_range");
-  if (o.scan.min_range >= o.scan.max_range) {
-    throw InputError("param 'min_range' must be below 'max_range'");
-  }
+  o.scan = scanPointsOptions(p);
   o.voxel_size = p.get<double>("voxel_size");
   o.min_points = p.get<int>("min_points");
   o.node_distance = p.get<double>("node_distance");

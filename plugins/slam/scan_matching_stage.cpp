@@ -13,13 +13,6 @@ namespace strata::slam {
 
 namespace {
 
-void readPair(const Params& p, const std::string& key, double out[2]) {
-  const auto v = p.get<std::vector<double>>(key);
-  if (v.size() != 2) throw InputError("param '" + key + "': expected [base, per unit]");
-  out[0] = v[0];
-  out[1] = v[1];
-}
-
 // Both stages' ports: scans and odometry in, one pose per scan out.
 StageSpec scanMatchingSpec(const char* type, const char* summary, const char* schema) {
   StageSpec s;
@@ -52,14 +45,7 @@ StageSpec IcpStage::spec() {
 
 ScanMatchingOptions scanMatchingOptions(const Params& p) {
   ScanMatchingOptions o;
-  const auto v = p.get<std::vector<double>>("laser_pose");
-  if (v.size() != 3) throw InputError("param 'laser_pose': expected [x, y, theta]");
-  o.scan.laser_pose = {v[0], v[1], v[2]};
-  o.scan.min_range = p.get<double>("min_range");
-  o.scan.max_range = p.get<double>("max_range");
-  if (o.scan.min_range >= o.scan.max_range) {
-    throw InputError("param 'min_range' must be below 'max_range'");
-  }
+  o.scan = scanPointsOptions(p);
   const std::string lookup = p.get<std::string>("odom_lookup");
   if (lookup == "arrival") {
     o.odom_lookup = OdomLookup::kArrival;

@@ -5,7 +5,27 @@
 #include <cstdint>
 #include <utility>
 
+#include "strata/error.h"
+
 namespace strata::slam {
+
+ScanPointsOptions scanPointsOptions(const Params& p) {
+  ScanPointsOptions o;
+  const auto v = p.get<std::vector<double>>("laser_pose");
+  if (v.size() != 3) throw InputError("param 'laser_pose': expected [x, y, theta]");
+  o.laser_pose = {v[0], v[1], v[2]};
+  o.min_range = p.get<double>("min_range");
+  o.max_range = p.get<double>("max_range");
+  if (o.min_range >= o.max_range) throw InputError("param 'min_range' must be below 'max_range'");
+  return o;
+}
+
+void readPair(const Params& p, const std::string& key, double out[2]) {
+  const auto v = p.get<std::vector<double>>(key);
+  if (v.size() != 2) throw InputError("param '" + key + "': expected [base, per unit]");
+  out[0] = v[0];
+  out[1] = v[1];
+}
 
 Points2d scanToPoints(const msg::LaserScan& scan, const ScanPointsOptions& options) {
   Points2d out;

@@ -16,10 +16,12 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "strata/geometry.h"
 #include "strata/messages.h"
+#include "strata/params.h"
 
 namespace strata::slam {
 
@@ -32,6 +34,12 @@ struct ScanPointsOptions {
 };
 
 Points2d scanToPoints(const msg::LaserScan& scan, const ScanPointsOptions& options);
+
+// The params every slam stage reads the same way, from schema-validated, default-filled params:
+// laser_pose [x, y, theta], min_range < max_range (scanPointsOptions), and a [base, per unit]
+// pair (readPair). A violation is an InputError naming the param.
+ScanPointsOptions scanPointsOptions(const Params& params);
+void readPair(const Params& params, const std::string& key, double out[2]);
 
 Points2d estimateNormals(const Points2d& points, double max_neighbor_distance, int half_window);
 
