@@ -214,21 +214,22 @@ void Utm30_Icp_LoopClosure(benchmark::State& s) {
   playLogWithLoopClosure<IcpStage>(s, utm30(), nlohmann::json::object(), &utm30Truth());
 }
 
-void Intel_Reoptimize(benchmark::State& state) {
-  const auto& log = intel();
-  if (log.empty()) {
+// Intel's poses from slam.correlative with its defaults, or nothing (the state skipped) without
+// the log.
+std::optional<std::vector<Ptr<msg::Pose2D>>> intelFrontEnd(benchmark::State& state) {
+  if (intel().empty()) {
     state.SkipWithError("log not found under ../shared/data");
-    return;
+    return std::nullopt;
   }
   auto front = strata::testing::StageRunner::of<CorrelativeStage>(kIntelParams);
-  const auto poses = runStage(front, log);
+  return runStage(front, intel());
+}
+
+void Intel_Reoptimize(benchmark::State& state) {
+  const auto poses = intelFrontEnd(state);
+  if (!poses) return;
   auto graph = strata::testing::StageRunner::of<PoseGraphStage>(nlohmann::json::object());
-  std::size_t i = 0;
-  for (const auto& d : log) {
-    if (d.port != "scan") continue;
-    graph.push(PoseGraphStage::kScan, std::static_pointer_cast<const msg::LaserScan>(d.message));
-    graph.push(PoseGraphStage::kPoseIn, poses[i++]);
-  }
+  feedBackEnd(graph, intel(), *poses);
   const PoseGraph2D before = graph.as<PoseGraphStage>().graph();  // not finished: not optimised
   const PoseGraphStage& stage = graph.as<PoseGraphStage>();
   PoseGraphOptimizeOptions o;
@@ -250,15 +251,11 @@ void Intel_Reoptimize(benchmark::State& state) {
 }
 
 void Intel_Grid2dUpdate(benchmark::State& state) {
-  const auto& log = intel();
-  if (log.empty()) {
-    state.SkipWithError("log not found under ../shared/data");
-    return;
-  }
-  auto runner = strata::testing::StageRunner::of<CorrelativeStage>(kIntelParams);
-  const auto poses = runStage(runner, log);
+  const auto front = intelFrontEnd(state);
+  if (!front) return;
+  const auto& poses = *front;
   std::vector<const msg::LaserScan*> scans;
-  for (const auto& d : log) {
+  for (const auto& d : intel()) {
     if (d.port == "scan") scans.push_back(static_cast<const msg::LaserScan*>(d.message.get()));
   }
   for (auto _ : state) {

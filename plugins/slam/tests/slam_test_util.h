@@ -120,15 +120,23 @@ inline std::vector<Ptr<msg::Pose2D>> runStage(strata::testing::StageRunner& runn
 // Feeds a front end's run into a slam.pose_graph runner, as the runtime would (scan i, then
 // the front end's pose i), and finishes it. Returns the graph's final trajectory as poses
 // (empty if it emitted none).
-inline std::vector<Ptr<msg::Pose2D>> runBackEnd(strata::testing::StageRunner& graph,
-                                                const std::vector<Delivery>& deliveries,
-                                                const std::vector<Ptr<msg::Pose2D>>& frontend) {
+// feedBackEnd() does the feeding alone, without finish(): the graph as it stands before its
+// final optimisation.
+inline void feedBackEnd(strata::testing::StageRunner& graph,
+                        const std::vector<Delivery>& deliveries,
+                        const std::vector<Ptr<msg::Pose2D>>& frontend) {
   std::size_t i = 0;
   for (const auto& d : deliveries) {
     if (d.port != ScanMatchingStage::kScan.name || i >= frontend.size()) continue;
     graph.push(PoseGraphStage::kScan, std::static_pointer_cast<const msg::LaserScan>(d.message));
     graph.push(PoseGraphStage::kPoseIn, frontend[i++]);
   }
+}
+
+inline std::vector<Ptr<msg::Pose2D>> runBackEnd(strata::testing::StageRunner& graph,
+                                                const std::vector<Delivery>& deliveries,
+                                                const std::vector<Ptr<msg::Pose2D>>& frontend) {
+  feedBackEnd(graph, deliveries, frontend);
   graph.finish();
   std::vector<Ptr<msg::Pose2D>> out;
   const auto trajectories = graph.outputs(PoseGraphStage::kTrajectory);
