@@ -37,9 +37,26 @@ target_link_libraries(strata_runtime PUBLIC strata_sdk strata_config yaml-cpp va
 target_compile_definitions(strata_runtime PUBLIC BOOST_DLL_USE_STD_FS
   STRATA_VERSION="${PROJECT_VERSION}" STRATA_PLUGIN_SUBDIR="${STRATA_PLUGIN_SUBDIR}")
 
+# strata_sweep: `strata sweep` (sweep files, the results database, the local and planned routes).
+# SQLite (Debian libsqlite3-dev) holds the results.
+find_package(SQLite3 REQUIRED)
+set(sweep_schema_header ${CMAKE_CURRENT_BINARY_DIR}/generated/sweep_schema.h)
+add_custom_command(
+  OUTPUT ${sweep_schema_header}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${sweep_schema_header}
+          -DINPUTS=${PROJECT_SOURCE_DIR}/schemas/sweep.schema.json
+          -P ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
+  DEPENDS ${PROJECT_SOURCE_DIR}/schemas/sweep.schema.json
+          ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
+  VERBATIM)
+add_library(strata_sweep STATIC sweep/sweep_file.cpp sweep/sweep_db.cpp sweep/sweep_command.cpp
+                                ${sweep_schema_header})
+target_include_directories(strata_sweep PUBLIC sweep)
+target_link_libraries(strata_sweep PUBLIC strata_runtime SQLite::SQLite3)
+
 file(GLOB cli_sources CONFIGURE_DEPENDS cli/*.cpp)
 add_executable(strata ${cli_sources})
-target_link_libraries(strata PRIVATE strata_runtime CLI11::CLI11)
+target_link_libraries(strata PRIVATE strata_runtime strata_sweep CLI11::CLI11)
 # `strata sim` and `strata eval` run bin/strata-sim and bin/strata-eval (tools/).
 
 # strata::testing: StageRunner (strata/testing.h), for unit tests of stages in tree and out of

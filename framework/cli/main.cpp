@@ -1,6 +1,6 @@
 // strata: the command line (DESIGN.md, "Command line").
 //
-//   strata run PIPELINE [--set k=v]... [--out DIR] [--threads N] [--trace FILE]
+//   strata run PIPELINE [--set k=v]... [--out DIR] [--threads N] [--trace FILE] [--metrics FILE]
 //   strata validate PIPELINE [--set k=v]...
 //   strata plugins [describe TYPE]
 //   strata graph PIPELINE [--set k=v]...
@@ -32,6 +32,8 @@
 #include "new_plugin.h"
 #include "pipeline.h"
 #include "plugin_registry.h"
+#include "run.h"
+#include "sweep_command.h"
 
 namespace {
 
@@ -99,18 +101,7 @@ void addPipelineArgs(CLI::App* cmd, PipelineArgs& args) {
 
 strata::runtime::ResolvedPipeline loadAndResolve(const PipelineArgs& args,
                                                  const PluginRegistry& registry) {
-  std::vector<strata::runtime::Override> overrides;
-  std::vector<strata::runtime::Diagnostic> bad;
-  for (const auto& s : args.sets) {
-    try {
-      overrides.push_back(strata::runtime::parseOverride(s));
-    } catch (const PipelineError& e) {
-      for (const auto& d : e.diagnostics()) bad.push_back(d);
-    }
-  }
-  if (!bad.empty()) throw PipelineError(bad);
-  auto doc = strata::runtime::loadPipelineFile(args.file, overrides);
-  return strata::runtime::resolvePipeline(std::move(doc), registry);
+  return strata::runtime::loadAndResolve(args.file, args.sets, registry);
 }
 
 std::string jsonType(const nlohmann::json& p) {
@@ -264,16 +255,28 @@ struct RunArgs {
   PipelineArgs pipeline;
   std::string out_dir;
   std::string trace_file;
+  std::string metrics_file;
   int threads = 1;
   bool progress = false;
   bool no_progress = false;
   bool quiet = false;
 };
 
+// Writes `text` to `path` through a temporary file in the same folder and a rename, so that a
+// reader (a sweep collecting results) never sees half a file.
+bool writeAtomically(const std::filesystem::path& path, const std::string& text) {
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (f == nullptr) return false;
+  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  if (std::fclose(f) != 0 || !ok) return false;
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  return !ec;
+}
+
 int cmdRun(const RunArgs& args) {
   PluginRegistry registry = loadRegistry(true);
-  const auto resolved = loadAndResolve(args.pipeline, registry);
-  strata::runtime::loadStageLibraries(resolved);
   strata::runtime::RunOptions options;
   options.threads = args.threads;
   options.out_dir = args.out_dir;
@@ -290,9 +293,20 @@ int cmdRun(const RunArgs& args) {
     }
   }
   std::signal(SIGINT, onSigint);
-  const auto result = strata::runtime::runPipeline(resolved, options);
+  const auto run =
+      strata::runtime::runPipelineFile(args.pipeline.file, args.pipeline.sets, options, registry);
   std::signal(SIGINT, SIG_DFL);
+  const auto& result = run.result;
   if (!args.quiet) std::fputs(strata::runtime::formatSummary(result).c_str(), stderr);
+  if (!args.metrics_file.empty()) {
+    nlohmann::json m = strata::runtime::runMetrics(run);
+    if (result.exit_code == 0 && g_stop.load()) m["exit_code"] = kExitInterrupted;
+    if (!writeAtomically(args.metrics_file, m.dump(2) + "\n")) {
+      std::fprintf(stderr, "strata: error: cannot write --metrics file %s\n",
+                   args.metrics_file.c_str());
+      return kExitRuntime;
+    }
+  }
   if (result.exit_code != 0) {
     std::fprintf(stderr, "strata: error: %s\n", result.error.c_str());
     return result.exit_code;
@@ -347,6 +361,10 @@ int main(int argc, char** argv) {
                   "worker threads; stages are pipelined, outputs are the same as with 1")
       ->check(CLI::Range(1, 256));
   run->add_option("--trace", run_args.trace_file, "write a Chrome trace-event JSON (Perfetto)");
+  run->add_option("--metrics", run_args.metrics_file,
+                  "write the run's metrics as one JSON: every stage's metrics, counters and busy "
+                  "time, wall time, peak memory (a relative path is taken from the working "
+                  "directory)");
   run->add_flag("--progress", run_args.progress, "show progress even when stderr is no terminal");
   run->add_flag("--no-progress", run_args.no_progress, "never show progress");
   run->add_flag("-q,--quiet", run_args.quiet, "no run summary");
@@ -376,11 +394,33 @@ int main(int argc, char** argv) {
 
   // `strata sim` and `strata eval` are tools of their own (bin/strata-sim, bin/strata-eval), run
   // as git runs git-foo; declared here for --help, their arguments passed on untouched.
+  strata::sweep::SweepArgs sweep_args;
+  auto* sweep = app.add_subcommand(
+      "sweep", "run a sweep file's points (axes of --set variants over datasets) into a results "
+               "database, N at a time, or plan them for GNU parallel / Slurm (docs/sweeps.md)");
+  sweep->add_option("SWEEP", sweep_args.file, "sweep YAML file");
+  sweep->add_option("--out", sweep_args.out_dir, "the sweep folder: runs/, sweep.db, sweep.csv, "
+                                                 "report.html");
+  sweep->add_option("-j,--jobs", sweep_args.jobs, "points run at the same time")
+      ->check(CLI::Range(1, 256));
+  sweep->add_flag("--plan", sweep_args.plan,
+                  "validate and render the data, then write one command per missing point to "
+                  "OUT/plan.txt (GNU parallel) and OUT/plan.slurm (a Slurm job array); runs none");
+  sweep->add_option("--point", sweep_args.point, "run one planned point (a line of plan.txt)");
+  sweep->add_option("--collect", sweep_args.collect,
+                    "merge the results of planned points found under these folders into "
+                    "--out's sweep.db (the first folder is --out when --out is not given)");
+  sweep->add_flag("--retry-failed", sweep_args.retry_failed,
+                  "also run again the points recorded as failed");
+  bool no_report = false;
+  sweep->add_flag("--no-report", no_report, "do not write OUT/report.html");
+
   std::vector<CLI::App*> tools;
   for (const auto& [name, what] :
        {std::pair<const char*, const char*>{"sim", "render a dataset folder from a scene file "
                                                    "(strata-sim)"},
-        {"eval", "score a result against ground truth: traj, map, voxels (strata-eval)"}}) {
+        {"eval", "score a result against ground truth: traj, map, voxels (strata-eval)"},
+        {"report", "one offline HTML page of a run folder or a sweep folder (strata-report)"}}) {
     auto* tool = app.add_subcommand(name, what);
     tool->prefix_command();
     tool->set_help_flag();
@@ -414,6 +454,25 @@ int main(int argc, char** argv) {
       info_args.stop = &g_stop;
       std::signal(SIGINT, onSigint);
       return strata::cli::runInfo(info_args, loadRegistry(true));
+    }
+    if (*sweep) {
+      sweep_args.report = !no_report;
+      sweep_args.tty = isatty(STDERR_FILENO);
+      sweep_args.progress = true;
+      sweep_args.stop = &g_stop;
+      const int modes = !sweep_args.file.empty() + !sweep_args.point.empty() +
+                        !sweep_args.collect.empty();
+      if (modes != 1) {
+        std::fprintf(stderr, "strata: error: sweep: give one of SWEEP, --point KEY or "
+                             "--collect DIR...\n");
+        return kExitInput;
+      }
+      if (sweep_args.out_dir.empty() && sweep_args.collect.empty()) {
+        std::fprintf(stderr, "strata: error: sweep: --out DIR is required\n");
+        return kExitInput;
+      }
+      std::signal(SIGINT, onSigint);
+      return strata::sweep::runSweep(sweep_args, loadRegistry(sweep_args.collect.empty()));
     }
     if (*plugins) return cmdPlugins(false);
     if (*new_plugin) return strata::cli::runNewPlugin(new_plugin_args);

@@ -114,6 +114,14 @@ class Context final : public StageContext {
     return *c;
   }
   bool partial() const override { return partial_->load(); }
+  void metric(const std::string& name, double value) override {
+    std::lock_guard<std::mutex> lock(counters_mutex_);
+    metrics_[name] = value;
+  }
+  std::map<std::string, double> metricValues() const {
+    std::lock_guard<std::mutex> lock(counters_mutex_);
+    return metrics_;
+  }
 
   std::map<std::string, std::int64_t> counterValues() const {
     std::lock_guard<std::mutex> lock(counters_mutex_);
@@ -158,6 +166,7 @@ class Context final : public StageContext {
   std::shared_ptr<spdlog::logger> logger_;
   mutable std::mutex counters_mutex_;
   std::map<std::string, std::unique_ptr<Counter>> counters_;
+  std::map<std::string, double> metrics_;
 };
 
 struct SourceItem {
@@ -711,7 +720,10 @@ RunResult Run::execute() {
     st.received = s->received;
     st.emitted = s->emitted;
     st.busy_seconds = s->busy_seconds;
-    if (s->context) st.counters = s->context->counterValues();
+    if (s->context) {
+      st.counters = s->context->counterValues();
+      st.metrics = s->context->metricValues();
+    }
     if (s->source != nullptr && configured) {
       try {
         st.summary = s->source->summary();

@@ -55,6 +55,7 @@ struct StageStats {
   std::int64_t emitted = 0;
   double busy_seconds = 0.0;  // time inside configure/process/finish
   std::map<std::string, std::int64_t> counters;
+  std::map<std::string, double> metrics;  // StageContext::metric
   nlohmann::json summary;  // Source::summary() after configure; null for other stages
 };
 

@@ -169,9 +169,11 @@ std::string malformedMessage(const std::string& text) {
 // Applies one override to `doc`, or says why it cannot be.
 void applyOverride(PipelineDoc& doc, const Override& ov, std::vector<Diagnostic>& diags) {
   const std::string flag = "--set " + ov.key + "=" + ov.value;
+  // Where the override was written: a sweep file's line, else the command line.
+  const SourceLocation here = ov.where.file.empty() ? setLocation() : ov.where;
   const std::vector<std::string> parts = split(ov.key, '.');
   if (parts.size() < 2 || !std::all_of(parts.begin(), parts.end(), validSegment)) {
-    diags.push_back({setLocation(), malformedMessage(ov.key + "=" + ov.value)});
+    diags.push_back({here, malformedMessage(ov.key + "=" + ov.value)});
     return;
   }
   auto stage = std::find_if(doc.stages.begin(), doc.stages.end(),
@@ -180,7 +182,7 @@ void applyOverride(PipelineDoc& doc, const Override& ov, std::vector<Diagnostic>
     std::vector<std::string> ids;
     for (const auto& s : doc.stages) ids.push_back(s.id);
     const std::string suggestion = closestName(parts[0], ids);
-    diags.push_back({setLocation(), flag + ": no stage '" + parts[0] + "' in " + doc.file +
+    diags.push_back({here, flag + ": no stage '" + parts[0] + "' in " + doc.file +
                                         (suggestion.empty() ? " (stages: " + join(ids, ", ") + ")"
                                                             : didYouMean(suggestion))});
     return;
@@ -189,17 +191,17 @@ void applyOverride(PipelineDoc& doc, const Override& ov, std::vector<Diagnostic>
     // Rewiring: ID.in.PORT=STAGE.PORT, checked afterwards like the file's wiring.
     static const std::regex kRef("^[A-Za-z_][A-Za-z0-9_]*\\.[A-Za-z_][A-Za-z0-9_]*$");
     if (parts.size() != 3) {
-      diags.push_back({setLocation(), flag + ": rewire one input as " + parts[0] +
+      diags.push_back({here, flag + ": rewire one input as " + parts[0] +
                                           ".in.PORT=STAGE.PORT"});
       return;
     }
     if (!std::regex_match(ov.value, kRef)) {
-      diags.push_back({setLocation(), flag + ": an input is wired to STAGE.PORT, like log.scan"});
+      diags.push_back({here, flag + ": an input is wired to STAGE.PORT, like log.scan"});
       return;
     }
     const auto dot = ov.value.find('.');
     stage->in[parts[2]] = PortRef{ov.value.substr(0, dot), ov.value.substr(dot + 1)};
-    stage->in_where[parts[2]] = setLocation();
+    stage->in_where[parts[2]] = here;
     return;
   }
 
@@ -207,22 +209,22 @@ void applyOverride(PipelineDoc& doc, const Override& ov, std::vector<Diagnostic>
   try {
     YamlJson parsed = parseYaml(ov.value);
     if (!parsed.problems.empty()) {
-      diags.push_back({setLocation(), flag + ": " + parsed.problems.front().message});
+      diags.push_back({here, flag + ": " + parsed.problems.front().message});
       return;
     }
     value = std::move(parsed.value);
   } catch (const YamlSyntaxError& e) {
-    diags.push_back({setLocation(), flag + ": the value is not valid YAML: " + e.message});
+    diags.push_back({here, flag + ": the value is not valid YAML: " + e.message});
     return;
   }
 
   if (parts.size() == 2 && parts[1] == "type") {
     if (!value.is_string()) {
-      diags.push_back({setLocation(), flag + ": a stage type must be text, like map.grid2d"});
+      diags.push_back({here, flag + ": a stage type must be text, like map.grid2d"});
       return;
     }
     stage->type = value.get<std::string>();
-    stage->type_where = setLocation();
+    stage->type_where = here;
     return;
   }
 
@@ -234,7 +236,7 @@ void applyOverride(PipelineDoc& doc, const Override& ov, std::vector<Diagnostic>
     json* child = nullptr;
     if (node->is_array()) {
       if (!isIndex(parts[i]) || std::stoul(parts[i]) >= node->size()) {
-        diags.push_back({setLocation(), flag + ": '" + parts[i] +
+        diags.push_back({here, flag + ": '" + parts[i] +
                                             "' is not an index of a list of " +
                                             std::to_string(node->size()) + " items"});
         return;
@@ -245,10 +247,10 @@ void applyOverride(PipelineDoc& doc, const Override& ov, std::vector<Diagnostic>
     }
     if (child->is_null()) {
       *child = json::object();
-      stage->params_where[dotted] = setLocation();
+      stage->params_where[dotted] = here;
     }
     if (!child->is_object() && !child->is_array()) {
-      diags.push_back({setLocation(), flag + ": param '" + dotted + "' of stage '" + stage->id +
+      diags.push_back({here, flag + ": param '" + dotted + "' of stage '" + stage->id +
                                           "' is a " + child->type_name() +
                                           ", not a map, so it has no '" + parts[i + 1] + "'"});
       return;
@@ -258,7 +260,7 @@ void applyOverride(PipelineDoc& doc, const Override& ov, std::vector<Diagnostic>
   const std::string& last = parts.back();
   if (node->is_array()) {
     if (!isIndex(last) || std::stoul(last) >= node->size()) {
-      diags.push_back({setLocation(), flag + ": '" + last + "' is not an index of param '" +
+      diags.push_back({here, flag + ": '" + last + "' is not an index of param '" +
                                           dotted + "' (it has " + std::to_string(node->size()) +
                                           " items)"});
       return;
@@ -274,7 +276,7 @@ void applyOverride(PipelineDoc& doc, const Override& ov, std::vector<Diagnostic>
         it->first == target || it->first.compare(0, target.size() + 1, target + ".") == 0;
     it = under ? stage->params_where.erase(it) : std::next(it);
   }
-  stage->params_where[target] = setLocation();
+  stage->params_where[target] = here;
 }
 
 // The place a param violation at `path` (inside the params) points at, and the

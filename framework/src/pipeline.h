@@ -72,6 +72,9 @@ struct PipelineDoc {
 struct Override {
   std::string key;
   std::string value;
+  // Where it was written, for its diagnostics: empty file for the command line ("--set"); a
+  // sweep file's line and column for a sweep's overrides.
+  SourceLocation where;
 };
 Override parseOverride(const std::string& text);  // throws PipelineError on a malformed flag
 

@@ -124,6 +124,7 @@ struct StageRunner::Impl : public StageContext {
   }
   spdlog::logger& log() const override { return logger; }
   Counter& counter(const std::string& name) override { return counters[name]; }
+  void metric(const std::string& name, double value) override { metrics[name] = value; }
   bool partial() const override { return options.partial; }
 
   Binding bindInput(const std::string& name, const char* type) override {
@@ -173,6 +174,7 @@ struct StageRunner::Impl : public StageContext {
   std::shared_ptr<spdlog::sinks::ostream_sink_mt> sink;
   mutable spdlog::logger logger;
   std::map<std::string, Counter> counters;
+  std::map<std::string, double> metrics;
   std::vector<Port> inputs;
   std::vector<Port> outputs;
   Box box;
@@ -271,6 +273,12 @@ void StageRunner::clearOutputs() { impl_->emitted.clear(); }
 std::int64_t StageRunner::counter(const std::string& name) const {
   const auto it = impl_->counters.find(name);
   return it == impl_->counters.end() ? 0 : it->second.value();
+}
+
+std::optional<double> StageRunner::metric(const std::string& name) const {
+  const auto it = impl_->metrics.find(name);
+  if (it == impl_->metrics.end()) return std::nullopt;
+  return it->second;
 }
 
 std::vector<std::string> StageRunner::counterNames() const {

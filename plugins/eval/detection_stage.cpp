@@ -83,6 +83,18 @@ void DetectionEval::finish() {
                      pct(own.false_obstacle_rate));
   }
   ctx_->counter("maps_evaluated").add();
+  // The run's metrics (strata run --metrics, strata sweep): the figures over the scored cells;
+  // a rate with nothing to count (NaN) is left out rather than written as a number.
+  auto metric = [&](const char* name, double v) {
+    if (!std::isnan(v)) ctx_->metric(name, v);
+  };
+  metric("detection_rate", r.detection_rate);
+  metric("false_obstacle_rate", r.false_obstacle_rate);
+  metric("iou", r.iou);
+  metric("evaluated_cells", static_cast<double>(r.evaluated_cells));
+  metric("known_fraction", r.ground_truth_cells > 0 ? static_cast<double>(r.evaluated_cells) /
+                                                          static_cast<double>(r.ground_truth_cells)
+                                                    : std::nan(""));
   if (out_path_.empty()) return;
   nlohmann::json out = {{"metric", "detection"},
                         {"label", label_},

@@ -37,14 +37,14 @@
 #include "strata/toolchain.h"
 
 #ifndef STRATA_PLUGIN_ABI_VERSION
-#define STRATA_PLUGIN_ABI_VERSION 3
+#define STRATA_PLUGIN_ABI_VERSION 4
 #endif
 
 namespace strata {
 
 // The ABI of the runtime that includes this header (plugins may override the
 // macro only to build test fixtures for the loader).
-constexpr std::uint32_t kPluginAbiVersion = 3;
+constexpr std::uint32_t kPluginAbiVersion = 4;
 
 struct StageFactory {
   StageSpec (*spec)();

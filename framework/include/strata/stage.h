@@ -209,6 +209,10 @@ class StageContext {
   virtual spdlog::logger& log() const = 0;
   // A counter reported in the run summary; the same name gives the same counter.
   virtual Counter& counter(const std::string& name) = 0;
+  // A floating-point figure the stage measured (a detection rate, an error in metres), reported
+  // in the run's metrics JSON (`strata run --metrics`) as "STAGE_ID.NAME"; set again, the last
+  // value wins. Not for per-message values: a run's result, set once, typically in finish().
+  virtual void metric(const std::string& name, double value) = 0;
   // True once the run is ending early (SIGINT, or a failure in another stage):
   // outputs written in finish() should be marked partial.
   virtual bool partial() const = 0;

@@ -35,6 +35,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <utility>
@@ -128,6 +129,8 @@ class StageRunner {
   // A counter's value (0 if the stage never named it) and the names it used.
   std::int64_t counter(const std::string& name) const;
   std::vector<std::string> counterNames() const;
+  // A metric the stage set with ctx.metric (its last value), if it set one.
+  std::optional<double> metric(const std::string& name) const;
   // Every log line, "[level] message\n" each; and the warnings and errors alone.
   std::string log() const;
   std::vector<std::string> warnings() const;
