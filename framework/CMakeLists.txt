@@ -38,8 +38,6 @@ target_compile_definitions(strata_runtime PUBLIC BOOST_DLL_USE_STD_FS
   STRATA_VERSION="${PROJECT_VERSION}" STRATA_PLUGIN_SUBDIR="${STRATA_PLUGIN_SUBDIR}")
 
 # strata_sweep: `strata sweep` (sweep files, the results database, the local and planned routes).
-# SQLite (Debian libsqlite3-dev) holds the results.
-find_package(SQLite3 REQUIRED)
 set(sweep_schema_header ${CMAKE_CURRENT_BINARY_DIR}/generated/sweep_schema.h)
 add_custom_command(
   OUTPUT ${sweep_schema_header}

@@ -2,12 +2,16 @@
 # a local map of recent scans, seeded by wheel odometry, with loop closure behind it
 # (slam.pose_graph). Point it at any bag with --set log.path=FILE (and log.scan_topic /
 # log.odom_topic if the bag names them otherwise). Writes the pose of every scan as a TUM
-# trajectory, scored with the relations metric (Kummerle et al. 2009):
+# trajectory, scored with the relations metric (Kummerle et al. 2009) by eval.trajectory at the
+# end of the run (the log line, slam_eval.json, and `--metrics FILE`: eval_slam.trans_mean ...),
+# as the CLI scores the file:
 #
 #   build/bin/strata run pipelines/intel_slam.yaml --out out/intel
 #   build/bin/strata eval traj out/intel/intel_slam.tum ../shared/data/intel/intel.relations
 #
-# Ablation: --set slam.type=slam.icp swaps the front end; frontend.tum is the front end alone.
+# Ablation: --set slam.type=slam.icp swaps the front end; frontend.tum (frontend_eval.json) is the
+# front end alone. Another bag: --set eval_slam.ground_truth=FILE (and eval_frontend's), or
+# leave them out of the pipeline.
 pipeline: intel-slam
 version: 1
 description: ROS bag -> slam.correlative -> slam.pose_graph -> TUM trajectory
@@ -33,3 +37,12 @@ stages:
     type: io.trajectory_writer
     in: {pose: slam.pose}
     params: {path: frontend.tum}
+  - id: eval_slam
+    type: eval.trajectory
+    in: {trajectory: graph.trajectory}
+    params: {ground_truth: ../shared/data/intel/intel.relations, path: slam_eval.json, label: slam}
+  - id: eval_frontend
+    type: eval.trajectory
+    in: {pose: slam.pose}
+    params: {ground_truth: ../shared/data/intel/intel.relations, path: frontend_eval.json,
+             label: frontend}

@@ -1,12 +1,17 @@
 # Laser SLAM on the simulated paper room (paper section 2.1-2.2): scan matching
 # against a local map, seeded by odometry, loop closure behind it (slam.pose_graph), into a
 # log-odds occupancy grid drawn from the final poses.
+# The final trajectory and the front end's are scored against the simulator's true one (ATE
+# after rigid alignment) by eval.trajectory at the end of the run (slam_eval.json,
+# frontend_eval.json, `--metrics FILE`: eval_slam.ate_rmse ...), as the CLI scores the files.
 # Render the room first, then map it:
 #
 #   build/bin/strata sim scenes/paper_room.yaml out/paper_room
 #   build/bin/strata run pipelines/laser_slam.yaml --out out/laser_slam
 #   build/bin/strata eval traj out/laser_slam/slam.tum out/paper_room/trajectory.txt
 #
+# Another dataset: --set log.path=DIR --set eval_slam.ground_truth=DIR/trajectory.txt (and
+# eval_frontend's).
 # Ablation: --set slam.type=slam.icp swaps the matcher.
 pipeline: laser-slam
 version: 1
@@ -41,3 +46,12 @@ stages:
     type: io.trajectory_writer
     in: {odom: log.odom}
     params: {path: odometry.tum}
+  - id: eval_slam
+    type: eval.trajectory
+    in: {trajectory: graph.trajectory}
+    params: {ground_truth: out/paper_room/trajectory.txt, path: slam_eval.json, label: slam}
+  - id: eval_frontend
+    type: eval.trajectory
+    in: {pose: slam.pose}
+    params: {ground_truth: out/paper_room/trajectory.txt, path: frontend_eval.json,
+             label: frontend}

@@ -6,7 +6,8 @@
 # truth (detection rate, false-obstacle rate, IoU: the paper's Table 1), all
 # three over the same cells: those the run discovered (known in the fused map,
 # input `mask`). Each JSON's "own_mask" holds the figures over that map's own
-# known cells.
+# known cells. The SLAM poses are scored against the simulator's true
+# trajectory (eval_slam: ATE after rigid alignment, slam_eval.json).
 #
 #   build/bin/strata sim scenes/paper_room.yaml out/paper_room
 #   build/bin/strata run pipelines/paper_2p5d.yaml --out out/paper_2p5d
@@ -79,3 +80,7 @@ stages:
     type: eval.detection
     in: {map: stereo_map.map, mask: fused.map}
     params: {ground_truth: out/paper_room/ground_truth.yaml, path: stereo_eval.json, label: stereo}
+  - id: eval_slam
+    type: eval.trajectory
+    in: {pose: slam.pose}
+    params: {ground_truth: out/paper_room/trajectory.txt, path: slam_eval.json, label: slam}

@@ -3,7 +3,8 @@
 # 2D stereo grid and its fusion. Laser scans and stereo depth go into one octree (map.octomap3d:
 # the stereo grid's sensor model, eq. (8)'s band and the 25-75 % beam filter, in 3D); the tree is
 # projected over the robot's height band (map.octomap_project: a column is free only where the
-# band was seen free) and scored like Table 1, over every cell the map knows.
+# band was seen free) and scored like Table 1, over every cell the map knows; the SLAM poses
+# against the simulator's true trajectory (eval_slam: ATE after rigid alignment).
 #
 #   build/bin/strata sim scenes/paper_room.yaml out/paper_room
 #   build/bin/strata run pipelines/paper_3d.yaml --out out/paper_3d
@@ -66,3 +67,7 @@ stages:
     type: eval.detection
     in: {map: laser_map.map}
     params: {ground_truth: out/paper_room/ground_truth.yaml, path: laser_eval.json, label: laser}
+  - id: eval_slam
+    type: eval.trajectory
+    in: {pose: slam.pose}
+    params: {ground_truth: out/paper_room/trajectory.txt, path: slam_eval.json, label: slam}

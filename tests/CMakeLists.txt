@@ -28,3 +28,19 @@ if(STRATA_BUILD_PLUGINS)
                                    strata_mapping strata_slam strata_stereo)
 endif()
 gtest_discover_tests(framework_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# strata sweep end to end (tests/sweep): runs the laser SLAM pipeline over rendered scenes, so
+# it needs the plugins and the simulator; not part of framework_tests (the sanitizer build).
+if(STRATA_BUILD_PLUGINS)
+  add_executable(sweep_tests sweep/sweep_test.cpp)
+  target_link_libraries(sweep_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json
+                                            SQLite::SQLite3)
+  target_include_directories(sweep_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(sweep_tests PRIVATE
+    STRATA_BINARY="$<TARGET_FILE:strata>"
+    STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    STRATA_HAVE_PLUGINS=1)
+  add_dependencies(sweep_tests strata strata_drivers strata_slam strata_mapping strata_io
+                               strata_eval_plugin)
+  gtest_discover_tests(sweep_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()

@@ -552,12 +552,14 @@ TEST_F(CliTest, InfoSummarisesACarmenLog) {
   EXPECT_EQ(j["driver"], "driver.carmen");
   EXPECT_EQ(j["played"]["scan"]["messages"], 1988);
   EXPECT_EQ(j["played"]["scan"]["beams_max"], 361);
-  EXPECT_EQ(j["played"]["odom"]["messages"], 0);  // MIT CSAIL has no ODOM lines
+  // MIT CSAIL has no ODOM lines: odom_from_laser's default, auto, takes the odometry of its
+  // FLASER lines (one per scan); false plays none.
+  EXPECT_EQ(j["played"]["odom"]["messages"], 1988);
   EXPECT_NEAR(j["played"]["scan"]["duration"].get<double>(), 424.0, 0.5);
-  const auto with_odom = strata({"info", STRATA_DATA_DIR "/mit-csail/mit-csail.clf", "--json",
-                                 "--set", "odom_from_laser=true"});
-  ASSERT_EQ(with_odom.exit_code, 0) << with_odom.err;
-  EXPECT_EQ(nlohmann::json::parse(with_odom.out)["played"]["odom"]["messages"], 1988);
+  const auto without_odom = strata({"info", STRATA_DATA_DIR "/mit-csail/mit-csail.clf", "--json",
+                                    "--set", "odom_from_laser=false"});
+  ASSERT_EQ(without_odom.exit_code, 0) << without_odom.err;
+  EXPECT_EQ(nlohmann::json::parse(without_odom.out)["played"]["odom"]["messages"], 0);
 }
 
 TEST_F(CliTest, InfoSummarisesTheIntelBag) {
@@ -663,10 +665,19 @@ TEST_F(CliTest, PaperRoomLaserSlamBothMatchersWithinThreeCentimetres) {
   for (const std::string matcher : {"slam.correlative", "slam.icp"}) {
     const std::string out = (dir_ / matcher).string();
     const auto run = strata({"run", STRATA_SOURCE_DIR "/pipelines/laser_slam.yaml", "--set",
-                             "log.path=" + room, "--set", "slam.type=" + matcher, "--out", out,
-                             "-q"});
+                             "log.path=" + room, "--set", "slam.type=" + matcher, "--set",
+                             "eval_slam.ground_truth=" + room + "/trajectory.txt", "--set",
+                             "eval_frontend.ground_truth=" + room + "/trajectory.txt", "--out",
+                             out, "-q", "--metrics", out + "/metrics.json"});
     ASSERT_EQ(run.exit_code, 0) << matcher << ": " << run.err;
     const double slam = ate(out + "/slam.tum");
+    // The pipeline scores itself too (eval.trajectory, issue 14): the same figure, in the
+    // run's metrics JSON.
+    const auto metrics = nlohmann::json::parse(readFile(out + "/metrics.json"));
+    EXPECT_NEAR(metrics["metrics"]["eval_slam.ate_rmse"].get<double>(), slam, 1e-5) << matcher;
+    EXPECT_EQ(metrics["exit_code"].get<int>(), 0);
+    EXPECT_GT(metrics["busy_seconds"]["slam"].get<double>(), 0.0);
+    EXPECT_GT(metrics["counters"]["graph.scans"].get<double>(), 900.0);
     const double frontend = ate(out + "/frontend.tum");
     odometry = ate(out + "/odometry.tum");
     EXPECT_LE(slam, 0.01) << matcher << " with loop closure";

@@ -3,9 +3,12 @@
 # runtime binary links neither OpenCV nor the simulator (scripts/check_deps checks it).
 add_subdirectory(sim)
 add_subdirectory(eval)
-# Built with `strata`, so that every test and command that runs `strata sim` or `strata eval` has them.
-add_dependencies(strata strata_sim_tool strata_eval_tool)
-install(TARGETS strata_sim_tool strata_eval_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+add_subdirectory(report)
+# Built with `strata`, so that every test and command that runs `strata sim`, `strata eval` or
+# `strata report` has them.
+add_dependencies(strata strata_sim_tool strata_eval_tool strata_report_tool)
+install(TARGETS strata_sim_tool strata_eval_tool strata_report_tool
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(STRATA_BUILD_TESTS)
   # tools/plot_constraints.py (pose-graph constraints over a map, as a PNG): Python, stdlib only.

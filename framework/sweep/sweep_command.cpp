@@ -268,8 +268,15 @@ Loaded load(const SweepArgs& args, const runtime::PluginRegistry& registry) {
           for (const auto* t : resolved.types) {
             if (t != nullptr) plugins += t->plugin_name + " " + t->plugin_version + "\n";
           }
-          in.key = hashText(runtime::canonicalPipeline(resolved).dump() + "\n" +
-                            identity[ds_name] + "\nstrata " + STRATA_VERSION + "\n" + plugins);
+          // The data's own path is left out of the key (it is in the identity): the same
+          // sweep into another folder, or planned on another machine, has the same keys.
+          std::string canonical = runtime::canonicalPipeline(resolved).dump();
+          for (std::size_t at = canonical.find(in.data); !in.data.empty() && at != std::string::npos;
+               at = canonical.find(in.data, at + 6)) {
+            canonical.replace(at, in.data.size(), "{data}");
+          }
+          in.key = hashText(canonical + "\n" + identity[ds_name] + "\nstrata " + STRATA_VERSION +
+                            "\n" + plugins);
         } catch (const PipelineError& e) {
           // The same mistake shows in many points: report it once, with the first point.
           for (const auto& dg : e.diagnostics()) {

@@ -1,26 +1,29 @@
-# The "eval" plugin: stages that score results against ground truth (eval.detection). The metric
-# is metrics/' strata_metrics, shared with `strata eval map`; the map_server reader and the
-# atomic writer are strata::formats'.
-add_library(strata_eval_stages STATIC detection_stage.cpp)
+# The "eval" plugin: stages that score results against ground truth (eval.detection,
+# eval.trajectory). The metrics are metrics/' strata_metrics (map figures, ATE), shared with
+# `strata eval`; the map_server, TUM and relations readers, the relations metric and the atomic
+# writer are strata::formats'.
+add_library(strata_eval_stages STATIC detection_stage.cpp trajectory_stage.cpp)
 set_target_properties(strata_eval_stages PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(strata_eval_stages PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(strata_eval_stages PUBLIC strata::sdk strata_metrics strata::formats)
-# The stage's spec() sits beside its class and reads its schema from
+# Each stage's spec() sits beside its class and reads its schema from
 # "strata_eval_plugin_schemas.h".
-strata_embed_schemas(strata_eval_stages NAME strata_eval_plugin SCHEMAS schemas/eval.detection.json)
+strata_embed_schemas(strata_eval_stages NAME strata_eval_plugin
+                     SCHEMAS schemas/eval.detection.json schemas/eval.trajectory.json)
 
 strata_add_plugin(strata_eval_plugin
   SOURCES plugin.cpp
-  SCHEMAS schemas/eval.detection.json
+  SCHEMAS schemas/eval.detection.json schemas/eval.trajectory.json
   LIBRARIES strata_eval_stages)
 # strata_eval names the metrics library already; the plugin's file is strata_eval.so all the same,
 # like its siblings strata_io.so and strata_mapping.so.
 set_target_properties(strata_eval_plugin PROPERTIES OUTPUT_NAME strata_eval)
 
 if(STRATA_BUILD_TESTS)
-  # The stage tests run eval.detection under strata::testing::StageRunner (its real schema).
-  add_executable(eval_plugin_tests tests/detection_stage_test.cpp)
+  # The stage tests run eval.detection and eval.trajectory under strata::testing::StageRunner
+  # (their real schemas).
+  add_executable(eval_plugin_tests tests/detection_stage_test.cpp tests/trajectory_stage_test.cpp)
   target_link_libraries(eval_plugin_tests PRIVATE strata_eval_stages strata::testing
                                                   GTest::gtest_main)
   gtest_discover_tests(eval_plugin_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -73,6 +73,7 @@ void runRoom(const std::string& scene, const strata::testing::TempDir& tmp, Tabl
   for (const char* stage : {"eval_laser", "eval_stereo", "eval_fused"}) {
     args += std::string(" --set '") + stage + ".ground_truth=" + gt + "'";
   }
+  args += " --set 'eval_slam.ground_truth=" + room + "/trajectory.txt'";
   ASSERT_EQ(strata(args, tmp.path()), 0) << strata::testing::readFile(tmp / "stderr.txt");
   t->laser = read(tmp / "run" / "laser_eval.json");
   t->stereo = read(tmp / "run" / "stereo_eval.json");
@@ -150,7 +151,8 @@ TEST(PaperRoom3D, ProjectedTreeFindsTheTableTopsAndReadsBack) {
   const std::string gt = room + "/ground_truth.yaml";
   ASSERT_EQ(strata("run '" STRATA_SOURCE_DIR "/pipelines/paper_3d.yaml' -q --out '" + out +
                        "' --set 'log.path=" + room + "' --set 'eval_projected.ground_truth=" +
-                       gt + "' --set 'eval_laser.ground_truth=" + gt + "'",
+                       gt + "' --set 'eval_laser.ground_truth=" + gt +
+                       "' --set 'eval_slam.ground_truth=" + room + "/trajectory.txt'",
                    tmp.path()),
             0)
       << strata::testing::readFile(tmp / "stderr.txt");
@@ -218,7 +220,8 @@ Scores run3d(const std::string& scene, const std::string& seed_args,
   EXPECT_EQ(strata("run '" STRATA_SOURCE_DIR "/pipelines/paper_3d.yaml' -q --out '" +
                        (tmp / "run").string() + "' --set 'log.path=" + room +
                        "' --set 'eval_projected.ground_truth=" + gt +
-                       "' --set 'eval_laser.ground_truth=" + gt + "'",
+                       "' --set 'eval_laser.ground_truth=" + gt +
+                       "' --set 'eval_slam.ground_truth=" + room + "/trajectory.txt'",
                    tmp.path()),
             0)
       << strata::testing::readFile(tmp / "stderr.txt");
