@@ -498,8 +498,10 @@ int runSweep(const SweepArgs& args, const runtime::PluginRegistry& registry) {
   if (args.plan) {
     std::string lines;
     for (const Instance* in : todo) {
-      lines += shellQuote(self) + " sweep --out " + shellQuote(fs::absolute(dir).string()) +
-               " --point " + in->key + "\n";
+      // From this working directory: the pipeline's and the data's relative paths are its.
+      lines += "cd " + shellQuote(fs::current_path().string()) + " && " + shellQuote(self) +
+               " sweep --out " + shellQuote(fs::absolute(dir).string()) + " --point " + in->key +
+               "\n";
     }
     writeAtomically(dir / "plan.txt", lines);
     const std::string slurm =

@@ -90,6 +90,7 @@ PoseGraphOptions poseGraphOptions(const Params& p) {
   o.optimize_every = p.get<int>("optimize_every");
   o.max_iterations = p.get<int>("max_iterations");
   o.max_iterations_final = p.get<int>("max_iterations_final");
+  o.blend_corrections = p.get<bool>("blend_corrections");
   o.optimizer.huber_scale = p.get<double>("huber_scale");
   o.optimizer.sequential_huber_scale = p.get<double>("sequential_huber_scale");
   o.optimizer.rejection_chi2 = p.get<double>("rejection_chi2");
@@ -305,13 +306,32 @@ void PoseGraphStage::optimize(int max_iterations) {
   emitTrajectory();
 }
 
+Pose2d PoseGraphStage::trajectoryPose(const ScanRef& s) const {
+  const Pose2d here = scanPose(s);
+  const std::size_t next = static_cast<std::size_t>(s.node) + 1;
+  if (next >= nodes_.size() || s.offset.x == 0.0 && s.offset.y == 0.0 && s.offset.theta == 0.0) {
+    return here;
+  }
+  const Node& a = nodes_[static_cast<std::size_t>(s.node)];
+  const Node& b = nodes_[next];
+  if (b.stamp <= a.stamp) return here;
+  // The same front-end pose, carried by the next node's correction instead.
+  const Pose2d from_next = graph_.node(static_cast<int>(next)) * (b.frontend.inverse() * (a.frontend * s.offset));
+  const double t = std::clamp(static_cast<double>(s.stamp - a.stamp) /
+                                  static_cast<double>(b.stamp - a.stamp),
+                              0.0, 1.0);
+  return interpolate(here, from_next, t);
+}
+
 void PoseGraphStage::emitTrajectory() {
   auto t = std::make_shared<msg::Trajectory2D>();
   t->header.frame_id = "map";
   t->header.stamp = scans_.empty() ? 0 : scans_.back().stamp;
   t->revision = ++revision_;
   t->nodes.reserve(scans_.size());
-  for (const ScanRef& s : scans_) t->nodes.push_back({s.stamp, scanPose(s)});
+  for (const ScanRef& s : scans_) {
+    t->nodes.push_back({s.stamp, options_.blend_corrections ? trajectoryPose(s) : scanPose(s)});
+  }
   trajectory_out_.emit(std::move(t));
 }
 

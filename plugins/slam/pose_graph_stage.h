@@ -93,6 +93,7 @@ struct PoseGraphOptions {
   int optimize_every = 50;
   int max_iterations = 15;
   int max_iterations_final = 50;
+  bool blend_corrections = true;
   PoseGraphOptimizeOptions optimizer;
 };
 
@@ -143,7 +144,11 @@ class PoseGraphStage : public Stage {
   void addToSubmap(int node);
   void tryClosures(int node);
   void optimize(int max_iterations);
+  // A scan's pose: its node's optimised pose times its front-end offset (the pose emitted live).
   Pose2d scanPose(const ScanRef& s) const { return graph_.node(s.node) * s.offset; }
+  // In the trajectory, a scan between two nodes takes the correction of both, blended by its
+  // time between them, so that a correction is not a step at every node.
+  Pose2d trajectoryPose(const ScanRef& s) const;
   void emitTrajectory();
   void writeConstraints() const;
 

@@ -127,7 +127,7 @@ TEST(IntelLoopClosure, CorrelativeBelowCartographer) {
   EXPECT_LT(e.all.rot_mean * kDeg, 0.5);
 }
 
-// MIT CSAIL: 0.0302 m with these defaults, short of the issue's 0.030 by 0.2 mm and below
+// MIT CSAIL: 0.0301 m with these defaults, short of the issue's 0.030 by 0.14 mm and below
 // Cartographer's 0.0319 (the note of issue 13 says so); held at 0.031 so that a regression fails.
 TEST(MitCsailLoopClosure, CorrelativeBelowCartographer) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
