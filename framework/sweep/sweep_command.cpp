@@ -348,6 +348,7 @@ int runPoint(const SweepArgs& args, const runtime::PluginRegistry& registry) {
   if (point == nullptr) throw InputError("no point " + args.point + " in " + plan_file.string());
   RunRow row;
   row.key = args.point;
+  row.sweep = plan["sweep"]["name"].get<std::string>();
   row.point = (*point)["point"].get<std::string>();
   row.variants = (*point)["variants"];
   row.dataset = (*point)["dataset"].get<std::string>();
@@ -592,6 +593,7 @@ int runSweep(const SweepArgs& args, const runtime::PluginRegistry& registry) {
     } else {
       // The point's process died before it could say how: record what is known.
       row.key = in->key;
+      row.sweep = s.name;
       row.point = in->point;
       row.variants = in->variants;
       row.dataset = instanceDataset(s.datasets[in->dataset], in->seed);

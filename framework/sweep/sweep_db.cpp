@@ -12,6 +12,7 @@ using nlohmann::json;
 
 json RunRow::toJson() const {
   return {{"key", key},
+          {"sweep", sweep},
           {"point", point},
           {"variants", variants},
           {"dataset", dataset},
@@ -34,6 +35,7 @@ json RunRow::toJson() const {
 RunRow RunRow::fromJson(const json& j) {
   RunRow r;
   r.key = j.at("key").get<std::string>();
+  r.sweep = j.value("sweep", "");
   r.point = j.at("point").get<std::string>();
   r.variants = j.at("variants");
   r.dataset = j.at("dataset").get<std::string>();
@@ -123,7 +125,12 @@ SweepDb::SweepDb(const std::filesystem::path& file) : file_(file.string()) {
   exec("CREATE TABLE IF NOT EXISTS runs(key TEXT PRIMARY KEY, point TEXT, variants TEXT, "
        "dataset TEXT, seed INTEGER, overrides TEXT, strata_version TEXT, plugins TEXT, "
        "exit_code INTEGER, error TEXT, wall_seconds REAL, peak_rss_mb REAL, run_dir TEXT, "
-       "finished TEXT, metrics TEXT)");
+       "finished TEXT, metrics TEXT, sweep TEXT)");
+  // A database from before the sweep column: add it.
+  {
+    Statement cols(db_, "SELECT count(*) FROM pragma_table_info('runs') WHERE name = 'sweep'");
+    if (cols.step() && cols.columnInt(0) == 0) exec("ALTER TABLE runs ADD COLUMN sweep TEXT");
+  }
   exec("CREATE TABLE IF NOT EXISTS values_(key TEXT, name TEXT, kind TEXT, value REAL, "
        "PRIMARY KEY(key, name, kind))");
 }
@@ -180,7 +187,10 @@ void SweepDb::put(const RunRow& r) {
     Statement d(db_, "DELETE FROM values_ WHERE key = ?");
     d.text(1, r.key);
     d.step();
-    Statement s(db_, "INSERT OR REPLACE INTO runs VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+    Statement s(db_,
+                "INSERT OR REPLACE INTO runs(key, point, variants, dataset, seed, overrides, "
+                "strata_version, plugins, exit_code, error, wall_seconds, peak_rss_mb, run_dir, "
+                "finished, metrics, sweep) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
     s.text(1, r.key);
     s.text(2, r.point);
     s.text(3, r.variants.dump());
@@ -200,6 +210,7 @@ void SweepDb::put(const RunRow& r) {
     s.text(13, r.run_dir);
     s.text(14, r.finished);
     s.text(15, r.metrics.dump());
+    s.text(16, r.sweep);
     s.step();
     Statement v(db_, "INSERT OR REPLACE INTO values_ VALUES(?, ?, ?, ?)");
     auto add = [&](const std::string& name, const char* kind, double value) {
@@ -227,8 +238,8 @@ std::vector<RunRow> SweepDb::rows() const {
   std::vector<RunRow> out;
   Statement s(db_,
               "SELECT key, point, variants, dataset, seed, overrides, strata_version, plugins, "
-              "exit_code, error, wall_seconds, peak_rss_mb, run_dir, finished, metrics FROM runs "
-              "ORDER BY run_dir");
+              "exit_code, error, wall_seconds, peak_rss_mb, run_dir, finished, metrics, sweep "
+              "FROM runs ORDER BY run_dir");
   while (s.step()) {
     RunRow r;
     r.key = s.columnText(0);
@@ -246,6 +257,7 @@ std::vector<RunRow> SweepDb::rows() const {
     r.run_dir = s.columnText(12);
     r.finished = s.columnText(13);
     r.metrics = json::parse(s.columnText(14));
+    r.sweep = s.columnText(15);
     out.push_back(std::move(r));
   }
   Statement v(db_, "SELECT key, name, kind, value FROM values_");
@@ -272,13 +284,13 @@ void SweepDb::writeCsv(const std::filesystem::path& file) const {
   for (const auto& r : rs) {
     for (const auto& [k, v] : r.metrics.items()) metric_names.insert(k);
   }
-  std::string out = "point";
+  std::string out = "sweep,point";
   for (const auto& a : axes) out += "," + csvField(a);
   out += ",dataset,seed,exit_code,error,wall_seconds,peak_rss_mb";
   for (const auto& m : metric_names) out += "," + csvField(m);
   out += "\n";
   for (const auto& r : rs) {
-    out += csvField(r.point);
+    out += csvField(r.sweep) + "," + csvField(r.point);
     for (const auto& a : axes) out += "," + csvField(r.variants.value(a, ""));
     out += "," + csvField(r.dataset) + "," + (r.seed ? std::to_string(*r.seed) : "") + "," +
            std::to_string(r.exit_code) + "," + csvField(r.error) + "," + number(r.wall_seconds) +

@@ -3,7 +3,7 @@
 //   sweep(name, file, base, axes, datasets)   one row: axes [{"name", "variants": [...]}] and
 //                                             datasets [names] as JSON, in file order
 //   runs(key PRIMARY KEY, point, variants, dataset, seed, overrides, strata_version, plugins,
-//        exit_code, error, wall_seconds, peak_rss_mb, run_dir, finished, metrics)
+//        exit_code, error, wall_seconds, peak_rss_mb, run_dir, finished, metrics, sweep)
 //   values_(key, name, kind, value)           every figure of every run in long form; kind is
 //                                             metric (StageContext::metric), counter, busy
 //                                             (a stage's busy seconds) or run (wall, memory)
@@ -26,6 +26,7 @@ namespace strata::sweep {
 
 struct RunRow {
   std::string key;
+  std::string sweep;                           // the sweep's name
   std::string point;                           // "axis=variant,..."
   nlohmann::json variants = nlohmann::json::object();
   std::string dataset;

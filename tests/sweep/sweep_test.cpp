@@ -34,7 +34,7 @@ struct Result {
 
 // A row of sweep.db's runs with its metrics, for comparisons.
 struct Row {
-  std::string point, dataset, error, overrides;
+  std::string point, dataset, error, overrides, sweep, version, plugins;
   int exit_code = 0;
   int seed = -1;  // -1: none
   json metrics;
@@ -47,7 +47,8 @@ std::map<std::string, Row> readRows(const fs::path& db_file) {
       << db_file;
   sqlite3_stmt* s = nullptr;
   sqlite3_prepare_v2(db,
-                     "SELECT key, point, dataset, exit_code, error, metrics, overrides, seed FROM runs",
+                     "SELECT key, point, dataset, exit_code, error, metrics, overrides, seed, sweep, "
+                     "strata_version, plugins FROM runs",
                      -1, &s, nullptr);
   auto text = [&](int i) {
     const unsigned char* t = sqlite3_column_text(s, i);
@@ -62,6 +63,9 @@ std::map<std::string, Row> readRows(const fs::path& db_file) {
     r.metrics = json::parse(text(5));
     r.overrides = text(6);
     if (sqlite3_column_type(s, 7) != SQLITE_NULL) r.seed = sqlite3_column_int(s, 7);
+    r.sweep = text(8);
+    r.version = text(9);
+    r.plugins = text(10);
     out[text(0)] = r;
   }
   sqlite3_finalize(s);
@@ -164,6 +168,16 @@ TEST_F(SweepTest, RunsEveryPointAndTheSameSweepTwiceGivesTheSameMetrics) {
     EXPECT_LT(r.metrics["eval_slam.ate_rmse"].get<double>(), 0.02) << r.point << " " << r.dataset;
     EXPECT_EQ(r.metrics["eval_slam.pairs"].get<double>(), 944.0);
     points.insert(r.point + " " + r.dataset + " " + std::to_string(r.seed));
+    // The row says what ran: the sweep, every override (the dataset's first), the versions.
+    EXPECT_EQ(r.sweep, "smoke");
+    EXPECT_FALSE(r.version.empty());
+    EXPECT_EQ(json::parse(r.plugins).value("slam", ""), "0.1.0") << r.plugins;
+    const auto overrides = json::parse(r.overrides);
+    ASSERT_GE(overrides.size(), 3u);
+    EXPECT_EQ(overrides[0].get<std::string>().rfind("log.path=", 0), 0u) << r.overrides;
+    const bool icp = r.point.find("matcher=icp") != std::string::npos;
+    EXPECT_EQ(r.overrides.find("slam.type=slam.icp") != std::string::npos, icp) << r.overrides;
+    EXPECT_EQ(r.seed == 1 || r.seed == 2, true);
   }
   EXPECT_EQ(points.size(), 8u);
   EXPECT_TRUE(fs::exists(tmp_ / "a/sweep.csv"));

@@ -9,8 +9,8 @@
 // targets themselves, and relations less than 60 s apart ("local": no loop between them) are
 // held to 1-3 cm. The figures are formats::evaluateRelations' (slam_test_util.h: scoreRelations),
 // the code behind `strata eval traj EST GT.relations`, so they are the README's.
-// SLAM_TEST_PARAMS='{"key": value}' overrides stage params (for sweeps); SLAM_TEST_DUMP=DIR
-// writes each trajectory as "t x y theta" lines.
+// SLAM_TEST_DUMP=DIR writes each trajectory as "t x y theta" lines. Sweeps over params are
+// `strata sweep sweeps/slam_matchers.yaml`, not this binary.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -67,7 +67,7 @@ std::string describe(const RelationsScore& e) {
 template <class StageT>
 RelationsScore runOnLog(const char* name, const std::vector<Delivery>& deliveries,
                         const std::string& rel, nlohmann::json params = nlohmann::json::object()) {
-  auto runner = StageRunner::of<StageT>(paramsWithOverrides(std::move(params)));
+  auto runner = StageRunner::of<StageT>(std::move(params));
   const auto t0 = std::chrono::steady_clock::now();
   const auto poses = runStage(runner, deliveries);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -98,7 +98,7 @@ RelationsScore runWithLoopClosure(const char* name, const std::vector<Delivery>&
                                   const std::string& rel,
                                   nlohmann::json params = nlohmann::json::object()) {
   auto front = StageRunner::of<StageT>(std::move(params));
-  auto graph = StageRunner::of<PoseGraphStage>(paramsWithOverrides(nlohmann::json::object()));
+  auto graph = StageRunner::of<PoseGraphStage>(nlohmann::json::object());
   const auto t0 = std::chrono::steady_clock::now();
   const auto poses = runStage(front, deliveries);
   const auto trajectory = runBackEnd(graph, deliveries, poses);

@@ -216,11 +216,4 @@ inline std::vector<formats::StampedPose> trajectoryOf(const std::vector<Ptr<msg:
   return out;
 }
 
-// Params of a real-log test, with JSON from $SLAM_TEST_PARAMS merged on top (for sweeps).
-inline nlohmann::json paramsWithOverrides(nlohmann::json params) {
-  if (const char* extra = std::getenv("SLAM_TEST_PARAMS"))
-    params.merge_patch(nlohmann::json::parse(extra));
-  return params;
-}
-
 }  // namespace strata::slam::testing
