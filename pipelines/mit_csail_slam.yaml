@@ -14,7 +14,7 @@
 # leave them out of the pipeline.
 pipeline: mit-csail-slam
 version: 1
-description: CARMEN log -> slam.correlative -> slam.pose_graph -> TUM trajectory
+description: CARMEN log -> slam.correlative -> slam.pose_graph -> TUM trajectory and map
 stages:
   - id: log
     type: driver.carmen
@@ -26,6 +26,16 @@ stages:
     type: slam.pose_graph
     in: {scan: log.scan, pose: slam.pose}
     params: {constraints: constraints.txt}
+  # The map, drawn once at the end from the optimised trajectory (map.grid2d redraws every scan
+  # at its final pose when the trajectory input is wired).
+  - id: laser_map
+    type: map.grid2d
+    in: {scan: log.scan, pose: graph.pose, trajectory: graph.trajectory}
+    params: {resolution: 0.05}
+  - id: save_map
+    type: io.map_writer
+    in: {map: laser_map.map}
+    params: {path: map}
   - id: trajectory
     type: io.trajectory_writer
     in: {trajectory: graph.trajectory}

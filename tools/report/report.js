@@ -346,9 +346,12 @@ const StrataReport = (() => {
 
   function runChart(data, report) {
     const run = data.runs[0];
-    const names = data.metrics.filter((m) => typeof run.metrics[m] === 'number');
-    const caption = 'The run\u2019s headline metrics (metrics.json, "metrics"), each in its ' +
-      'own unit on one axis.';
+    // Metrics in metres, degrees and counts side by side: a logarithmic axis keeps each
+    // readable; zeros (which it cannot draw) stay in the table only.
+    const names = data.metrics.filter((m) => typeof run.metrics[m] === 'number' &&
+      run.metrics[m] > 0);
+    const caption = 'The run\u2019s headline metrics (metrics.json, "metrics") above zero, each ' +
+      'in its own unit, on a logarithmic axis; the table has them all.';
     return chartCard(report, 'metrics', 60 + 32 * names.length, caption, {
       type: 'bar',
       data: {labels: names, datasets: [{label: run.point, data: names.map((m) => run.metrics[m]),
@@ -359,7 +362,7 @@ const StrataReport = (() => {
         responsive: true,
         maintainAspectRatio: false,
         plugins: {legend: {display: false}},
-        scales: {x: {beginAtZero: true}},
+        scales: {x: {type: 'logarithmic'}},
       },
     });
   }
