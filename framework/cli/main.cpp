@@ -406,6 +406,8 @@ int main(int argc, char** argv) {
   sweep->add_flag("--plan", sweep_args.plan,
                   "validate and render the data, then write one command per missing point to "
                   "OUT/plan.txt (GNU parallel) and OUT/plan.slurm (a Slurm job array); runs none");
+  sweep->add_flag("--validate", sweep_args.validate,
+                  "check the sweep file and every point (as strata validate); run nothing");
   sweep->add_option("--point", sweep_args.point, "run one planned point (a line of plan.txt)");
   sweep->add_option("--collect", sweep_args.collect,
                     "merge the results of planned points found under these folders into "
@@ -467,6 +469,7 @@ int main(int argc, char** argv) {
                              "--collect DIR...\n");
         return kExitInput;
       }
+      if (sweep_args.validate && sweep_args.out_dir.empty()) sweep_args.out_dir = "out/sweep";
       if (sweep_args.out_dir.empty() && sweep_args.collect.empty()) {
         std::fprintf(stderr, "strata: error: sweep: --out DIR is required\n");
         return kExitInput;

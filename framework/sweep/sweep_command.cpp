@@ -477,6 +477,11 @@ int runSweep(const SweepArgs& args, const runtime::PluginRegistry& registry) {
   const auto start = Clock::now();
   const Loaded l = load(args, registry);
   const SweepFile& s = l.sweep;
+  if (args.validate) {
+    std::printf("%s: ok (%zu points x datasets = %zu runs)\n", args.file.c_str(), s.points.size(),
+                l.instances.size());
+    return 0;
+  }
   const fs::path dir(args.out_dir);
   fs::create_directories(dir);
   writeAtomically(dir / "plan.json", planJson(s, l.instances).dump(1) + "\n");

@@ -2,6 +2,7 @@
 // every run's result in DIR/sweep.db and DIR/sweep.csv (docs/sweeps.md).
 //
 //   strata sweep SWEEP.yaml --out DIR [-j N]     validate, render scenes, run what is missing
+//   strata sweep SWEEP.yaml --validate           every check of the above; runs and writes nothing
 //   strata sweep SWEEP.yaml --out DIR --plan     the same up to the runs; then one command per
 //                                                missing point in DIR/plan.txt (GNU parallel)
 //                                                and DIR/plan.slurm (a Slurm job array)
@@ -22,6 +23,7 @@ struct SweepArgs {
   std::string out_dir;
   int jobs = 1;
   bool plan = false;
+  bool validate = false;             // check every point, print the count, run and write nothing
   std::string point;                 // --point KEY
   std::vector<std::string> collect;  // --collect DIR...
   bool retry_failed = false;         // also re-run points recorded as failed

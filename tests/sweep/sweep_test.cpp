@@ -111,13 +111,14 @@ class SweepTest : public ::testing::Test {
   fs::path write(const std::string& name, const std::string& text) { return tmp_.write(name, text); }
 
   // Starts `strata args...` in the test's folder; returns the pid.
-  pid_t start(const std::vector<std::string>& args, const fs::path& err) {
+  pid_t start(const std::vector<std::string>& args, const fs::path& err, fs::path cwd = {}) {
+    if (cwd.empty()) cwd = tmp_.path();
     const pid_t pid = ::fork();
     if (pid == 0) {
       const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       ::dup2(e, 2);
       ::dup2(e, 1);
-      ::chdir(tmp_.path().c_str());
+      ::chdir(cwd.c_str());
       std::vector<std::string> copy = args;
       std::string bin = STRATA_BINARY;
       std::vector<char*> argv{bin.data()};
@@ -135,10 +136,10 @@ class SweepTest : public ::testing::Test {
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   }
 
-  Result strata(const std::vector<std::string>& args) {
+  Result strata(const std::vector<std::string>& args, const fs::path& cwd = {}) {
     const fs::path err = tmp_ / ("stderr" + std::to_string(++calls_) + ".txt");
     Result r;
-    r.exit_code = wait(start(args, err));
+    r.exit_code = wait(start(args, err, cwd));
     r.err = readFile(err);
     return r;
   }
@@ -313,6 +314,25 @@ TEST_F(SweepTest, GnuParallelRouteGivesTheSameRowsAsTheLocalRoute) {
             0);
   EXPECT_EQ(strata::testing::splitLines(readFile(tmp_ / "planned/joblog")).size(), 9u)
       << "a header and one line per point";
+}
+
+// The shipped sweeps (sweeps/) check out: every point resolves against the built plugins.
+TEST_F(SweepTest, EveryShippedSweepValidates) {
+  std::size_t n = 0;
+  for (const auto& e : fs::directory_iterator(STRATA_SOURCE_DIR "/sweeps")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    // From the source tree: the sweeps' paths are relative to it, as the README runs them.
+    const Result r = strata({"sweep", e.path().string(), "--validate"}, STRATA_SOURCE_DIR);
+    EXPECT_EQ(r.exit_code, 0) << e.path() << ": " << r.err;
+    EXPECT_NE(r.err.find(": ok ("), std::string::npos) << r.err;
+  }
+  EXPECT_GE(n, 2u);
+  const Result ablation =
+      strata({"sweep", "sweeps/paper_ablation.yaml", "--validate"}, STRATA_SOURCE_DIR);
+  EXPECT_NE(ablation.err.find("ok (36 points x datasets = 108 runs)"), std::string::npos)
+      << ablation.err;
+  EXPECT_FALSE(fs::exists(fs::path(STRATA_SOURCE_DIR) / "out/sweep")) << "--validate wrote";
 }
 
 // Bad sweep files are refused before anything runs, each error at its file:line:col.
