@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "map_eval.h"
-#include "strata/formats/atomic_file.h"
+#include "eval_output.h"
 #include "strata/formats/map_server.h"
 #include "strata_eval_plugin_schemas.h"
 
@@ -38,15 +38,9 @@ void DetectionEval::configure(StageContext& ctx) {
   } catch (const InputError& e) {
     throw InputError(std::string("param 'ground_truth': ") + e.what());
   }
-  const std::string path = p.get<std::string>("path");
-  if (!path.empty()) {
-    if (path.back() == '/') {
-      throw InputError("param 'path': '" + path + "' names a directory; give a file name");
-    }
-    out_path_ = ctx.outputPath(path);
-  }
-  label_ = p.get<std::string>("label");
-  if (label_.empty()) label_ = ctx.id();
+  const EvalOutput output = readEvalOutput(ctx);
+  out_path_ = output.path;
+  label_ = output.label;
   ctx.counter("maps_evaluated");
 }
 
@@ -102,10 +96,7 @@ void DetectionEval::finish() {
                         {"partial", ctx_->partial()}};
   out.update(eval::mapEvalJson(r));
   if (r.masked) out["own_mask"] = eval::mapEvalJson(own);
-  formats::AtomicFile file(out_path_);
-  file.write(out.dump(2) + "\n");
-  file.commit();
-  ctx_->log().info("wrote {}", out_path_.string());
+  writeEvalJson(*ctx_, {out_path_, label_}, out);
 }
 
 }  // namespace strata::evalstage

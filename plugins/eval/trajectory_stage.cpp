@@ -7,7 +7,7 @@
 #include <cmath>
 #include <system_error>
 
-#include "strata/formats/atomic_file.h"
+#include "eval_output.h"
 #include "strata/formats/relations_metric.h"
 #include "strata_eval_plugin_schemas.h"
 #include "trajectory_eval.h"
@@ -87,15 +87,9 @@ void TrajectoryEval::configure(StageContext& ctx) {
   } catch (const InputError& e) {
     throw InputError(std::string("param 'ground_truth': ") + e.what());
   }
-  const std::string path = p.get<std::string>("path");
-  if (!path.empty()) {
-    if (path.back() == '/') {
-      throw InputError("param 'path': '" + path + "' names a directory; give a file name");
-    }
-    out_path_ = ctx.outputPath(path);
-  }
-  label_ = p.get<std::string>("label");
-  if (label_.empty()) label_ = ctx.id();
+  const EvalOutput output = readEvalOutput(ctx);
+  out_path_ = output.path;
+  label_ = output.label;
   ctx.counter("trajectories_evaluated");
 }
 
@@ -141,11 +135,7 @@ void TrajectoryEval::finish() {
   const bool scored = metric_ == Metric::kAte ? scoreAte(est, &out) : scoreRelations(est, &out);
   if (!scored) return;
   ctx_->counter("trajectories_evaluated").add();
-  if (out_path_.empty()) return;
-  formats::AtomicFile file(out_path_);
-  file.write(out.dump(2) + "\n");
-  file.commit();
-  ctx_->log().info("wrote {}{}", out_path_.string(), ctx_->partial() ? " (partial)" : "");
+  writeEvalJson(*ctx_, {out_path_, label_}, out);
 }
 
 bool TrajectoryEval::scoreAte(const std::vector<formats::StampedPose>& est, json* out) {
