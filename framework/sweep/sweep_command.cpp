@@ -538,6 +538,7 @@ int runSweep(const SweepArgs& args, const runtime::PluginRegistry& registry) {
   double process_seconds = 0.0, run_seconds = 0.0;
   std::vector<std::string> failures;
   bool forwarded = false;
+  std::optional<std::pair<const Instance*, RunRow>> last_done;
   const double setup_seconds = secondsSince(start) - render_seconds;
   const auto runs_start = Clock::now();
   double record_seconds = 0.0;  // reading rows, writing the database
@@ -577,6 +578,9 @@ int runSweep(const SweepArgs& args, const runtime::PluginRegistry& registry) {
                               run_dir / "log.txt");
       running[pid] = {in, Clock::now()};
     }
+    // The line for the point that ended last, once its slot is filled again.
+    if (last_done) progress(last_done->first, &last_done->second);
+    last_done.reset();
     if (running.empty()) break;
     int status = 0;
     rusage ru{};
@@ -631,8 +635,9 @@ int runSweep(const SweepArgs& args, const runtime::PluginRegistry& registry) {
       ++failed;
       failures.push_back(row.point + " on " + row.dataset + ": " + row.error);
     }
-    progress(in, &row);
+    last_done.emplace(in, row);
   }
+  if (last_done) progress(last_done->first, &last_done->second);
   if (args.tty) std::fprintf(stderr, "\n");
   const auto finish_start = Clock::now();
   db.writeCsv(dir / "sweep.csv");
