@@ -30,6 +30,21 @@ endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 include(GNUInstallDirs)
+
+# strata_embed_schema(<var> <name>): generated/<name>_schema.h in the current binary folder holds
+# schemas/<name>.schema.json as the string strata_schemas::<name>_schema
+# (cmake/StrataEmbedSchemas.cmake); <var> is set to its path, to list among a target's sources.
+function(strata_embed_schema var name)
+  set(header ${CMAKE_CURRENT_BINARY_DIR}/generated/${name}_schema.h)
+  set(schema ${PROJECT_SOURCE_DIR}/schemas/${name}.schema.json)
+  add_custom_command(
+    OUTPUT ${header}
+    COMMAND ${CMAKE_COMMAND} -DOUTPUT=${header} -DINPUTS=${schema}
+            -P ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
+    DEPENDS ${schema} ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
+    VERBATIM)
+  set(${var} ${header} PARENT_SCOPE)
+endfunction()
 # Build tree mirrors the install tree, so the binary finds its plugins the same way in both:
 #   bin/strata  and  lib/strata/plugins/*.so
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_BINDIR})

@@ -10,15 +10,7 @@ target_link_libraries(strata_sdk PUBLIC nlohmann_json::nlohmann_json Eigen3::Eig
 target_compile_features(strata_sdk PUBLIC cxx_std_17)
 
 # The runtime: plugin loading, pipeline files, executor. Internal (not installed as API).
-set(pipeline_schema_header ${CMAKE_CURRENT_BINARY_DIR}/generated/pipeline_schema.h)
-add_custom_command(
-  OUTPUT ${pipeline_schema_header}
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${pipeline_schema_header}
-          -DINPUTS=${PROJECT_SOURCE_DIR}/schemas/pipeline.schema.json
-          -P ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
-  DEPENDS ${PROJECT_SOURCE_DIR}/schemas/pipeline.schema.json
-          ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
-  VERBATIM)
+strata_embed_schema(pipeline_schema_header pipeline)
 # strata_config: YAML with source positions, JSON Schema checks with located messages, "did you
 # mean" distances: what the runtime (pipeline files, params), the simulator (scene files) and
 # StageRunner share. Its headers are in config/, not in the runtime's private src/.
@@ -38,15 +30,7 @@ target_compile_definitions(strata_runtime PUBLIC BOOST_DLL_USE_STD_FS
   STRATA_VERSION="${PROJECT_VERSION}" STRATA_PLUGIN_SUBDIR="${STRATA_PLUGIN_SUBDIR}")
 
 # strata_sweep: `strata sweep` (sweep files, the results database, the local and planned routes).
-set(sweep_schema_header ${CMAKE_CURRENT_BINARY_DIR}/generated/sweep_schema.h)
-add_custom_command(
-  OUTPUT ${sweep_schema_header}
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${sweep_schema_header}
-          -DINPUTS=${PROJECT_SOURCE_DIR}/schemas/sweep.schema.json
-          -P ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
-  DEPENDS ${PROJECT_SOURCE_DIR}/schemas/sweep.schema.json
-          ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
-  VERBATIM)
+strata_embed_schema(sweep_schema_header sweep)
 add_library(strata_sweep STATIC sweep/sweep_file.cpp sweep/sweep_db.cpp sweep/sweep_command.cpp
                                 ${sweep_schema_header})
 target_include_directories(strata_sweep PUBLIC sweep)

@@ -2,15 +2,7 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 find_package(octomap REQUIRED)  # ground_truth.bt
 
-set(scene_schema_header ${CMAKE_CURRENT_BINARY_DIR}/generated/scene_schema.h)
-add_custom_command(
-  OUTPUT ${scene_schema_header}
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${scene_schema_header}
-          -DINPUTS=${PROJECT_SOURCE_DIR}/schemas/scene.schema.json
-          -P ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
-  DEPENDS ${PROJECT_SOURCE_DIR}/schemas/scene.schema.json
-          ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
-  VERBATIM)
+strata_embed_schema(scene_schema_header scene)
 
 add_library(strata_sim STATIC scene.cpp path.cpp laser.cpp render.cpp writer.cpp
                               ${scene_schema_header})
