@@ -7,6 +7,7 @@
 //   strata info FILE [--driver TYPE] [--set param=value]... [--json]
 //   strata eval traj EST GT [--max-dt S] [--stamp-tolerance S] [--json]   (or eval A B)
 //   strata sim SCENE OUT_DIR [--seed N] [--force]
+//   strata calibrate CAPTURE [--init x,y,z,roll,pitch,yaw] [--out calibration.yaml]
 //
 // Exit codes: 0 ok, 1 runtime failure, 2 bad input (file, flag, pipeline),
 // 130 interrupted by SIGINT (every stage still finished; outputs marked partial).
@@ -17,6 +18,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <set>
@@ -320,6 +322,78 @@ int cmdRun(const RunArgs& args) {
   return kExitOk;
 }
 
+struct CalibrateArgs {
+  std::string capture;
+  std::string init;
+  std::string out = "calibration.yaml";
+  bool progress = false;
+};
+
+// `strata calibrate CAPTURE`: the capture (a dataset folder, one stereo frame per board pose)
+// played by driver.dataset into calib.triangle, as this pipeline. strict: a malformed scan line
+// of a capture is an error (FILE:LINE), not a pose quietly left without its scan.
+constexpr const char* kCalibratePipeline = R"(pipeline: calibrate
+stages:
+  - id: capture
+    type: driver.dataset
+    params: {path: capture, strict: true}
+  - id: calibrate
+    type: calib.triangle
+    in: {scan: capture.scan, stereo: capture.stereo}
+)";
+
+int cmdCalibrate(const CalibrateArgs& args) {
+  std::vector<std::string> sets = {"capture.path=" + args.capture};
+  if (!args.init.empty()) {
+    // --init x,y,z,roll,pitch,yaw: six numbers, or the error names the flag.
+    std::vector<std::string> parts;
+    std::string part;
+    for (char c : args.init + ",") {
+      if (c != ',') {
+        part += c;
+        continue;
+      }
+      parts.push_back(part);
+      part.clear();
+    }
+    for (const auto& x : parts) {
+      char* end = nullptr;
+      std::strtod(x.c_str(), &end);
+      if (x.empty() || end == x.c_str() || *end != '\0' || parts.size() != 6) {
+        std::fprintf(stderr,
+                     "strata: error: --init '%s': expected x,y,z,roll,pitch,yaw (six numbers: the "
+                     "camera's position in the laser frame in metres, its orientation in "
+                     "degrees)\n",
+                     args.init.c_str());
+        return kExitInput;
+      }
+    }
+    sets.push_back("calibrate.init=[" + args.init + "]");
+  }
+  const std::filesystem::path out(args.out);
+  const std::filesystem::path dir = out.has_parent_path() ? out.parent_path() : ".";
+  sets.push_back("calibrate.path=" + out.string());
+  sets.push_back("calibrate.report=" + (dir / "calibration_report.json").string());
+  sets.push_back("calibrate.pictures=" + (dir / "calibration_poses").string());
+  PluginRegistry registry = loadRegistry(true);
+  auto doc = strata::runtime::loadPipelineText(kCalibratePipeline, "strata calibrate",
+                                               strata::runtime::parseOverrides(sets));
+  const auto resolved = strata::runtime::resolvePipeline(std::move(doc), registry);
+  strata::runtime::loadStageLibraries(resolved);
+  strata::runtime::RunOptions options;
+  options.progress = args.progress;
+  options.stop = &g_stop;
+  std::signal(SIGINT, onSigint);
+  const auto result = strata::runtime::runPipeline(resolved, options);
+  std::signal(SIGINT, SIG_DFL);
+  if (result.exit_code != 0) {
+    std::fprintf(stderr, "strata: error: %s\n", result.error.c_str());
+    return result.exit_code;
+  }
+  std::printf("%s\n", out.c_str());
+  return kExitOk;
+}
+
 // Replaces this process with bin/strata-NAME beside this binary (else strata-NAME on PATH),
 // passing NAME and its arguments. Returns only if neither can be run.
 int runTool(const std::string& name, const std::vector<std::string>& rest) {
@@ -429,6 +503,20 @@ int main(int argc, char** argv) {
     tools.push_back(tool);
   }
 
+  CalibrateArgs calibrate_args;
+  auto* calibrate = app.add_subcommand(
+      "calibrate", "laser-camera extrinsics from a capture of the triangular board (calib.triangle)");
+  calibrate->add_option("CAPTURE", calibrate_args.capture,
+                        "a dataset folder: scan.clf, stereo/ (one frame per board pose), "
+                        "calibration.yaml (intrinsics; its extrinsics are the default guess)")
+      ->required();
+  calibrate->add_option("--init", calibrate_args.init,
+                        "initial guess x,y,z,roll,pitch,yaw: the camera in the laser frame, "
+                        "metres and degrees (default: the capture's calibration.yaml)");
+  calibrate->add_option("--out", calibrate_args.out,
+                        "calibration.yaml to write; calibration_report.json and "
+                        "calibration_poses/ land beside it");
+
   strata::cli::NewPluginArgs new_plugin_args;
   auto* new_plugin = app.add_subcommand(
       "new-plugin", "write an out-of-tree plugin project (stage, schema, test) for TYPE in DIR");
@@ -476,6 +564,10 @@ int main(int argc, char** argv) {
       }
       std::signal(SIGINT, onSigint);
       return strata::sweep::runSweep(sweep_args, loadRegistry(sweep_args.collect.empty()));
+    }
+    if (*calibrate) {
+      calibrate_args.progress = isatty(STDERR_FILENO);
+      return cmdCalibrate(calibrate_args);
     }
     if (*plugins) return cmdPlugins(false);
     if (*new_plugin) return strata::cli::runNewPlugin(new_plugin_args);

@@ -4,7 +4,7 @@ find_package(octomap REQUIRED)  # ground_truth.bt
 
 strata_embed_schema(scene_schema_header scene)
 
-add_library(strata_sim STATIC scene.cpp path.cpp laser.cpp render.cpp writer.cpp
+add_library(strata_sim STATIC scene.cpp path.cpp laser.cpp render.cpp writer.cpp capture.cpp
                               ${scene_schema_header})
 target_include_directories(strata_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                       PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
@@ -22,7 +22,7 @@ target_link_libraries(strata_sim_tool PRIVATE strata_sim CLI11::CLI11 spdlog::sp
 
 if(STRATA_BUILD_TESTS)
   find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc calib3d)
-  add_executable(sim_tests tests/sim_test.cpp)
+  add_executable(sim_tests tests/sim_test.cpp tests/capture_test.cpp)
   # The CARMEN reader (strata::formats) reads the simulated log back.
   target_link_libraries(sim_tests PRIVATE strata_sim strata::formats opencv_calib3d opencv_imgproc
                                           GTest::gtest_main)

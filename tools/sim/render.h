@@ -23,6 +23,17 @@
 //   Because textures live in the world, both cameras see the same surface detail, which is
 //   what stereo matching needs. "plain" is a flat shade. Faces are shaded by orientation
 //   (1.0 up, 0.9 along x, 0.8 along y, 0.7 down) so untextured boxes still show their edges.
+// - Triangles (the calibration board, scene.h Triangle), passed per frame to render(): drawn
+//   from both sides, clipped at the near plane like the faces, and anti-aliased: a pixel's
+//   value is c * triangle + (1 - c) * what lies behind it at the pixel's centre (a box face or
+//   the background), c being the fraction of 16 x 16 sub-samples of the pixel's square that
+//   fall inside the triangle and in front of the box face under the pixel's centre (pixels
+//   wholly inside or outside are decided from the square's corners). So the board's edges are
+//   sharp step edges with the partial coverage a camera's pixel integrates, and straight lines
+//   to a sub-pixel. A pixel blends at most one triangle (the one covering it most; triangles
+//   are not meant to overlap). Depth, the mask and the disparity take the triangle where the
+//   pixel's centre is inside it and it is nearer than the faces. Without triangles the output
+//   is exactly what it was without the feature (box scenes are unchanged).
 // - Pixel noise: N(0, noise_sigma^2) grey levels added by the caller's Gaussian, in row-major
 //   order, then the value is rounded and clamped to 0..255. Uncovered pixels are grey 40.
 // - Outputs: 8-bit grey image; optionally the depth (CV_32F metres along the optical axis,
@@ -44,14 +55,20 @@ namespace strata::sim {
 Eigen::Isometry3d cameraPose(const Scene& scene, const Pose2d& robot, bool right);
 
 // Pose of the left camera's optical frame in the laser frame (calibration.yaml's
-// laser_to_camera).
+// laser_to_camera): at (ahead_of_laser, left_of_laser, above_laser), its optical axes the
+// camera body's -y, -z and x, the body Rz(yaw) * Ry(pitch) * Rx(roll) (scene.h CameraConfig).
 Eigen::Isometry3d laserToCamera(const CameraConfig& camera);
+
+// Where a point of the left camera's optical frame lands in its image (pixel centres at integer
+// coordinates); false when it is not in front of the camera (z <= 0).
+bool projectToImage(const CameraConfig& camera, const Eigen::Vector3d& in_camera,
+                    Eigen::Vector2d& pixel);
 
 class Renderer {
  public:
   explicit Renderer(const Scene& scene);
   void render(const Eigen::Isometry3d& camera_in_world, Gaussian* pixel_noise, cv::Mat& grey,
-              cv::Mat* depth, cv::Mat* textured) const;
+              cv::Mat* depth, cv::Mat* textured, const std::vector<Triangle>& triangles = {}) const;
 
   // The true left disparity of a depth image, fx * baseline / z (0 where there is no depth).
   cv::Mat disparity(const cv::Mat& depth) const;
@@ -68,6 +85,11 @@ class Renderer {
     double orientation_shade;
   };
   double shade(const Face& f, const Eigen::Vector3d& p, double footprint) const;
+  // The triangles' coverage of each pixel (see the contract), into the per-pixel buffers.
+  void rasterTriangles(const Eigen::Isometry3d& camera_in_world,
+                       const std::vector<Triangle>& triangles, const std::vector<float>& zbuf,
+                       std::vector<float>& cover, std::vector<float>& tri_z,
+                       std::vector<int>& tri_of, std::vector<int>& tri_centre) const;
 
   CameraConfig camera_;
   std::vector<Face> faces_;

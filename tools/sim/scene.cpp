@@ -11,8 +11,10 @@
 #include <sstream>
 #include <tuple>
 
+#include "capture.h"
 #include "param_schema.h"
 #include "path.h"
+#include "render.h"
 #include "scene_schema.h"
 #include "strata/error.h"
 #include "yaml_json.h"
@@ -242,6 +244,78 @@ std::string fmt(double v) {
   return s.str();
 }
 
+// The `calibration:` section (a capture, capture.h), its checks located by `at`.
+template <typename At>
+void readCalibration(const json& cal, const At& at, Scene& s, std::vector<Problem>& problems) {
+  CalibrationConfig& c = s.calibration;
+  c.present = true;
+  const json& b = cal["board"];
+  c.board.apex_up = b["apex"].get<std::string>() == "up";
+  c.board.base = b["base"].get<double>();
+  c.board.height = b["height"].get<double>();
+  c.board.elevation = b["elevation"].get<double>();
+  c.board.texture = Texture{Texture::Kind::kPlain, 0.04, 0.8, 230.0};
+  if (b.contains("texture")) c.board.texture = readTexture(b["texture"], 230.0);
+  c.interval = cal["interval"].get<double>();
+  c.scans_per_pose = cal["scans_per_pose"].get<int>();
+  if ((c.scans_per_pose - 1) / s.laser.rate_hz >= c.interval) {
+    problems.push_back({at({"calibration", "scans_per_pose"}),
+                        "calibration: " + std::to_string(c.scans_per_pose) + " scans at " +
+                            fmt(s.laser.rate_hz) + " Hz take longer than the interval of " +
+                            fmt(c.interval) + " s between poses"});
+  }
+  const json& poses = cal["poses"];
+  if (poses.is_object()) {
+    c.random = true;
+    c.count = poses["count"].get<int>();
+    auto range = [&](const char* key, double scale, Range fallback) {
+      if (!poses.contains(key)) return fallback;
+      const Range r{poses[key][0].get<double>() * scale, poses[key][1].get<double>() * scale};
+      if (!(r.lo <= r.hi)) {
+        problems.push_back({at({"calibration", "poses", key, "1"}),
+                            std::string("calibration.poses.") + key + ": the range [" +
+                                fmt(r.lo / scale) + ", " + fmt(r.hi / scale) +
+                                "] runs backwards (the first value is the lower bound)"});
+      }
+      return r;
+    };
+    c.distance = range("distance", 1.0, {});
+    c.lateral = range("lateral", 1.0, {});
+    c.yaw = range("yaw_deg", kDeg, {});
+    c.tilt = range("tilt_deg", kDeg, {});
+    c.elevation = range("elevation", 1.0, {c.board.elevation, c.board.elevation});
+  } else {
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      const json& q = poses[i];
+      BoardPose p;
+      p.distance = q["distance"].get<double>();
+      p.lateral = q.value("lateral", 0.0);
+      p.yaw = q.value("yaw_deg", 0.0) * kDeg;
+      p.tilt = q.value("tilt_deg", 0.0) * kDeg;
+      p.elevation = q.value("elevation", c.board.elevation);
+      p.line = at({"calibration", "poses", std::to_string(i)}).mark.line;
+      c.poses.push_back(p);
+    }
+  }
+  // The poses' geometry needs the rest of the scene right; its own problems come after.
+  if (!problems.empty()) return;
+  if (!c.random) {
+    for (std::size_t i = 0; i < c.poses.size(); ++i) {
+      const std::string why = placementProblem(s, c.poses[i]);
+      if (!why.empty()) {
+        problems.push_back({at({"calibration", "poses", std::to_string(i)}),
+                            "calibration.poses[" + std::to_string(i) + "]: " + why});
+      }
+    }
+  } else {
+    try {
+      capturePoses(s);
+    } catch (const InputError& e) {
+      problems.push_back({at({"calibration", "poses"}), e.what()});
+    }
+  }
+}
+
 }  // namespace
 
 int LaserConfig::beams() const { return static_cast<int>(std::floor(fov / step + 1e-9)) + 1; }
@@ -418,10 +492,21 @@ Scene parseScene(const std::string& text, const std::string& name,
   s.odometry.trans_sigma = o["trans_sigma"].get<double>();
   s.odometry.rot_sigma = o["rot_sigma_deg"].get<double>() * kDeg;
   s.odometry.drift = o["drift_deg"].get<double>() * kDeg;
-  const json& p = robot["path"];
-  for (const auto& w : p["waypoints"]) s.path.waypoints.emplace_back(w[0], w[1]);
-  s.path.speed = p["speed"].get<double>();
-  s.path.turn_rate = p["turn_rate_deg"].get<double>() * kDeg;
+  s.camera.ahead_of_laser = c["ahead_of_laser"].get<double>();
+  s.camera.left_of_laser = c["left_of_laser"].get<double>();
+  s.camera.yaw = c["yaw_deg"].get<double>() * kDeg;
+  s.camera.roll = c["roll_deg"].get<double>() * kDeg;
+  if (robot.contains("path")) {
+    const json& p = robot["path"];
+    for (const auto& w : p["waypoints"]) s.path.waypoints.emplace_back(w[0], w[1]);
+    s.path.speed = p["speed"].get<double>();
+    s.path.turn_rate = p["turn_rate_deg"].get<double>() * kDeg;
+  } else if (!doc.contains("calibration")) {
+    // Not the schema's to say: a capture stands still and needs no path.
+    problems.push_back({at({"robot"}),
+                        "robot: missing required key \"path\" (only a scene with "
+                        "a calibration: section, a capture, goes without one)"});
+  }
   const json& g = doc["ground_truth"];
   s.ground_truth.resolution = g["resolution"].get<double>();
   s.ground_truth.z_min = g["z_min"].get<double>();
@@ -457,23 +542,22 @@ Scene parseScene(const std::string& text, const std::string& name,
       }
     }
   }
+  if (doc.contains("calibration")) readCalibration(doc["calibration"], at, s, problems);
   if (!problems.empty()) fail(problems);
   return s;
 }
 
 std::vector<std::string> unseenBoxes(const Scene& scene, double max_distance) {
   std::vector<std::string> out;
+  if (scene.calibration.present) return out;
   const Trajectory traj(scene.path);
   const std::vector<double> times = traj.sampleTimes(scene.camera.rate_hz);
-  const double fx = scene.camera.fx();
-  const double cam_z = scene.laser.height + scene.camera.above_laser;
   for (const Box& box : scene.boxes) {
     if (box.min.z() <= scene.laser.height) continue;  // the laser sees it (or it reaches down)
     bool seen = false;
     for (std::size_t k = 0; k < times.size() && !seen; k += 1) {
-      const Pose2d pose = traj.at(times[k]);
-      const double c = std::cos(pose.theta), sn = std::sin(pose.theta);
-      const double cp = std::cos(scene.camera.pitch), sp = std::sin(scene.camera.pitch);
+      const Eigen::Isometry3d world_to_camera =
+          cameraPose(scene, traj.at(times[k]), false).inverse();
       // Corners and the centre of the box: any one in the image and near enough is a sighting.
       for (int corner = 0; corner < 9 && !seen; ++corner) {
         Eigen::Vector3d q = 0.5 * (box.min + box.max);
@@ -481,15 +565,13 @@ std::vector<std::string> unseenBoxes(const Scene& scene, double max_distance) {
           q = {corner & 1 ? box.max.x() : box.min.x(), corner & 2 ? box.max.y() : box.min.y(),
                corner & 4 ? box.max.z() : box.min.z()};
         }
-        const double dx = q.x() - pose.x, dy = q.y() - pose.y, dz = q.z() - cam_z;
-        const double fwd = c * dx + sn * dy, left = -sn * dx + c * dy;
-        // Optical frame: z forward (pitched down by `pitch`), x right, y down.
-        const double zc = cp * fwd - sp * dz;
-        const double xc = -left;
-        const double yc = -(sp * fwd + cp * dz);
-        if (zc < 0.1 || std::sqrt(fwd * fwd + left * left + dz * dz) > max_distance) continue;
-        const double u = scene.camera.cx() + fx * xc / zc, v = scene.camera.cy() + fx * yc / zc;
-        seen = u >= 0 && u <= scene.camera.width - 1 && v >= 0 && v <= scene.camera.height - 1;
+        const Eigen::Vector3d qc = world_to_camera * q;
+        Eigen::Vector2d px;
+        if (qc.z() < 0.1 || qc.norm() > max_distance || !projectToImage(scene.camera, qc, px)) {
+          continue;
+        }
+        seen = px.x() >= 0 && px.x() <= scene.camera.width - 1 && px.y() >= 0 &&
+               px.y() <= scene.camera.height - 1;
       }
     }
     if (!seen) {

@@ -2,7 +2,7 @@
 // --set flags applied, is checked completely before anything is written (one error line with
 // FILE:LINE:COL or the --set flag, exit 2); then the dataset is rendered into a temporary folder
 // that replaces OUT_DIR at the end, with a progress line on a terminal and a one-line summary on
-// stderr.
+// stderr. A scene with a calibration: section renders a capture (writer.h, capture.h).
 #include "sim_command.h"
 
 #include <cinttypes>
@@ -30,6 +30,15 @@ int runSim(const SimArgs& args) {
   }
   const sim::WriteSummary s = sim::writeDataset(scene, args.out_dir, options);
   if (args.progress) std::fprintf(stderr, "\r\033[K");
+  if (scene.calibration.present) {
+    std::fprintf(stderr,
+                 "sim: %s (seed %" PRIu64
+                 ") -> %s: capture of %zu board poses, %zu scans, %zu stereo frames, %.1f s "
+                 "simulated, %.1f MB, %.1f s\n",
+                 scene.name.c_str(), scene.seed, args.out_dir.c_str(), s.frames, s.scans, s.frames,
+                 s.duration, static_cast<double>(s.bytes) / 1e6, s.seconds);
+    return 0;
+  }
   std::fprintf(stderr,
                "sim: %s (seed %" PRIu64
                ") -> %s: %zu scans, %zu stereo frames, %.1f s "

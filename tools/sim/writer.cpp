@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "capture.h"
 #include "laser.h"
 #include "path.h"
 #include "render.h"
@@ -274,16 +275,24 @@ void writeCalibration(const Scene& scene, const fs::path& path) {
       "stereo calibration of scene " + scene.name + " (strata sim); see docs/formats.md");
 }
 
-void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir,
+// One stereo frame to render: its stamp, the robot's true pose, and the triangles in view (the
+// calibration board of a capture; none in a drive).
+struct FrameSpec {
+  std::int64_t stamp = 0;  // ns
+  Pose2d robot;
+  std::vector<Triangle> triangles;
+};
+
+// stereo/ (times.txt, the images, the true disparity) and camera_trajectory.txt.
+void writeFrames(const Scene& scene, const std::vector<FrameSpec>& specs, const fs::path& dir,
                  const WriteOptions& options, std::size_t& frames) {
   const fs::path stereo = dir / "stereo";
   fs::create_directories(stereo / "disparity");
-  const auto times = traj.sampleTimes(scene.camera.rate_hz);
   // The left camera of each frame: rendered from, and written to camera_trajectory.txt.
-  std::vector<Pose2d> robot(times.size());
-  std::vector<Eigen::Isometry3d> left_camera(times.size());
-  for (std::size_t k = 0; k < times.size(); ++k) {
-    robot[k] = traj.at(times[k]);
+  std::vector<Pose2d> robot(specs.size());
+  std::vector<Eigen::Isometry3d> left_camera(specs.size());
+  for (std::size_t k = 0; k < specs.size(); ++k) {
+    robot[k] = specs[k].robot;
     left_camera[k] = cameraPose(scene, robot[k], false);
   }
   {
@@ -293,9 +302,8 @@ void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir
                  "# pose of the left camera's optical frame (z forward, x right, y down) in the "
                  "world at each stereo frame: t x y z qx qy qz qw\n");
     auto num = [](double v) { return std::abs(v) < 5e-10 ? 0.0 : v; };  // no "-0.000000000"
-    for (std::size_t k = 0; k < times.size(); ++k) {
-      const std::int64_t ns = kEpochSeconds * 1000000000 + sampleNs(k, scene.camera.rate_hz);
-      const std::string stamp = formats::formatDecimalSeconds(ns);
+    for (std::size_t k = 0; k < specs.size(); ++k) {
+      const std::string stamp = formats::formatDecimalSeconds(specs[k].stamp);
       std::fprintf(t.get(), "%s\n", stamp.c_str());
       const Eigen::Vector3d p = left_camera[k].translation();
       Eigen::Quaterniond q(left_camera[k].linear());
@@ -316,7 +324,7 @@ void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir
     cv::Mat left, right, depth, disp16(scene.camera.height, scene.camera.width, CV_16UC1);
     for (;;) {
       const std::size_t k = next.fetch_add(1);
-      if (k >= times.size()) return;
+      if (k >= specs.size()) return;
       {
         std::lock_guard<std::mutex> lock(mutex);
         if (error) return;
@@ -325,8 +333,9 @@ void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir
         // One noise stream per image, so a frame does not depend on the others.
         Gaussian noise_l(mixSeed(scene.seed, kPixelStream + 2 * k));
         Gaussian noise_r(mixSeed(scene.seed, kPixelStream + 2 * k + 1));
-        renderer.render(left_camera[k], &noise_l, left, &depth, nullptr);
-        renderer.render(cameraPose(scene, robot[k], true), &noise_r, right, nullptr, nullptr);
+        renderer.render(left_camera[k], &noise_l, left, &depth, nullptr, specs[k].triangles);
+        renderer.render(cameraPose(scene, robot[k], true), &noise_r, right, nullptr, nullptr,
+                        specs[k].triangles);
         const cv::Mat disp = renderer.disparity(depth);
         for (int v = 0; v < disp.rows; ++v) {
           const float* d = disp.ptr<float>(v);
@@ -343,7 +352,7 @@ void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir
         const std::size_t d = ++done;
         if (options.progress) {
           std::lock_guard<std::mutex> lock(mutex);
-          options.progress("frames", d, times.size());
+          options.progress("frames", d, specs.size());
         }
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex);
@@ -360,7 +369,102 @@ void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir
   work();
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
-  frames = times.size();
+  frames = specs.size();
+}
+
+// A drive's frames: the path sampled at the camera's rate.
+void writeStereo(const Scene& scene, const Trajectory& traj, const fs::path& dir,
+                 const WriteOptions& options, std::size_t& frames) {
+  const auto times = traj.sampleTimes(scene.camera.rate_hz);
+  std::vector<FrameSpec> specs(times.size());
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    specs[k].stamp = kEpochSeconds * kNanosPerSecond + sampleNs(k, scene.camera.rate_hz);
+    specs[k].robot = traj.at(times[k]);
+  }
+  writeFrames(scene, specs, dir, options, frames);
+}
+
+// A capture (capture.h): the robot stands still; pose i of the board is frame i, stamped
+// kEpochSeconds + i * interval, and its scans_per_pose scans follow at the laser's rate from
+// that stamp on. scan.clf, trajectory.txt, stereo/, camera_trajectory.txt and board.yaml.
+void writeCapture(const Scene& scene, const fs::path& dir, const WriteOptions& options,
+                  WriteSummary& summary) {
+  const CalibrationConfig& cal = scene.calibration;
+  const std::vector<BoardPose> poses = capturePoses(scene);
+  const Pose2d robot = captureRobotPose(scene);
+  std::vector<FrameSpec> specs(poses.size());
+  std::vector<std::int64_t> stamps(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    stamps[i] =
+        kEpochSeconds * kNanosPerSecond + std::llround(static_cast<double>(i) * cal.interval * 1e9);
+    specs[i].stamp = stamps[i];
+    specs[i].robot = robot;
+    specs[i].triangles = {boardTriangle(scene, poses[i])};
+  }
+
+  // Scans and the (still) true pose. The robot does not move, so its odometry is exact.
+  const LaserSim laser(scene);
+  Gaussian range_noise(mixSeed(scene.seed, kLaserStream));
+  const LaserConfig& lc = scene.laser;
+  const int n = lc.beams();
+  formats::CarmenWriter clf(dir / "scan.clf");
+  TextFile tum(dir / "trajectory.txt");
+  clf.comment("CARMEN log written by strata sim: capture " + scene.name + ", seed " +
+              std::to_string(scene.seed) + ", " + std::to_string(poses.size()) +
+              " board poses, the robot standing still");
+  clf.comment(formats::carmenLayout(formats::CarmenKind::kOdom));
+  clf.comment(formats::carmenLayout(formats::CarmenKind::kRobotLaser1));
+  std::fprintf(tum.get(), "# true pose of base_link in the world: t x y z qx qy qz qw\n");
+  auto micro = [](double v) { return std::nearbyint(v * 1e6) / 1e6; };
+  auto tenth_mm = [](float r) {
+    return static_cast<float>(std::nearbyint(static_cast<double>(r) * 1e4) / 1e4);
+  };
+  const Pose2d reported{micro(robot.x), micro(robot.y), micro(robot.theta)};
+  formats::CarmenRecord odom_line;
+  odom_line.kind = formats::CarmenKind::kOdom;
+  odom_line.host = "sim";
+  odom_line.odom = reported;
+  formats::CarmenRecord scan_line;
+  scan_line.kind = formats::CarmenKind::kRobotLaser1;
+  scan_line.host = "sim";
+  scan_line.config.start_angle = lc.startAngle();
+  scan_line.config.fov = lc.step * (n - 1);
+  scan_line.config.angular_resolution = lc.step;
+  scan_line.config.max_range = lc.max_range;
+  scan_line.config.accuracy = lc.range_sigma;
+  scan_line.laser_pose = reported;  // the laser at the robot's origin
+  scan_line.robot_pose = reported;
+  if (options.progress) options.progress("scans", 0, poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    for (int j = 0; j < cal.scans_per_pose; ++j) {
+      const Time stamp = stamps[i] + sampleNs(static_cast<std::size_t>(j), lc.rate_hz);
+      const double logger = static_cast<double>(stamp - kEpochSeconds * kNanosPerSecond) / 1e9;
+      odom_line.stamp = stamp;
+      odom_line.logger_timestamp = logger;
+      clf.write(odom_line);
+      scan_line.stamp = stamp;
+      scan_line.logger_timestamp = logger;
+      scan_line.ranges = laser.scan(robot, &range_noise, specs[i].triangles);
+      for (float& r : scan_line.ranges) r = tenth_mm(r);
+      clf.write(scan_line);
+      std::fprintf(tum.get(), "%s %.6f %.6f 0 0 0 %.9f %.9f\n",
+                   formats::formatDecimalSeconds(stamp).c_str(), robot.x, robot.y,
+                   std::sin(0.5 * robot.theta), std::cos(0.5 * robot.theta));
+      ++summary.scans;
+    }
+  }
+  clf.close();
+  tum.close();
+
+  writeFrames(scene, specs, dir, options, summary.frames);
+  {
+    TextFile b(dir / "board.yaml");
+    std::fputs(formatBoardYaml(scene, poses, stamps).c_str(), b.get());
+    b.close();
+  }
+  summary.duration = poses.empty() ? 0.0
+                                   : static_cast<double>(stamps.back() - stamps.front()) / 1e9 +
+                                         (cal.scans_per_pose - 1) / lc.rate_hz;
 }
 
 std::uintmax_t folderBytes(const fs::path& dir) {
@@ -423,14 +527,19 @@ WriteSummary writeDataset(const Scene& scene, const fs::path& out_dir,
 
   WriteSummary summary;
   try {
-    const Trajectory traj(scene.path);
-    summary.duration = traj.duration();
-    if (options.progress) options.progress("scans", 0, 1);
-    writeScanLog(scene, traj, tmp, summary.scans);
-    writeGroundTruth(scene, tmp);
-    writeGroundTruthTree(scene, tmp / "ground_truth.bt");
-    writeCalibration(scene, tmp / "calibration.yaml");
-    writeStereo(scene, traj, tmp, options, summary.frames);
+    if (scene.calibration.present) {
+      writeCalibration(scene, tmp / "calibration.yaml");
+      writeCapture(scene, tmp, options, summary);
+    } else {
+      const Trajectory traj(scene.path);
+      summary.duration = traj.duration();
+      if (options.progress) options.progress("scans", 0, 1);
+      writeScanLog(scene, traj, tmp, summary.scans);
+      writeGroundTruth(scene, tmp);
+      writeGroundTruthTree(scene, tmp / "ground_truth.bt");
+      writeCalibration(scene, tmp / "calibration.yaml");
+      writeStereo(scene, traj, tmp, options, summary.frames);
+    }
     {
       TextFile f(tmp / "scene.yaml");
       std::fputs(scene.text.c_str(), f.get());

@@ -37,6 +37,18 @@
 //     scene.yaml        the scene file as read, for provenance.
 //     .strata-sim       marks the folder as strata sim output (scene name and the seed used,
 //                       which differs from scene.yaml's after `--seed`).
+// - A capture (a scene with a `calibration:` section, capture.h) writes instead, the robot
+//   standing still at captureRobotPose() and the board at capturePoses()' pose i in frame i:
+//     scan.clf          per scan an ODOM line (the still, exact pose; tv = rv = 0) and a
+//                       ROBOTLASER1 line, scans_per_pose scans per pose: pose i's scan j at
+//                       frame i's stamp + j / laser rate (ranges as above, the board a triangle).
+//     stereo/           one pair per pose, the board drawn anti-aliased (render.h), stamped
+//                       kEpochSeconds + i * interval; disparity/ as above.
+//     calibration.yaml  as above: the TRUE extrinsics the images were rendered with.
+//     trajectory.txt, camera_trajectory.txt  as above (one still pose).
+//     board.yaml        the board and, per pose, its true pose and A, B, C, E, F in the laser
+//                       frame (formatBoardYaml(), docs/formats.md "Capture folder").
+//     scene.yaml, .strata-sim  as above. No ground_truth.* (a capture maps nothing).
 // - Time: stamp of sample k at rate f is kEpochSeconds + k / f, rounded to the nanosecond and
 //   written with nine decimals (formats::formatDecimalSeconds), so the readers, which convert
 //   decimal text exactly by the same rules (strata/formats/time_text.h), get the same integer

@@ -1,0 +1,143 @@
+// Laser-camera extrinsics from a triangular board: section 2.3 of Lin, Chang, Dopfer and Wang
+// (JISE 28, 2012), after Li and Liu, "An algorithm for extrinsic parameters calibration of a
+// camera and a laser range finder using line features" (IROS 2007).
+//
+// The board (apex A, base vertices B, C) stands at N poses in front of the robot. At each pose
+// the scan plane cuts the board's slanted sides at E (on AB) and F (on AC), measured by the
+// laser (board_laser.h), and the image shows the sides as lines l_AB and l_AC (board_edges.h).
+// A laser point X_L maps into the camera's optical frame as X_C = Phi X_L + T (eq. (4)) and into
+// the image as x ~ K X_C (eq. (5)). The extrinsics minimise (eq. (6), (7))
+//     sum over poses  rho(d(proj(E), l_AB)^2) + rho(d(proj(F), l_AC)^2),
+// d the point-to-line distance in pixels and rho a robust loss, by Levenberg-Marquardt (Ceres,
+// automatic differentiation).
+//
+// Steps of calibrateTriangle():
+//   1. Usable poses: E, F finite with z = 0 (within 1 mm; the scan plane), |E - F| > 1 cm,
+//      l_AB and l_AC finite with (a, b) not zero (normalised here), and E, F in front of the
+//      camera (camera z > 0.05 m) at the initial guess. Fewer than 3 usable poses: refused (each
+//      pose gives 2 equations for 6 unknowns).
+//   2. Parameters: the camera's pose in the laser frame, as calibration.yaml stores it: its
+//      position c (metres, laser frame) and its orientation as a small rotation delta (angle-axis,
+//      radians, about the laser's x, y, z axes: roll, pitch, yaw) applied to a reference
+//      orientation: R_laser_camera = Exp(delta) R_ref, so X_C = R_ref^T Exp(-delta) (X_L - c)
+//      (ceres::AngleAxisRotatePoint). Phi = R_laser_camera^T and T = -Phi c. Never a 9-parameter
+//      matrix. LM runs from the initial guess (R_ref = its rotation, delta = 0); it is then
+//      re-centred on the estimate (R_ref = the estimate, delta = 0) and run again, so that the
+//      covariance below is that of small rotations about the estimate.
+//   3. Observability, at the estimate: the Jacobian of the raw (unweighted) residuals, 2N x 6.
+//      If it is rank deficient (smallest singular value below 1e-9 of the largest), or if with
+//      `observability_pixel_sigma` of image noise a position would be uncertain by more than
+//      `max_position_sigma` or an angle by more than `max_rotation_sigma_deg` (defaults 1 px,
+//      0.25 m, 5 deg: far beyond a usable calibration, whose 10 spread poses give a few mm and
+//      a few tenths of a degree per px), the problem is degenerate and refused. The message names
+//      the worst-determined quantity, or, when the poses are alike (distances within 10 cm and
+//      board directions within 10 deg, the spread that the laser's noise gives repeats of one
+//      pose), says so: "the board poses do not constrain the extrinsics: 10 poses at one distance
+//      and angle (2.00-2.01 m, -2.3 to 2.6 deg); move and turn the board between poses". A refused
+//      result carries the initial guess, not an answer. Known weak spots: the roll about the
+//      optical axis needs the board spread across the view (bearings of +-20 deg halve its
+//      error against +-10 deg), the camera's forward offset needs several distances (one
+//      distance, however turned, leaves it free), and 3 poses, though the minimum, leave the
+//      forward offset uncertain by decimetres per pixel and are refused by default.
+//   4. Standard deviations: ceres::Covariance (dense SVD) at the estimate (the robust loss's
+//      weights included), scaled by the residual variance s^2 = 2 cost / (2N - 6): position in
+//      metres (laser frame x, y, z), rotation in degrees (delta: roll, pitch, yaw about the laser
+//      axes of the camera's orientation error). With exactly 3 poses there is no redundancy
+//      (s^2 unknown): the standard deviations are NaN. They assume independent residuals of
+//      one variance; in the tests (1 cm range noise, 0.3 px line noise) the actual errors over
+//      20 seeds are 0.7 to 1.2 times them.
+//
+// Helpers convert Extrinsics (Phi, T: laser to camera, X_C = Phi X_L + T) to calibration.yaml's
+// `laser_to_camera` (the pose of the camera's optical frame in the laser frame, mapping camera
+// points to laser points: R = Phi^T, t = -Phi^T T; docs/formats.md) and back.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "strata/messages.h"
+
+namespace strata::calib {
+
+// Pinhole intrinsics of the rectified left camera (fx, fy, cx, cy in pixels).
+using Intrinsics = msg::CameraIntrinsics;
+
+// The paper's extrinsics: X_C = R X_L + t (R = Phi, t = T), camera optical frame (x right,
+// y down, z forward), laser frame REP 103.
+struct Extrinsics {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+};
+
+// One board pose: the laser's ends E (on AB) and F (on AC) in the laser frame (z = 0) and the
+// image lines of AB and AC (a x + b y + c = 0; any scale, normalised by the calibration). From
+// the detectors: {(E.x, E.y, 0), (F.x, F.y, 0), edges.ab.abc, edges.ac.abc} with E, F of
+// extractBoardSegment() and the edges of detectBoardEdges(), whose left/right conventions agree.
+struct PoseObservation {
+  Eigen::Vector3d e = Eigen::Vector3d::Zero();
+  Eigen::Vector3d f = Eigen::Vector3d::Zero();
+  Eigen::Vector3d l_ab = Eigen::Vector3d(1, 0, 0);
+  Eigen::Vector3d l_ac = Eigen::Vector3d(1, 0, 0);
+};
+
+enum class LossKind { kNone, kHuber, kCauchy };
+
+struct CalibrationOptions {
+  LossKind loss = LossKind::kHuber;
+  double loss_scale = 1.0;  // px: residuals beyond this are down-weighted
+  int max_iterations = 200;
+  // Observability (step 3): the image noise at which the uncertainty is judged, and the limits.
+  double observability_pixel_sigma = 1.0;  // px
+  double max_position_sigma = 0.25;        // m
+  double max_rotation_sigma_deg = 5.0;     // deg
+};
+
+enum class CalibrationStatus {
+  kOk,
+  kTooFewPoses,  // refused: fewer than 3 usable poses
+  kDegenerate,   // refused: the poses do not determine the extrinsics
+  kFailed,       // the solver or the covariance failed (the message says how)
+};
+
+struct PoseResidual {
+  bool used = false;          // false: the pose was not usable (then the distances are NaN)
+  double ab = 0.0, ac = 0.0;  // px, signed distance of proj(E) to l_AB and of proj(F) to l_AC
+};
+
+struct CalibrationResult {
+  CalibrationStatus status = CalibrationStatus::kFailed;
+  std::string message;          // why, for anything but kOk; a summary for kOk
+  Extrinsics estimate;          // the initial guess unless kOk
+  bool converged = false;       // Ceres reported convergence (of the re-centred run)
+  int iterations = 0;           // LM iterations, both runs
+  double final_cost = 0.0;      // Ceres' cost, 1/2 sum rho(d^2), px^2
+  double residual_sigma = 0.0;  // px, s = sqrt(2 cost / (2N - 6)); NaN for N = 3
+  int used_poses = 0;
+  // One per input pose, in input order, at the solver's estimate (for a refused or failed
+  // result too, as a diagnosis).
+  std::vector<PoseResidual> residuals;
+  // Standard deviations (step 4): the camera's position in the laser frame (m) and its
+  // orientation error about the laser's x, y, z axes (roll, pitch, yaw, degrees).
+  Eigen::Vector3d position_sigma = Eigen::Vector3d::Constant(NAN);
+  Eigen::Vector3d rotation_sigma_deg = Eigen::Vector3d::Constant(NAN);
+  // Covariance over (delta (rad), c (m)), s^2 included.
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Constant(NAN);
+};
+
+CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, const Intrinsics& K,
+                                    const Extrinsics& init, const CalibrationOptions& options = {});
+
+// calibration.yaml's laser_to_camera (camera pose in the laser frame: X_L = R X_C + t).
+Eigen::Isometry3d toLaserToCamera(const Extrinsics& e);
+// Its inverse: the paper's (Phi, T) from calibration.yaml's laser_to_camera.
+Extrinsics fromLaserToCamera(const Eigen::Isometry3d& laser_to_camera);
+
+// Signed distance (px) of the projection of laser point p to the image line l (normalised), for
+// tests and diagnostics; NaN when p is not in front of the camera.
+double projectedDistance(const Extrinsics& e, const Intrinsics& K, const Eigen::Vector3d& p,
+                         const Eigen::Vector3d& l);
+
+}  // namespace strata::calib
