@@ -1,8 +1,8 @@
 #include "board_edges.h"
+#include "calib_text.h"
 
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -10,16 +10,8 @@
 namespace strata::calib {
 namespace {
 
-constexpr double kDeg = 180.0 / M_PI;
-
-std::string format(const char* fmt, ...) {
-  char buf[512];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buf, sizeof buf, fmt, args);
-  va_end(args);
-  return buf;
-}
+constexpr double kDeg = detail::kRadToDeg;
+using detail::format;
 
 Eigen::Vector2d perp(const Eigen::Vector2d& v) { return {-v.y(), v.x()}; }
 

@@ -1,25 +1,17 @@
 #include "board_laser.h"
+#include "calib_text.h"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <vector>
 
 namespace strata::calib {
 namespace {
 
-constexpr double kDeg = 180.0 / M_PI;
-
-std::string format(const char* fmt, ...) {
-  char buf[512];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buf, sizeof buf, fmt, args);
-  va_end(args);
-  return buf;
-}
+constexpr double kDeg = detail::kRadToDeg;
+using detail::format;
 
 struct Line {
   Eigen::Vector2d normal = Eigen::Vector2d::UnitX();  // |n| = 1, pointing away from the laser

@@ -1,11 +1,11 @@
 #include "triangle_calibration.h"
+#include "calib_text.h"
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
 #include <Eigen/SVD>
 #include <algorithm>
-#include <cstdarg>
 #include <cstdio>
 #include <limits>
 #include <memory>
@@ -13,17 +13,9 @@
 namespace strata::calib {
 namespace {
 
-constexpr double kDeg = 180.0 / M_PI;
+constexpr double kDeg = detail::kRadToDeg;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::string format(const char* fmt, ...) {
-  char buf[512];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buf, sizeof buf, fmt, args);
-  va_end(args);
-  return buf;
-}
+using detail::format;
 
 Eigen::Matrix3d expRotation(const double* delta) {
   const Eigen::Vector3d w(delta[0], delta[1], delta[2]);

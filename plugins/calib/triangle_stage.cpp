@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "calib_text.h"
 #include "strata/error.h"
 #include "strata/formats/atomic_file.h"
 #include "strata/formats/calibration_yaml.h"
@@ -17,8 +18,6 @@
 namespace strata::calib {
 
 namespace {
-
-constexpr double kDeg = M_PI / 180.0;
 
 // Columns: the optical frame's axes (x right, y down, z forward) in the body frame (x forward,
 // y left, z up).
@@ -66,10 +65,11 @@ void drawPoint(cv::Mat& img, const Eigen::Vector2d& p, const cv::Scalar& colour)
 
 Eigen::Isometry3d laserToCameraFromPose(const std::vector<double>& v) {
   if (v.size() != 6) throw InputError("a camera pose is [x, y, z, roll, pitch, yaw]: 6 numbers");
-  const Eigen::Matrix3d body = (Eigen::AngleAxisd(v[5] * kDeg, Eigen::Vector3d::UnitZ()) *
-                                Eigen::AngleAxisd(v[4] * kDeg, Eigen::Vector3d::UnitY()) *
-                                Eigen::AngleAxisd(v[3] * kDeg, Eigen::Vector3d::UnitX()))
-                                   .toRotationMatrix();
+  const Eigen::Matrix3d body =
+      (Eigen::AngleAxisd(v[5] / detail::kRadToDeg, Eigen::Vector3d::UnitZ()) *
+       Eigen::AngleAxisd(v[4] / detail::kRadToDeg, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(v[3] / detail::kRadToDeg, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.linear() = body * bodyToOptical();
   t.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
@@ -83,7 +83,12 @@ std::vector<double> poseFromLaserToCamera(const Eigen::Isometry3d& t) {
   const double roll = std::atan2(body(2, 1), body(2, 2));
   const double yaw = std::atan2(body(1, 0), body(0, 0));
   const Eigen::Vector3d p = t.translation();
-  return {p.x(), p.y(), p.z(), roll / kDeg, pitch / kDeg, yaw / kDeg};
+  return {p.x(),
+          p.y(),
+          p.z(),
+          roll * detail::kRadToDeg,
+          pitch * detail::kRadToDeg,
+          yaw * detail::kRadToDeg};
 }
 
 StageSpec TriangleCalibrationStage::spec() {

@@ -320,18 +320,7 @@ void Renderer::render(const Eigen::Isometry3d& camera_in_world, Gaussian* pixel_
       pw[a1] = q[1];
       poly.push_back(r_cw * (pw - c));
     }
-    // Sutherland and Hodgman, "Reentrant polygon clipping", CACM 1974: against z >= kNear.
-    clipped.clear();
-    for (std::size_t i = 0; i < poly.size(); ++i) {
-      const Eigen::Vector3d& p0 = poly[i];
-      const Eigen::Vector3d& p1 = poly[(i + 1) % poly.size()];
-      const bool in0 = p0.z() >= kNear, in1 = p1.z() >= kNear;
-      if (in0) clipped.push_back(p0);
-      if (in0 != in1) {
-        const double t = (kNear - p0.z()) / (p1.z() - p0.z());
-        clipped.push_back(p0 + t * (p1 - p0));
-      }
-    }
+    clipNear(poly, clipped);
     if (clipped.size() < 3) continue;
     screen.clear();
     double vmin = 1e300, vmax = -1e300;
