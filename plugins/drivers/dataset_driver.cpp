@@ -117,7 +117,11 @@ void DatasetDriver::configure(StageContext& ctx) {
     ctx.log().info("{} has no stereo/ folder, so the stereo port stays silent", folder_.string());
   } else {
     stereo_ = std::make_unique<StereoSequence>(stereo_dir);
-    calibration_ = formats::loadCalibration(findCalibration(stereo_dir, {}));
+    // Param `calibration`: another calibration.yaml (one `strata calibrate` wrote) in place of
+    // the dataset's own.
+    const std::string given = p.get<std::string>("calibration");
+    calibration_ = formats::loadCalibration(
+        findCalibration(stereo_dir, given.empty() ? fs::path() : ctx.inputPath(given)));
     for (const std::string& w : calibration_.unknown_keys) ctx.log().warn("{}", w);
     stereo_->checkSize(calibration_);
     stereo_frames_ = selectFrames(stereo_->size(), 0, p.get<std::int64_t>("stereo_stride"), -1);

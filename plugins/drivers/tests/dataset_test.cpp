@@ -251,6 +251,31 @@ TEST(DatasetDriver, StereoSkippedAbsentOrStrided) {
   EXPECT_EQ(log.find(line), log.rfind(line)) << "logged once";
 }
 
+// Param `calibration`: the stereo frames carry another calibration.yaml (one `strata calibrate`
+// wrote) instead of the dataset's; one that does not exist is an error naming it.
+TEST(DatasetDriver, CalibrationParamReplacesTheDatasetsOwn) {
+  TempDir dir("dataset");
+  writeDataset(dir.path());
+  writeCalibration(dir / "calibrated.yaml",
+                   {{4, "  fx: 40"}, {11, "  translation: [0.01, 0.02, 0.25]"}}, 16, 12);
+  auto r = play(
+      {{"path", dir.path().string()}, {"calibration", (dir / "calibrated.yaml").string()}});
+  const auto frames = r.outputs(DatasetDriver::kStereo);
+  ASSERT_EQ(frames.size(), 3u);
+  for (const auto& f : frames) {
+    EXPECT_NEAR(f->calibration.laser_to_camera.translation().z(), 0.25, 1e-12);
+    EXPECT_NEAR(f->calibration.laser_to_camera.translation().x(), 0.01, 1e-12);
+  }
+  auto own = play({{"path", dir.path().string()}});
+  EXPECT_NEAR(
+      own.outputs(DatasetDriver::kStereo)[0]->calibration.laser_to_camera.translation().z(), 0.23,
+      1e-12);
+  const std::string missing = (dir / "nope.yaml").string();
+  EXPECT_NE(configureError({{"path", dir.path().string()}, {"calibration", missing}})
+                .find("calibration file '" + missing + "' does not exist"),
+            std::string::npos);
+}
+
 // stereo/disparity/NNNNNN.png (16-bit, disparity * 256, 0 = none; as strata sim writes it) is
 // played as the true depth of each played stereo frame, right after its frame.
 TEST(DatasetDriver, TrueDepthFromTheDisparityMapsAfterEachFrame) {
