@@ -55,6 +55,20 @@ inline std::string readFile(const std::filesystem::path& p) {
   return ss.str();
 }
 
+// Expects folder `b` to hold every file of folder `a` with the same bytes; returns how many
+// files `a` holds.
+inline std::size_t expectSameTree(const std::filesystem::path& a, const std::filesystem::path& b) {
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(a)) {
+    if (!e.is_regular_file()) continue;
+    const auto rel = std::filesystem::relative(e.path(), a);
+    EXPECT_TRUE(std::filesystem::exists(b / rel)) << rel;
+    EXPECT_TRUE(readFile(e.path()) == readFile(b / rel)) << rel << " differs";
+    ++files;
+  }
+  return files;
+}
+
 inline std::vector<std::string> splitLines(const std::string& text) {
   std::vector<std::string> out;
   std::istringstream in(text);

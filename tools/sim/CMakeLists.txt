@@ -23,6 +23,7 @@ target_link_libraries(strata_sim_tool PRIVATE strata_sim CLI11::CLI11 spdlog::sp
 if(STRATA_BUILD_TESTS)
   find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc calib3d)
   add_executable(sim_tests tests/sim_test.cpp tests/capture_test.cpp)
+  target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   # The CARMEN reader (strata::formats) reads the simulated log back.
   target_link_libraries(sim_tests PRIVATE strata_sim strata::formats opencv_calib3d opencv_imgproc
                                           GTest::gtest_main)

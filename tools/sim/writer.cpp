@@ -87,6 +87,35 @@ void checkOutDir(const fs::path& dir, bool force) {
                    " is not empty and was not written by strata sim; use --force to replace it");
 }
 
+// The resolution the simulated sensors report, as text logs record it: odometry to the
+// micrometre (and microradian), ranges to 0.1 mm (rounded half to even, as printf rounds).
+double micro(double v) { return std::nearbyint(v * 1e6) / 1e6; }
+float tenthMm(float r) {
+  return static_cast<float>(std::nearbyint(static_cast<double>(r) * 1e4) / 1e4);
+}
+
+// The scan.clf a simulation writes: its header comments (`what` says which run), and the ODOM
+// and ROBOTLASER1 records with what stays fixed over the log (the laser's geometry).
+struct ScanLog {
+  ScanLog(const fs::path& path, const LaserConfig& lc, const std::string& what) : clf(path) {
+    clf.comment("CARMEN log written by strata sim: " + what);
+    clf.comment(formats::carmenLayout(formats::CarmenKind::kOdom));
+    clf.comment(formats::carmenLayout(formats::CarmenKind::kRobotLaser1));
+    odom_line.kind = formats::CarmenKind::kOdom;
+    odom_line.host = "sim";
+    scan_line.kind = formats::CarmenKind::kRobotLaser1;
+    scan_line.host = "sim";
+    scan_line.config.start_angle = lc.startAngle();
+    scan_line.config.fov = lc.step * (lc.beams() - 1);
+    scan_line.config.angular_resolution = lc.step;
+    scan_line.config.max_range = lc.max_range;
+    scan_line.config.accuracy = lc.range_sigma;
+  }
+  formats::CarmenWriter clf;
+  formats::CarmenRecord odom_line;
+  formats::CarmenRecord scan_line;
+};
+
 void writeScanLog(const Scene& scene, const Trajectory& traj, const fs::path& dir,
                   std::size_t& scans) {
   const LaserSim laser(scene);
@@ -94,33 +123,14 @@ void writeScanLog(const Scene& scene, const Trajectory& traj, const fs::path& di
   const auto times = traj.sampleTimes(scene.laser.rate_hz);
   OdometryModel odom(scene.odometry, traj.at(0.0), mixSeed(scene.seed, kOdomStream));
   const LaserConfig& lc = scene.laser;
-  const int n = lc.beams();
 
-  formats::CarmenWriter clf(dir / "scan.clf");
+  ScanLog log(dir / "scan.clf", lc,
+              "scene " + scene.name + ", seed " + std::to_string(scene.seed));
+  formats::CarmenWriter& clf = log.clf;
+  formats::CarmenRecord& odom_line = log.odom_line;
+  formats::CarmenRecord& scan_line = log.scan_line;
   TextFile tum(dir / "trajectory.txt");
-  clf.comment("CARMEN log written by strata sim: scene " + scene.name + ", seed " +
-              std::to_string(scene.seed));
-  clf.comment(formats::carmenLayout(formats::CarmenKind::kOdom));
-  clf.comment(formats::carmenLayout(formats::CarmenKind::kRobotLaser1));
   std::fprintf(tum.get(), "# true pose of base_link in the world: t x y z qx qy qz qw\n");
-
-  // The resolution the simulated sensors report, as text logs record it: odometry to the
-  // micrometre (and microradian), ranges to 0.1 mm (rounded half to even, as printf rounds).
-  auto micro = [](double v) { return std::nearbyint(v * 1e6) / 1e6; };
-  auto tenth_mm = [](float r) {
-    return static_cast<float>(std::nearbyint(static_cast<double>(r) * 1e4) / 1e4);
-  };
-  formats::CarmenRecord odom_line;
-  odom_line.kind = formats::CarmenKind::kOdom;
-  odom_line.host = "sim";
-  formats::CarmenRecord scan_line;
-  scan_line.kind = formats::CarmenKind::kRobotLaser1;
-  scan_line.host = "sim";
-  scan_line.config.start_angle = lc.startAngle();
-  scan_line.config.fov = lc.step * (n - 1);
-  scan_line.config.angular_resolution = lc.step;
-  scan_line.config.max_range = lc.max_range;
-  scan_line.config.accuracy = lc.range_sigma;
 
   Pose2d prev_odom = odom.pose();
   const double dt = 1.0 / lc.rate_hz;
@@ -147,7 +157,7 @@ void writeScanLog(const Scene& scene, const Trajectory& traj, const fs::path& di
     scan_line.stamp = stamp;
     scan_line.logger_timestamp = logger;
     scan_line.ranges = laser.scan(truth, &range_noise);
-    for (float& r : scan_line.ranges) r = tenth_mm(r);
+    for (float& r : scan_line.ranges) r = tenthMm(r);
     scan_line.laser_pose = reported;  // the laser at the robot's origin
     scan_line.robot_pose = reported;
     scan_line.tv = micro(tv);
@@ -406,32 +416,16 @@ void writeCapture(const Scene& scene, const fs::path& dir, const WriteOptions& o
   const LaserSim laser(scene);
   Gaussian range_noise(mixSeed(scene.seed, kLaserStream));
   const LaserConfig& lc = scene.laser;
-  const int n = lc.beams();
-  formats::CarmenWriter clf(dir / "scan.clf");
+  ScanLog log(dir / "scan.clf", lc,
+              "capture " + scene.name + ", seed " + std::to_string(scene.seed) + ", " +
+                  std::to_string(poses.size()) + " board poses, the robot standing still");
+  formats::CarmenWriter& clf = log.clf;
+  formats::CarmenRecord& odom_line = log.odom_line;
+  formats::CarmenRecord& scan_line = log.scan_line;
   TextFile tum(dir / "trajectory.txt");
-  clf.comment("CARMEN log written by strata sim: capture " + scene.name + ", seed " +
-              std::to_string(scene.seed) + ", " + std::to_string(poses.size()) +
-              " board poses, the robot standing still");
-  clf.comment(formats::carmenLayout(formats::CarmenKind::kOdom));
-  clf.comment(formats::carmenLayout(formats::CarmenKind::kRobotLaser1));
   std::fprintf(tum.get(), "# true pose of base_link in the world: t x y z qx qy qz qw\n");
-  auto micro = [](double v) { return std::nearbyint(v * 1e6) / 1e6; };
-  auto tenth_mm = [](float r) {
-    return static_cast<float>(std::nearbyint(static_cast<double>(r) * 1e4) / 1e4);
-  };
   const Pose2d reported{micro(robot.x), micro(robot.y), micro(robot.theta)};
-  formats::CarmenRecord odom_line;
-  odom_line.kind = formats::CarmenKind::kOdom;
-  odom_line.host = "sim";
   odom_line.odom = reported;
-  formats::CarmenRecord scan_line;
-  scan_line.kind = formats::CarmenKind::kRobotLaser1;
-  scan_line.host = "sim";
-  scan_line.config.start_angle = lc.startAngle();
-  scan_line.config.fov = lc.step * (n - 1);
-  scan_line.config.angular_resolution = lc.step;
-  scan_line.config.max_range = lc.max_range;
-  scan_line.config.accuracy = lc.range_sigma;
   scan_line.laser_pose = reported;  // the laser at the robot's origin
   scan_line.robot_pose = reported;
   if (options.progress) options.progress("scans", 0, poses.size());
@@ -445,7 +439,7 @@ void writeCapture(const Scene& scene, const fs::path& dir, const WriteOptions& o
       scan_line.stamp = stamp;
       scan_line.logger_timestamp = logger;
       scan_line.ranges = laser.scan(robot, &range_noise, specs[i].triangles);
-      for (float& r : scan_line.ranges) r = tenth_mm(r);
+      for (float& r : scan_line.ranges) r = tenthMm(r);
       clf.write(scan_line);
       std::fprintf(tum.get(), "%s %.6f %.6f 0 0 0 %.9f %.9f\n",
                    formats::formatDecimalSeconds(stamp).c_str(), robot.x, robot.y,

@@ -30,6 +30,8 @@
 #include "strata/testing.h"
 #endif
 
+#include "test_support.h"
+
 namespace strata::sim {
 namespace {
 
@@ -59,12 +61,7 @@ fs::path tempDir(const std::string& name) {
   return p;
 }
 
-std::string readFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using strata::testing::readFile;
 
 std::string errorOf(const std::string& text) {
   try {
@@ -521,14 +518,7 @@ TEST_F(SimDataset, SameSeedSameBytes) {
   WriteOptions one_thread;
   one_thread.threads = 1;
   writeDataset(*scene_, again, one_thread);
-  std::size_t files = 0;
-  for (const auto& e : fs::recursive_directory_iterator(*dir_)) {
-    if (!e.is_regular_file()) continue;
-    const fs::path rel = fs::relative(e.path(), *dir_);
-    ASSERT_TRUE(fs::exists(again / rel)) << rel;
-    EXPECT_TRUE(readFile(e.path()) == readFile(again / rel)) << rel << " differs";
-    ++files;
-  }
+  const std::size_t files = strata::testing::expectSameTree(*dir_, again);
   EXPECT_EQ(files, 10 + 3 * 10u);  // 9 files, times.txt, 10 frames of 3 images
   // Another seed: other noise.
   Scene other = *scene_;
