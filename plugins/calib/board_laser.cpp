@@ -185,19 +185,29 @@ std::optional<BoardSegment> extractBoardSegment(const msg::LaserScan& scan,
       continue;
     }
     // 4. The ends: E on the left (larger bearing), F on the right.
-    auto refine = [&](int last, int beyond) -> std::optional<Eigen::Vector2d> {
-      if (o.edge == EdgeEstimate::kLastPoint)
-        return pts[last] - residual(line, pts[last]) * line.normal;
-      const double a_mid = 0.5 * (bearing(last) + bearing(beyond));
-      const Eigen::Vector2d u(std::cos(a_mid), std::sin(a_mid));
+    // The fitted line's point on the ray at bearing `angle`.
+    auto onLine = [&](double angle) -> std::optional<Eigen::Vector2d> {
+      const Eigen::Vector2d u(std::cos(angle), std::sin(angle));
       const double cos_incidence = line.normal.dot(u);
       if (cos_incidence < 1e-3) return std::nullopt;
       return u * (line.distance / cos_incidence);
     };
+    auto refine = [&](int last, int beyond) -> std::optional<Eigen::Vector2d> {
+      if (o.edge == EdgeEstimate::kLastPoint)
+        return pts[last] - residual(line, pts[last]) * line.normal;
+      return onLine(0.5 * (bearing(last) + bearing(beyond)));
+    };
+    auto span = [&](int last, int beyond) -> std::optional<Eigen::Vector2d> {
+      const auto p = onLine(bearing(last)), q = onLine(bearing(beyond));
+      if (!p || !q) return std::nullopt;
+      return *q - *p;
+    };
     const int e_last = left_step > 0 ? b : a, f_last = left_step > 0 ? a : b;
     const auto e = refine(e_last, e_last + left_step);
     const auto f = refine(f_last, f_last - left_step);
-    if (!e || !f) {
+    const auto e_span = span(e_last, e_last + left_step);
+    const auto f_span = span(f_last, f_last - left_step);
+    if (!e || !f || !e_span || !f_span) {
       reject(3, "is seen edge-on");
       continue;
     }
@@ -212,6 +222,8 @@ std::optional<BoardSegment> extractBoardSegment(const msg::LaserScan& scan,
     s.points = count;
     s.residual = line.rms;
     s.length = length;
+    s.e_span = *e_span;
+    s.f_span = *f_span;
     s.first_beam = f_last;
     s.last_beam = e_last;
     s.normal = line.normal;

@@ -79,6 +79,12 @@ struct BoardSegment {
   double residual = 0.0;                        // metres, RMS orthogonal distance to the line
   double length = 0.0;                          // metres, |E - F|
   int first_beam = 0, last_beam = 0;            // beam indices of the fitted points (F end, E end)
+  // Where each edge may lie: the fitted line's points on the last beam on the board and on the
+  // first beam beyond it, as the vector from the former to the latter (metres). The edge lies
+  // anywhere between them (uniformly over random placements); the calibration weighs each end
+  // by its length as it appears in the image.
+  Eigen::Vector2d e_span = Eigen::Vector2d::Zero();
+  Eigen::Vector2d f_span = Eigen::Vector2d::Zero();
   // The fitted line: n . p = d, |n| = 1, n pointing away from the laser (d > 0).
   Eigen::Vector2d normal = Eigen::Vector2d::UnitX();
   double distance = 0.0;

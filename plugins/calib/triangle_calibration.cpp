@@ -29,8 +29,8 @@ Eigen::Matrix3d expRotation(const double* delta) {
 // orientation Exp(delta) R_ref: X_C = R_ref^T Exp(-delta) (p - c).
 struct EdgeDistance {
   EdgeDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& l, const Eigen::Matrix3d& r_ref,
-               const Intrinsics& k)
-      : p_(p), l_(l), laser_to_optical_(r_ref.transpose()), k_(k) {}
+               const Intrinsics& k, double weight)
+      : p_(p), l_(l), laser_to_optical_(r_ref.transpose()), k_(k), weight_(weight) {}
 
   template <typename T>
   bool operator()(const T* delta, const T* c, T* residual) const {
@@ -45,7 +45,7 @@ struct EdgeDistance {
     if (!(x[2] > T(1e-6))) return false;  // behind the camera: not a usable step
     const T u = k_.fx * x[0] / x[2] + k_.cx;
     const T v = k_.fy * x[1] / x[2] + k_.cy;
-    residual[0] = l_.x() * u + l_.y() * v + l_.z();
+    residual[0] = T(weight_) * (l_.x() * u + l_.y() * v + l_.z());
     return true;
   }
 
@@ -53,11 +53,67 @@ struct EdgeDistance {
   Eigen::Vector3d p_, l_;
   Eigen::Matrix3d laser_to_optical_;
   Intrinsics k_;
+  double weight_;
+};
+
+// The stereo term for one edge (step 2b): the laser's board line through E and F, taken into
+// the left camera, meets the plane through the left camera's centre and the edge's left-image
+// line l at P, a point of the board's 3D edge as the left image and the laser see it; P's
+// projection into the right image must lie on the edge's right-image line r (signed distance,
+// px, times `weight`). Where along the line E and F lie does not enter: only the line's offset
+// and direction, which the laser measures from every beam on the board.
+struct StereoEdgeDistance {
+  StereoEdgeDistance(const Eigen::Vector3d& e, const Eigen::Vector3d& f, const Eigen::Vector3d& l,
+                     const Eigen::Vector3d& r, const Eigen::Matrix3d& r_ref, const Intrinsics& k,
+                     double baseline, double weight)
+      : e_(e), f_(f), r_(r), laser_to_optical_(r_ref.transpose()), k_(k), baseline_(baseline),
+        weight_(weight) {
+    // The plane through the optical centre and the image line l: (K^T l) . X = 0.
+    n_ = Eigen::Vector3d(l.x() * k.fx, l.y() * k.fy, l.x() * k.cx + l.y() * k.cy + l.z());
+  }
+
+  template <typename T>
+  void toCamera(const T* delta, const T* c, const Eigen::Vector3d& p, T* x) const {
+    const T d[3] = {T(p.x()) - c[0], T(p.y()) - c[1], T(p.z()) - c[2]};
+    const T minus_delta[3] = {-delta[0], -delta[1], -delta[2]};
+    T q[3];
+    ceres::AngleAxisRotatePoint(minus_delta, d, q);
+    for (int i = 0; i < 3; ++i)
+      x[i] = laser_to_optical_(i, 0) * q[0] + laser_to_optical_(i, 1) * q[1] +
+             laser_to_optical_(i, 2) * q[2];
+  }
+
+  template <typename T>
+  bool operator()(const T* delta, const T* c, T* residual) const {
+    T x0[3], x1[3];
+    toCamera(delta, c, e_, x0);
+    toCamera(delta, c, f_, x1);
+    const T u[3] = {x1[0] - x0[0], x1[1] - x0[1], x1[2] - x0[2]};
+    const T den = T(n_.x()) * u[0] + T(n_.y()) * u[1] + T(n_.z()) * u[2];
+    const T num = T(n_.x()) * x0[0] + T(n_.y()) * x0[1] + T(n_.z()) * x0[2];
+    // The line nearly in the plane (|cos| below 1e-3): no usable crossing.
+    const T scale = T(n_.norm()) * ceres::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    if (!(ceres::abs(den) > T(1e-3) * scale)) return false;
+    const T s = -num / den;
+    const T p[3] = {x0[0] + s * u[0] - T(baseline_), x0[1] + s * u[1], x0[2] + s * u[2]};
+    if (!(p[2] > T(1e-6))) return false;
+    const T px = k_.fx * p[0] / p[2] + k_.cx;
+    const T py = k_.fy * p[1] / p[2] + k_.cy;
+    residual[0] = T(weight_) * (r_.x() * px + r_.y() * py + r_.z());
+    return true;
+  }
+
+ private:
+  Eigen::Vector3d e_, f_, r_, n_;
+  Eigen::Matrix3d laser_to_optical_;
+  Intrinsics k_;
+  double baseline_, weight_;
 };
 
 struct Usable {
   int index;  // in the input
   PoseObservation pose;
+  bool stereo = false;  // the stereo term is used for this pose
 };
 
 // The camera's pose in the laser frame, as the solver holds it.
@@ -79,30 +135,71 @@ struct State {
   }
 };
 
-// The residual blocks of all usable poses (E with l_AB, F with l_AC), owned by the problem.
+// The residual blocks of all usable poses, owned by the problem: eq. (7) (E with l_AB, F with
+// l_AC; weight w_left) for every pose, then the stereo term (weight w_right) for those that have
+// it. `weight` holds each block's weight, `stereo` whether it is a stereo block.
 struct Built {
   std::unique_ptr<ceres::Problem> problem;
   std::vector<ceres::CostFunction*> costs;  // owned by `problem`
+  std::vector<double> weight;
+  std::vector<char> stereo;
+};
+
+// Each block's weight, in build()'s order (empty: all 1), and the robust loss's scale in units
+// of the weighted residuals.
+struct Weights {
+  std::vector<double> block;
+  double loss_scale = 1.0;
+  double at(std::size_t i) const { return i < block.size() ? block[i] : 1.0; }
 };
 
 Built build(const std::vector<Usable>& poses, const Intrinsics& k, State& s,
-            const CalibrationOptions& o) {
+            const CalibrationOptions& o, const Weights& w, double baseline) {
   Built b;
   b.problem = std::make_unique<ceres::Problem>();
+  auto add = [&](ceres::CostFunction* cost, double weight, bool stereo) {
+    ceres::LossFunction* loss = nullptr;
+    if (o.loss == LossKind::kHuber) loss = new ceres::HuberLoss(w.loss_scale);
+    if (o.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(w.loss_scale);
+    b.problem->AddResidualBlock(cost, loss, s.delta, s.c);
+    b.costs.push_back(cost);
+    b.weight.push_back(weight);
+    b.stereo.push_back(stereo);
+  };
   for (const Usable& u : poses) {
     for (int end = 0; end < 2; ++end) {
       const Eigen::Vector3d& p = end == 0 ? u.pose.e : u.pose.f;
       const Eigen::Vector3d& l = end == 0 ? u.pose.l_ab : u.pose.l_ac;
-      auto* cost = new ceres::AutoDiffCostFunction<EdgeDistance, 1, 3, 3>(
-          new EdgeDistance(p, l, s.r_ref, k));
-      ceres::LossFunction* loss = nullptr;
-      if (o.loss == LossKind::kHuber) loss = new ceres::HuberLoss(o.loss_scale);
-      if (o.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(o.loss_scale);
-      b.problem->AddResidualBlock(cost, loss, s.delta, s.c);
-      b.costs.push_back(cost);
+      const double weight = w.at(b.costs.size());
+      add(new ceres::AutoDiffCostFunction<EdgeDistance, 1, 3, 3>(
+              new EdgeDistance(p, l, s.r_ref, k, weight)),
+          weight, false);
+    }
+  }
+  for (const Usable& u : poses) {
+    if (!u.stereo) continue;
+    for (int end = 0; end < 2; ++end) {
+      const Eigen::Vector3d& l = end == 0 ? u.pose.l_ab : u.pose.l_ac;
+      const Eigen::Vector3d& r = end == 0 ? u.pose.r_ab : u.pose.r_ac;
+      const double weight = w.at(b.costs.size());
+      add(new ceres::AutoDiffCostFunction<StereoEdgeDistance, 1, 3, 3>(new StereoEdgeDistance(
+              u.pose.e, u.pose.f, l, r, s.r_ref, k, baseline, weight)),
+          weight, true);
     }
   }
   return b;
+}
+
+// The unweighted residual of every block at the state the problem holds; false if one fails.
+bool rawResiduals(const Built& b, const State& s, std::vector<double>& out) {
+  const double* params[2] = {s.delta, s.c};
+  out.resize(b.costs.size());
+  for (std::size_t i = 0; i < b.costs.size(); ++i) {
+    double r = 0;
+    if (!b.costs[i]->Evaluate(params, &r, nullptr)) return false;
+    out[i] = r / b.weight[i];
+  }
+  return true;
 }
 
 ceres::Solver::Summary solve(ceres::Problem& problem, const CalibrationOptions& o) {
@@ -151,7 +248,8 @@ Extrinsics fromLaserToCamera(const Eigen::Isometry3d& laser_to_camera) {
 }
 
 CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, const Intrinsics& k,
-                                    const Extrinsics& init, const CalibrationOptions& o) {
+                                    const Extrinsics& init, const CalibrationOptions& o,
+                                    double baseline) {
   CalibrationResult res;
   res.estimate = init;
   res.residuals.assign(poses.size(), PoseResidual{false, kNaN, kNaN});
@@ -202,7 +300,21 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
       skip(i, "E or F is not in front of the camera at the initial guess");
       continue;
     }
-    usable.push_back({static_cast<int>(i), p});
+    Usable u{static_cast<int>(i), p, false};
+    if (o.use_right_image && p.has_right) {
+      if (!(baseline > 0.0) || !std::isfinite(baseline)) {
+        res.status = CalibrationStatus::kFailed;
+        res.message = "poses carry right-image edges but the stereo baseline is not positive";
+        return res;
+      }
+      const double rab = p.r_ab.head<2>().norm(), rac = p.r_ac.head<2>().norm();
+      if (p.r_ab.allFinite() && p.r_ac.allFinite() && rab > 1e-12 && rac > 1e-12) {
+        u.pose.r_ab /= rab;
+        u.pose.r_ac /= rac;
+        u.stereo = true;
+      }
+    }
+    usable.push_back(u);
   }
   const int n = static_cast<int>(usable.size());
   res.used_poses = n;
@@ -216,29 +328,125 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
     return res;
   }
 
-  // 2. LM from the initial guess, then again re-centred on the estimate.
+  // 2. LM from the initial guess (every residual weighted 1), then again re-centred on the
+  // estimate. 2b. With the stereo term, between the two: each kind of residual is weighted by the
+  // inverse of its RMS at the estimate so far, twice (re-solving in between).
   State s;
   s.r_ref = init.R.transpose();
   const Eigen::Vector3d c0 = -init.R.transpose() * init.t;
   for (int i = 0; i < 3; ++i) s.c[i] = c0[i];
-  Built b = build(usable, k, s, o);
+  // A pose whose laser line does not cross an edge's plane at the guess gives no stereo term.
+  int n_stereo = 0;
+  for (Usable& u : usable) {
+    if (!u.stereo) continue;
+    const double* params[2] = {s.delta, s.c};
+    double r = 0;
+    for (int end = 0; end < 2 && u.stereo; ++end) {
+      const StereoEdgeDistance f(u.pose.e, u.pose.f, end == 0 ? u.pose.l_ab : u.pose.l_ac,
+                                 end == 0 ? u.pose.r_ab : u.pose.r_ac, s.r_ref, k, baseline, 1.0);
+      u.stereo = f(params[0], params[1], &r) && std::isfinite(r);
+    }
+    n_stereo += u.stereo ? 1 : 0;
+  }
+  res.stereo_poses = n_stereo;
+  Weights w;
+  w.loss_scale = o.loss_scale;
+  Built b = build(usable, k, s, o, w, baseline);
   const ceres::Solver::Summary first = solve(*b.problem, o);
+  int iterations = static_cast<int>(first.iterations.size());
   s.recentre();
-  b = build(usable, k, s, o);
+  std::vector<double> raw;
+  auto kindRms = [&](bool stereo) {
+    double ss = 0;
+    int count = 0;
+    for (std::size_t i = 0; i < raw.size(); ++i)
+      if (static_cast<bool>(b.stereo[i]) == stereo) {
+        ss += raw[i] * raw[i];
+        ++count;
+      }
+    return count > 0 ? std::sqrt(ss / count) : kNaN;
+  };
+  bool spans = false;
+  for (const Usable& u : usable) spans = spans || u.pose.e_span.norm() > 0 || u.pose.f_span.norm() > 0;
+  for (int pass = 0; pass < 2 && (n_stereo > 0 || spans); ++pass) {
+    b = build(usable, k, s, o, w, baseline);
+    if (!rawResiduals(b, s, raw)) break;
+    // Each end's expected spread: its laser interval seen in the image (uniform: length / sqrt
+    // 12) and the image edge's own noise; the stereo residuals: their RMS. Then each kind is
+    // scaled so that its weighted residuals have unit RMS.
+    const Extrinsics now = s.extrinsics();
+    const double edge_sigma =
+        n_stereo > 0 ? std::max(kindRms(true), 1e-3) : o.edge_sigma_px;
+    std::vector<double> sigma(raw.size(), edge_sigma);
+    for (std::size_t j = 0; j < usable.size(); ++j) {
+      const PoseObservation& p = usable[j].pose;
+      for (int end = 0; end < 2; ++end) {
+        const Eigen::Vector3d& x = end == 0 ? p.e : p.f;
+        const Eigen::Vector3d& h = 0.5 * (end == 0 ? p.e_span : p.f_span);
+        const Eigen::Vector3d& l = end == 0 ? p.l_ab : p.l_ac;
+        const double spread = projectedDistance(now, k, x + h, l) - projectedDistance(now, k, x - h, l);
+        if (std::isfinite(spread))
+          sigma[2 * j + end] = std::hypot(edge_sigma, spread / std::sqrt(12.0));
+      }
+    }
+    double norm2[2] = {0, 0};
+    int count[2] = {0, 0};
+    for (std::size_t i = 0; i < raw.size(); ++i) {
+      const int kind = b.stereo[i] ? 1 : 0;
+      norm2[kind] += raw[i] * raw[i] / (sigma[i] * sigma[i]);
+      ++count[kind];
+    }
+    w.block.assign(raw.size(), 1.0);
+    for (std::size_t i = 0; i < raw.size(); ++i) {
+      const int kind = b.stereo[i] ? 1 : 0;
+      const double kappa = std::max(std::sqrt(norm2[kind] / count[kind]), 1e-3);
+      w.block[i] = 1.0 / (kappa * sigma[i]);
+    }
+    // loss_scale is px of eq. (7): in units of its RMS at the first estimate.
+    if (pass == 0) w.loss_scale = o.loss_scale / std::max(kindRms(false), 1e-3);
+    b = build(usable, k, s, o, w, baseline);
+    iterations += static_cast<int>(solve(*b.problem, o).iterations.size());
+    s.recentre();
+  }
+  b = build(usable, k, s, o, w, baseline);
   const ceres::Solver::Summary second = solve(*b.problem, o);
-  res.iterations = static_cast<int>(first.iterations.size() + second.iterations.size());
-  // The second run starts at the first one's end: its convergence is the estimate's.
+  res.iterations = iterations + static_cast<int>(second.iterations.size());
+  // The last run starts at the one before's end: its convergence is the estimate's.
   res.converged = second.termination_type == ceres::CONVERGENCE;
   res.final_cost = second.final_cost;
-  const int m = 2 * n;
-  res.residual_sigma = m > 6 ? std::sqrt(2.0 * second.final_cost / (m - 6)) : kNaN;
+  const int m = static_cast<int>(b.costs.size());
   const Extrinsics estimate = s.extrinsics();
+  // Re-centred on the estimate (delta = 0) for the residuals, the Jacobian and the covariance,
+  // without the robust loss: it guards the estimate against outliers, while the covariance is
+  // that of the weighted least squares at the estimate, scaled by the weighted residuals'
+  // variance (the robust cost would understate it).
+  s.recentre();
+  CalibrationOptions plain = o;
+  plain.loss = LossKind::kNone;
+  b = build(usable, k, s, plain, w, baseline);
+  if (rawResiduals(b, s, raw)) {
+    double ss = 0;
+    for (std::size_t i = 0; i < raw.size(); ++i) ss += std::pow(raw[i] * b.weight[i], 2);
+    res.residual_sigma = m > 6 ? std::sqrt(ss / (m - 6)) : kNaN;
+    if (n_stereo > 0) {
+      res.left_rms_px = kindRms(false);
+      res.right_rms_px = kindRms(true);
+    }
+  }
 
-  for (const Usable& u : usable) {
-    PoseResidual& r = res.residuals[u.index];
-    r.used = true;
-    r.ab = projectedDistance(estimate, k, u.pose.e, u.pose.l_ab);
-    r.ac = projectedDistance(estimate, k, u.pose.f, u.pose.l_ac);
+  {
+    std::size_t next = 2 * usable.size();  // the stereo blocks follow eq. (7)'s
+    for (const Usable& u : usable) {
+      PoseResidual& r = res.residuals[u.index];
+      r.used = true;
+      r.ab = projectedDistance(estimate, k, u.pose.e, u.pose.l_ab);
+      r.ac = projectedDistance(estimate, k, u.pose.f, u.pose.l_ac);
+      if (u.stereo && next + 1 < raw.size()) {
+        r.right_ab = raw[next];
+        r.right_ac = raw[next + 1];
+        next += 2;
+      }
+    }
   }
   if (!second.IsSolutionUsable() || !res.converged) {
     res.status = CalibrationStatus::kFailed;
@@ -246,7 +454,8 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
     return res;
   }
 
-  // 3. Observability from the raw Jacobian at the estimate (delta = 0 after re-centring).
+  // 3. Observability from the raw (unweighted) Jacobian at the estimate (delta = 0 after
+  // re-centring).
   Eigen::MatrixXd jac(m, 6);
   {
     const double* params[2] = {s.delta, s.c};
@@ -259,8 +468,8 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
         return res;
       }
       for (int j = 0; j < 3; ++j) {
-        jac(i, j) = jd[j];
-        jac(i, 3 + j) = jc[j];
+        jac(i, j) = jd[j] / b.weight[i];
+        jac(i, 3 + j) = jc[j] / b.weight[i];
       }
     }
   }
@@ -351,8 +560,10 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
   double ss = 0;
   for (const PoseResidual& r : res.residuals)
     if (r.used) ss += r.ab * r.ab + r.ac * r.ac;
-  res.message =
-      format("%d poses, %d iterations, residual %.3f px RMS", n, res.iterations, std::sqrt(ss / m));
+  res.message = format("%d poses, %d iterations, residual %.3f px RMS", n, res.iterations,
+                       std::sqrt(ss / (2 * n)));
+  if (n_stereo > 0)
+    res.message += format(" (right image: %.3f px RMS on %d poses)", res.right_rms_px, n_stereo);
   return res;
 }
 

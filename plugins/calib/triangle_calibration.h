@@ -81,13 +81,28 @@ struct PoseObservation {
   Eigen::Vector3d f = Eigen::Vector3d::Zero();
   Eigen::Vector3d l_ab = Eigen::Vector3d(1, 0, 0);
   Eigen::Vector3d l_ac = Eigen::Vector3d(1, 0, 0);
+  // Optional: where along the scan line each edge may lie (board_laser.h's e_span, f_span, z = 0):
+  // each end is weighed by its interval as seen in the image (step 2b). Zero: by the residuals
+  // alone.
+  Eigen::Vector3d e_span = Eigen::Vector3d::Zero();
+  Eigen::Vector3d f_span = Eigen::Vector3d::Zero();
+  // Optional (the stereo term, step 2b): the same two edges in the right image of the rectified
+  // pair, same conventions. has_right = false: this pose gives eq. (7)'s two equations only.
+  bool has_right = false;
+  Eigen::Vector3d r_ab = Eigen::Vector3d(1, 0, 0);
+  Eigen::Vector3d r_ac = Eigen::Vector3d(1, 0, 0);
 };
 
 enum class LossKind { kNone, kHuber, kCauchy };
 
 struct CalibrationOptions {
   LossKind loss = LossKind::kHuber;
-  double loss_scale = 1.0;  // px: residuals beyond this are down-weighted
+  double loss_scale = 1.0;  // px of eq. (7): residuals beyond this are down-weighted
+  // The stereo term (step 2b) for the poses that carry right-image edges; false: eq. (7) alone,
+  // the paper's method (for ablation).
+  bool use_right_image = true;
+  // px, the image edges' own noise in the weights of step 2b when no stereo term measures it.
+  double edge_sigma_px = 0.1;
   int max_iterations = 200;
   // Observability (step 3): the image noise at which the uncertainty is judged, and the limits.
   double observability_pixel_sigma = 1.0;  // px
@@ -105,6 +120,8 @@ enum class CalibrationStatus {
 struct PoseResidual {
   bool used = false;          // false: the pose was not usable (then the distances are NaN)
   double ab = 0.0, ac = 0.0;  // px, signed distance of proj(E) to l_AB and of proj(F) to l_AC
+  // px, the stereo term's residuals in the right image (NaN when the pose has none).
+  double right_ab = NAN, right_ac = NAN;
 };
 
 struct CalibrationResult {
@@ -115,6 +132,10 @@ struct CalibrationResult {
   int iterations = 0;           // LM iterations, both runs
   double final_cost = 0.0;      // Ceres' cost, 1/2 sum rho(d^2), px^2
   double residual_sigma = 0.0;  // px, s = sqrt(2 cost / (2N - 6)); NaN for N = 3
+  // With the stereo term: the RMS of each kind of residual at the estimate (px), which weigh
+  // them (step 2b); 0 and NaN without.
+  int stereo_poses = 0;
+  double left_rms_px = NAN, right_rms_px = NAN;
   int used_poses = 0;
   // One per input pose, in input order, at the solver's estimate (for a refused or failed
   // result too, as a diagnosis).
@@ -127,8 +148,11 @@ struct CalibrationResult {
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Constant(NAN);
 };
 
+// `baseline`: the rectified pair's (metres, the right camera at +baseline along the left
+// camera's x axis); needed only by poses with right-image edges.
 CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, const Intrinsics& K,
-                                    const Extrinsics& init, const CalibrationOptions& options = {});
+                                    const Extrinsics& init, const CalibrationOptions& options = {},
+                                    double baseline = 0.0);
 
 // calibration.yaml's laser_to_camera (camera pose in the laser frame: X_L = R X_C + t).
 Eigen::Isometry3d toLaserToCamera(const Extrinsics& e);

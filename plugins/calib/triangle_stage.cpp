@@ -27,8 +27,8 @@ Eigen::Matrix3d bodyToOptical() {
   return r;
 }
 
-// The left image as 8-bit grey (a view when it is mono8).
-cv::Mat greyOf(const msg::Image& img) {
+// An image as 8-bit grey (a view when it is mono8); `which` names it in the error.
+cv::Mat greyOf(const msg::Image& img, const char* which = "left") {
   const int w = static_cast<int>(img.width), h = static_cast<int>(img.height);
   auto* data = const_cast<std::uint8_t*>(img.data.data());
   if (img.encoding == "mono8") return cv::Mat(h, w, CV_8UC1, data, img.step);
@@ -38,8 +38,8 @@ cv::Mat greyOf(const msg::Image& img) {
   } else if (img.encoding == "bgr8") {
     cv::cvtColor(cv::Mat(h, w, CV_8UC3, data, img.step), grey, cv::COLOR_BGR2GRAY);
   } else {
-    throw RuntimeError("stereo frame: left image has encoding '" + img.encoding +
-                       "', expected mono8, rgb8 or bgr8");
+    throw RuntimeError(std::string("stereo frame: ") + which + " image has encoding '" +
+                       img.encoding + "', expected mono8, rgb8 or bgr8");
   }
   return grey;
 }
@@ -122,6 +122,7 @@ void TriangleCalibrationStage::configure(StageContext& ctx) {
   laser_.min_points = p.get<int>("min_points");
   laser_.max_line_residual = p.get<double>("max_line_residual");
   solver_.loss_scale = p.get<double>("loss_scale");
+  solver_.use_right_image = p.get<bool>("use_right_image");
   for (const std::string& problem : {checkOptions(laser_), checkOptions(edges_)}) {
     if (!problem.empty()) throw InputError("params: " + problem);
   }
@@ -134,6 +135,7 @@ void TriangleCalibrationStage::configure(StageContext& ctx) {
   pictures_ = output("pictures");
   ctx.counter("poses_used");
   ctx.counter("poses_skipped");
+  ctx.counter("poses_without_right_edges");
 }
 
 void TriangleCalibrationStage::process(const Input& input) {
@@ -189,6 +191,26 @@ void TriangleCalibrationStage::finish() {
       o.f = Eigen::Vector3d(segments[i]->f.x(), segments[i]->f.y(), 0.0);
       o.l_ab = edges[i]->ab.abc;
       o.l_ac = edges[i]->ac.abc;
+      o.e_span = Eigen::Vector3d(segments[i]->e_span.x(), segments[i]->e_span.y(), 0.0);
+      o.f_span = Eigen::Vector3d(segments[i]->f_span.x(), segments[i]->f_span.y(), 0.0);
+      if (solver_.use_right_image) {
+        std::string why;
+        std::optional<BoardEdges> right;
+        if (f.right.width == 0 || f.right.height == 0)
+          why = "the frame has no right image";
+        else
+          right = detectBoardEdges(greyOf(f.right, "right"), edges_, &why);
+        if (right) {
+          o.has_right = true;
+          o.r_ab = right->ab.abc;
+          o.r_ac = right->ac.abc;
+        } else {
+          ctx_->counter("poses_without_right_edges").add();
+          ctx_->log().warn("board pose {} (frame at {:.3f} s): no edges in the right image ({}); "
+                           "eq. (7) alone for it", i, toSeconds(f.header.stamp), why);
+          pose["right_image"] = why;
+        }
+      }
       observations.push_back(o);
       observation_frame.push_back(static_cast<int>(i));
       pose["used"] = true;
@@ -199,7 +221,7 @@ void TriangleCalibrationStage::finish() {
     poses.push_back(pose);
   }
 
-  const CalibrationResult r = calibrateTriangle(observations, k, init, solver_);
+  const CalibrationResult r = calibrateTriangle(observations, k, init, solver_, stereo.baseline);
   const bool ok = r.status == CalibrationStatus::kOk;
   double sum2 = 0.0;
   int n = 0;
@@ -212,6 +234,8 @@ void TriangleCalibrationStage::finish() {
     }
     ctx_->counter("poses_used").add();
     pose["residual_px"] = {r.residuals[j].ab, r.residuals[j].ac};
+    if (std::isfinite(r.residuals[j].right_ab))
+      pose["right_residual_px"] = {r.residuals[j].right_ab, r.residuals[j].right_ac};
     sum2 += r.residuals[j].ab * r.residuals[j].ab + r.residuals[j].ac * r.residuals[j].ac;
     n += 2;
   }
@@ -231,6 +255,8 @@ void TriangleCalibrationStage::finish() {
     report["rotation_sigma_deg"] = {r.rotation_sigma_deg.x(), r.rotation_sigma_deg.y(),
                                     r.rotation_sigma_deg.z()};
     report["residual_rms_px"] = rms;
+    report["stereo_poses"] = r.stereo_poses;
+    if (r.stereo_poses > 0) report["right_residual_rms_px"] = r.right_rms_px;
     report["iterations"] = r.iterations;
     report["converged"] = r.converged;
   }
