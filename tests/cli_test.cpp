@@ -9,12 +9,15 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <nlohmann/json.hpp>
 
 #include "test_support.h"
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
@@ -690,46 +693,132 @@ TEST_F(CliTest, PaperRoomLaserSlamBothMatchersWithinThreeCentimetres) {
   EXPECT_GT(odometry, 0.0);
 }
 
-// Issue 15 (in progress): `strata calibrate` on a simulated capture of the triangle board
-// (scenes/calib_board.yaml: 20 poses, the paper room's 0.5 deg laser and camera), from a guess
-// 10 cm and 10 deg off. The issue's bound for 20 poses is 5 mm and 0.2 deg; the 0.5 deg beam
-// spacing leaves the board's edges uncertain by up to 9 mm along the board at 2 m, and this
-// capture reaches 8.9 mm and 0.29 deg: the test holds that (1.5 cm, 0.5 deg) until the method
-// reaches the issue's bound.
-TEST_F(CliTest, CalibrateRecoversTheSimulatedMountFromTwentyBoardPoses) {
+// Issue 15: `strata calibrate` on simulated captures of the triangle board
+// (scenes/calib_board.yaml: the paper room's 0.5 deg laser and stereo camera), from a guess 10 cm
+// and 10 deg off. The issue's bounds: 10 poses within 1 cm and 0.3 deg, 20 poses within 5 mm and
+// 0.2 deg (position: the distance between the estimated and true camera positions; rotation: the
+// angle of R_est R_true^T). tools/calib_accuracy.py gives the same over 20 seeds.
+
+// laser_to_camera of a calibration.yaml.
+Eigen::Isometry3d extrinsicsOf(const std::string& file) {
+  const std::string text = readFile(file);
+  const auto at = text.find("laser_to_camera:");
+  EXPECT_NE(at, std::string::npos) << file;
+  Eigen::Matrix3d r;
+  double t[3] = {0, 0, 0};
+  const int got = std::sscanf(
+      text.c_str() + text.find("rotation: [", at),
+      "rotation: [%lf, %lf, %lf, %lf, %lf, %lf, %lf, %lf, %lf] translation: [%lf, %lf, %lf]",
+      &r(0, 0), &r(0, 1), &r(0, 2), &r(1, 0), &r(1, 1), &r(1, 2), &r(2, 0), &r(2, 1), &r(2, 2),
+      &t[0], &t[1], &t[2]);
+  EXPECT_EQ(got, 12) << text;
+  Eigen::Isometry3d e = Eigen::Isometry3d::Identity();
+  e.linear() = r;
+  e.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
+  return e;
+}
+
+struct CalibrationError {
+  double position = 0;                                  // m
+  double angle = 0;                                     // deg
+  Eigen::Vector3d dpos = Eigen::Vector3d::Zero();       // m, laser frame
+  Eigen::Vector3d drot = Eigen::Vector3d::Zero();       // deg, R_est = Exp(drot) R_true
+};
+
+CalibrationError calibrationError(const std::string& estimate, const std::string& truth) {
+  const Eigen::Isometry3d e = extrinsicsOf(estimate), t = extrinsicsOf(truth);
+  CalibrationError c;
+  c.dpos = e.translation() - t.translation();
+  c.position = c.dpos.norm();
+  const Eigen::AngleAxisd aa(e.linear() * t.linear().transpose());
+  c.drot = aa.axis() * aa.angle() * 180.0 / M_PI;
+  c.angle = std::abs(aa.angle()) * 180.0 / M_PI;
+  return c;
+}
+
+TEST_F(CliTest, CalibrateRecoversTheSimulatedMountFromTenAndTwentyBoardPoses) {
   if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
-  const std::string capture = (dir_ / "capture").string();
-  const auto sim = strata({"sim", STRATA_SOURCE_DIR "/scenes/calib_board.yaml", capture});
-  ASSERT_EQ(sim.exit_code, 0) << sim.err;
-  const std::string out = (dir_ / "result" / "calibration.yaml").string();
-  const auto r = strata({"calibrate", capture, "--init", "0.1,0.1,0.33,10,-10,10", "--out", out});
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  auto pose = [](const std::string& file) {
-    const std::string text = readFile(file);
-    const auto at = text.find("translation: [");
-    EXPECT_NE(at, std::string::npos) << text;
-    double x = 0, y = 0, z = 0;
-    std::sscanf(text.c_str() + at, "translation: [%lf, %lf, %lf]", &x, &y, &z);
-    return Eigen::Vector3d(x, y, z);
+  struct Case {
+    int poses;
+    double metres, degrees;
   };
-  const Eigen::Vector3d truth = pose(capture + "/calibration.yaml");
-  const Eigen::Vector3d estimate = pose(out);
-  EXPECT_LT((estimate - truth).norm(), 0.015) << estimate.transpose() << " vs " << truth.transpose();
-  const auto report = nlohmann::json::parse(readFile(dir_ / "result" / "calibration_report.json"));
-  EXPECT_EQ(report["status"], "ok");
-  EXPECT_EQ(report["used_poses"].get<int>(), 20);
-  // The estimate's angles (the camera body in the laser frame) against the true mount's: 0.
-  for (int i = 3; i < 6; ++i) {
-    EXPECT_LT(std::abs(report["estimate"][i].get<double>()), 0.5) << "angle " << i;
+  for (const Case c : {Case{20, 0.005, 0.2}, Case{10, 0.01, 0.3}}) {
+    SCOPED_TRACE(std::to_string(c.poses) + " poses");
+    const std::string capture = (dir_ / ("capture" + std::to_string(c.poses))).string();
+    const auto sim = strata({"sim", STRATA_SOURCE_DIR "/scenes/calib_board.yaml", capture, "--set",
+                             "calibration.poses.count=" + std::to_string(c.poses)});
+    ASSERT_EQ(sim.exit_code, 0) << sim.err;
+    const fs::path result = dir_ / ("result" + std::to_string(c.poses));
+    const std::string out = (result / "calibration.yaml").string();
+    const auto r =
+        strata({"calibrate", capture, "--init", "0.1,0.1,0.33,10,-10,10", "--out", out});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const CalibrationError err = calibrationError(out, capture + "/calibration.yaml");
+    EXPECT_LE(err.position, c.metres) << err.dpos.transpose();
+    EXPECT_LE(err.angle, c.degrees) << err.drot.transpose();
+    const auto report = nlohmann::json::parse(readFile(result / "calibration_report.json"));
+    EXPECT_EQ(report["status"], "ok");
+    EXPECT_EQ(report["used_poses"].get<int>(), c.poses);
+    EXPECT_EQ(report["stereo_poses"].get<int>(), c.poses);
+    std::size_t pictures = 0;
+    for (const auto& e : fs::directory_iterator(result / "calibration_poses")) {
+      pictures += e.path().extension() == ".png";
+    }
+    EXPECT_EQ(pictures, static_cast<std::size_t>(c.poses));
   }
-  // Standard deviations reported, of the size of the error.
-  EXPECT_GT(report["position_sigma_m"][2].get<double>(), 0.001);
-  EXPECT_LT(report["position_sigma_m"][2].get<double>(), 0.03);
-  std::size_t pictures = 0;
-  for (const auto& e : fs::directory_iterator(dir_ / "result" / "calibration_poses")) {
-    pictures += e.path().extension() == ".png";
+  // The paper's eq. (7) alone (the left image only): also a usable answer, but a worse one.
+  const std::string capture = (dir_ / "capture20").string();
+  const fs::path result = dir_ / "left_only";
+  const auto r = strata({"calibrate", capture, "--init", "0.1,0.1,0.33,10,-10,10", "--out",
+                         (result / "calibration.yaml").string(), "--set",
+                         "calibrate.use_right_image=false"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto report = nlohmann::json::parse(readFile(result / "calibration_report.json"));
+  EXPECT_EQ(report["stereo_poses"].get<int>(), 0);
+  const CalibrationError left =
+      calibrationError((result / "calibration.yaml").string(), capture + "/calibration.yaml");
+  const CalibrationError both = calibrationError((dir_ / "result20" / "calibration.yaml").string(),
+                                                 capture + "/calibration.yaml");
+  EXPECT_GT(left.position, both.position);
+  EXPECT_LT(left.position, 0.02);
+}
+
+// The reported standard deviations against the error actually measured: over 20 seeds of the
+// 20-pose capture, per component (x, y, z, roll, pitch, yaw), the RMS error lies within a factor
+// of 2 of the mean reported standard deviation.
+TEST_F(CliTest, CalibrateStandardDeviationsMatchTheErrorOverTwentySeeds) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  constexpr int kSeeds = 20;
+  Eigen::Matrix<double, 6, 1> err2 = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix<double, 6, 1> sigma = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const std::string capture = (dir_ / ("seed" + std::to_string(seed))).string();
+    ASSERT_EQ(strata({"sim", STRATA_SOURCE_DIR "/scenes/calib_board.yaml", capture, "--set",
+                      "seed=" + std::to_string(seed)})
+                  .exit_code,
+              0);
+    const fs::path result = dir_ / ("seed" + std::to_string(seed) + "_result");
+    const auto r = strata({"calibrate", capture, "--init", "0.1,0.1,0.33,10,-10,10", "--out",
+                           (result / "calibration.yaml").string(), "--set",
+                           "calibrate.pictures=''"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const CalibrationError e =
+        calibrationError((result / "calibration.yaml").string(), capture + "/calibration.yaml");
+    const auto report = nlohmann::json::parse(readFile(result / "calibration_report.json"));
+    for (int i = 0; i < 3; ++i) {
+      err2(i) += e.dpos(i) * e.dpos(i);
+      err2(3 + i) += e.drot(i) * e.drot(i);
+      sigma(i) += report["position_sigma_m"][i].get<double>();
+      sigma(3 + i) += report["rotation_sigma_deg"][i].get<double>();
+    }
   }
-  EXPECT_EQ(pictures, 20u);
+  const char* names[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
+  for (int i = 0; i < 6; ++i) {
+    const double ratio = std::sqrt(err2(i) / kSeeds) / (sigma(i) / kSeeds);
+    EXPECT_GE(ratio, 0.5) << names[i];
+    EXPECT_LE(ratio, 2.0) << names[i];
+  }
 }
 
 // Bad captures are located errors, exit 2: a missing image, a scan line of the wrong size, an

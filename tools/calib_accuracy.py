@@ -5,6 +5,7 @@ it from an initial guess, and compare the estimate with the capture's true calib
 
     tools/calib_accuracy.py --poses 10,20 --seeds 1-20 --out out/calib_accuracy
     tools/calib_accuracy.py --poses 20 --seeds 1-5 --set calibration.board.base=1.0
+    tools/calib_accuracy.py --poses 20 --calibrate-set calibrate.use_right_image=false
 
 Prints, per pose count, a markdown row: the position error |c_est - c_true| (m) and the rotation
 error (the angle of R_est R_true^T, deg), median and largest over the seeds, how many seeds meet
@@ -71,6 +72,8 @@ def run_one(args, poses, seed):
         return {"poses": poses, "seed": seed, "error": "sim: " + r.stderr.strip()[-400:]}
     calib = [args.strata, "calibrate", cap, "--init", args.init,
              "--out", os.path.join(cal, "calibration.yaml")]
+    for s in args.calibrate_set or []:
+        calib += ["--set", s]
     r = subprocess.run(calib, capture_output=True, text=True)
     report_file = os.path.join(cal, "calibration_report.json")
     if r.returncode != 0 or not os.path.isfile(report_file):
@@ -110,6 +113,8 @@ def main(argv):
     p.add_argument("--bound", action="append", default=[],
                    help="POSES:METRES:DEG, e.g. 10:0.01:0.3 (repeatable)")
     p.add_argument("--set", action="append", help="a strata sim override (repeatable)")
+    p.add_argument("--calibrate-set", action="append",
+                   help="a strata calibrate --set, e.g. calibrate.use_right_image=false")
     p.add_argument("--out", default="out/calib_accuracy")
     p.add_argument("-j", type=int, default=os.cpu_count() or 1)
     p.add_argument("--json", help="write every run's numbers to this file")

@@ -7,7 +7,7 @@
 //   strata info FILE [--driver TYPE] [--set param=value]... [--json]
 //   strata eval traj EST GT [--max-dt S] [--stamp-tolerance S] [--json]   (or eval A B)
 //   strata sim SCENE OUT_DIR [--seed N] [--force]
-//   strata calibrate CAPTURE [--init x,y,z,roll,pitch,yaw] [--out calibration.yaml]
+//   strata calibrate CAPTURE [--init x,y,z,roll,pitch,yaw] [--out calibration.yaml] [--set S.P=V]
 //
 // Exit codes: 0 ok, 1 runtime failure, 2 bad input (file, flag, pipeline),
 // 130 interrupted by SIGINT (every stage still finished; outputs marked partial).
@@ -326,6 +326,7 @@ struct CalibrateArgs {
   std::string capture;
   std::string init;
   std::string out = "calibration.yaml";
+  std::vector<std::string> sets;  // --set STAGE.PARAM=VALUE on the embedded pipeline
   bool progress = false;
 };
 
@@ -375,6 +376,7 @@ int cmdCalibrate(const CalibrateArgs& args) {
   sets.push_back("calibrate.path=" + out.string());
   sets.push_back("calibrate.report=" + (dir / "calibration_report.json").string());
   sets.push_back("calibrate.pictures=" + (dir / "calibration_poses").string());
+  sets.insert(sets.end(), args.sets.begin(), args.sets.end());
   PluginRegistry registry = loadRegistry(true);
   auto doc = strata::runtime::loadPipelineText(kCalibratePipeline, "strata calibrate",
                                                strata::runtime::parseOverrides(sets));
@@ -516,6 +518,10 @@ int main(int argc, char** argv) {
   calibrate->add_option("--out", calibrate_args.out,
                         "calibration.yaml to write; calibration_report.json and "
                         "calibration_poses/ land beside it");
+  calibrate->add_option("--set", calibrate_args.sets,
+                        "STAGE.PARAM=VALUE: a param of the embedded pipeline's stages, "
+                        "'calibrate' (calib.triangle) or 'capture' (driver.dataset), e.g. "
+                        "calibrate.use_right_image=false (repeatable)");
 
   strata::cli::NewPluginArgs new_plugin_args;
   auto* new_plugin = app.add_subcommand(

@@ -222,6 +222,19 @@ std::optional<BoardSegment> extractBoardSegment(const msg::LaserScan& scan,
     s.points = count;
     s.residual = line.rms;
     s.length = length;
+    {
+      const Eigen::Vector2d dir(-line.normal.y(), line.normal.x());
+      Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+      for (int i = a; i <= b; ++i) centroid += pts[i];
+      centroid /= count;
+      double sum_t2 = 0;
+      for (int i = a; i <= b; ++i) sum_t2 += std::pow(dir.dot(pts[i] - centroid), 2);
+      const double s2 = count > 2 ? count * line.rms * line.rms / (count - 2) : 0.0;
+      const double t[2] = {dir.dot(*e - centroid), dir.dot(*f - centroid)};
+      for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j)
+          s.line_cov(i, j) = s2 * (1.0 / count + (sum_t2 > 0 ? t[i] * t[j] / sum_t2 : 0.0));
+    }
     s.e_span = *e_span;
     s.f_span = *f_span;
     s.first_beam = f_last;

@@ -85,6 +85,10 @@ struct BoardSegment {
   // by its length as it appears in the image.
   Eigen::Vector2d e_span = Eigen::Vector2d::Zero();
   Eigen::Vector2d f_span = Eigen::Vector2d::Zero();
+  // The covariance (m^2) of the fitted line's offset across itself at E and at F (rows, columns:
+  // E, F), from the fit's residuals: s^2 (1/n + t_i t_j / sum t^2), t along the line from the
+  // points' centroid, s^2 = n rms^2 / (n - 2).
+  Eigen::Matrix2d line_cov = Eigen::Matrix2d::Zero();
   // The fitted line: n . p = d, |n| = 1, n pointing away from the laser (d > 0).
   Eigen::Vector2d normal = Eigen::Vector2d::UnitX();
   double distance = 0.0;

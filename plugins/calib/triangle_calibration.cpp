@@ -116,6 +116,39 @@ struct Usable {
   bool stereo = false;  // the stereo term is used for this pose
 };
 
+// One pose's residuals [eq. (7) at E, at F, then (with the stereo term) the stereo term at AB, at
+// AC], raw (px), multiplied by a lower-triangular whitening matrix W: W r has unit covariance
+// under the pose's error model (whitener() below).
+struct WhitenedPose {
+  WhitenedPose(const Usable& u, const Eigen::Matrix3d& r_ref, const Intrinsics& k, double baseline,
+               const Eigen::MatrixXd& w)
+      : eq_e_(u.pose.e, u.pose.l_ab, r_ref, k, 1.0),
+        eq_f_(u.pose.f, u.pose.l_ac, r_ref, k, 1.0),
+        st_e_(u.pose.e, u.pose.f, u.pose.l_ab, u.pose.r_ab, r_ref, k, baseline, 1.0),
+        st_f_(u.pose.e, u.pose.f, u.pose.l_ac, u.pose.r_ac, r_ref, k, baseline, 1.0),
+        stereo_(u.stereo),
+        w_(w) {}
+
+  template <typename T>
+  bool operator()(const T* delta, const T* c, T* out) const {
+    T raw[4];
+    if (!eq_e_(delta, c, &raw[0]) || !eq_f_(delta, c, &raw[1])) return false;
+    if (stereo_ && (!st_e_(delta, c, &raw[2]) || !st_f_(delta, c, &raw[3]))) return false;
+    const int n = stereo_ ? 4 : 2;
+    for (int i = 0; i < n; ++i) {
+      out[i] = T(0);
+      for (int j = 0; j <= i; ++j) out[i] += T(w_(i, j)) * raw[j];
+    }
+    return true;
+  }
+
+ private:
+  EdgeDistance eq_e_, eq_f_;
+  StereoEdgeDistance st_e_, st_f_;
+  bool stereo_;
+  Eigen::MatrixXd w_;
+};
+
 // The camera's pose in the laser frame, as the solver holds it.
 struct State {
   Eigen::Matrix3d r_ref = Eigen::Matrix3d::Identity();
@@ -200,6 +233,91 @@ bool rawResiduals(const Built& b, const State& s, std::vector<double>& out) {
     out[i] = r / b.weight[i];
   }
   return true;
+}
+
+// One pose's error model at state s (delta = 0): its raw residuals r (px) and their covariance
+// from the laser's ends, x = [E along the line, F along the line, the line across at E, across
+// at F] (metres), with covariance X: diag(|e_span|^2, |f_span|^2) / 12 (uniform) and the line
+// fit's line_cov: C_laser = G X G^T, G = dr/dx (central differences). The image lines' own
+// noise is added by whitener().
+struct PoseModel {
+  Eigen::VectorXd raw;
+  Eigen::MatrixXd laser_cov;
+  bool ok = false;
+};
+
+PoseModel poseModel(const Usable& u, const State& s, const Intrinsics& k, double baseline) {
+  const int n = u.stereo ? 4 : 2;
+  const double* params[2] = {s.delta, s.c};
+  auto rawAt = [&](const Eigen::Vector3d& e, const Eigen::Vector3d& f, Eigen::VectorXd& r) {
+    r.resize(n);
+    const EdgeDistance a(e, u.pose.l_ab, s.r_ref, k, 1.0), b(f, u.pose.l_ac, s.r_ref, k, 1.0);
+    bool ok = a(params[0], params[1], &r[0]) && b(params[0], params[1], &r[1]);
+    if (u.stereo) {
+      const StereoEdgeDistance c(e, f, u.pose.l_ab, u.pose.r_ab, s.r_ref, k, baseline, 1.0);
+      const StereoEdgeDistance d(e, f, u.pose.l_ac, u.pose.r_ac, s.r_ref, k, baseline, 1.0);
+      ok = ok && c(params[0], params[1], &r[2]) && d(params[0], params[1], &r[3]);
+    }
+    return ok && r.allFinite();
+  };
+  PoseModel m;
+  m.laser_cov = Eigen::MatrixXd::Zero(n, n);
+  if (!rawAt(u.pose.e, u.pose.f, m.raw)) return m;
+  const Eigen::Vector3d along = (u.pose.e - u.pose.f).normalized();
+  const Eigen::Vector3d across(-along.y(), along.x(), 0.0);
+  Eigen::Matrix4d x = Eigen::Matrix4d::Zero();
+  x(0, 0) = u.pose.e_span.squaredNorm() / 12.0;
+  x(1, 1) = u.pose.f_span.squaredNorm() / 12.0;
+  x.block<2, 2>(2, 2) = u.pose.line_cov;
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(n, 4);
+  constexpr double h = 1e-4;  // metres
+  for (int j = 0; j < 4; ++j) {
+    const Eigen::Vector3d step = h * (j < 2 ? along : across);
+    const bool at_e = j % 2 == 0;
+    Eigen::VectorXd plus, minus;
+    if (!rawAt(at_e ? u.pose.e + step : u.pose.e, at_e ? u.pose.f : u.pose.f + step, plus) ||
+        !rawAt(at_e ? u.pose.e - step : u.pose.e, at_e ? u.pose.f : u.pose.f - step, minus))
+      return m;
+    g.col(j) = (plus - minus) / (2 * h);
+  }
+  m.laser_cov = g * x * g.transpose();
+  m.ok = true;
+  return m;
+}
+
+// The whitening matrix W = L^-1 of C = C_laser + edge_sigma^2 diag(1, 1, 2, 2) = L L^T (each
+// eq. (7) residual carries one image line's noise, each stereo residual two).
+Eigen::MatrixXd whitener(const PoseModel& m, double edge_sigma) {
+  const int n = static_cast<int>(m.laser_cov.rows());
+  Eigen::MatrixXd c = m.laser_cov;
+  for (int i = 0; i < n; ++i) c(i, i) += edge_sigma * edge_sigma * (i < 2 ? 1.0 : 2.0);
+  const Eigen::LLT<Eigen::MatrixXd> llt(c);
+  if (!m.ok || llt.info() != Eigen::Success) return Eigen::MatrixXd::Identity(n, n) / edge_sigma;
+  const Eigen::MatrixXd l = llt.matrixL();
+  return l.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(n, n));
+}
+
+// The problem of whitened pose blocks (one per usable pose), owned by the problem; the robust
+// loss acts on each block's squared norm, with scale loss_sigmas * sqrt(block size).
+Built buildWhitened(const std::vector<Usable>& poses, const Intrinsics& k, State& s,
+                    const CalibrationOptions& o, const std::vector<Eigen::MatrixXd>& w,
+                    double baseline, bool robust) {
+  Built b;
+  b.problem = std::make_unique<ceres::Problem>();
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const int n = poses[i].stereo ? 4 : 2;
+    auto* cost = new ceres::AutoDiffCostFunction<WhitenedPose, ceres::DYNAMIC, 3, 3>(
+        new WhitenedPose(poses[i], s.r_ref, k, baseline, w[i]), n);
+    ceres::LossFunction* loss = nullptr;
+    const double scale = o.loss_sigmas * std::sqrt(static_cast<double>(n));
+    if (robust && o.loss == LossKind::kHuber) loss = new ceres::HuberLoss(scale);
+    if (robust && o.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(scale);
+    b.problem->AddResidualBlock(cost, loss, s.delta, s.c);
+    b.costs.push_back(cost);
+    b.weight.push_back(1.0);
+    b.stereo.push_back(poses[i].stereo);
+  }
+  return b;
 }
 
 ceres::Solver::Summary solve(ceres::Problem& problem, const CalibrationOptions& o) {
@@ -366,72 +484,81 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
       }
     return count > 0 ? std::sqrt(ss / count) : kNaN;
   };
-  bool spans = false;
-  for (const Usable& u : usable) spans = spans || u.pose.e_span.norm() > 0 || u.pose.f_span.norm() > 0;
-  for (int pass = 0; pass < 2 && (n_stereo > 0 || spans); ++pass) {
-    b = build(usable, k, s, o, w, baseline);
-    if (!rawResiduals(b, s, raw)) break;
-    // Each end's expected spread: its laser interval seen in the image (uniform: length / sqrt
-    // 12) and the image edge's own noise; the stereo residuals: their RMS. Then each kind is
-    // scaled so that its weighted residuals have unit RMS.
-    const Extrinsics now = s.extrinsics();
-    const double edge_sigma =
-        n_stereo > 0 ? std::max(kindRms(true), 1e-3) : o.edge_sigma_px;
-    std::vector<double> sigma(raw.size(), edge_sigma);
-    for (std::size_t j = 0; j < usable.size(); ++j) {
-      const PoseObservation& p = usable[j].pose;
-      for (int end = 0; end < 2; ++end) {
-        const Eigen::Vector3d& x = end == 0 ? p.e : p.f;
-        const Eigen::Vector3d& h = 0.5 * (end == 0 ? p.e_span : p.f_span);
-        const Eigen::Vector3d& l = end == 0 ? p.l_ab : p.l_ac;
-        const double spread = projectedDistance(now, k, x + h, l) - projectedDistance(now, k, x - h, l);
-        if (std::isfinite(spread))
-          sigma[2 * j + end] = std::hypot(edge_sigma, spread / std::sqrt(12.0));
+  // 2b. Weighted: each pose's residuals whitened by its error model (whitener()), re-solved
+  // twice, re-centred each time, the whitening recomputed at the new estimate.
+  bool model = n_stereo > 0;
+  for (const Usable& u : usable)
+    model = model || u.pose.e_span.norm() > 0 || u.pose.f_span.norm() > 0 ||
+            u.pose.line_cov.norm() > 0;
+  std::vector<Eigen::MatrixXd> whiteners;
+  // The image lines' noise: with the stereo term, estimated from the stereo residuals (whose
+  // laser part the model knows; the rest, two lines' noise each), at least edge_sigma_floor_px;
+  // without, edge_sigma_px.
+  double edge_sigma = o.edge_sigma_px;
+  auto computeWhiteners = [&] {
+    std::vector<PoseModel> models;
+    double excess = 0;
+    int count = 0;
+    for (const Usable& u : usable) {
+      models.push_back(poseModel(u, s, k, baseline));
+      const PoseModel& pm = models.back();
+      if (!pm.ok || !u.stereo) continue;
+      for (int i = 2; i < 4; ++i) {
+        excess += pm.raw[i] * pm.raw[i] - pm.laser_cov(i, i);
+        count += 2;
       }
     }
-    double norm2[2] = {0, 0};
-    int count[2] = {0, 0};
-    for (std::size_t i = 0; i < raw.size(); ++i) {
-      const int kind = b.stereo[i] ? 1 : 0;
-      norm2[kind] += raw[i] * raw[i] / (sigma[i] * sigma[i]);
-      ++count[kind];
+    if (count > 0)
+      edge_sigma = std::sqrt(std::max(excess / count, o.edge_sigma_floor_px * o.edge_sigma_floor_px));
+    whiteners.clear();
+    for (const PoseModel& pm : models) whiteners.push_back(whitener(pm, edge_sigma));
+  };
+  ceres::Solver::Summary second;
+  if (model) {
+    for (int pass = 0; pass < 2; ++pass) {
+      computeWhiteners();
+      b = buildWhitened(usable, k, s, o, whiteners, baseline, true);
+      iterations += static_cast<int>(solve(*b.problem, o).iterations.size());
+      s.recentre();
     }
-    w.block.assign(raw.size(), 1.0);
-    for (std::size_t i = 0; i < raw.size(); ++i) {
-      const int kind = b.stereo[i] ? 1 : 0;
-      const double kappa = std::max(std::sqrt(norm2[kind] / count[kind]), 1e-3);
-      w.block[i] = 1.0 / (kappa * sigma[i]);
-    }
-    // loss_scale is px of eq. (7): in units of its RMS at the first estimate.
-    if (pass == 0) w.loss_scale = o.loss_scale / std::max(kindRms(false), 1e-3);
+    computeWhiteners();
+    b = buildWhitened(usable, k, s, o, whiteners, baseline, true);
+  } else {
     b = build(usable, k, s, o, w, baseline);
-    iterations += static_cast<int>(solve(*b.problem, o).iterations.size());
-    s.recentre();
   }
-  b = build(usable, k, s, o, w, baseline);
-  const ceres::Solver::Summary second = solve(*b.problem, o);
+  second = solve(*b.problem, o);
   res.iterations = iterations + static_cast<int>(second.iterations.size());
   // The last run starts at the one before's end: its convergence is the estimate's.
   res.converged = second.termination_type == ceres::CONVERGENCE;
   res.final_cost = second.final_cost;
-  const int m = static_cast<int>(b.costs.size());
   const Extrinsics estimate = s.extrinsics();
   // Re-centred on the estimate (delta = 0) for the residuals, the Jacobian and the covariance,
   // without the robust loss: it guards the estimate against outliers, while the covariance is
-  // that of the weighted least squares at the estimate, scaled by the weighted residuals'
+  // that of the (weighted) least squares at the estimate, scaled by the weighted residuals'
   // variance (the robust cost would understate it).
   s.recentre();
   CalibrationOptions plain = o;
   plain.loss = LossKind::kNone;
-  b = build(usable, k, s, plain, w, baseline);
-  if (rawResiduals(b, s, raw)) {
+  // The problem the covariance is taken from, and the unweighted one (raw residuals, Jacobian).
+  Built weighted = model ? buildWhitened(usable, k, s, o, whiteners, baseline, false)
+                         : build(usable, k, s, plain, w, baseline);
+  b = build(usable, k, s, plain, Weights{}, baseline);
+  const int m = static_cast<int>(b.costs.size());
+  {
     double ss = 0;
-    for (std::size_t i = 0; i < raw.size(); ++i) ss += std::pow(raw[i] * b.weight[i], 2);
-    res.residual_sigma = m > 6 ? std::sqrt(ss / (m - 6)) : kNaN;
-    if (n_stereo > 0) {
-      res.left_rms_px = kindRms(false);
-      res.right_rms_px = kindRms(true);
+    bool ok = true;
+    const double* params[2] = {s.delta, s.c};
+    for (ceres::CostFunction* cost : weighted.costs) {
+      std::vector<double> r(static_cast<std::size_t>(cost->num_residuals()));
+      ok = ok && cost->Evaluate(params, r.data(), nullptr);
+      for (double x : r) ss += x * x;
     }
+    res.residual_sigma = ok && m > 6 ? std::sqrt(ss / (m - 6)) : kNaN;
+  }
+  if (model) res.edge_sigma_px = edge_sigma;
+  if (rawResiduals(b, s, raw) && n_stereo > 0) {
+    res.left_rms_px = kindRms(false);
+    res.right_rms_px = kindRms(true);
   }
 
   {
@@ -532,7 +659,7 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
   ceres::Covariance covariance(co);
   const std::vector<std::pair<const double*, const double*>> blocks = {
       {s.delta, s.delta}, {s.delta, s.c}, {s.c, s.c}};
-  if (!covariance.Compute(blocks, b.problem.get())) {
+  if (!covariance.Compute(blocks, weighted.problem.get())) {
     res.status = CalibrationStatus::kFailed;
     res.message = "the covariance of the estimate could not be computed";
     return res;

@@ -9,43 +9,64 @@
 // the image as x ~ K X_C (eq. (5)). The extrinsics minimise (eq. (6), (7))
 //     sum over poses  rho(d(proj(E), l_AB)^2) + rho(d(proj(F), l_AC)^2),
 // d the point-to-line distance in pixels and rho a robust loss, by Levenberg-Marquardt (Ceres,
-// automatic differentiation).
+// automatic differentiation). Beyond the paper (step 2b): the right image's edges add a stereo
+// term, and each pose's residuals are weighted by their error model (docs/calibration.md).
 //
 // Steps of calibrateTriangle():
 //   1. Usable poses: E, F finite with z = 0 (within 1 mm; the scan plane), |E - F| > 1 cm,
 //      l_AB and l_AC finite with (a, b) not zero (normalised here), and E, F in front of the
 //      camera (camera z > 0.05 m) at the initial guess. Fewer than 3 usable poses: refused (each
-//      pose gives 2 equations for 6 unknowns).
+//      pose gives 2 equations of eq. (7) for 6 unknowns). A pose's right-image lines
+//      (has_right) are used when finite, the baseline positive, and the laser's line crosses
+//      both edges' planes at the guess.
 //   2. Parameters: the camera's pose in the laser frame, as calibration.yaml stores it: its
 //      position c (metres, laser frame) and its orientation as a small rotation delta (angle-axis,
 //      radians, about the laser's x, y, z axes: roll, pitch, yaw) applied to a reference
 //      orientation: R_laser_camera = Exp(delta) R_ref, so X_C = R_ref^T Exp(-delta) (X_L - c)
 //      (ceres::AngleAxisRotatePoint). Phi = R_laser_camera^T and T = -Phi c. Never a 9-parameter
-//      matrix. LM runs from the initial guess (R_ref = its rotation, delta = 0); it is then
-//      re-centred on the estimate (R_ref = the estimate, delta = 0) and run again, so that the
-//      covariance below is that of small rotations about the estimate.
-//   3. Observability, at the estimate: the Jacobian of the raw (unweighted) residuals, 2N x 6.
+//      matrix. LM runs from the initial guess (R_ref = its rotation, delta = 0), unweighted,
+//      with the robust loss at loss_scale px; it is re-centred on the estimate (R_ref = the
+//      estimate, delta = 0) after each run, so that the covariance below is that of small
+//      rotations about the estimate.
+//   2b. The stereo term, per edge: the laser's board line (through E and F, fitted to every beam
+//      on the board) taken into the left camera meets the plane through the left camera's
+//      centre and l_AB at a point P of the 3D edge; P's projection into the right image must lie
+//      on the right image's line of AB (px), and the same for AC. It does not depend on where
+//      along the line E and F lie, which the laser knows only to a beam spacing, but on the
+//      line's offset and direction, which it knows to millimetres. Weights, when the poses
+//      carry their error model (e_span, f_span, line_cov) or the stereo term: per pose, the
+//      residuals r (2, or 4 with the stereo term) have the covariance C = G X G^T +
+//      s_e^2 diag(1, 1, 2, 2): X the laser ends' errors (along the line, uniform over the beam
+//      interval: |span|^2 / 12; across it, the line fit's covariance), G = dr/dx (central
+//      differences at the estimate), s_e the image lines' noise: estimated as what the laser
+//      part leaves of the stereo residuals' mean square (two lines each), at least
+//      edge_sigma_floor_px; without the stereo term edge_sigma_px. The pose's residuals are
+//      whitened by L^-1 (C = L L^T) and LM runs again, twice, the model re-evaluated at each
+//      estimate, the robust loss on each pose's whitened block at loss_sigmas * sqrt(block).
+//   3. Observability, at the estimate: the Jacobian of the raw (unweighted) residuals, m x 6.
 //      If it is rank deficient (smallest singular value below 1e-9 of the largest), or if with
-//      `observability_pixel_sigma` of image noise a position would be uncertain by more than
-//      `max_position_sigma` or an angle by more than `max_rotation_sigma_deg` (defaults 1 px,
-//      0.25 m, 5 deg: far beyond a usable calibration, whose 10 spread poses give a few mm and
-//      a few tenths of a degree per px), the problem is degenerate and refused. The message names
-//      the worst-determined quantity, or, when the poses are alike (distances within 10 cm and
-//      board directions within 10 deg, the spread that the laser's noise gives repeats of one
-//      pose), says so: "the board poses do not constrain the extrinsics: 10 poses at one distance
-//      and angle (2.00-2.01 m, -2.3 to 2.6 deg); move and turn the board between poses". A refused
-//      result carries the initial guess, not an answer. Known weak spots: the roll about the
-//      optical axis needs the board spread across the view (bearings of +-20 deg halve its
-//      error against +-10 deg), the camera's forward offset needs several distances (one
-//      distance, however turned, leaves it free), and 3 poses, though the minimum, leave the
-//      forward offset uncertain by decimetres per pixel and are refused by default.
-//   4. Standard deviations: ceres::Covariance (dense SVD) at the estimate (the robust loss's
-//      weights included), scaled by the residual variance s^2 = 2 cost / (2N - 6): position in
-//      metres (laser frame x, y, z), rotation in degrees (delta: roll, pitch, yaw about the laser
-//      axes of the camera's orientation error). With exactly 3 poses there is no redundancy
-//      (s^2 unknown): the standard deviations are NaN. They assume independent residuals of
-//      one variance; in the tests (1 cm range noise, 0.3 px line noise) the actual errors over
-//      20 seeds are 0.7 to 1.2 times them.
+//      `observability_pixel_sigma` of noise on every residual a position would be uncertain by
+//      more than `max_position_sigma` or an angle by more than `max_rotation_sigma_deg` (defaults
+//      1 px, 0.25 m, 5 deg: far beyond a usable calibration, whose 10 spread poses give a few mm
+//      and a few tenths of a degree per px), the problem is degenerate and refused. The message
+//      names the worst-determined quantity, or, when the poses are alike (distances within 10 cm
+//      and board directions within 10 deg, the spread that the laser's noise gives repeats of
+//      one pose), says so: "the board poses do not constrain the extrinsics: 10 poses at one
+//      distance and angle (2.00-2.01 m, -2.3 to 2.6 deg); move and turn the board between poses".
+//      A refused result carries the initial guess, not an answer. Known weak spots of eq. (7)
+//      alone: the roll about the optical axis needs the board spread across the view (bearings
+//      of +-20 deg halve its error against +-10 deg), the camera's forward offset needs several
+//      distances (one distance, however turned, leaves it free), and 3 poses leave the forward
+//      offset uncertain by decimetres per pixel and are refused by default; the stereo term
+//      pins the forward offset at any distance.
+//   4. Standard deviations: ceres::Covariance (dense SVD) of the weighted problem at the
+//      estimate, without the robust loss, scaled by the weighted residuals' variance
+//      s^2 = |W r|^2 / (m - 6) (m residuals; residual_sigma = s, in px when unweighted): position
+//      in metres (laser frame x, y, z), rotation in degrees (delta: roll, pitch, yaw about the
+//      laser axes of the camera's orientation error). With m = 6 there is no redundancy
+//      (s^2 unknown): the standard deviations are NaN. Over 20 seeds of scenes/calib_board.yaml
+//      the actual errors are 0.7 to 1.3 times them (tests, tools/calib_accuracy.py); in the
+//      synthetic tests (1 cm range noise, 0.3 px line noise, eq. (7) alone) 0.7 to 1.2 times.
 //
 // Helpers convert Extrinsics (Phi, T: laser to camera, X_C = Phi X_L + T) to calibration.yaml's
 // `laser_to_camera` (the pose of the camera's optical frame in the laser frame, mapping camera
@@ -86,6 +107,9 @@ struct PoseObservation {
   // alone.
   Eigen::Vector3d e_span = Eigen::Vector3d::Zero();
   Eigen::Vector3d f_span = Eigen::Vector3d::Zero();
+  // Optional: the covariance (m^2) of the fitted scan line's offset across itself at E and at F
+  // (board_laser.h's line_cov); zero: not modelled.
+  Eigen::Matrix2d line_cov = Eigen::Matrix2d::Zero();
   // Optional (the stereo term, step 2b): the same two edges in the right image of the rectified
   // pair, same conventions. has_right = false: this pose gives eq. (7)'s two equations only.
   bool has_right = false;
@@ -101,8 +125,13 @@ struct CalibrationOptions {
   // The stereo term (step 2b) for the poses that carry right-image edges; false: eq. (7) alone,
   // the paper's method (for ablation).
   bool use_right_image = true;
-  // px, the image edges' own noise in the weights of step 2b when no stereo term measures it.
+  // px, the image edges' own noise in the weights of step 2b when no stereo term measures it,
+  // and the least that the stereo term's estimate of it may be.
   double edge_sigma_px = 0.1;
+  double edge_sigma_floor_px = 0.01;
+  // The robust loss of the weighted solves (step 2b), in standard deviations of the whitened
+  // residuals (per residual).
+  double loss_sigmas = 3.0;
   int max_iterations = 200;
   // Observability (step 3): the image noise at which the uncertainty is judged, and the limits.
   double observability_pixel_sigma = 1.0;  // px
@@ -136,6 +165,7 @@ struct CalibrationResult {
   // them (step 2b); 0 and NaN without.
   int stereo_poses = 0;
   double left_rms_px = NAN, right_rms_px = NAN;
+  double edge_sigma_px = NAN;  // the image lines' noise the weights assumed (step 2b)
   int used_poses = 0;
   // One per input pose, in input order, at the solver's estimate (for a refused or failed
   // result too, as a diagnosis).

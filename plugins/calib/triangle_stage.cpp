@@ -99,7 +99,9 @@ StageSpec TriangleCalibrationStage::spec() {
       "segment ends, image edges, Levenberg-Marquardt";
   s.inputs = {
       portSpec(kScan, true, "scans; each board pose takes the one nearest its frame"),
-      portSpec(kStereo, true, "one rectified stereo frame per board pose (the left image is used)"),
+      portSpec(kStereo, true,
+               "one rectified stereo frame per board pose (left image: eq. (7); right: the "
+               "stereo term)"),
   };
   s.params_schema = strata_schemas::calib_triangle;
   return s;
@@ -193,6 +195,7 @@ void TriangleCalibrationStage::finish() {
       o.l_ac = edges[i]->ac.abc;
       o.e_span = Eigen::Vector3d(segments[i]->e_span.x(), segments[i]->e_span.y(), 0.0);
       o.f_span = Eigen::Vector3d(segments[i]->f_span.x(), segments[i]->f_span.y(), 0.0);
+      o.line_cov = segments[i]->line_cov;
       if (solver_.use_right_image) {
         std::string why;
         std::optional<BoardEdges> right;
@@ -256,6 +259,8 @@ void TriangleCalibrationStage::finish() {
                                     r.rotation_sigma_deg.z()};
     report["residual_rms_px"] = rms;
     report["stereo_poses"] = r.stereo_poses;
+    report["weighted_residual_sigma"] = r.residual_sigma;
+    report["edge_sigma_px"] = r.edge_sigma_px;
     if (r.stereo_poses > 0) report["right_residual_rms_px"] = r.right_rms_px;
     report["iterations"] = r.iterations;
     report["converged"] = r.converged;

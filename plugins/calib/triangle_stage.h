@@ -9,7 +9,10 @@
 // - Per pose: the board's laser segment and its ends E, F (board_laser.h), the board's two
 //   slanted edges in the left image (board_edges.h). A pose where either is not found is
 //   skipped, named (its index and stamp) with the reason in the log, the report and the counter
-//   poses_skipped; it is never used.
+//   poses_skipped; it is never used. With `use_right_image` (default), the same edges in the
+//   right image add the stereo term (triangle_calibration.h, step 2b); a pose whose right image
+//   shows no board keeps eq. (7) alone, named in the log, the report ("right_image") and the
+//   counter poses_without_right_edges.
 // - finish(): the eq. (7) minimisation over the usable poses (triangle_calibration.h) from the
 //   initial guess: param `init` ([x, y, z, roll, pitch, yaw]: the camera's position in the laser
 //   frame, metres, and the orientation of its body (x forward, y left, z up) in the laser frame,
@@ -18,7 +21,9 @@
 //   of poses) is an InputError saying why: no calibration is written, the report is.
 // - Outputs (output paths, ctx.outputPath): `path`, the calibration.yaml of the frames with the
 //   estimated laser_to_camera (formats::saveCalibration); `report`, a JSON of the estimate, its
-//   standard deviations, the residual per pose in pixels and every skipped pose with its reason;
+//   standard deviations, the residual per pose in pixels (eq. (7); and the stereo term's,
+//   "right_residual_px"), the image edges' noise the weights assumed, and every skipped pose
+//   with its reason;
 //   `pictures`, a folder of one PNG per pose: the left image with the detected edges (yellow),
 //   E and F projected with the initial guess (red) and with the estimate (green).
 // - Metrics: used_poses, skipped_poses, residual_rms_px, position_sigma_m (largest axis),

@@ -30,15 +30,15 @@ StereoInsertStats insertStereoPoints(const std::vector<StereoPoint>& points,
     if (r < kMinPlanarRay) continue;
     const Eigen::Vector2d dir = d / r;
     const double half = bound_sigmas * p.sigma_plane;
-    // band_floor and free_until are planar ranges from the laser origin; along this ray (which
-    // starts at the camera's projected origin) they lie r - |xy| further.
+    // band_floor is a planar range from the laser origin; along this ray (which starts at the
+    // camera's projected origin) it lies r - |xy| further. free_until is a length along it.
     const double to_ray = r - p.xy.norm();
     // The band never reaches behind the camera, nor in front of the return that explains it.
     const double s_band = std::max({0.0, r - half, p.band_floor + to_ray});
     // ... nor behind the laser return that explains it (step 3 (b)).
     const double s_band_end = std::min(r + half, p.band_ceil + to_ray);
     if (s_band_end < s_band) continue;
-    const double s_free = std::clamp(p.free_until + to_ray, 0.0, s_band);
+    const double s_free = std::clamp(p.free_until, 0.0, s_band);
     const double s_free_start = std::min(std::max(free_min_range, 0.0), s_free);
     rays.push_back(
         {laser_in_map * (p.origin + s_free_start * dir), laser_in_map * (p.origin + s_free * dir),

@@ -11,11 +11,12 @@
 //      to k laser_range_sigma behind it for laser-explained points) take the occupied update of eq. (2),
 //      l_occ, and only those (paper: "update only the cells within 2 sigma' of the point"). Option clear_free
 //      (default off; the paper does not clear with stereo) also gives l_free to the cells from
-//      the camera's projected origin up to the nearest band start of the point's beam group,
+//      the camera's projected origin up to the nearest band start of the point's camera column
+//      (stereo_model.h, step 3 (d)),
 //      after every hit of the frame, so hits win. Not up to the point's own band: in 2.5D a ray
 //      passing under an overhang proves nothing about the column, and a ray to the far part of
 //      a table top's underside passes, in projection, over the table's near part. Only in front
-//      of the nearest thing the beam's whole image column saw is the column known empty.
+//      of the nearest thing the whole image column saw is the column known empty.
 //      free_min_range (default 0): no free updates closer than this to the camera. Close to
 //      the camera its vertical field of view does not reach up to a table top (level camera
 //      0.43 m up, +-23.4 deg: a 0.75 m top only from 0.74 m, the 1.2 m band top from 1.78 m),

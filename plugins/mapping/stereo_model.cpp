@@ -40,6 +40,11 @@ std::vector<StereoPoint> projectDepth(const msg::DepthImage& image, const Stereo
   const double baseline = image.calibration.baseline;
   std::vector<StereoPoint> points;
   points.reserve(image.depth.size() / 4);
+  std::vector<double> column_bearing(image.width);
+  for (std::uint32_t u = 0; u < image.width; ++u) {
+    const Eigen::Vector3d ray = r * Eigen::Vector3d((u - k.cx) / k.fx, 0.0, 1.0);
+    column_bearing[u] = std::atan2(ray.y(), ray.x());
+  }
   for (std::uint32_t v = 0; v < image.height; ++v) {
     for (std::uint32_t u = 0; u < image.width; ++u) {
       const double z = image.at(u, v);
@@ -55,6 +60,7 @@ std::vector<StereoPoint> projectDepth(const msg::DepthImage& image, const Stereo
       p.origin = t.head<2>();
       p.depth = z;
       p.near_depth = z;
+      p.column_bearing = column_bearing[u];
       for (std::uint32_t nv = v > 0 ? v - 1 : 0; nv <= std::min(v + 1, image.height - 1); ++nv) {
         for (std::uint32_t nu = u > 0 ? u - 1 : 0; nu <= std::min(u + 1, image.width - 1); ++nu) {
           const double n = image.at(nu, nv);
@@ -143,6 +149,9 @@ std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& poin
   const double laser_margin = options.bound_sigmas * options.laser_range_sigma;
   // Per point: its beam, and the beam's return when the laser explains the point (else NaN).
   std::vector<long> beam_of(points.size(), 0);
+  // Per point: its camera column, the bin of the laser's angular step that its planar ray from
+  // the camera's projected origin falls in (step 3 (d)).
+  std::vector<long> column_of(points.size(), 0);
   std::vector<double> explained_by(points.size(), std::numeric_limits<double>::quiet_NaN());
   // (a) behind the laser return, (b) explained by it, and grouping by beam.
   std::unordered_map<long, std::vector<std::size_t>> groups;
@@ -153,6 +162,11 @@ std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& poin
     const long beam =
         inc != 0.0 ? static_cast<long>(std::floor((bearing - scan.angle_min) / inc + 0.5)) : 0;
     beam_of[i] = beam;
+    const Eigen::Vector2d ray = p.xy - p.origin;
+    const double column =
+        std::isnan(p.column_bearing) ? std::atan2(ray.y(), ray.x()) : p.column_bearing;
+    column_of[i] =
+        inc != 0.0 ? static_cast<long>(std::floor((column - scan.angle_min) / inc + 0.5)) : 0;
     if (beam >= 0 && beam < beams && scan.valid(static_cast<std::size_t>(beam))) {
       const double ret = scan.ranges[static_cast<std::size_t>(beam)];
       const double margin = options.bound_sigmas * p.sigma_plane;
@@ -168,27 +182,38 @@ std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& poin
     }
     groups[beam].push_back(i);
   }
-  // (c) the quantile band of each group's planar ranges; (d) where its free evidence ends.
-  std::vector<char> keep(points.size(), 0);
+  // (d) Where each camera column's free evidence ends: the nearest band start of its points
+  // (before the quantile filter), as a length along the planar ray from the camera's projected
+  // origin. By column, not by laser beam: the points of one image column lie on one such ray,
+  // and with the camera beside the laser (a calibration a few millimetres off is enough) they
+  // would straddle two beams, leaving the far ones' beam without the near band that must stop
+  // the clearing.
   std::unordered_map<long, double> free_until;
+  for (const auto& [beam, members] : groups) {
+    for (std::size_t i : members) {
+      const StereoPoint& p = points[i];
+      const double along = (p.xy - p.origin).norm() - p.xy.norm();  // ray length minus range
+      const double band_start =
+          !std::isnan(explained_by[i]) ? explained_by[i]
+                                       : p.xy.norm() - options.bound_sigmas * p.sigma_plane;
+      auto [it, fresh] = free_until.try_emplace(column_of[i], band_start + along);
+      if (!fresh) it->second = std::min(it->second, band_start + along);
+    }
+  }
+  for (auto& [column, until] : free_until) until = std::max(0.0, until);
+  // (c) the quantile band of each group's planar ranges.
+  std::vector<char> keep(points.size(), 0);
   std::vector<std::size_t> judged;
   std::vector<double> ranges, sorted;
   for (const auto& [beam, members] : groups) {
-    double nearest = std::numeric_limits<double>::infinity();
     judged.clear();
     for (std::size_t i : members) {
-      const bool explained = !std::isnan(explained_by[i]);
-      const double band_start =
-          explained ? explained_by[i]
-                    : points[i].xy.norm() - options.bound_sigmas * points[i].sigma_plane;
-      nearest = std::min(nearest, band_start);
-      if (explained) {
+      if (!std::isnan(explained_by[i])) {
         keep[i] = 1;  // the laser's surface: not judged against the obstacles in front of it
       } else {
         judged.push_back(i);
       }
     }
-    free_until[beam] = std::max(0.0, nearest);
     if (judged.size() < options.min_group) {
       for (std::size_t i : judged) keep[i] = 1;
       continue;
@@ -211,7 +236,7 @@ std::vector<StereoPoint> filterByLaserBeams(const std::vector<StereoPoint>& poin
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (!keep[i]) continue;
     StereoPoint p = points[i];
-    p.free_until = free_until[beam_of[i]];
+    p.free_until = free_until[column_of[i]];
     if (!std::isnan(explained_by[i])) {
       p.band_floor = explained_by[i];
       p.band_ceil = explained_by[i] + laser_margin;

@@ -44,8 +44,16 @@
 //          (With laser_explains off, the paper's rule: quantiles over the whole group.) Groups
 //          with fewer than min_group points keep all of them: with one or two points quantiles
 //          say nothing, and a thin real obstacle (a chair leg) must not vanish.
-//      (d) Each kept point carries where its beam's free evidence ends: the nearest band start
-//          of the beam's group (before the quantile filter). See clear_free below.
+//      (d) Each kept point carries where its camera column's free evidence ends: the nearest
+//          band start (before the quantile filter) of the points whose image column's bearing
+//          (StereoPoint::column_bearing) falls in the same bin of the laser's angular step, as
+//          a length along the planar ray from the camera's projected origin. By image column
+//          rather than by each point's laser beam: with the camera a few millimetres beside the
+//          laser or tilted a fraction of a degree (any real calibration), one column's near
+//          and far points straddle two beams, and a beam holding only a column's far points
+//          would clear through the table its near points saw (on the paper room a 1 cm lateral
+//          offset cost 9 points of fused detection this way). With a level camera straight
+//          above the laser both groupings are the same. See clear_free below.
 //      Points whose bearing falls outside the scan's field of view are grouped by the beam
 //      index the scan would give them (quantile filter only).
 //   Step 4, the insertion into a map, is the store's: insertStereoPoints() (2D grid),
@@ -79,10 +87,15 @@ struct StereoPoint {
   double near_depth = 0.0;
   double sigma = 0.0;        // eq. (8): depth standard deviation, metres
   double sigma_plane = 0.0;  // the same error along the planar ray, metres
-  // Set by filterByLaserBeams(), planar ranges from the laser origin (step 3 (b), (d)):
+  // The planar bearing (laser frame, radians) of the pixel's image column: of the column's ray
+  // through the principal row (projectDepth()); the same for every pixel of the column, whatever
+  // the camera's tilt. NaN: the point's own bearing from `origin` (step 3 (d)).
+  double column_bearing = std::numeric_limits<double>::quiet_NaN();
+  // Set by filterByLaserBeams() (step 3 (b), (d)): planar ranges from the laser origin,
   double band_floor = 0.0;  // the band starts no nearer than this (0: no limit)
   double band_ceil = std::numeric_limits<double>::infinity();  // and ends no farther than this
-  double free_until = std::numeric_limits<double>::infinity();  // clear_free stops here
+  // and a length along the planar ray from `origin`: clear_free stops here.
+  double free_until = std::numeric_limits<double>::infinity();
 };
 
 struct StereoModel {

@@ -285,16 +285,16 @@ TEST_F(SimCapture, IsADatasetFolderWithTheTrueCalibration) {
   EXPECT_GE(ymin, -35 * kDeg);
   EXPECT_LE(ymax, 35 * kDeg);
   EXPECT_GT(ymax - ymin, 30 * kDeg);
-  EXPECT_GE(tmin, -15 * kDeg);
-  EXPECT_LE(tmax, 15 * kDeg);
-  EXPECT_GT(tmax - tmin, 10 * kDeg);
+  EXPECT_GE(tmin, -25 * kDeg);
+  EXPECT_LE(tmax, 25 * kDeg);
+  EXPECT_GT(tmax - tmin, 20 * kDeg);
 }
 
 TEST_F(SimCapture, BoardYamlIsConsistent) {
   const json& b = (*board_)["board"];
   EXPECT_EQ(b["apex"], "up");
-  EXPECT_DOUBLE_EQ(b["base"].get<double>(), 0.8);
-  EXPECT_DOUBLE_EQ(b["height"].get<double>(), 0.8);
+  EXPECT_DOUBLE_EQ(b["base"].get<double>(), 1.2);
+  EXPECT_DOUBLE_EQ(b["height"].get<double>(), 0.35);
   const Eigen::Vector3d va = vec3(b["A"]), vb = vec3(b["B"]), vc = vec3(b["C"]);
   for (const json& p : (*board_)["poses"]) {
     Eigen::Matrix3d r;
@@ -313,9 +313,9 @@ TEST_F(SimCapture, BoardYamlIsConsistent) {
     EXPECT_LT((f - a).cross(c - a).norm() / (c - a).norm(), 1e-9);
     EXPECT_NEAR((e - a).norm() + (bb - e).norm(), (bb - a).norm(), 1e-9);
     EXPECT_NEAR((f - a).norm() + (c - f).norm(), (c - a).norm(), 1e-9);
-    // The base 5 cm above the floor: B and C at z = 0.05 - 0.2 in the laser frame.
-    EXPECT_NEAR(bb.z(), -0.15, 1e-12);
-    EXPECT_NEAR(c.z(), -0.15, 1e-12);
+    // The base 10 cm above the floor: B and C at z = 0.1 - 0.2 in the laser frame.
+    EXPECT_NEAR(bb.z(), -0.1, 1e-12);
+    EXPECT_NEAR(c.z(), -0.1, 1e-12);
   }
 }
 
