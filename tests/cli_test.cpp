@@ -881,6 +881,19 @@ TEST_F(CliTest, CalibrateRefusesBadCapturesWithTheirPlace) {
   EXPECT_NE(few.err.find("calibration refused"), std::string::npos) << few.err;
   EXPECT_NE(few.err.find("3 usable board poses"), std::string::npos) << few.err;
   EXPECT_FALSE(fs::exists(dir_ / "few.yaml"));
+
+  // Ten poses at one distance and angle: not observable (with the stereo term too), refused.
+  const fs::path same = dir_ / "same";
+  std::string poses = "calibration.poses=[";
+  for (int i = 0; i < 10; ++i) poses += std::string(i ? ", " : "") + "{distance: 2.0}";
+  ASSERT_EQ(strata({"sim", STRATA_SOURCE_DIR "/scenes/calib_board.yaml", same.string(), "--set",
+                    poses + "]"})
+                .exit_code,
+            0);
+  const auto alike = strata({"calibrate", same.string(), "--out", (dir_ / "same.yaml").string()});
+  EXPECT_EQ(alike.exit_code, 2) << alike.err;
+  EXPECT_NE(alike.err.find("10 poses at one distance and angle"), std::string::npos) << alike.err;
+  EXPECT_FALSE(fs::exists(dir_ / "same.yaml"));
 }
 
 }  // namespace

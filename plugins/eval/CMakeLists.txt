@@ -43,7 +43,7 @@ if(STRATA_BUILD_TESTS)
   add_dependencies(paper_room_table1_test strata strata_eval_plugin)
   if(STRATA_BUILD_PLUGINS)
     add_dependencies(paper_room_table1_test strata_drivers strata_io strata_mapping strata_slam
-                                            strata_stereo)
+                                            strata_stereo strata_calib)
   endif()
   gtest_discover_tests(paper_room_table1_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()

@@ -137,6 +137,62 @@ TEST(OfficeRoom, TheRankingAndTheFalseObstacleBoundHoldOnAnUntunedRoom) {
   EXPECT_GT(t.fused.iou, t.laser.iou);
 }
 
+// Issue 15: the paper pipeline with the extrinsics `strata calibrate` finds from the default
+// board capture (scenes/calib_board.yaml, 20 poses, a guess 10 cm and 10 deg off) scores within
+// one point of the run with the true extrinsics (fused detection and false-obstacle rates). And
+// a camera 1 cm beside where the calibration says (the laser-to-camera error of a careless
+// tape measure) costs at most 2 points: map.stereo_grid2d's free-space evidence is grouped by
+// image column, and before it was, this offset cost 9 points.
+TEST(PaperRoomCalibrated, CalibratedExtrinsicsScoreWithinAPointOfTheTrueOnes) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  const strata::testing::TempDir tmp("strata_calibrated");
+  const std::string room = (tmp / "room").string();
+  ASSERT_EQ(strata("sim '" STRATA_SOURCE_DIR "/scenes/paper_room.yaml' '" + room + "'", tmp.path()),
+            0);
+  const std::string capture = (tmp / "capture").string();
+  ASSERT_EQ(strata("sim '" STRATA_SOURCE_DIR "/scenes/calib_board.yaml' '" + capture + "'",
+                   tmp.path()),
+            0);
+  const std::string calibrated = (tmp / "calibrated" / "calibration.yaml").string();
+  ASSERT_EQ(strata("calibrate '" + capture + "' --init 0.1,0.1,0.33,10,-10,10 --out '" +
+                       calibrated + "'",
+                   tmp.path()),
+            0)
+      << strata::testing::readFile(tmp / "stderr.txt");
+  // The room's calibration with the camera 1 cm to the left of the laser.
+  const std::string shifted = (tmp / "shifted.yaml").string();
+  {
+    std::string text = strata::testing::readFile(room + "/calibration.yaml");
+    const auto at = text.find("translation: [0, 0, 0.23]");
+    ASSERT_NE(at, std::string::npos) << text;
+    text.replace(at, 25, "translation: [0, 0.01, 0.23]");
+    std::ofstream(shifted) << text;
+  }
+  auto fused = [&](const std::string& name, const std::string& calibration) {
+    const std::string out = (tmp / name).string();
+    const std::string gt = room + "/ground_truth.yaml";
+    std::string args = "run '" STRATA_SOURCE_DIR "/pipelines/paper_2p5d.yaml' -q --out '" + out +
+                       "' --set 'log.path=" + room + "'";
+    if (!calibration.empty()) args += " --set 'log.calibration=" + calibration + "'";
+    for (const char* stage : {"eval_laser", "eval_stereo", "eval_fused"}) {
+      args += std::string(" --set '") + stage + ".ground_truth=" + gt + "'";
+    }
+    args += " --set 'eval_slam.ground_truth=" + room + "/trajectory.txt'";
+    EXPECT_EQ(strata(args, tmp.path()), 0) << strata::testing::readFile(tmp / "stderr.txt");
+    const Scores s = read(tmp / name / "fused_eval.json");
+    std::printf("  %-10s fused detection %6.2f %%  false obstacles %5.2f %%\n", name.c_str(),
+                100 * s.detection, 100 * s.false_obstacle);
+    return s;
+  };
+  const Scores truth = fused("true", "");
+  const Scores estimate = fused("calibrated", calibrated);
+  const Scores beside = fused("shifted", shifted);
+  EXPECT_NEAR(estimate.detection, truth.detection, 0.01);
+  EXPECT_NEAR(estimate.false_obstacle, truth.false_obstacle, 0.01);
+  EXPECT_NEAR(beside.detection, truth.detection, 0.02);
+  EXPECT_NEAR(beside.false_obstacle, truth.false_obstacle, 0.02);
+}
+
 // The paper's proposed 3D extension (issue 11) on the same room: pipelines/paper_3d.yaml, its
 // projected map scored over every cell it knows, its .bt read back through OctoMap's reader,
 // and `strata eval voxels` against the simulator's 3D ground truth.
