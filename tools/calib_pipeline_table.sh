@@ -17,7 +17,7 @@ strata=build/bin/strata
 [[ -d out/paper_room ]] || { echo "calib_pipeline_table: no out/paper_room (strata sim scenes/paper_room.yaml out/paper_room)" >&2; exit 2; }
 mkdir -p "$out"
 
-"$strata" sim scenes/calib_board.yaml "$out/capture" --force > /dev/null
+"$strata" sim scenes/calib_board.yaml "$out/capture" --force > /dev/null 2>&1
 "$strata" calibrate "$out/capture" --init 0.1,0.1,0.33,10,-10,10 \
   --out "$out/calibrated/calibration.yaml" > /dev/null 2> "$out/calibrated.log"
 
@@ -27,7 +27,7 @@ for off in pitch_deg=0.5 pitch_deg=1 pitch_deg=2 pitch_deg=5 yaw_deg=1 yaw_deg=2
   name="${off%%=*}"; value="${off#*=}"
   dir="$out/${name}_${value}"
   "$strata" sim scenes/calib_board.yaml "$dir" --force --set "robot.camera.$off" \
-    --set calibration.poses.count=3 > /dev/null
+    --set calibration.poses.count=3 > /dev/null 2>&1
   rows+=("${name%_deg} off by $value deg|$dir/calibration.yaml")
 done
 
