@@ -136,6 +136,61 @@ TEST_F(CliTest, UnknownFlagIsExitTwo) {
   EXPECT_EQ(r.exit_code, 2);
 }
 
+// Issue 16: "billion laughs", nine levels of nine nested YAML aliases (under 1 KB, 387 million
+// values once expanded), as a pipeline, a scene and a sweep file: each refused at once with the
+// limit named (yaml_json.h: kYamlMaxValues), exit 2; and lists nested too deep.
+TEST_F(CliTest, NestedAliasFilesAreRefusedWithinASecond) {
+  std::string bomb = "x-a0: &a0 [x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i < 10; ++i) {
+    bomb += "x-a" + std::to_string(i) + ": &a" + std::to_string(i) + " [";
+    for (int j = 0; j < 9; ++j) bomb += (j ? ", *a" : "*a") + std::to_string(i - 1);
+    bomb += "]\n";
+  }
+  ASSERT_LT(bomb.size(), 1024u);
+  struct Case {
+    const char* name;
+    std::string text;
+    std::vector<std::string> args;
+    const char* line;  // where the refusal points: the first anchor's line
+  };
+  const fs::path pipeline = dir_ / "bomb_pipeline.yaml", scene = dir_ / "bomb_scene.yaml",
+                 sweep = dir_ / "bomb_sweep.yaml";
+  const Case cases[] = {
+      {"pipeline", "pipeline: bomb\nversion: 1\n" + bomb + "stages: []\n",
+       {"validate", pipeline.string()},
+       ":3:"},
+      {"scene", "scene: bomb\n" + bomb, {"sim", scene.string(), (dir_ / "room").string()}, ":2:"},
+      {"sweep", "sweep: bomb\nversion: 1\n" + bomb, {"sweep", sweep.string(), "--validate"},
+       ":3:"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    std::ofstream(c.args[1]) << c.text;
+    const auto start = std::chrono::steady_clock::now();
+    const auto r = strata(c.args);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(c.args[1] + c.line), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("expands to more than 100000 values (the limit"), std::string::npos)
+        << r.err;
+#if !defined(__SANITIZE_ADDRESS__)
+    EXPECT_LT(seconds, 1.0) << "the process, start to refusal";
+#endif
+    (void)seconds;
+  }
+  // Nesting: 100 levels pass yaml-cpp's parser but not the converter's limit; 5000 levels are
+  // refused by the parser itself (its depth guard), never a stack overflow.
+  for (const int levels : {100, 5000}) {
+    SCOPED_TRACE(std::to_string(levels) + " levels");
+    std::ofstream(pipeline) << "pipeline: deep\nversion: 1\nx-deep: " << std::string(levels, '[')
+                            << std::string(levels, ']') << "\nstages: []\n";
+    const auto r = strata({"validate", pipeline.string()});
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(pipeline.string() + ":3:"), std::string::npos) << r.err;
+  }
+}
+
 TEST_F(CliTest, ValidateAcceptsGoodPipeline) {
   const auto p = write("chain.yaml", kChain);
   const auto r = strata({"validate", p.string()});

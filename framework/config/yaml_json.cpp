@@ -113,12 +113,24 @@ class Converter {
  public:
   explicit Converter(YamlJson& out) : out_(out) {}
 
-  nlohmann::json convert(const YAML::Node& node, const std::string& pointer, YamlMark fallback) {
+  nlohmann::json convert(const YAML::Node& node, const std::string& pointer, YamlMark fallback,
+                         int depth = 0) {
     YamlMark mark = toMark(node.Mark());
     // An empty value (`key:` and nothing) is marked where the next token
     // starts, often the next line; its key is the better place.
     if (node.IsNull() && fallback.line != 0) mark = fallback;
     if (mark.line == 0) mark = fallback;
+    // The limits (yaml_json.h): an alias is expanded where it is used, so a few lines of
+    // nested aliases would otherwise grow into billions of values.
+    if (++values_ > kYamlMaxValues) {
+      throw YamlSyntaxError(mark, "the document expands to more than " +
+                                      std::to_string(kYamlMaxValues) +
+                                      " values (the limit; every use of an alias counts)");
+    }
+    if (depth > kYamlMaxDepth) {
+      throw YamlSyntaxError(mark, "lists and maps nested deeper than " +
+                                      std::to_string(kYamlMaxDepth) + " levels (the limit)");
+    }
     out_.value_at[pointer] = mark;
 
     switch (node.Type()) {
@@ -131,7 +143,7 @@ class Converter {
         nlohmann::json array = nlohmann::json::array();
         std::size_t i = 0;
         for (const auto& item : node) {
-          array.push_back(convert(item, pointer + "/" + std::to_string(i), mark));
+          array.push_back(convert(item, pointer + "/" + std::to_string(i), mark, depth + 1));
           ++i;
         }
         return array;
@@ -154,7 +166,7 @@ class Converter {
             continue;
           }
           out_.key_at[child] = key_mark;
-          object[name] = convert(member.second, child, key_mark);
+          object[name] = convert(member.second, child, key_mark, depth + 1);
         }
         return object;
       }
@@ -189,6 +201,7 @@ class Converter {
   }
 
   YamlJson& out_;
+  std::size_t values_ = 0;
 };
 
 }  // namespace

@@ -16,6 +16,7 @@
 // place in the file.
 #pragma once
 
+#include <cstddef>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -55,6 +56,14 @@ struct YamlJson {
   // value (array items), else the nearest ancestor that is known.
   YamlMark locate(const std::vector<std::string>& path) const;
 };
+
+// Limits on a document, checked as it is converted (a YamlSyntaxError at the value that
+// crosses one, naming the limit): at most kYamlMaxValues values (scalars, lists and maps, each
+// use of an alias counted again: an alias is expanded where it is used, and nine levels of nine
+// aliases would be 387 million values), nested at most kYamlMaxDepth levels. yaml-cpp's own
+// parser refuses nesting beyond 2000 levels before that.
+constexpr std::size_t kYamlMaxValues = 100000;
+constexpr int kYamlMaxDepth = 64;
 
 // Parses the first document of `text`. Throws YamlSyntaxError.
 YamlJson parseYaml(const std::string& text);
