@@ -23,9 +23,20 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
+option(STRATA_FUZZ "Build the libFuzzer harnesses (clang; ASan and UBSan on everything)" OFF)
+
 if(STRATA_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(STRATA_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "STRATA_FUZZ needs clang (CXX=clang++-14): libFuzzer is clang's")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+  file(WRITE ${PROJECT_BINARY_DIR}/fuzzers.txt "")
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
@@ -67,6 +78,7 @@ find_package(SQLite3 REQUIRED)  # strata sweep's results (Debian libsqlite3-dev)
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(StrataPlugin)
+include(StrataFuzz)
 
 if(STRATA_BUILD_TESTS)
   # Before the subdirectories: plugin families build their own tests too.
@@ -91,6 +103,11 @@ endif()
 if(STRATA_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+
+if(STRATA_FUZZ)
+  get_property(fuzzers GLOBAL PROPERTY STRATA_FUZZERS)
+  add_custom_target(fuzzers DEPENDS ${fuzzers})
 endif()
 
 install(DIRECTORY pipelines/ DESTINATION ${CMAKE_INSTALL_DATADIR}/strata/pipelines)

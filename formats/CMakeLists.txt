@@ -70,3 +70,11 @@ if(STRATA_BUILD_TESTS)
                                        tests/calibration_yaml_test.cpp)
   gtest_discover_tests(formats_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 endif()
+
+# libFuzzer harnesses (cmake/StrataFuzz.cmake; inputs in fuzz/NAME/).
+strata_add_fuzzer(carmen SOURCES fuzz/carmen_fuzz.cpp LIBRARIES strata_formats MAX_LEN 65536)
+strata_add_fuzzer(rosbag SOURCES fuzz/rosbag_fuzz.cpp LIBRARIES strata_formats_rosbag
+                  DICT fuzz/rosbag/rosbag.dict MAX_LEN 65536)
+strata_add_fuzzer(text_formats SOURCES fuzz/text_formats_fuzz.cpp LIBRARIES strata_formats)
+strata_add_fuzzer(map_calibration SOURCES fuzz/map_calibration_fuzz.cpp LIBRARIES strata_formats
+                  DICT fuzz/map_calibration/pgm.dict MAX_LEN 65536)

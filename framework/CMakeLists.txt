@@ -82,3 +82,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/strataConfig.cmake
               ${PROJECT_SOURCE_DIR}/cmake/StrataPlugin.cmake
               ${PROJECT_SOURCE_DIR}/cmake/StrataEmbedSchemas.cmake
         DESTINATION ${cmake_dir})
+
+# libFuzzer harnesses (cmake/StrataFuzz.cmake; inputs in fuzz/NAME/).
+strata_add_fuzzer(pipeline SOURCES fuzz/pipeline_fuzz.cpp LIBRARIES strata_runtime)
+strata_add_fuzzer(sweep SOURCES fuzz/sweep_fuzz.cpp LIBRARIES strata_sweep)

@@ -251,6 +251,29 @@ TEST(YamlJson, DuplicateKeysAreProblems) {
   EXPECT_EQ(y.value["a"], 1);  // the first is kept
 }
 
+// Issue 16: text that is not UTF-8 is refused where it is, in values and keys (the fuzzer's
+// find: valijson's string length read past a run of continuation bytes; the input is
+// framework/fuzz/sweep/regressions/valijson_utf8_overread.yaml). Well-formed multi-byte text
+// passes.
+TEST(YamlJson, TextThatIsNotUtf8IsRefusedAtItsPlace) {
+  for (const std::string bad : {std::string("a: 1\nb: x\x80\x80\x80\x80\x80\x80\x80y\n"),
+                                std::string("a: 1\nb: \xC0\xAF\n"),          // overlong '/'
+                                std::string("a: 1\nb: \xED\xA0\x80\n"),      // a surrogate
+                                std::string("a: 1\nb: \xF4\x90\x80\x80\n"),  // beyond U+10FFFF
+                                std::string("a: 1\n\xFFkey: 2\n")}) {
+    SCOPED_TRACE(bad);
+    try {
+      parseYaml(bad);
+      FAIL() << "accepted";
+    } catch (const YamlSyntaxError& e) {
+      EXPECT_EQ(e.where.line, 2);
+      EXPECT_THAT(e.message, HasSubstr("not UTF-8"));
+    }
+  }
+  const YamlJson good = parseYaml("name: \"K\xC3\xBCmmerle \xE2\x80\x94 \xF0\x9F\x98\x80\"\n");
+  EXPECT_EQ(good.value["name"], "K\xC3\xBCmmerle \xE2\x80\x94 \xF0\x9F\x98\x80");
+}
+
 TEST(YamlJson, SyntaxErrorHasPosition) {
   try {
     parseYaml("a: 1\nb: c: d\n");

@@ -4,6 +4,7 @@
 
 #include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <regex>
@@ -35,6 +36,50 @@ std::string escapePointerToken(const std::string& token) {
     }
   }
   return out;
+}
+
+// The first byte offset where `s` is not well-formed UTF-8 (RFC 3629: no overlong forms, no
+// surrogates, at most U+10FFFF), or npos.
+std::size_t invalidUtf8(const std::string& s) {
+  const auto* p = reinterpret_cast<const unsigned char*>(s.data());
+  const std::size_t n = s.size();
+  for (std::size_t i = 0; i < n;) {
+    const unsigned c = p[i];
+    std::size_t len = 0;
+    unsigned lo = 0x80, hi = 0xBF;  // the allowed range of the second byte
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      len = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      len = 3;
+      if (c == 0xE0) lo = 0xA0;
+      if (c == 0xED) hi = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      len = 4;
+      if (c == 0xF0) lo = 0x90;
+      if (c == 0xF4) hi = 0x8F;
+    } else {
+      return i;
+    }
+    if (i + len > n) return i;
+    if (p[i + 1] < lo || p[i + 1] > hi) return i;
+    for (std::size_t k = 2; k < len; ++k)
+      if ((p[i + k] & 0xC0) != 0x80) return i;
+    i += len;
+  }
+  return std::string::npos;
+}
+
+// Refuses text that is not UTF-8 (YAML is; the validator's string lengths assume it).
+void requireUtf8(const std::string& text, YamlMark mark) {
+  const std::size_t at = invalidUtf8(text);
+  if (at == std::string::npos) return;
+  char byte[8];
+  std::snprintf(byte, sizeof byte, "0x%02X", static_cast<unsigned char>(text[at]));
+  throw YamlSyntaxError(mark, std::string("text that is not UTF-8 (byte ") + byte + " at offset " +
+                                  std::to_string(at) + " of the value)");
 }
 
 bool isNull(const std::string& s) {
@@ -158,6 +203,7 @@ class Converter {
             continue;
           }
           const std::string name = key.Scalar();
+          requireUtf8(name, key_mark);
           const std::string child = pointer + "/" + escapePointerToken(name);
           if (object.contains(name)) {
             const YamlMark first = out_.key_at[child];
@@ -177,6 +223,7 @@ class Converter {
  private:
   nlohmann::json scalar(const YAML::Node& node, YamlMark mark) {
     const std::string& text = node.Scalar();
+    requireUtf8(text, mark);
     const std::string& tag = node.Tag();
     if (tag == "!" || tag == kTagStr) return text;
     if (tag == kTagNull) return nullptr;

@@ -61,7 +61,9 @@ struct YamlJson {
 // crosses one, naming the limit): at most kYamlMaxValues values (scalars, lists and maps, each
 // use of an alias counted again: an alias is expanded where it is used, and nine levels of nine
 // aliases would be 387 million values), nested at most kYamlMaxDepth levels. yaml-cpp's own
-// parser refuses nesting beyond 2000 levels before that.
+// parser refuses nesting beyond 2000 levels before that. Every scalar and key must be UTF-8
+// (well-formed, RFC 3629): one that is not is refused at its place (the schema validator's
+// string lengths read past the end of a malformed sequence; fuzz/sweep/regressions/).
 constexpr std::size_t kYamlMaxValues = 100000;
 constexpr int kYamlMaxDepth = 64;
 

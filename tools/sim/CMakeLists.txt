@@ -38,3 +38,6 @@ if(STRATA_BUILD_TESTS)
   add_dependencies(sim_tests strata)  # SimCommand runs the binary
   gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
+
+# libFuzzer harness (cmake/StrataFuzz.cmake; inputs in fuzz/scene/).
+strata_add_fuzzer(scene SOURCES fuzz/scene_fuzz.cpp LIBRARIES strata_sim)
