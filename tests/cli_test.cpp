@@ -3,6 +3,7 @@
 // graph output, and SIGINT that still lets every stage finish.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -35,6 +36,7 @@ struct CliResult {
   int exit_code = -1;
   std::string out;
   std::string err;
+  long peak_rss_kb = 0;  // the process's peak resident memory (wait4's ru_maxrss)
   std::string firstErrLine() const { return err.substr(0, err.find('\n')); }
   int errLines() const {
     int n = 0;
@@ -77,8 +79,10 @@ class CliTest : public ::testing::Test {
       ::kill(pid, SIGINT);
     }
     int status = 0;
-    ::waitpid(pid, &status, 0);
+    struct rusage usage {};
+    ::wait4(pid, &status, 0, &usage);
     CliResult r;
+    r.peak_rss_kb = usage.ru_maxrss;
     r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     r.out = readFile(out);
     r.err = readFile(err);
@@ -188,6 +192,70 @@ TEST_F(CliTest, NestedAliasFilesAreRefusedWithinASecond) {
     const auto r = strata({"validate", pipeline.string()});
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_NE(r.err.find(pipeline.string() + ":3:"), std::string::npos) << r.err;
+  }
+}
+
+// Issue 16: files whose headers claim sizes they do not hold are refused without allocating
+// what they claim: a bag record whose header claims a 2 GB field and one whose data claims
+// 2 GB, a CARMEN line claiming 2 billion beams, a PGM claiming 100000 x 100000 pixels. Each
+// exits 2 (or, for the lenient bag reader, skips the record with a warning) with a peak
+// resident memory under 100 MB.
+TEST_F(CliTest, ClaimedSizesAreRefusedWithoutAllocatingThem) {
+  if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
+  auto write = [&](const std::string& name, const std::string& bytes) {
+    std::ofstream(dir_ / name, std::ios::binary) << bytes;
+    return (dir_ / name).string();
+  };
+  auto le32 = [](std::uint32_t v) {
+    return std::string{static_cast<char>(v & 0xFF), static_cast<char>((v >> 8) & 0xFF),
+                       static_cast<char>((v >> 16) & 0xFF), static_cast<char>((v >> 24) & 0xFF)};
+  };
+  auto field = [&](const std::string& name, const std::string& value) {
+    return le32(static_cast<std::uint32_t>(name.size() + 1 + value.size())) + name + "=" + value;
+  };
+  // A bag header record (op 0x03) padded to 4096 bytes as rosbag writes it, then a record.
+  const std::string bag_header_fields = field("op", "\x03") + field("index_pos", std::string(8, '\0')) +
+                                        field("conn_count", le32(0)) + field("chunk_count", le32(0));
+  const std::string bag_header = le32(static_cast<std::uint32_t>(bag_header_fields.size())) +
+                                 bag_header_fields + le32(4096 - 4 - bag_header_fields.size() - 4 - 13) +
+                                 std::string(4096 - 4 - bag_header_fields.size() - 4 - 13, ' ');
+  const std::string magic = "#ROSBAG V2.0\n";
+  // A record whose header holds one field claiming 2 GB.
+  const std::string huge_field = le32(64) + le32(0x7FFFFFFFu) + "op=" + std::string(56, 'x') + le32(0);
+  // A connection record (op 0x07) whose data claims 2 GB.
+  const std::string conn_fields = field("op", "\x07") + field("conn", le32(0)) + field("topic", "/scan");
+  const std::string huge_data =
+      le32(static_cast<std::uint32_t>(conn_fields.size())) + conn_fields + le32(0x7FFFFFFFu) + "abc";
+  const std::string pgm_yaml = "image: huge.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n"
+                               "occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n";
+  write("huge.pgm", "P5\n100000 100000\n255\n" + std::string(64, '\0'));
+  std::string carmen = "ROBOTLASER1 0 -1.5708 3.14159 0.00873 50.0 0.01 0 2000000000";
+  for (int i = 0; i < 40; ++i) carmen += " 1.0";
+  carmen += "\n";
+  struct Case {
+    const char* name;
+    std::vector<std::string> args;
+    const char* refusal;
+  };
+  const Case cases[] = {
+      {"bag field",
+       {"info", write("field.bag", magic + bag_header + huge_field)},
+       "offset 4096: damaged record (its header fields are damaged)"},
+      {"bag data",
+       {"info", write("data.bag", magic + bag_header + huge_data)},
+       "inside the record at offset 4096 (the file ends inside its data)"},
+      {"carmen", {"info", write("beams.clf", carmen)}, "'2000000000' is not a valid count"},
+      {"pgm",
+       {"eval", write("huge.yaml", pgm_yaml), (dir_ / "huge.yaml").string()},
+       "10000000000 pixels expected, 64 present"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const auto r = strata(c.args);
+    EXPECT_TRUE(r.exit_code == 2 || (r.exit_code == 0 && r.err.find("warning") != std::string::npos))
+        << r.exit_code << " " << r.err;
+    EXPECT_LT(r.peak_rss_kb, 100 * 1024) << r.err;
+    EXPECT_NE(r.err.find(c.refusal), std::string::npos) << r.err;
   }
 }
 

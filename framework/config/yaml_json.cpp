@@ -1,13 +1,16 @@
 #include "yaml_json.h"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <regex>
+#include <sstream>
 
 namespace strata::runtime {
 namespace {
@@ -154,6 +157,40 @@ bool coreNumber(const std::string& s, nlohmann::json& out) {
   return false;
 }
 
+// Counts the documents a parser starts, and where the second one's first value is (else its
+// start); ignores the rest.
+struct DocumentStarts : YAML::EventHandler {
+  int count = 0;
+  YAML::Mark second;
+  bool have_value = false;
+  void at(const YAML::Mark& mark) {
+    if (count == 2 && !have_value) {
+      second = mark;
+      have_value = true;
+    }
+  }
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    if (++count == 2) second = mark;
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& m, YAML::anchor_t) override { at(m); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t) override { at(m); }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t,
+                const std::string&) override {
+    at(m);
+  }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
+    at(m);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {
+    at(m);
+  }
+  void OnMapEnd() override {}
+};
+
 class Converter {
  public:
   explicit Converter(YamlJson& out) : out_(out) {}
@@ -290,24 +327,65 @@ YamlMark YamlJson::locate(const std::vector<std::string>& path) const {
 }
 
 YamlJson parseYaml(const std::string& text) {
-  std::vector<YAML::Node> documents;
+  // The text first: UTF-8 without control characters other than tab, line feed and carriage
+  // return (YAML 1.2, section 5.1). yaml-cpp takes NUL bytes as a UTF-16 or UTF-32 stream and
+  // some malformed bytes as an endless run of nodes (the fuzzer's finds in
+  // fuzz/pipeline/regressions and fuzz/sweep/regressions: gigabytes within a minute).
+  {
+    const std::size_t bad = invalidUtf8(text);
+    std::size_t control = std::string::npos;
+    for (std::size_t i = 0; i < text.size() && i < bad; ++i) {
+      const unsigned char c = static_cast<unsigned char>(text[i]);
+      if ((c < 0x20 && c != '\t' && c != '\n' && c != '\r') || c == 0x7F) {
+        control = i;
+        break;
+      }
+    }
+    const std::size_t at = std::min(bad, control);
+    if (at != std::string::npos) {
+      YamlMark mark{1, 1};
+      for (std::size_t i = 0; i < at; ++i) {
+        if (text[i] == '\n') {
+          ++mark.line;
+          mark.column = 1;
+        } else if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) {
+          ++mark.column;
+        }
+      }
+      char byte[8];
+      std::snprintf(byte, sizeof byte, "0x%02X", static_cast<unsigned char>(text[at]));
+      throw YamlSyntaxError(mark, at == bad ? std::string("the file is not UTF-8 (byte ") + byte + ")"
+                                            : std::string("control character ") + byte +
+                                                  " (YAML allows tab, line feed and carriage return)");
+    }
+  }
+  // The first document, then at most the start of a second (never YAML::LoadAll: on some
+  // malformed input yaml-cpp's parser yields documents without end).
+  YAML::Node root;
+  bool second = false;
+  YamlMark second_at;
   try {
-    documents = YAML::LoadAll(text);
+    root = YAML::Load(text);
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    DocumentStarts starts;
+    for (int n = 0; n < 2 && parser.HandleNextDocument(starts); ++n) {
+    }
+    second = starts.count > 1;
+    second_at = toMark(starts.second);
   } catch (const YAML::ParserException& e) {
     throw YamlSyntaxError(toMark(e.mark), e.msg);
   } catch (const YAML::Exception& e) {
     throw YamlSyntaxError(toMark(e.mark), e.msg);
   }
   YamlJson out;
-  const YAML::Node root = documents.empty() ? YAML::Node() : documents.front();
   // A file of only comments or whitespace has no document, or a null one.
   out.empty = !root.IsDefined() || root.IsNull();
   Converter converter(out);
   out.value = converter.convert(root, "", YamlMark{1, 1});
   // A second document would be ignored silently by a plain load.
-  if (documents.size() > 1) {
-    out.problems.push_back(
-        {toMark(documents[1].Mark()), "a second YAML document (after ---) is not allowed here"});
+  if (second) {
+    out.problems.push_back({second_at, "a second YAML document (after ---) is not allowed here"});
   }
   return out;
 }
