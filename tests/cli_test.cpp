@@ -244,7 +244,7 @@ TEST_F(CliTest, ClaimedSizesAreRefusedWithoutAllocatingThem) {
       {"bag data",
        {"info", write("data.bag", magic + bag_header + huge_data)},
        "inside the record at offset 4096 (the file ends inside its data)"},
-      {"carmen", {"info", write("beams.clf", carmen)}, "'2000000000' is not a valid count"},
+      {"carmen", {"info", write("beams.clf", carmen)}, "'2000000000' is not a valid count (an integer, at most 1048576, the limit)"},
       {"pgm",
        {"eval", write("huge.yaml", pgm_yaml), (dir_ / "huge.yaml").string()},
        "10000000000 pixels expected, 64 present"},

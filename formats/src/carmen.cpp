@@ -19,10 +19,11 @@ namespace {
 
 gzFile asGz(void* p) { return static_cast<gzFile>(p); }
 
+// Counts are written as integers; a huge value cannot be right for one log line and would only
+// make us allocate, so cap it well above any scanner's beam count.
+constexpr std::size_t kMaxCount = 1u << 20;
+
 bool parseCount(std::string_view s, std::size_t& out) {
-  // Counts are written as integers; a huge value cannot be right for one log line and would
-  // only make us allocate, so cap it well above any scanner's beam count.
-  constexpr std::size_t kMaxCount = 1u << 20;
   const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
   return r.ec == std::errc() && r.ptr == s.data() + s.size() && out <= kMaxCount;
 }
@@ -42,7 +43,9 @@ class FieldCursor {
   float value(const char* what) { return static_cast<float>(number(what)); }
   std::size_t count(const char* what) {
     std::size_t v = 0;
-    if (error_.empty() && !parseCount(f_[pos_], v)) fail(what, "is not a valid count");
+    if (error_.empty() && !parseCount(f_[pos_], v))
+      fail(what, "is not a valid count (an integer, at most " + std::to_string(kMaxCount) +
+                     ", the limit)");
     ++pos_;
     return v;
   }
@@ -66,7 +69,7 @@ class FieldCursor {
   const std::string& error() const { return error_; }
 
  private:
-  void fail(const char* what, const char* problem) {
+  void fail(const char* what, const std::string& problem) {
     error_ = std::string("field ") + std::to_string(pos_ + 2) + " of " + kind_ + " (" + what +
              ") '" + std::string(f_[pos_]) + "' " + problem;
   }
