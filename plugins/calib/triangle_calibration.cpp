@@ -29,8 +29,8 @@ Eigen::Matrix3d expRotation(const double* delta) {
 // orientation Exp(delta) R_ref: X_C = R_ref^T Exp(-delta) (p - c).
 struct EdgeDistance {
   EdgeDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& l, const Eigen::Matrix3d& r_ref,
-               const Intrinsics& k, double weight)
-      : p_(p), l_(l), laser_to_optical_(r_ref.transpose()), k_(k), weight_(weight) {}
+               const Intrinsics& k)
+      : p_(p), l_(l), laser_to_optical_(r_ref.transpose()), k_(k) {}
 
   template <typename T>
   bool operator()(const T* delta, const T* c, T* residual) const {
@@ -45,7 +45,7 @@ struct EdgeDistance {
     if (!(x[2] > T(1e-6))) return false;  // behind the camera: not a usable step
     const T u = k_.fx * x[0] / x[2] + k_.cx;
     const T v = k_.fy * x[1] / x[2] + k_.cy;
-    residual[0] = T(weight_) * (l_.x() * u + l_.y() * v + l_.z());
+    residual[0] = l_.x() * u + l_.y() * v + l_.z();
     return true;
   }
 
@@ -53,21 +53,19 @@ struct EdgeDistance {
   Eigen::Vector3d p_, l_;
   Eigen::Matrix3d laser_to_optical_;
   Intrinsics k_;
-  double weight_;
 };
 
 // The stereo term for one edge (step 2b): the laser's board line through E and F, taken into
 // the left camera, meets the plane through the left camera's centre and the edge's left-image
 // line l at P, a point of the board's 3D edge as the left image and the laser see it; P's
 // projection into the right image must lie on the edge's right-image line r (signed distance,
-// px, times `weight`). Where along the line E and F lie does not enter: only the line's offset
+// px). Where along the line E and F lie does not enter: only the line's offset
 // and direction, which the laser measures from every beam on the board.
 struct StereoEdgeDistance {
   StereoEdgeDistance(const Eigen::Vector3d& e, const Eigen::Vector3d& f, const Eigen::Vector3d& l,
                      const Eigen::Vector3d& r, const Eigen::Matrix3d& r_ref, const Intrinsics& k,
-                     double baseline, double weight)
-      : e_(e), f_(f), r_(r), laser_to_optical_(r_ref.transpose()), k_(k), baseline_(baseline),
-        weight_(weight) {
+                     double baseline)
+      : e_(e), f_(f), r_(r), laser_to_optical_(r_ref.transpose()), k_(k), baseline_(baseline) {
     // The plane through the optical centre and the image line l: (K^T l) . X = 0.
     n_ = Eigen::Vector3d(l.x() * k.fx, l.y() * k.fy, l.x() * k.cx + l.y() * k.cy + l.z());
   }
@@ -99,7 +97,7 @@ struct StereoEdgeDistance {
     if (!(p[2] > T(1e-6))) return false;
     const T px = k_.fx * p[0] / p[2] + k_.cx;
     const T py = k_.fy * p[1] / p[2] + k_.cy;
-    residual[0] = T(weight_) * (r_.x() * px + r_.y() * py + r_.z());
+    residual[0] = r_.x() * px + r_.y() * py + r_.z();
     return true;
   }
 
@@ -107,7 +105,7 @@ struct StereoEdgeDistance {
   Eigen::Vector3d e_, f_, r_, n_;
   Eigen::Matrix3d laser_to_optical_;
   Intrinsics k_;
-  double baseline_, weight_;
+  double baseline_;
 };
 
 struct Usable {
@@ -122,10 +120,10 @@ struct Usable {
 struct WhitenedPose {
   WhitenedPose(const Usable& u, const Eigen::Matrix3d& r_ref, const Intrinsics& k, double baseline,
                const Eigen::MatrixXd& w)
-      : eq_e_(u.pose.e, u.pose.l_ab, r_ref, k, 1.0),
-        eq_f_(u.pose.f, u.pose.l_ac, r_ref, k, 1.0),
-        st_e_(u.pose.e, u.pose.f, u.pose.l_ab, u.pose.r_ab, r_ref, k, baseline, 1.0),
-        st_f_(u.pose.e, u.pose.f, u.pose.l_ac, u.pose.r_ac, r_ref, k, baseline, 1.0),
+      : eq_e_(u.pose.e, u.pose.l_ab, r_ref, k),
+        eq_f_(u.pose.f, u.pose.l_ac, r_ref, k),
+        st_e_(u.pose.e, u.pose.f, u.pose.l_ab, u.pose.r_ab, r_ref, k, baseline),
+        st_f_(u.pose.e, u.pose.f, u.pose.l_ac, u.pose.r_ac, r_ref, k, baseline),
         stereo_(u.stereo),
         w_(w) {}
 
@@ -168,45 +166,34 @@ struct State {
   }
 };
 
-// The residual blocks of all usable poses, owned by the problem: eq. (7) (E with l_AB, F with
-// l_AC; weight w_left) for every pose, then the stereo term (weight w_right) for those that have
-// it. `weight` holds each block's weight, `stereo` whether it is a stereo block.
+// The residual blocks of all usable poses, unweighted (px), owned by the problem: eq. (7) (E
+// with l_AB, F with l_AC) for every pose, then the stereo term for those that have it; `stereo`
+// says which a block is. The robust loss at `loss_scale` px.
 struct Built {
   std::unique_ptr<ceres::Problem> problem;
   std::vector<ceres::CostFunction*> costs;  // owned by `problem`
-  std::vector<double> weight;
   std::vector<char> stereo;
 };
 
-// Each block's weight, in build()'s order (empty: all 1), and the robust loss's scale in units
-// of the weighted residuals.
-struct Weights {
-  std::vector<double> block;
-  double loss_scale = 1.0;
-  double at(std::size_t i) const { return i < block.size() ? block[i] : 1.0; }
-};
-
 Built build(const std::vector<Usable>& poses, const Intrinsics& k, State& s,
-            const CalibrationOptions& o, const Weights& w, double baseline) {
+            const CalibrationOptions& o, double baseline) {
   Built b;
   b.problem = std::make_unique<ceres::Problem>();
-  auto add = [&](ceres::CostFunction* cost, double weight, bool stereo) {
+  auto add = [&](ceres::CostFunction* cost, bool stereo) {
     ceres::LossFunction* loss = nullptr;
-    if (o.loss == LossKind::kHuber) loss = new ceres::HuberLoss(w.loss_scale);
-    if (o.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(w.loss_scale);
+    if (o.loss == LossKind::kHuber) loss = new ceres::HuberLoss(o.loss_scale);
+    if (o.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(o.loss_scale);
     b.problem->AddResidualBlock(cost, loss, s.delta, s.c);
     b.costs.push_back(cost);
-    b.weight.push_back(weight);
     b.stereo.push_back(stereo);
   };
   for (const Usable& u : poses) {
     for (int end = 0; end < 2; ++end) {
       const Eigen::Vector3d& p = end == 0 ? u.pose.e : u.pose.f;
       const Eigen::Vector3d& l = end == 0 ? u.pose.l_ab : u.pose.l_ac;
-      const double weight = w.at(b.costs.size());
       add(new ceres::AutoDiffCostFunction<EdgeDistance, 1, 3, 3>(
-              new EdgeDistance(p, l, s.r_ref, k, weight)),
-          weight, false);
+              new EdgeDistance(p, l, s.r_ref, k)),
+          false);
     }
   }
   for (const Usable& u : poses) {
@@ -214,23 +201,20 @@ Built build(const std::vector<Usable>& poses, const Intrinsics& k, State& s,
     for (int end = 0; end < 2; ++end) {
       const Eigen::Vector3d& l = end == 0 ? u.pose.l_ab : u.pose.l_ac;
       const Eigen::Vector3d& r = end == 0 ? u.pose.r_ab : u.pose.r_ac;
-      const double weight = w.at(b.costs.size());
-      add(new ceres::AutoDiffCostFunction<StereoEdgeDistance, 1, 3, 3>(new StereoEdgeDistance(
-              u.pose.e, u.pose.f, l, r, s.r_ref, k, baseline, weight)),
-          weight, true);
+      add(new ceres::AutoDiffCostFunction<StereoEdgeDistance, 1, 3, 3>(
+              new StereoEdgeDistance(u.pose.e, u.pose.f, l, r, s.r_ref, k, baseline)),
+          true);
     }
   }
   return b;
 }
 
-// The unweighted residual of every block at the state the problem holds; false if one fails.
+// The residual of every block at the state the problem holds; false if one fails.
 bool rawResiduals(const Built& b, const State& s, std::vector<double>& out) {
   const double* params[2] = {s.delta, s.c};
   out.resize(b.costs.size());
   for (std::size_t i = 0; i < b.costs.size(); ++i) {
-    double r = 0;
-    if (!b.costs[i]->Evaluate(params, &r, nullptr)) return false;
-    out[i] = r / b.weight[i];
+    if (!b.costs[i]->Evaluate(params, &out[i], nullptr)) return false;
   }
   return true;
 }
@@ -251,11 +235,11 @@ PoseModel poseModel(const Usable& u, const State& s, const Intrinsics& k, double
   const double* params[2] = {s.delta, s.c};
   auto rawAt = [&](const Eigen::Vector3d& e, const Eigen::Vector3d& f, Eigen::VectorXd& r) {
     r.resize(n);
-    const EdgeDistance a(e, u.pose.l_ab, s.r_ref, k, 1.0), b(f, u.pose.l_ac, s.r_ref, k, 1.0);
+    const EdgeDistance a(e, u.pose.l_ab, s.r_ref, k), b(f, u.pose.l_ac, s.r_ref, k);
     bool ok = a(params[0], params[1], &r[0]) && b(params[0], params[1], &r[1]);
     if (u.stereo) {
-      const StereoEdgeDistance c(e, f, u.pose.l_ab, u.pose.r_ab, s.r_ref, k, baseline, 1.0);
-      const StereoEdgeDistance d(e, f, u.pose.l_ac, u.pose.r_ac, s.r_ref, k, baseline, 1.0);
+      const StereoEdgeDistance c(e, f, u.pose.l_ab, u.pose.r_ab, s.r_ref, k, baseline);
+      const StereoEdgeDistance d(e, f, u.pose.l_ac, u.pose.r_ac, s.r_ref, k, baseline);
       ok = ok && c(params[0], params[1], &r[2]) && d(params[0], params[1], &r[3]);
     }
     return ok && r.allFinite();
@@ -314,7 +298,6 @@ Built buildWhitened(const std::vector<Usable>& poses, const Intrinsics& k, State
     if (robust && o.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(scale);
     b.problem->AddResidualBlock(cost, loss, s.delta, s.c);
     b.costs.push_back(cost);
-    b.weight.push_back(1.0);
     b.stereo.push_back(poses[i].stereo);
   }
   return b;
@@ -446,9 +429,8 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
     return res;
   }
 
-  // 2. LM from the initial guess (every residual weighted 1), then again re-centred on the
-  // estimate. 2b. With the stereo term, between the two: each kind of residual is weighted by the
-  // inverse of its RMS at the estimate so far, twice (re-solving in between).
+  // 2. LM from the initial guess, unweighted; then (2b, with an error model) whitened, or else
+  // unweighted again, re-centred on the estimate each time.
   State s;
   s.r_ref = init.R.transpose();
   const Eigen::Vector3d c0 = -init.R.transpose() * init.t;
@@ -461,15 +443,13 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
     double r = 0;
     for (int end = 0; end < 2 && u.stereo; ++end) {
       const StereoEdgeDistance f(u.pose.e, u.pose.f, end == 0 ? u.pose.l_ab : u.pose.l_ac,
-                                 end == 0 ? u.pose.r_ab : u.pose.r_ac, s.r_ref, k, baseline, 1.0);
+                                 end == 0 ? u.pose.r_ab : u.pose.r_ac, s.r_ref, k, baseline);
       u.stereo = f(params[0], params[1], &r) && std::isfinite(r);
     }
     n_stereo += u.stereo ? 1 : 0;
   }
   res.stereo_poses = n_stereo;
-  Weights w;
-  w.loss_scale = o.loss_scale;
-  Built b = build(usable, k, s, o, w, baseline);
+  Built b = build(usable, k, s, o, baseline);
   const ceres::Solver::Summary first = solve(*b.problem, o);
   int iterations = static_cast<int>(first.iterations.size());
   s.recentre();
@@ -524,7 +504,7 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
     computeWhiteners();
     b = buildWhitened(usable, k, s, o, whiteners, baseline, true);
   } else {
-    b = build(usable, k, s, o, w, baseline);
+    b = build(usable, k, s, o, baseline);
   }
   second = solve(*b.problem, o);
   res.iterations = iterations + static_cast<int>(second.iterations.size());
@@ -541,8 +521,8 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
   plain.loss = LossKind::kNone;
   // The problem the covariance is taken from, and the unweighted one (raw residuals, Jacobian).
   Built weighted = model ? buildWhitened(usable, k, s, o, whiteners, baseline, false)
-                         : build(usable, k, s, plain, w, baseline);
-  b = build(usable, k, s, plain, Weights{}, baseline);
+                         : build(usable, k, s, plain, baseline);
+  b = build(usable, k, s, plain, baseline);
   const int m = static_cast<int>(b.costs.size());
   {
     double ss = 0;
@@ -595,8 +575,8 @@ CalibrationResult calibrateTriangle(const std::vector<PoseObservation>& poses, c
         return res;
       }
       for (int j = 0; j < 3; ++j) {
-        jac(i, j) = jd[j] / b.weight[i];
-        jac(i, 3 + j) = jc[j] / b.weight[i];
+        jac(i, j) = jd[j];
+        jac(i, 3 + j) = jc[j];
       }
     }
   }
