@@ -181,6 +181,26 @@ TEST_F(ExecutorTest, FailureInProcessNamesStageAndLeavesPartialOutputs) {
   }
 }
 
+// Issue 16 (fault injection): a stage that emits a message whose type is not its port's (an
+// Odometry subclass whose type name says Pose2D, as a plugin built against other headers would
+// hand over) is stopped at that emit, named, exit 1; the message reaches no one and the sink
+// finishes with what came before, marked partial.
+TEST_F(ExecutorTest, AMessageOfTheWrongTypeOnAPortStopsTheStageNamed) {
+  for (int threads : {1, 2}) {
+    const fs::path out = dir_ / std::to_string(threads);
+    const RunResult r = run(kChain, threads, out, {parseOverride("scale.impostor_at=3")});
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_TRUE(r.partial);
+    EXPECT_NE(r.error.find("stage 'scale' (test.scale)"), std::string::npos) << r.error;
+    EXPECT_NE(r.error.find("emitted a Pose2D on output port 'odom', declared Odometry"),
+              std::string::npos)
+        << r.error;
+    const auto got = lines(readFile(out / "chain.txt"));
+    ASSERT_EQ(got.size(), 4u) << threads << " threads";
+    EXPECT_EQ(got[0], "# partial");
+  }
+}
+
 TEST_F(ExecutorTest, FailureInSourceStopsReadingAndFinishesTheRest) {
   const RunResult r = run(kChain, 1, dir_, {parseOverride("src.fail_at=4")});
   EXPECT_EQ(r.exit_code, 1);

@@ -157,6 +157,44 @@ TEST(StageRunner, PortsAreCheckedAndUnconnectedOnesAreSkippable) {
   EXPECT_EQ(text, "1 partial");
 }
 
+// An Odometry whose type name says Pose2D, emitted on an Odometry port: refused at the emit,
+// as the runtime refuses it (executor.cpp), so that a plugin's own tests see it first.
+struct Impostor : Odometry {
+  const char* typeName() const noexcept override { return "Pose2D"; }
+};
+class EmitsImpostor : public strata::Stage {
+ public:
+  static StageSpec spec() {
+    StageSpec s;
+    s.type = "t.impostor";
+    s.inputs = {{"odom", Odometry::kTypeName, true, ""}};
+    s.outputs = {{"odom", Odometry::kTypeName, true, ""}};
+    return s;
+  }
+  void configure(StageContext& ctx) override {
+    in_ = ctx.input<Odometry>("odom");
+    out_ = ctx.output<Odometry>("odom");
+  }
+  void process(const Input& input) override {
+    if (input.get(in_)) out_.emit(std::make_shared<Impostor>());
+  }
+
+ private:
+  strata::InputPort<Odometry> in_;
+  strata::OutputPort<Odometry> out_;
+};
+
+TEST(StageRunner, AMessageOfTheWrongTypeOnAPortIsRefusedAtTheEmit) {
+  auto runner = StageRunner::of<EmitsImpostor>();
+  try {
+    runner.push("odom", odom(1.0));
+    FAIL() << "accepted";
+  } catch (const std::logic_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("emitted a Pose2D on output port 'odom', declared Odometry"));
+  }
+  EXPECT_EQ(runner.count("odom"), 0u);
+}
+
 TEST(StageRunner, AStageThatThrewIsNotCalledAgainAndItsDirectoryIsRemoved) {
   std::filesystem::path dir;
   {

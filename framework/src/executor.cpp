@@ -60,19 +60,27 @@ class Instance;
 // Collects what a stage emits during one call.
 class CollectingOutbox : public detail::Outbox {
  public:
-  explicit CollectingOutbox(std::size_t num_ports) : num_ports_(num_ports) {}
+  explicit CollectingOutbox(const std::vector<PortSpec>& outputs) : outputs_(outputs) {}
   void push(int port, MessagePtr message) override {
-    if (port < 0 || static_cast<std::size_t>(port) >= num_ports_) {
+    if (port < 0 || static_cast<std::size_t>(port) >= outputs_.size()) {
       throw std::logic_error("emit on output port index " + std::to_string(port) +
                              " that the stage does not declare");
     }
     if (message == nullptr) throw std::logic_error("emit of a null message");
+    // The typed port makes this a compile-time matter for a stage built against these headers;
+    // a message whose own type says otherwise (another build's headers, a cast) must not reach
+    // stages that read it as the declared type.
+    const PortSpec& spec = outputs_[static_cast<std::size_t>(port)];
+    if (spec.type != message->typeName()) {
+      throw std::logic_error("emitted a " + std::string(message->typeName()) +
+                             " on output port '" + spec.name + "', declared " + spec.type);
+    }
     emitted.emplace_back(port, std::move(message));
   }
   std::vector<std::pair<int, MessagePtr>> emitted;
 
  private:
-  std::size_t num_ports_;
+  const std::vector<PortSpec>& outputs_;
 };
 
 class Context final : public StageContext {
@@ -299,7 +307,7 @@ bool Run::instantiate() {
     Instance& s = *stages_[i];
     s.root = s.upstream.empty();
     s.received_on.assign(s.type->spec.inputs.size(), 0);
-    s.outbox = std::make_unique<CollectingOutbox>(s.type->spec.outputs.size());
+    s.outbox = std::make_unique<CollectingOutbox>(s.type->spec.outputs);
     s.context = std::make_unique<Context>(*s.decl, *s.type, options_, in_connected[i],
                                           out_connected[i], s.outbox.get(), &partial_);
     try {

@@ -76,7 +76,12 @@ struct StageRunner::Impl : public StageContext {
     explicit Box(Impl* impl) : impl_(impl) {}
     void push(int port, MessagePtr message) override {
       if (message == nullptr) throw std::logic_error("a stage emitted a null message");
-      impl_->emitted.push_back({impl_->outputs.at(port).name, std::move(message)});
+      const Port& out = impl_->outputs.at(port);
+      if (out.type != message->typeName()) {  // as the runtime checks (executor.cpp)
+        throw std::logic_error("emitted a " + std::string(message->typeName()) +
+                               " on output port '" + out.name + "', declared " + out.type);
+      }
+      impl_->emitted.push_back({out.name, std::move(message)});
     }
 
    private:

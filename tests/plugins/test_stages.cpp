@@ -87,6 +87,12 @@ class SourceStage : public strata::Source {
   OutputPort<Odometry> out_;
 };
 
+// An Odometry whose own type name says otherwise: what a plugin built against other headers, or
+// a cast, would hand the runtime (test.scale's impostor_at).
+struct ImpostorOdometry : Odometry {
+  const char* typeName() const noexcept override { return "Pose2D"; }
+};
+
 class ScaleStage : public strata::Stage {
  public:
   static StageSpec spec() {
@@ -104,12 +110,18 @@ class ScaleStage : public strata::Stage {
     offset_ = p.get<double>("offset");
     sleep_us_ = p.get<std::int64_t>("sleep_us");
     fail_at_ = p.get<std::int64_t>("fail_at");
+    impostor_at_ = p.get<std::int64_t>("impostor_at");
     in_ = ctx.input<Odometry>("odom");
     out_ = ctx.output<Odometry>("odom");
   }
   void process(const Input& input) override {
     const auto m = input.get(in_);
     if (!m) return;
+    if (processed_ == impostor_at_) {
+      ++processed_;
+      out_.emit(std::make_shared<ImpostorOdometry>());
+      return;
+    }
     if (processed_++ == fail_at_) {
       throw strata::RuntimeError("injected failure at message " + std::to_string(fail_at_));
     }
@@ -122,7 +134,7 @@ class ScaleStage : public strata::Stage {
 
  private:
   double factor_ = 1.0, offset_ = 0.0;
-  std::int64_t sleep_us_ = 0, fail_at_ = -1, processed_ = 0;
+  std::int64_t sleep_us_ = 0, fail_at_ = -1, impostor_at_ = -1, processed_ = 0;
   InputPort<Odometry> in_;
   OutputPort<Odometry> out_;
 };
