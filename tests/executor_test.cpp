@@ -201,6 +201,23 @@ TEST_F(ExecutorTest, AMessageOfTheWrongTypeOnAPortStopsTheStageNamed) {
   }
 }
 
+// A throw in finish(): the stage is named with the phase, exit 1; every message reached the
+// sink before, and the sink still finishes, marked partial.
+TEST_F(ExecutorTest, AThrowInFinishNamesTheStageAndTheRestStillFinish) {
+  for (int threads : {1, 2}) {
+    const fs::path out = dir_ / std::to_string(threads);
+    const RunResult r = run(kChain, threads, out, {parseOverride("scale.fail_in_finish=true")});
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_TRUE(r.partial);
+    EXPECT_NE(r.error.find("stage 'scale' (test.scale) failed in finish"), std::string::npos)
+        << r.error;
+    EXPECT_NE(r.error.find("injected failure in finish()"), std::string::npos) << r.error;
+    const auto got = lines(readFile(out / "chain.txt"));
+    ASSERT_EQ(got.size(), 7u) << threads << " threads";  // "# partial" and all 6
+    EXPECT_EQ(got[0], "# partial");
+  }
+}
+
 TEST_F(ExecutorTest, FailureInSourceStopsReadingAndFinishesTheRest) {
   const RunResult r = run(kChain, 1, dir_, {parseOverride("src.fail_at=4")});
   EXPECT_EQ(r.exit_code, 1);
