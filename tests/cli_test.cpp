@@ -37,6 +37,7 @@ struct CliResult {
   std::string out;
   std::string err;
   long peak_rss_kb = 0;  // the process's peak resident memory (wait4's ru_maxrss)
+  double cpu_seconds = 0;  // the CPU time it used, user and system (wait4)
   std::string firstErrLine() const { return err.substr(0, err.find('\n')); }
   int errLines() const {
     int n = 0;
@@ -83,6 +84,8 @@ class CliTest : public ::testing::Test {
     ::wait4(pid, &status, 0, &usage);
     CliResult r;
     r.peak_rss_kb = usage.ru_maxrss;
+    r.cpu_seconds = usage.ru_utime.tv_sec + usage.ru_stime.tv_sec +
+                    1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
     r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     r.out = readFile(out);
     r.err = readFile(err);
@@ -170,18 +173,16 @@ TEST_F(CliTest, NestedAliasFilesAreRefusedWithinASecond) {
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     std::ofstream(c.args[1]) << c.text;
-    const auto start = std::chrono::steady_clock::now();
     const auto r = strata(c.args);
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_NE(r.err.find(c.args[1] + c.line), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("expands to more than 100000 values (the limit"), std::string::npos)
         << r.err;
+    // The CPU time of the whole process, start to refusal (0.1-0.3 s here): wall time would
+    // count the other tests that CI runs beside it. Sanitizer builds run several times slower.
 #if !defined(__SANITIZE_ADDRESS__)
-    EXPECT_LT(seconds, 1.0) << "the process, start to refusal";
+    EXPECT_LT(r.cpu_seconds, 1.0);
 #endif
-    (void)seconds;
   }
   // Nesting: 100 levels pass yaml-cpp's parser but not the converter's limit; 5000 levels are
   // refused by the parser itself (its depth guard), never a stack overflow.
