@@ -233,16 +233,14 @@ struct PoseModel {
 PoseModel poseModel(const Usable& u, const State& s, const Intrinsics& k, double baseline) {
   const int n = u.stereo ? 4 : 2;
   const double* params[2] = {s.delta, s.c};
+  // The pose's raw residuals with its ends moved to e and f (WhitenedPose, unwhitened).
   auto rawAt = [&](const Eigen::Vector3d& e, const Eigen::Vector3d& f, Eigen::VectorXd& r) {
     r.resize(n);
-    const EdgeDistance a(e, u.pose.l_ab, s.r_ref, k), b(f, u.pose.l_ac, s.r_ref, k);
-    bool ok = a(params[0], params[1], &r[0]) && b(params[0], params[1], &r[1]);
-    if (u.stereo) {
-      const StereoEdgeDistance c(e, f, u.pose.l_ab, u.pose.r_ab, s.r_ref, k, baseline);
-      const StereoEdgeDistance d(e, f, u.pose.l_ac, u.pose.r_ac, s.r_ref, k, baseline);
-      ok = ok && c(params[0], params[1], &r[2]) && d(params[0], params[1], &r[3]);
-    }
-    return ok && r.allFinite();
+    Usable moved = u;
+    moved.pose.e = e;
+    moved.pose.f = f;
+    const WhitenedPose raw(moved, s.r_ref, k, baseline, Eigen::MatrixXd::Identity(n, n));
+    return raw(params[0], params[1], r.data()) && r.allFinite();
   };
   PoseModel m;
   m.laser_cov = Eigen::MatrixXd::Zero(n, n);
