@@ -16,6 +16,7 @@
 
 #include "test_support.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -38,6 +39,7 @@ struct CliResult {
   std::string err;
   long peak_rss_kb = 0;  // the process's peak resident memory (wait4's ru_maxrss)
   double cpu_seconds = 0;  // the CPU time it used, user and system (wait4)
+  double wall_seconds = 0;  // from the start to its exit
   std::string firstErrLine() const { return err.substr(0, err.find('\n')); }
   int errLines() const {
     int n = 0;
@@ -57,6 +59,14 @@ class CliTest : public ::testing::Test {
   // Runs `strata args...` with the test plugins on STRATA_PLUGIN_PATH. With
   // sigint_after_ms >= 0, sends SIGINT that long after the start.
   CliResult strata(const std::vector<std::string>& args, int sigint_after_ms = -1) {
+    return strataInterrupted(args, sigint_after_ms >= 0 ? std::vector<int>{sigint_after_ms}
+                                                        : std::vector<int>{});
+  }
+
+  // The same, sending SIGINT at each of these times (ms after the start, increasing).
+  CliResult strataInterrupted(const std::vector<std::string>& args,
+                              const std::vector<int>& sigints_ms) {
+    const auto start = std::chrono::steady_clock::now();
     const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
     const pid_t pid = ::fork();
     if (pid == 0) {
@@ -75,14 +85,16 @@ class CliTest : public ::testing::Test {
       ::execv(bin.c_str(), argv.data());
       ::_exit(127);
     }
-    if (sigint_after_ms >= 0) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(sigint_after_ms));
+    for (const int ms : sigints_ms) {
+      std::this_thread::sleep_until(start + std::chrono::milliseconds(ms));
       ::kill(pid, SIGINT);
     }
     int status = 0;
     struct rusage usage {};
     ::wait4(pid, &status, 0, &usage);
     CliResult r;
+    r.wall_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     r.peak_rss_kb = usage.ru_maxrss;
     r.cpu_seconds = usage.ru_utime.tv_sec + usage.ru_stime.tv_sec +
                     1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
@@ -667,6 +679,94 @@ stages:
   for (char c : text) n += c == '\n';
   EXPECT_GT(n, 10u);
   EXPECT_LT(n, 100000u);
+}
+
+// A finish() that never returns: past --finish-timeout the stage is abandoned (named, exit 1),
+// the stage downstream of it still finishes with everything it received, marked partial, and
+// the metrics say which stage did not finish. With 1 and 2 threads.
+TEST_F(CliTest, AFinishThatNeverReturnsIsAbandonedAtTheTimeoutAndTheRestFinish) {
+  const auto p = write("hang.yaml", R"(pipeline: hang
+stages:
+  - id: src
+    type: test.source
+    params: {count: 20, period_ms: 10}
+  - id: scale
+    type: test.scale
+    in: {odom: src.odom}
+    params: {factor: 2, hang_in_finish: true}
+  - id: sink
+    type: test.sink
+    in: {odom: scale.odom}
+    params: {path: chain.txt}
+)");
+  for (const char* threads : {"1", "2"}) {
+    fs::remove(dir_ / "chain.txt");
+    const auto r = strata({"run", p.string(), "--threads", threads, "--finish-timeout", "1",
+                           "--metrics", "m.json", "-q"});
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_LT(r.wall_seconds, 6.0) << "the timeout is 1 s";
+    EXPECT_NE(r.err.find("strata: error: stage 'scale' (test.scale) failed in finish: did not "
+                         "return within 1.0 s"),
+              std::string::npos)
+        << r.err;
+    EXPECT_NE(r.err.find("strata: left running: stage 'scale' (test.scale) in finish() for"),
+              std::string::npos)
+        << r.err;
+    const auto got = readFile(dir_ / "chain.txt");
+    ASSERT_EQ(got.rfind("# partial\n", 0), 0u) << got.substr(0, 100);
+    EXPECT_EQ(std::count(got.begin(), got.end(), '\n'), 21) << "the marker and all 20";
+    const auto m = nlohmann::json::parse(readFile(dir_ / "m.json"));
+    EXPECT_EQ(m["exit_code"], 1);
+    EXPECT_EQ(m["partial"], true);
+    EXPECT_EQ(m["unfinished"], nlohmann::json::array({"scale"}));
+    ASSERT_EQ(m["abandoned_calls"].size(), 1u);
+  }
+}
+
+// The first Ctrl-C stops the sources and lets every stage finish; one stage hangs in finish(),
+// and a second Ctrl-C abandons it: exit 130 at once, the stage named, the sink that finished
+// before it wrote its file marked partial, the one after it (downstream) wrote nothing.
+TEST_F(CliTest, ASecondCtrlCAbandonsTheStageStillFinishingAndExits130) {
+  const auto p = write("twice.yaml", R"(pipeline: twice
+stages:
+  - id: src
+    type: test.source
+    params: {count: 100000, period_ms: 1}
+  - id: slow
+    type: test.scale
+    in: {odom: src.odom}
+    params: {sleep_us: 200}
+  - id: before
+    type: test.sink
+    in: {odom: slow.odom}
+    params: {path: before.txt}
+  - id: hang
+    type: test.scale
+    in: {odom: slow.odom}
+    params: {hang_in_finish: true}
+  - id: after
+    type: test.sink
+    in: {odom: hang.odom}
+    params: {path: after.txt}
+)");
+  const auto r = strataInterrupted({"run", p.string(), "--metrics", "m.json", "-q"}, {1000, 2500});
+  EXPECT_EQ(r.exit_code, 130) << r.err;
+  EXPECT_LT(r.wall_seconds, 3.5) << "a second Ctrl-C at 2.5 s ends the run at once";
+  EXPECT_NE(r.err.find("strata: interrupted twice: the run was abandoned; not finished: hang, "
+                       "after"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("strata: left running: stage 'hang' (test.scale) in finish() for"),
+            std::string::npos)
+      << r.err;
+  const auto before = readFile(dir_ / "before.txt");
+  ASSERT_EQ(before.rfind("# partial\n", 0), 0u) << before.substr(0, 100);
+  EXPECT_GT(std::count(before.begin(), before.end(), '\n'), 10);
+  EXPECT_FALSE(fs::exists(dir_ / "after.txt"));
+  const auto m = nlohmann::json::parse(readFile(dir_ / "m.json"));
+  EXPECT_EQ(m["exit_code"], 130);
+  EXPECT_EQ(m["partial"], true);
+  EXPECT_EQ(m["unfinished"], nlohmann::json::array({"hang", "after"}));
 }
 
 // strata info plays a log through its driver: the counts are what the

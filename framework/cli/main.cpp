@@ -10,7 +10,9 @@
 //   strata calibrate CAPTURE [--init x,y,z,roll,pitch,yaw] [--out calibration.yaml] [--set S.P=V]
 //
 // Exit codes: 0 ok, 1 runtime failure, 2 bad input (file, flag, pipeline),
-// 130 interrupted by SIGINT (every stage still finished; outputs marked partial).
+// 130 interrupted by SIGINT (every stage still finished; outputs marked partial). A second
+// Ctrl-C during that shutdown abandons the stage calls under way (named on stderr), finishes
+// nothing more and exits 130 at once; a third kills the process.
 // Errors go to stderr with one clear line first; results go to stdout.
 #include <unistd.h>
 
@@ -48,13 +50,33 @@ constexpr int kExitInput = 2;
 constexpr int kExitInterrupted = 130;  // 128 + SIGINT
 
 std::atomic<bool> g_stop{false};
+std::atomic<bool> g_abandon{false};
+// Whether something watches g_abandon (a pipeline run, a sweep): else a second Ctrl-C kills.
+std::atomic<bool> g_abandon_watched{false};
 
 extern "C" void onSigint(int) {
-  if (g_stop.exchange(true)) {
-    // Second Ctrl-C: the user wants out now.
-    std::signal(SIGINT, SIG_DFL);
-    std::raise(SIGINT);
+  if (!g_stop.exchange(true)) return;  // first: stop cleanly
+  if (g_abandon_watched.load() && !g_abandon.exchange(true)) return;  // second: abandon
+  // The user wants out now.
+  std::signal(SIGINT, SIG_DFL);
+  std::raise(SIGINT);
+}
+
+// After a run that left a thread inside a stage (RunResult::abandoned): names the calls left
+// running and ends the process without unloading the libraries under that thread.
+int endRun(const strata::runtime::RunResult& result, int code) {
+  if (!result.abandoned) return code;
+  for (const auto& call : result.abandoned_calls) {
+    std::fprintf(stderr, "strata: left running: %s\n", call.c_str());
   }
+  std::fflush(nullptr);
+  std::_Exit(code);
+}
+
+std::string joined(const std::vector<std::string>& items) {
+  std::string out;
+  for (const auto& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
 }
 
 void setupLogging(const std::string& level) {
@@ -262,6 +284,7 @@ struct RunArgs {
   bool progress = false;
   bool no_progress = false;
   bool quiet = false;
+  double finish_timeout = 600.0;
 };
 
 // Writes `text` to `path` through a temporary file in the same folder and a rename, so that a
@@ -285,6 +308,8 @@ int cmdRun(const RunArgs& args) {
   options.trace_file = args.trace_file;
   options.progress = args.progress || (!args.no_progress && isatty(STDERR_FILENO));
   options.stop = &g_stop;
+  options.abandon = &g_abandon;
+  options.finish_timeout = args.finish_timeout;
   if (!args.out_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(args.out_dir, ec);
@@ -294,6 +319,7 @@ int cmdRun(const RunArgs& args) {
       return kExitInput;
     }
   }
+  g_abandon_watched = true;
   std::signal(SIGINT, onSigint);
   const auto run =
       strata::runtime::runPipelineFile(args.pipeline.file, args.pipeline.sets, options, registry);
@@ -306,20 +332,27 @@ int cmdRun(const RunArgs& args) {
     if (!writeAtomically(args.metrics_file, m.dump(2) + "\n")) {
       std::fprintf(stderr, "strata: error: cannot write --metrics file %s\n",
                    args.metrics_file.c_str());
-      return kExitRuntime;
+      return endRun(result, kExitRuntime);
     }
   }
   if (result.exit_code != 0) {
     std::fprintf(stderr, "strata: error: %s\n", result.error.c_str());
-    return result.exit_code;
+    return endRun(result, result.exit_code);
+  }
+  if (g_abandon.load()) {
+    std::fprintf(stderr,
+                 "strata: interrupted twice: the run was abandoned; not finished: %s; outputs "
+                 "written before are partial\n",
+                 joined(result.unfinished).c_str());
+    return endRun(result, kExitInterrupted);
   }
   if (g_stop.load()) {
     // The shell's convention for a run ended by Ctrl-C, so that sweeps can tell
     // an interrupted run from a complete one.
     std::fprintf(stderr, "strata: interrupted: every stage finished, outputs are partial\n");
-    return kExitInterrupted;
+    return endRun(result, kExitInterrupted);
   }
-  return kExitOk;
+  return endRun(result, kExitOk);
 }
 
 struct CalibrateArgs {
@@ -385,15 +418,17 @@ int cmdCalibrate(const CalibrateArgs& args) {
   strata::runtime::RunOptions options;
   options.progress = args.progress;
   options.stop = &g_stop;
+  options.abandon = &g_abandon;
+  g_abandon_watched = true;
   std::signal(SIGINT, onSigint);
   const auto result = strata::runtime::runPipeline(resolved, options);
   std::signal(SIGINT, SIG_DFL);
   if (result.exit_code != 0) {
     std::fprintf(stderr, "strata: error: %s\n", result.error.c_str());
-    return result.exit_code;
+    return endRun(result, result.exit_code);
   }
   std::printf("%s\n", out.c_str());
-  return kExitOk;
+  return endRun(result, g_abandon.load() ? kExitInterrupted : kExitOk);
 }
 
 // Replaces this process with bin/strata-NAME beside this binary (else strata-NAME on PATH),
@@ -444,6 +479,11 @@ int main(int argc, char** argv) {
   run->add_flag("--progress", run_args.progress, "show progress even when stderr is no terminal");
   run->add_flag("--no-progress", run_args.no_progress, "never show progress");
   run->add_flag("-q,--quiet", run_args.quiet, "no run summary");
+  run->add_option("--finish-timeout", run_args.finish_timeout,
+                  "seconds one stage's finish() may take before it is abandoned: it fails (exit "
+                  "1) and the other stages still finish, outputs marked partial; 0: no limit")
+      ->check(CLI::Range(0.0, 1e9))
+      ->capture_default_str();
 
   PipelineArgs validate_args;
   auto* validate = app.add_subcommand("validate", "check a pipeline without running it");
@@ -556,6 +596,8 @@ int main(int argc, char** argv) {
       sweep_args.tty = isatty(STDERR_FILENO);
       sweep_args.progress = true;
       sweep_args.stop = &g_stop;
+      sweep_args.abandon = &g_abandon;
+      g_abandon_watched = true;
       const int modes = !sweep_args.file.empty() + !sweep_args.point.empty() +
                         !sweep_args.collect.empty();
       if (modes != 1) {

@@ -15,8 +15,10 @@
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
+#include <exception>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -201,11 +203,17 @@ class Instance {
   std::deque<SourceItem> buffered;
   bool exhausted = false;
 
+  // The call under way ("configure", "produce", "process", "finish"; null between calls) and
+  // when it began: what the watcher names when it abandons the run.
+  std::atomic<const char*> in_call{nullptr};
+  std::atomic<Clock::rep> call_start{0};
+
   // guarded
   std::map<std::int64_t, std::vector<Item>> pending;
   std::int64_t done = -1;
   bool busy = false;
   bool failed = false;
+  bool finished = false;  // finish() returned
 
   // statistics (written by whoever runs the stage, one at a time)
   std::int64_t received = 0;
@@ -213,6 +221,27 @@ class Instance {
   std::int64_t emitted = 0;
   double busy_seconds = 0.0;
 };
+
+// Marks a stage as inside one call for as long as the scope lasts.
+class CallScope {
+ public:
+  CallScope(Instance& s, const char* what) : s_(s) {
+    s.call_start = Clock::now().time_since_epoch().count();
+    s.in_call = what;
+  }
+  ~CallScope() { s_.in_call = nullptr; }
+  CallScope(const CallScope&) = delete;
+  CallScope& operator=(const CallScope&) = delete;
+
+ private:
+  Instance& s_;
+};
+
+std::string formatSeconds(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f", seconds);
+  return text;
+}
 
 class Run {
  public:
@@ -234,7 +263,15 @@ class Run {
   void deliver(Instance& from, std::int64_t event,
                std::vector<std::pair<int, MessagePtr>>& emitted);
   void fail(Instance& s, const char* what, const std::exception* e);
-  void finishAll();
+  void failWith(Instance& s, const char* what, const std::exception_ptr& error);
+  // Finishes the stages from topological position `from` on; returns early, touching nothing
+  // more, once `generation` is no longer current (the watcher abandoned this thread).
+  void finishAll(std::size_t from, int generation);
+  // Runs configure, the events and the finish phase on a thread of their own and watches it
+  // (RunOptions::abandon, finish_timeout). Returns whether every stage configured.
+  bool runWatched();
+  void abandonAll();  // with mutex_ held
+  std::string describeCall(const Instance& s) const;
   void workerLoop(int tid);
   void trace(const Instance& s, const char* what, std::int64_t event, Clock::time_point start,
              Clock::time_point end, int tid);
@@ -254,6 +291,17 @@ class Run {
   std::int64_t opened_ = 0;  // events opened so far (guarded)
   bool closed_ = false;      // no more events will be opened (guarded)
   bool shutdown_ = false;    // workers exit (guarded)
+  // Watching (guarded): the current generation of the run thread (a thread left inside a stage
+  // belongs to an older one), whether that generation is done, the stage in finish() and since
+  // when, the calls left running, whether a thread was left.
+  int generation_ = 0;
+  bool body_done_ = false;
+  bool configured_ = false;
+  Instance* finishing_ = nullptr;
+  Clock::time_point finish_start_;
+  std::vector<std::string> abandoned_calls_;
+  bool detached_ = false;
+  std::atomic<bool> abandoned_{false};  // the whole run was abandoned: no new call starts
   std::atomic<bool> partial_{false};
   std::atomic<bool> failed_{false};
 
@@ -338,7 +386,7 @@ bool Run::instantiate() {
 
 void Run::trace(const Instance& s, const char* what, std::int64_t event, Clock::time_point start,
                 Clock::time_point end, int tid) {
-  if (!tracing_) return;
+  if (!tracing_ || abandoned_) return;
   TraceEvent ev;
   ev.name = s.decl->id;
   ev.what = what;
@@ -351,6 +399,7 @@ void Run::trace(const Instance& s, const char* what, std::int64_t event, Clock::
 }
 
 void Run::fail(Instance& s, const char* what, const std::exception* e) {
+  if (abandoned_) return;  // the run is over; this thread was left behind
   const bool input_error = dynamic_cast<const InputError*>(e) != nullptr;
   std::string text = "stage '" + s.decl->id + "' (" + s.decl->type + ") failed in " + what +
                      ": " + (e != nullptr ? e->what() : "unknown exception");
@@ -369,8 +418,10 @@ void Run::fail(Instance& s, const char* what, const std::exception* e) {
 
 bool Run::configureAll() {
   for (Instance* s : topo_) {
+    if (abandoned_) return false;
     const auto start = Clock::now();
     try {
+      const CallScope call(*s, "configure");
       s->stage->configure(*s->context);
     } catch (const std::exception& e) {
       fail(*s, "configure", &e);
@@ -396,7 +447,9 @@ bool Run::fillSource(Instance& s) {
   while (s.buffered.empty() && !s.exhausted && !s.failed) {
     const auto start = Clock::now();
     bool more = false;
+    if (abandoned_) break;
     try {
+      const CallScope call(s, "produce");
       more = s.source->produce();
     } catch (const std::exception& e) {
       fail(s, "produce", &e);
@@ -478,6 +531,7 @@ void Run::deliver(Instance& from, std::int64_t event,
 }
 
 bool Run::step(std::unique_lock<std::mutex>& lock) {
+  if (abandoned_) return false;
   for (Instance* s : topo_) {
     if (s->root || s->busy) continue;
     const std::int64_t limit = limitOf(*s);
@@ -501,6 +555,7 @@ bool Run::step(std::unique_lock<std::mutex>& lock) {
     });
     const auto start = Clock::now();
     bool ok = true;
+    const CallScope call(*s, "process");
     for (const Item& item : items) {
       try {
         s->stage->process(Input(item.port, item.message));
@@ -520,6 +575,7 @@ bool Run::step(std::unique_lock<std::mutex>& lock) {
     trace(*s, "process", event, start, end, t_thread_id);
 
     lock.lock();
+    if (abandoned_) return false;
     if (ok) {
       deliver(*s, event, s->outbox->emitted);
     } else {
@@ -544,6 +600,7 @@ void Run::workerLoop(int tid) {
 }
 
 void Run::printProgress(bool final_line) {
+  if (abandoned_) return;
   const auto now = Clock::now();
   if (!final_line && now - last_progress_ < std::chrono::milliseconds(250)) return;
   last_progress_ = now;
@@ -572,6 +629,7 @@ void Run::openEvents() {
   for (int i = 0; i < workers_; ++i) workers.emplace_back(&Run::workerLoop, this, i + 1);
 
   while (true) {
+    if (abandoned_) break;
     if (failed_ || (options_.stop != nullptr && options_.stop->load())) {
       partial_ = true;
       break;
@@ -613,12 +671,14 @@ void Run::openEvents() {
   if (options_.progress) printProgress(true);
 }
 
-// Finish phase, on the calling thread, in topological order: a stage first
-// processes what upstream stages emitted while finishing, then finishes.
-void Run::finishAll() {
+// Finish phase, in topological order: a stage first processes what upstream stages emitted
+// while finishing, then finishes. On the calling thread, or on the watched run thread.
+void Run::finishAll(std::size_t from, int generation) {
   const std::int64_t event = opened_;  // a last event that carries finish() output
-  for (Instance* s : topo_) {
+  for (std::size_t k = from; k < topo_.size(); ++k) {
+    Instance* s = topo_[k];
     std::unique_lock<std::mutex> lock(mutex_);
+    if (generation != generation_) return;
     std::vector<Item> items;
     for (auto& [e, list] : s->pending) {
       for (auto& i : list) items.push_back(std::move(i));
@@ -631,19 +691,32 @@ void Run::finishAll() {
     });
     const auto start = Clock::now();
     const char* what = "process";
+    std::exception_ptr error;
     try {
-      for (const Item& item : items) {
-        s->stage->process(Input(item.port, item.message));
-        s->received++;
-        s->received_on[item.port]++;
+      {
+        const CallScope call(*s, "process");
+        for (const Item& item : items) {
+          s->stage->process(Input(item.port, item.message));
+          s->received++;
+          s->received_on[item.port]++;
+        }
       }
       what = "finish";
+      lock.lock();
+      finishing_ = s;
+      finish_start_ = Clock::now();
+      lock.unlock();
+      const CallScope call(*s, "finish");
       s->stage->finish();
-    } catch (const std::exception& e) {
-      fail(*s, what, &e);
     } catch (...) {
-      fail(*s, what, nullptr);
+      error = std::current_exception();
     }
+    lock.lock();
+    // Abandoned while in the call: the watcher has failed this stage and moved on.
+    if (generation != generation_) return;
+    finishing_ = nullptr;
+    lock.unlock();
+    if (error) failWith(*s, what, error);
     const auto end = Clock::now();
     s->busy_seconds += std::chrono::duration<double>(end - start).count();
     trace(*s, "finish", event, start, end, 0);
@@ -652,11 +725,114 @@ void Run::finishAll() {
       s->outbox->emitted.clear();
     } else {
       deliver(*s, event, s->outbox->emitted);
+      s->finished = true;
     }
   }
 }
 
+void Run::failWith(Instance& s, const char* what, const std::exception_ptr& error) {
+  try {
+    std::rethrow_exception(error);
+  } catch (const std::exception& e) {
+    fail(s, what, &e);
+  } catch (...) {
+    fail(s, what, nullptr);
+  }
+}
+
+std::string Run::describeCall(const Instance& s) const {
+  const char* what = s.in_call.load();
+  const Clock::time_point since{Clock::duration{s.call_start.load()}};
+  return "stage '" + s.decl->id + "' (" + s.decl->type + ") in " +
+         (what != nullptr ? what : "a call") + "() for " +
+         formatSeconds(std::chrono::duration<double>(Clock::now() - since).count()) + " s";
+}
+
+void Run::abandonAll() {
+  abandoned_ = true;
+  partial_ = true;
+  ++generation_;
+  for (Instance* s : topo_) {
+    if (s->in_call.load() != nullptr) abandoned_calls_.push_back(describeCall(*s));
+  }
+  spdlog::error("interrupted again: the run is abandoned{}{}",
+                abandoned_calls_.empty() ? "" : ", left running: ",
+                [&] {
+                  std::string list;
+                  for (const auto& c : abandoned_calls_) list += (list.empty() ? "" : "; ") + c;
+                  return list;
+                }());
+}
+
+bool Run::runWatched() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  const int first = generation_;
+  std::thread runner([this, first] {
+    const bool ok = configureAll();
+    {
+      std::lock_guard<std::mutex> guard(mutex_);
+      if (first == generation_) configured_ = ok;
+    }
+    if (ok) {
+      openEvents();
+      finishAll(0, first);
+    }
+    std::lock_guard<std::mutex> guard(mutex_);
+    if (first == generation_) {
+      body_done_ = true;
+      cv_.notify_all();
+    }
+  });
+  const auto timeout = std::chrono::duration<double>(options_.finish_timeout);
+  while (!body_done_) {
+    // A signal handler cannot notify a condition variable: poll the abandon flag.
+    cv_.wait_for(lock, std::chrono::milliseconds(50));
+    if (body_done_) break;
+    if (options_.abandon != nullptr && options_.abandon->load()) {
+      abandonAll();
+      break;
+    }
+    if (options_.finish_timeout <= 0.0 || finishing_ == nullptr ||
+        Clock::now() - finish_start_ < timeout) {
+      continue;
+    }
+    // finish() over its time: fail the stage as if it had thrown, leave its thread, and go on
+    // finishing the stages after it on a new one.
+    Instance& s = *finishing_;
+    finishing_ = nullptr;
+    const int generation = ++generation_;
+    abandoned_calls_.push_back(describeCall(s));
+    runner.detach();
+    detached_ = true;
+    lock.unlock();
+    const RuntimeError e("did not return within " + formatSeconds(options_.finish_timeout) +
+                         " s (the finish timeout, strata run --finish-timeout); abandoned, its "
+                         "outputs are not written, the other stages still finish");
+    fail(s, "finish", &e);
+    lock.lock();
+    const std::size_t next = static_cast<std::size_t>(s.pos) + 1;
+    runner = std::thread([this, generation, next] {
+      finishAll(next, generation);
+      std::lock_guard<std::mutex> guard(mutex_);
+      if (generation == generation_) {
+        body_done_ = true;
+        cv_.notify_all();
+      }
+    });
+  }
+  if (body_done_) {
+    lock.unlock();
+    runner.join();
+    lock.lock();
+  } else {
+    runner.detach();
+    detached_ = true;
+  }
+  return configured_;
+}
+
 void Run::writeTrace() {
+  const std::lock_guard<std::mutex> trace_lock(trace_mutex_);
   nlohmann::json events = nlohmann::json::array();
   events.push_back({{"name", "process_name"}, {"ph", "M"}, {"pid", 1}, {"tid", 0},
                     {"args", {{"name", "strata run " + pipeline_.doc.name}}}});
@@ -695,10 +871,14 @@ RunResult Run::execute() {
   RunResult result;
   const bool created = instantiate();
   bool configured = false;
-  if (created) configured = configureAll();
-  if (configured) {
-    openEvents();
-    finishAll();
+  if (created && (options_.abandon != nullptr || options_.finish_timeout > 0.0)) {
+    configured = runWatched();
+  } else if (created) {
+    configured = configureAll();
+    if (configured) {
+      openEvents();
+      finishAll(0, generation_);
+    }
   }
   if (options_.stop != nullptr && options_.stop->load()) partial_ = true;
   if (configured && exit_code_ == 0) {
@@ -715,16 +895,32 @@ RunResult Run::execute() {
     }
   }
 
-  result.exit_code = exit_code_;
-  result.error = error_;
+  {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    result.exit_code = exit_code_;
+    result.error = error_;
+  }
+  std::unique_lock<std::mutex> lock(mutex_);
   result.partial = partial_;
   result.events = opened_;
   result.wall_seconds = std::chrono::duration<double>(Clock::now() - t0_).count();
+  result.abandoned = detached_;
+  result.abandoned_calls = abandoned_calls_;
+  for (Instance* s : topo_) {
+    if (!s->finished) result.unfinished.push_back(s->decl->id);
+  }
+  lock.unlock();
   for (const auto& s : stages_) {
     if (!s) continue;
     StageStats st;
     st.id = s->decl->id;
     st.type = s->decl->type;
+    // A stage still inside a call (abandoned) is not read: its thread may be writing.
+    if (const char* call = s->in_call.load(); call != nullptr) {
+      st.abandoned_in = call;
+      result.stages.push_back(std::move(st));
+      continue;
+    }
     st.received = s->received;
     st.emitted = s->emitted;
     st.busy_seconds = s->busy_seconds;
@@ -744,9 +940,12 @@ RunResult Run::execute() {
     result.stages.push_back(std::move(st));
   }
   if (tracing_) writeTrace();
-  // Stages are destroyed here, before the registry could drop their libraries.
-  for (auto& s : stages_) {
-    if (s) s->stage.reset();
+  // Stages are destroyed here, before the registry could drop their libraries; not when a
+  // thread was left inside one (the caller ends the process).
+  if (!detached_) {
+    for (auto& s : stages_) {
+      if (s) s->stage.reset();
+    }
   }
   return result;
 }
@@ -754,8 +953,11 @@ RunResult Run::execute() {
 }  // namespace
 
 RunResult runPipeline(const ResolvedPipeline& pipeline, const RunOptions& options) {
-  Run run(pipeline, options);
-  return run.execute();
+  auto run = std::make_unique<Run>(pipeline, options);
+  RunResult result = run->execute();
+  // A thread left inside a stage still refers to the run: it lives until the process ends.
+  if (result.abandoned) static_cast<void>(run.release());
+  return result;
 }
 
 std::string formatSummary(const RunResult& result) {
@@ -772,6 +974,7 @@ std::string formatSummary(const RunResult& result) {
   out << line;
   for (const auto& s : result.stages) {
     std::string counters;
+    if (!s.abandoned_in.empty()) counters = "(abandoned in " + s.abandoned_in + "(): not counted)";
     for (const auto& [k, v] : s.counters) {
       if (!counters.empty()) counters += ", ";
       counters += k + "=" + std::to_string(v);

@@ -18,6 +18,11 @@
 // read is processed and every stage finishes, so maps are still written, and
 // the result is marked partial. An exception in a stage stops the run the same
 // way, skips that stage's finish(), and makes the exit code 1 (2 for InputError).
+//
+// Watching (RunOptions::abandon or finish_timeout set): the run goes on a thread of its own
+// and the calling thread watches it. A finish() over the timeout is abandoned like a throw
+// (the rest still finish); `abandon` ends the run at once, naming the stages caught in a call.
+// Either way RunResult::abandoned tells the caller that a thread is still inside a stage.
 #pragma once
 
 #include <atomic>
@@ -41,6 +46,13 @@ struct RunOptions {
   std::filesystem::path trace_file;     // Chrome trace-event JSON; empty: none
   bool progress = false;                // progress line on stderr
   std::atomic<bool>* stop = nullptr;    // set to request a clean stop
+  // Set to abandon the run at once (a second Ctrl-C): the stage calls under way are left on
+  // their threads, nothing more is processed or finished, and runPipeline returns.
+  const std::atomic<bool>* abandon = nullptr;
+  // The longest one stage's finish() may run, in seconds. Past it the stage is abandoned: it
+  // fails (exit 1), its thread is left running, and the stages after it still finish, with
+  // their outputs marked partial. 0: no limit.
+  double finish_timeout = 0.0;
   std::size_t max_events_in_flight = 256;
   // Called on the calling thread for every message a source emits, before it
   // is delivered (strata info). With observe set, every output port counts as
@@ -57,6 +69,7 @@ struct StageStats {
   std::map<std::string, std::int64_t> counters;
   std::map<std::string, double> metrics;  // StageContext::metric
   nlohmann::json summary;  // Source::summary() after configure; null for other stages
+  std::string abandoned_in;  // the call it was left in ("finish"); then the counts are not read
 };
 
 struct RunResult {
@@ -66,6 +79,13 @@ struct RunResult {
   std::int64_t events = 0;
   double wall_seconds = 0.0;
   std::vector<StageStats> stages;  // in pipeline file order
+  // Stages that did not finish: failed, abandoned, or not reached (ids, topological order).
+  std::vector<std::string> unfinished;
+  // A stage call was abandoned (finish_timeout, abandon) and may still be running on a thread
+  // of this process, inside the stage's library. Report, then end the process with std::_Exit:
+  // returning from main would unload libraries and destroy statics under that thread.
+  bool abandoned = false;
+  std::vector<std::string> abandoned_calls;  // "stage 'x' (type) in finish() for 5.0 s"
 };
 
 RunResult runPipeline(const ResolvedPipeline& pipeline, const RunOptions& options);

@@ -82,6 +82,8 @@ nlohmann::json runMetrics(const PipelineRun& run) {
           {"exit_code", r.exit_code},
           {"partial", r.partial},
           {"error", r.error},
+          {"unfinished", r.unfinished},
+          {"abandoned_calls", r.abandoned_calls},
           {"events", r.events},
           {"wall_seconds", r.wall_seconds},
           {"peak_rss_mb", run.peak_rss_mb},

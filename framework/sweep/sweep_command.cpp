@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <ctime>
 #include <deque>
@@ -174,8 +175,10 @@ std::string selfExe() {
   return p.string();
 }
 
-// Starts `args` with stdout and stderr to `log`; returns the pid.
-pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+// Starts `args` with stdout and stderr to `log`; returns the pid. own_group: in a process group
+// of its own, so that a Ctrl-C at the terminal reaches it once, forwarded by the sweep (a
+// second SIGINT means "abandon").
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log, bool own_group = false) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
@@ -186,8 +189,15 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
   std::vector<char*> argv;
   for (auto& a : copy) argv.push_back(a.data());
   argv.push_back(nullptr);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  if (own_group) {
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+    posix_spawnattr_setpgroup(&attr, 0);
+  }
   pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(&pid, argv[0], &fa, &attr, argv.data(), environ);
+  posix_spawnattr_destroy(&attr);
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) throw std::runtime_error("cannot start " + args[0] + ": " + std::strerror(rc));
   return pid;
@@ -361,12 +371,16 @@ int runPoint(const SweepArgs& args, const runtime::PluginRegistry& registry) {
   runtime::RunOptions options;
   options.out_dir = run_dir;
   options.stop = args.stop;
+  options.abandon = args.abandon;
+  options.finish_timeout = args.finish_timeout;
   const auto run_start = Clock::now();
+  bool abandoned = false;  // a thread left inside a stage: end with _Exit
   try {
     const runtime::PipelineRun run = runtime::runPipelineFile(
         plan["pipeline"].get<std::string>(), row.overrides, options, registry);
     // What `strata run` of the same point costs: loading, resolving, the plugins' code, the run.
     row.run_seconds = secondsSince(run_start);
+    abandoned = run.result.abandoned;
     json m = runtime::runMetrics(run);
     const bool interrupted = run.result.exit_code == 0 && args.stop != nullptr && args.stop->load();
     if (interrupted) m["exit_code"] = 130;
@@ -394,6 +408,10 @@ int runPoint(const SweepArgs& args, const runtime::PluginRegistry& registry) {
   writeAtomically(run_dir / "row.json", row.toJson().dump(2) + "\n");
   if (row.exit_code != 0 && !row.error.empty()) {
     std::fprintf(stderr, "strata: error: %s\n", row.error.c_str());
+  }
+  if (abandoned) {
+    std::fflush(nullptr);
+    std::_Exit(row.exit_code);
   }
   return row.exit_code;
 }
@@ -538,6 +556,7 @@ int runSweep(const SweepArgs& args, const runtime::PluginRegistry& registry) {
   double process_seconds = 0.0, run_seconds = 0.0;
   std::vector<std::string> failures;
   bool forwarded = false;
+  bool forwarded_abandon = false;
   std::optional<std::pair<const Instance*, RunRow>> last_done;
   const double setup_seconds = secondsSince(start) - render_seconds;
   const auto runs_start = Clock::now();
@@ -567,6 +586,11 @@ int runSweep(const SweepArgs& args, const runtime::PluginRegistry& registry) {
       for (const auto& [pid, what] : running) kill(pid, SIGINT);
       forwarded = true;
     }
+    if (forwarded && !forwarded_abandon && args.abandon != nullptr && args.abandon->load()) {
+      // A second Ctrl-C: the runs abandon what they are finishing and end now.
+      for (const auto& [pid, what] : running) kill(pid, SIGINT);
+      forwarded_abandon = true;
+    }
     while (!stopping && !queue.empty() && static_cast<int>(running.size()) < args.jobs) {
       const Instance* in = queue.front();
       queue.pop_front();
@@ -575,7 +599,7 @@ int runSweep(const SweepArgs& args, const runtime::PluginRegistry& registry) {
       std::error_code ec;
       fs::remove(run_dir / "row.json", ec);
       const pid_t pid = spawn({self, "sweep", "--out", dir.string(), "--point", in->key},
-                              run_dir / "log.txt");
+                              run_dir / "log.txt", /*own_group=*/true);
       running[pid] = {in, Clock::now()};
     }
     // The line for the point that ended last, once its slot is filled again.

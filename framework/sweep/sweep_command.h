@@ -31,6 +31,8 @@ struct SweepArgs {
   bool progress = false;             // rewrite one progress line (a terminal) or print lines
   bool tty = false;
   std::atomic<bool>* stop = nullptr;
+  const std::atomic<bool>* abandon = nullptr;  // a second Ctrl-C: forwarded to the runs
+  double finish_timeout = 600.0;               // RunOptions::finish_timeout of each point
 };
 
 // Exit codes as strata's: 0 every point ok, 1 a point failed (its row says why), 2 bad input

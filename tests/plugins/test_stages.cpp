@@ -112,6 +112,7 @@ class ScaleStage : public strata::Stage {
     fail_at_ = p.get<std::int64_t>("fail_at");
     impostor_at_ = p.get<std::int64_t>("impostor_at");
     fail_in_finish_ = p.get<bool>("fail_in_finish");
+    hang_in_finish_ = p.get<bool>("hang_in_finish");
     in_ = ctx.input<Odometry>("odom");
     out_ = ctx.output<Odometry>("odom");
   }
@@ -134,11 +135,13 @@ class ScaleStage : public strata::Stage {
   }
   void finish() override {
     if (fail_in_finish_) throw strata::RuntimeError("injected failure in finish()");
+    while (hang_in_finish_) std::this_thread::sleep_for(std::chrono::seconds(1));
   }
 
  private:
   double factor_ = 1.0, offset_ = 0.0;
   bool fail_in_finish_ = false;
+  bool hang_in_finish_ = false;
   std::int64_t sleep_us_ = 0, fail_at_ = -1, impostor_at_ = -1, processed_ = 0;
   InputPort<Odometry> in_;
   OutputPort<Odometry> out_;
