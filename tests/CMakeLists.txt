@@ -9,7 +9,10 @@ add_subdirectory(sdk_fixtures)  # also built out of tree against the install by 
 
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(framework_tests ${test_sources})
-target_link_libraries(framework_tests PRIVATE strata_runtime strata_testing GTest::gtest_main GTest::gmock)
+# bzip2: CliTest writes a bzip2 "bomb" (512 MiB of zeros in a few KB) for a bag chunk.
+find_package(BZip2 REQUIRED)
+target_link_libraries(framework_tests PRIVATE strata_runtime strata_testing GTest::gtest_main GTest::gmock
+                                              BZip2::BZip2)
 target_include_directories(framework_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(framework_tests PRIVATE
   STRATA_TEST_PLUGIN_DIR="${STRATA_TEST_PLUGIN_DIR}"

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <bzlib.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
@@ -213,6 +214,32 @@ TEST_F(CliTest, NestedAliasFilesAreRefusedWithinASecond) {
 // 2 GB, a CARMEN line claiming 2 billion beams, a PGM claiming 100000 x 100000 pixels. Each
 // exits 2 (or, for the lenient bag reader, skips the record with a warning) with a peak
 // resident memory under 100 MB.
+// `n` zero bytes as one bzip2 stream, compressed in pieces (the zeros are never all in memory).
+std::string bzip2Zeros(std::uint32_t n) {
+  bz_stream s{};
+  EXPECT_EQ(BZ2_bzCompressInit(&s, 9, 0, 0), BZ_OK);
+  std::vector<char> zeros(1 << 20, '\0');
+  std::string out;
+  std::vector<char> buf(1 << 16);
+  std::uint32_t left = n;
+  int rc = BZ_RUN_OK;
+  do {
+    if (s.avail_in == 0 && left > 0) {
+      const auto take = std::min<std::uint32_t>(left, static_cast<std::uint32_t>(zeros.size()));
+      s.next_in = zeros.data();
+      s.avail_in = take;
+      left -= take;
+    }
+    s.next_out = buf.data();
+    s.avail_out = static_cast<unsigned>(buf.size());
+    rc = BZ2_bzCompress(&s, left == 0 && s.avail_in == 0 ? BZ_FINISH : BZ_RUN);
+    out.append(buf.data(), buf.size() - s.avail_out);
+  } while (rc != BZ_STREAM_END && rc >= 0);
+  EXPECT_EQ(rc, BZ_STREAM_END);
+  BZ2_bzCompressEnd(&s);
+  return out;
+}
+
 TEST_F(CliTest, ClaimedSizesAreRefusedWithoutAllocatingThem) {
   if (!STRATA_HAVE_PLUGINS) GTEST_SKIP() << "built without plugins";
   auto write = [&](const std::string& name, const std::string& bytes) {
@@ -241,6 +268,14 @@ TEST_F(CliTest, ClaimedSizesAreRefusedWithoutAllocatingThem) {
       le32(static_cast<std::uint32_t>(conn_fields.size())) + conn_fields + le32(0x7FFFFFFFu) + "abc";
   const std::string pgm_yaml = "image: huge.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n"
                                "occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n";
+  // A chunk whose bzip2 data (a few KB) really inflates to the 512 MiB it declares.
+  const std::uint32_t bomb_size = 512u << 20;
+  const std::string bomb = bzip2Zeros(bomb_size);
+  const std::string chunk_fields =
+      field("op", "\x05") + field("compression", "bz2") + field("size", le32(bomb_size));
+  const std::string bomb_chunk = le32(static_cast<std::uint32_t>(chunk_fields.size())) +
+                                 chunk_fields + le32(static_cast<std::uint32_t>(bomb.size())) +
+                                 bomb;
   write("huge.pgm", "P5\n100000 100000\n255\n" + std::string(64, '\0'));
   std::string carmen = "ROBOTLASER1 0 -1.5708 3.14159 0.00873 50.0 0.01 0 2000000000";
   for (int i = 0; i < 40; ++i) carmen += " 1.0";
@@ -257,6 +292,9 @@ TEST_F(CliTest, ClaimedSizesAreRefusedWithoutAllocatingThem) {
       {"bag data",
        {"info", write("data.bag", magic + bag_header + huge_data)},
        "inside the record at offset 4096 (the file ends inside its data)"},
+      {"bag bz2 bomb",
+       {"info", write("bomb.bag", magic + bag_header + bomb_chunk)},
+       "over the limit (1024 times its compressed size, at least 16 MiB, at most 1 GiB)"},
       {"carmen", {"info", write("beams.clf", carmen)}, "'2000000000' is not a valid count (an integer, at most 1048576, the limit)"},
       {"pgm",
        {"eval", write("huge.yaml", pgm_yaml), (dir_ / "huge.yaml").string()},

@@ -727,6 +727,18 @@ bool RosbagReader::loadChunk(Chunk& c, bool report) {
     chunk_data_size_ = readAt(c.data_pos, chunk_data_.data(), n);
     return true;
   }
+  const std::uint64_t allowed = std::min<std::uint64_t>(
+      kMaxChunkSize, std::max<std::uint64_t>(kChunkInflationFloor, kMaxChunkInflation * n));
+  if (c.size > allowed) {
+    if (report) {
+      ++damaged_chunks_;
+      damage(where(c.pos) + ": the chunk declares " + std::to_string(c.size) +
+             " bytes uncompressed from " + std::to_string(n) + " bytes of " + c.compression +
+             " data, over the limit (1024 times its compressed size, at least 16 MiB, at most "
+             "1 GiB); " + lost);
+    }
+    return false;
+  }
   if (compressed_.size() < n) compressed_.resize(n);
   const std::size_t got = readAt(c.data_pos, compressed_.data(), n);
   const Inflated r = c.compression == "bz2"

@@ -48,7 +48,11 @@
 //     * a chunk whose compressed data is corrupt: a warning names the chunk's offset and its
 //       messages are lost; the other chunks are still read;
 //     * a record inside a chunk whose lengths run past the chunk: the rest of that chunk is
-//       lost, with a warning.
+//       lost, with a warning;
+//     * a compressed chunk that declares more uncompressed bytes than kMaxChunkInflation times
+//       its compressed bytes (at least kChunkInflationFloor), or more than kMaxChunkSize: a
+//       warning names the limit and its messages are lost, before anything is decompressed
+//       (a bzip2 or lz4 "bomb" cannot make the reader hold more than the limit).
 //
 // Writer contract (RosbagWriter)
 // - Writes what `rosbag record` writes: the "#ROSBAG V2.0" line; a bag header record padded
@@ -95,6 +99,13 @@
 #include "strata/message.h"
 
 namespace strata::formats {
+
+// Limits on what a compressed chunk may declare (its "size" field), checked before it is
+// decompressed. Real bags compress 2-10x (laser scans, images) and rarely 100x (grids of
+// zeros); rosbag record's chunks hold 768 KiB.
+inline constexpr std::uint64_t kMaxChunkInflation = 1024;             // x its compressed bytes
+inline constexpr std::uint64_t kChunkInflationFloor = 16ull << 20;    // 16 MiB whatever the ratio
+inline constexpr std::uint64_t kMaxChunkSize = 1ull << 30;            // 1 GiB
 
 namespace rosbag_detail {
 struct RecordFields;
