@@ -15,7 +15,8 @@
 # binary. Internal: out-of-tree plugins build against the SDK alone, so it is neither installed
 # nor exported (framework/CMakeLists.txt installs the SDK).
 add_library(strata_formats STATIC src/time_text.cpp src/field_lines.cpp src/tum.cpp
-                                  src/relations.cpp src/relations_metric.cpp)
+                                  src/relations.cpp src/relations_metric.cpp
+                                  src/image_header.cpp)
 add_library(strata::formats ALIAS strata_formats)
 set_target_properties(strata_formats PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
@@ -48,7 +49,7 @@ target_link_libraries(strata_formats_rosbag PUBLIC strata::sdk PRIVATE BZip2::BZ
 if(STRATA_BUILD_TESTS)
   add_executable(formats_tests tests/time_text_test.cpp tests/field_lines_test.cpp
                                tests/tum_test.cpp tests/relations_test.cpp
-                               tests/relations_metric_test.cpp)
+                               tests/relations_metric_test.cpp tests/image_header_test.cpp)
   target_link_libraries(formats_tests PRIVATE strata_formats GTest::gtest_main)
   target_include_directories(formats_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   # The published relations files parse whole (data outside the repository, see
@@ -78,3 +79,4 @@ strata_add_fuzzer(rosbag SOURCES fuzz/rosbag_fuzz.cpp LIBRARIES strata_formats_r
 strata_add_fuzzer(text_formats SOURCES fuzz/text_formats_fuzz.cpp LIBRARIES strata_formats)
 strata_add_fuzzer(map_calibration SOURCES fuzz/map_calibration_fuzz.cpp LIBRARIES strata_formats
                   DICT fuzz/map_calibration/pgm.dict MAX_LEN 65536)
+strata_add_fuzzer(image_header SOURCES fuzz/image_header_fuzz.cpp LIBRARIES strata_formats)

@@ -294,7 +294,7 @@ TEST_F(CliTest, ClaimedSizesAreRefusedWithoutAllocatingThem) {
        "inside the record at offset 4096 (the file ends inside its data)"},
       {"bag bz2 bomb",
        {"info", write("bomb.bag", magic + bag_header + bomb_chunk)},
-       "over the limit (1024 times its compressed size, at least 16 MiB, at most 1 GiB)"},
+       "data inflate past 16777216 bytes, the limit (1024 times its compressed size"},
       {"carmen", {"info", write("beams.clf", carmen)}, "'2000000000' is not a valid count (an integer, at most 1048576, the limit)"},
       {"pgm",
        {"eval", write("huge.yaml", pgm_yaml), (dir_ / "huge.yaml").string()},

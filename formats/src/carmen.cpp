@@ -12,6 +12,7 @@
 
 #include "strata/error.h"
 #include "strata/formats/field_lines.h"
+#include "strata/formats/limits.h"
 #include "strata/formats/time_text.h"
 
 namespace strata::formats {
@@ -21,7 +22,7 @@ gzFile asGz(void* p) { return static_cast<gzFile>(p); }
 
 // Counts are written as integers; a huge value cannot be right for one log line and would only
 // make us allocate, so cap it well above any scanner's beam count.
-constexpr std::size_t kMaxCount = 1u << 20;
+constexpr std::size_t kMaxCount = kMaxBeamsPerScan;
 
 bool parseCount(std::string_view s, std::size_t& out) {
   const auto r = std::from_chars(s.data(), s.data() + s.size(), out);

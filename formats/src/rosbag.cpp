@@ -727,30 +727,30 @@ bool RosbagReader::loadChunk(Chunk& c, bool report) {
     chunk_data_size_ = readAt(c.data_pos, chunk_data_.data(), n);
     return true;
   }
+  // Inflate no further than the limit: a damaged size field with good data still plays (the
+  // output stops where the data does); data that would inflate past the limit is a bomb.
   const std::uint64_t allowed = std::min<std::uint64_t>(
       kMaxChunkSize, std::max<std::uint64_t>(kChunkInflationFloor, kMaxChunkInflation * n));
-  if (c.size > allowed) {
-    if (report) {
-      ++damaged_chunks_;
-      damage(where(c.pos) + ": the chunk declares " + std::to_string(c.size) +
-             " bytes uncompressed from " + std::to_string(n) + " bytes of " + c.compression +
-             " data, over the limit (1024 times its compressed size, at least 16 MiB, at most "
-             "1 GiB); " + lost);
-    }
-    return false;
-  }
+  const std::size_t cap = static_cast<std::size_t>(std::min<std::uint64_t>(c.size, allowed));
   if (compressed_.size() < n) compressed_.resize(n);
   const std::size_t got = readAt(c.data_pos, compressed_.data(), n);
   const Inflated r = c.compression == "bz2"
-                         ? inflateBz2(compressed_.data(), got, c.size, chunk_data_)
-                         : inflateLz4(compressed_.data(), got, c.size, chunk_data_);
+                         ? inflateBz2(compressed_.data(), got, cap, chunk_data_)
+                         : inflateLz4(compressed_.data(), got, cap, chunk_data_);
   chunk_data_size_ = r.produced;
   if (!r.error.empty() && !c.cut) {
     chunk_data_size_ = 0;
     if (report) {
       ++damaged_chunks_;
-      damage(where(c.pos) + ": the chunk's " + c.compression + " data is corrupt (" + r.error +
-             "); " + lost);
+      if (cap < c.size && r.produced >= cap) {
+        damage(where(c.pos) + ": the chunk's " + std::to_string(n) + " bytes of " +
+               c.compression + " data inflate past " + std::to_string(cap) +
+               " bytes, the limit (1024 times its compressed size, at least 16 MiB, at most "
+               "1 GiB; it declares " + std::to_string(c.size) + "); " + lost);
+      } else {
+        damage(where(c.pos) + ": the chunk's " + c.compression + " data is corrupt (" +
+               r.error + "); " + lost);
+      }
     }
     return false;
   }

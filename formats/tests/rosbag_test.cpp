@@ -640,6 +640,44 @@ TEST(RosbagReader, WithoutIndexPlaysByScanningAndCountsFromIndexData) {
   }
 }
 
+// A bz2 chunk of zeros inflates thousands of times over: within the limit (16 MiB whatever the
+// ratio) it plays; past it, its messages are lost with the limit named and the next chunk
+// plays. lz4 cannot pass 1024x (its format tops out near 255x).
+TEST(RosbagReader, AChunkInflatingPastTheLimitIsLostNamingIt) {
+  for (const std::size_t zeros : {std::size_t{10} << 20, std::size_t{40} << 20}) {
+    SCOPED_TRACE(zeros);
+    const fs::path path = tempPath("zeros");
+    RosbagWriter::Options options;
+    options.compression = "bz2";
+    options.layout = true;
+    std::vector<RosbagWriter::ChunkLayout> chunks;
+    {
+      RosbagWriter w(path, options);
+      const auto c = w.addConnection(header("/odom", kOdometry, kOdometryMd5, "# odometry\n"));
+      w.write(c, 1'000'000'000'000, std::string(zeros, '\0'));
+      w.closeChunk();
+      w.write(c, 1'000'100'000'000, payload(1, 200));
+      w.close();
+      chunks = w.chunks();
+    }
+    ASSERT_EQ(chunks.size(), 2u);
+    ASSERT_GT(chunks[0].size, kMaxChunkInflation * chunks[0].data_len) << "not a bomb";
+    const Played p = playAll(path);
+    if (zeros < kChunkInflationFloor) {
+      ASSERT_EQ(p.payloads.size(), 2u) << joinedWarnings(p.warnings);
+      EXPECT_EQ(p.payloads[0].size(), zeros);
+      EXPECT_TRUE(p.warnings.empty()) << joinedWarnings(p.warnings);
+    } else {
+      ASSERT_EQ(p.payloads.size(), 1u) << joinedWarnings(p.warnings);
+      EXPECT_EQ(p.payloads[0], payload(1, 200));
+      EXPECT_TRUE(anyContains(p.warnings, "offset " + std::to_string(chunks[0].pos),
+                              "inflate past 16777216 bytes, the limit (1024 times"))
+          << joinedWarnings(p.warnings);
+    }
+    fs::remove(path);
+  }
+}
+
 TEST(RosbagReader, HugeLengthFieldsAllocateNothingAndAreReported) {
   const TestBag bag = smallBag("none", 2);
   std::string bytes = readBytes(bag.path);

@@ -5,6 +5,10 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "strata/error.h"
+#include "strata/formats/image_header.h"
+#include "strata/formats/limits.h"
+
 namespace strata::drivers {
 namespace {
 
@@ -122,6 +126,11 @@ void decodeLaserScan(const std::uint8_t* data, std::size_t size, msg::LaserScan&
   out.range_max = c.f32("range_max");
   c.floats(out.ranges, "ranges");
   c.floats(out.intensities, "intensities");
+  if (out.ranges.size() > formats::kMaxBeamsPerScan) {
+    throw RosDecodeError("LaserScan has " + std::to_string(out.ranges.size()) +
+                         " ranges, over the limit of " +
+                         std::to_string(formats::kMaxBeamsPerScan) + " beams per scan");
+  }
   c.finish();
 }
 
@@ -178,6 +187,11 @@ void decodeImage(const std::uint8_t* data, std::size_t size, msg::CameraImage& o
   img.step = c.u32("step");
   const auto [pixels, n] = c.byteSpan("data");
   c.finish();
+  try {
+    formats::checkImageSize({img.width, img.height, "sensor_msgs/Image"}, "image");
+  } catch (const InputError& e) {
+    throw RosDecodeError(e.what());
+  }
 
   std::size_t bytes_per_pixel = 0;
   if (img.encoding == "mono8") {
@@ -215,6 +229,17 @@ void decodeCompressedImage(const std::uint8_t* data, std::size_t size, msg::Came
   const auto [bytes, n] = c.byteSpan("data");
   c.finish();
   if (n == 0) throw RosDecodeError("compressed image (format '" + format + "') has no data");
+  // The decoder allocates what the header claims: read and check it first.
+  const auto claimed = formats::encodedImageSize(bytes, n);
+  if (!claimed) {
+    throw RosDecodeError("compressed image (format '" + format +
+                         "'): its data is neither PNG nor JPEG (image_transport's formats)");
+  }
+  try {
+    formats::checkImageSize(*claimed, "compressed image (format '" + format + "')");
+  } catch (const InputError& e) {
+    throw RosDecodeError(e.what());
+  }
 
   const cv::Mat encoded(1, static_cast<int>(n), CV_8UC1, const_cast<std::uint8_t*>(bytes));
   cv::Mat m;

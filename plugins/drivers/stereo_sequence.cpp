@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "strata/error.h"
+#include "strata/formats/image_header.h"
 #include "strata/formats/time_text.h"
 
 namespace strata::drivers {
@@ -64,6 +65,8 @@ PngHeader readPngHeader(const fs::path& file) {
   if (h.width == 0 || h.height == 0) {
     throw InputError("image '" + file.string() + "' has a zero size in its PNG header (corrupt)");
   }
+  // Before anything decodes it: the decoder allocates what the header claims.
+  formats::checkImageSize({h.width, h.height, "PNG"}, "image '" + file.string() + "'");
   if (h.bit_depth > 8) {
     throw InputError("image '" + file.string() + "' is " + std::to_string(h.bit_depth) +
                      "-bit; stereo sequence images must be 8-bit grey or colour");

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "strata/error.h"
+#include "strata/formats/image_header.h"
 
 namespace strata::drivers {
 
@@ -27,6 +28,10 @@ std::shared_ptr<msg::DepthImage> readTrueDepth(const fs::path& png,
   if (!fs::is_regular_file(png, ec)) {
     throw InputError("true depth: no disparity map '" + png.string() + "' for this frame");
   }
+  // The decoder allocates what the header claims: check it first.
+  const auto claimed = formats::imageFileSize(png);
+  if (!claimed) throw InputError("true depth: '" + png.string() + "' is not a PNG file");
+  formats::checkImageSize(*claimed, "true depth: '" + png.string() + "'");
   const cv::Mat disparity = cv::imread(png.string(), cv::IMREAD_UNCHANGED);
   if (disparity.empty()) throw InputError("true depth: '" + png.string() + "' does not decode");
   if (disparity.type() != CV_16UC1) {

@@ -38,6 +38,22 @@ TEST(RosDecode, LaserScanKeepsRosConventions) {
   EXPECT_TRUE(s.intensities.empty());
 }
 
+// 2^20 beams pass (formats/limits.h); one more is refused naming the limit.
+TEST(RosDecode, ALaserScanOverTheBeamLimitIsRefusedNamingIt) {
+  msg::LaserScan s;
+  const auto at_limit = bytesOf(testbag::laserScan(1, 5, std::vector<float>(1u << 20, 2.f)));
+  decodeLaserScan(at_limit.data(), at_limit.size(), s);
+  EXPECT_EQ(s.ranges.size(), 1u << 20);
+  const auto over = bytesOf(testbag::laserScan(1, 5, std::vector<float>((1u << 20) + 1, 2.f)));
+  try {
+    decodeLaserScan(over.data(), over.size(), s);
+    FAIL() << "2^20 + 1 beams decoded";
+  } catch (const RosDecodeError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "LaserScan has 1048577 ranges, over the limit of 1048576 beams per scan");
+  }
+}
+
 TEST(RosDecode, ShortLongAndLyingPayloadsAreErrors) {
   const std::string good = testbag::laserScan(1, 5, {1.f, 2.f, 3.f});
   auto shorter = bytesOf(good.substr(0, good.size() - 6));
@@ -123,6 +139,37 @@ TEST(RosDecode, ImagesRawAndCompressed) {
 
   const auto junk = bytesOf(testbag::compressedImage(7, "jpeg", "not an image"));
   EXPECT_THROW(decodeCompressedImage(junk.data(), junk.size(), img), RosDecodeError);
+
+  // OpenCV's own JPEG, its frame header edited to claim 60000 x 60000 pixels (10 GB decoded):
+  // refused from the header, naming the limit, before the decoder allocates.
+  std::string big(jpg.begin(), jpg.end());
+  std::size_t sof = 2;
+  while (sof + 4 < big.size() && static_cast<std::uint8_t>(big[sof + 1]) != 0xC0) {
+    sof += 2 + (static_cast<std::uint8_t>(big[sof + 2]) << 8 | static_cast<std::uint8_t>(big[sof + 3]));
+  }
+  ASSERT_LT(sof + 9, big.size()) << "no SOF0 in OpenCV's JPEG";
+  big.replace(sof + 5, 4, std::string("\xea\x60\xea\x60", 4));
+  const auto bomb = bytesOf(testbag::compressedImage(8, "jpeg", big));
+  try {
+    decodeCompressedImage(bomb.data(), bomb.size(), img);
+    FAIL() << "a JPEG claiming 60000x60000 decoded";
+  } catch (const RosDecodeError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "compressed image (format 'jpeg'): its JPEG header claims 60000x60000 pixels, over "
+              "the limit (16384 a side, 67108864 pixels)");
+  }
+  // A raw Image claiming the same: refused before its data is compared with its size.
+  testbag::Bytes claim;
+  claim.header(0, 9, "camera").u32(60000).u32(60000).str("mono8").u8(0).u32(60000).str("abc");
+  const auto claimed = bytesOf(claim.str());
+  try {
+    decodeImage(claimed.data(), claimed.size(), img);
+    FAIL() << "an Image claiming 60000x60000 decoded";
+  } catch (const RosDecodeError& e) {
+    EXPECT_NE(std::string(e.what()).find("claims 60000x60000 pixels, over the limit"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

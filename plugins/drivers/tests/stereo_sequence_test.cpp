@@ -297,6 +297,21 @@ TEST(StereoSequenceErrors, CorruptImageAtIndexingAndAtDecoding) {
             "image '" + (dir / frameFile(1, "left")).string() +
                 "' is not a PNG file (corrupt or wrong format)");
 
+  // A header claiming 100000 x 100000 pixels (what a decoder would allocate, 30 GB in colour):
+  // refused from the header, naming the limit.
+  TempDir big("seq");
+  writeSequence(big.path(), 3, 16, 12);
+  const fs::path huge = big / frameFile(1, "left");
+  std::string bytes = readText(huge);
+  for (int i = 0; i < 2; ++i) {  // IHDR width at 16, height at 20: big-endian 100000
+    bytes.replace(16 + 4 * i, 4, std::string("\x00\x01\x86\xa0", 4));
+  }
+  writeText(huge, bytes);
+  EXPECT_EQ(configureError({{"path", big.path().string()}}),
+            "image '" + huge.string() +
+                "': its PNG header claims 100000x100000 pixels, over the limit (16384 a side, "
+                "67108864 pixels)");
+
   // A valid header with the data cut off: caught when that frame is decoded, lazily, after the
   // frames before it have played.
   TempDir dir2("seq");
