@@ -22,3 +22,7 @@ if(STRATA_BUILD_TESTS)
   target_compile_definitions(metrics_tests PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(metrics_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
+
+# libFuzzer harness (cmake/StrataFuzz.cmake; inputs in fuzz/octomap_bt/).
+strata_add_fuzzer(octomap_bt SOURCES fuzz/octomap_bt_fuzz.cpp LIBRARIES strata_metrics
+                  MAX_LEN 131072)
