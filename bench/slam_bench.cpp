@@ -16,7 +16,7 @@
 // Utm30_*: the simulated paper room rendered with a Hokuyo UTM-30LX's geometry (1081 beams over
 // 270 deg, 40 Hz, 30 m), front end and loop closure, read from $STRATA_UTM30_DATASET (default
 // out/paper_room_utm30), rendered by
-//   build/bin/strata sim scenes/paper_room.yaml out/paper_room_utm30 --set robot.laser.step_deg=0.25 \
+//   build/bin/strata sim scenes/paper_room.yaml out/paper_room_utm30 --set robot.laser.step_deg=0.25
 //     --set robot.laser.rate_hz=40 --set robot.laser.max_range=30 --set robot.camera.rate_hz=0.5
 // with ate_m, the ATE RMSE (SE(2)-aligned) of the final trajectory against the simulator's.
 // Run: build/bin/slam_bench [--benchmark_filter=Intel]. Data: ../shared/data (README there).

@@ -97,7 +97,9 @@ TEST(BranchAndBound, IsExactAgainstTheExhaustiveSearch) {
     }
     EXPECT_NEAR(r->score, best, 1e-9) << "depth " << depth;
     const long window = static_cast<long>(2 * na + 1) * (2 * lim + 1) * (2 * lim + 1);
-    if (depth == 6) EXPECT_LT(r->nodes_visited, window / 4) << "depth " << depth;
+    if (depth == 6) {
+      EXPECT_LT(r->nodes_visited, window / 4) << "depth " << depth;
+    }
   }
 }
 
