@@ -755,13 +755,7 @@ void Run::abandonAll() {
   for (Instance* s : topo_) {
     if (s->in_call.load() != nullptr) abandoned_calls_.push_back(describeCall(*s));
   }
-  spdlog::error("interrupted again: the run is abandoned{}{}",
-                abandoned_calls_.empty() ? "" : ", left running: ",
-                [&] {
-                  std::string list;
-                  for (const auto& c : abandoned_calls_) list += (list.empty() ? "" : "; ") + c;
-                  return list;
-                }());
+  spdlog::error("interrupted again: the run is abandoned");
 }
 
 bool Run::runWatched() {
@@ -881,7 +875,7 @@ RunResult Run::execute() {
     }
   }
   if (options_.stop != nullptr && options_.stop->load()) partial_ = true;
-  if (configured && exit_code_ == 0) {
+  if (configured && exit_code_ == 0 && !detached_) {
     // A required input that stayed silent for a whole run usually means a wrong wire or topic.
     for (const auto& s : stages_) {
       if (!s) continue;
