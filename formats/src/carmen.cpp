@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <system_error>
 
 #include "strata/error.h"
@@ -42,6 +43,20 @@ class FieldCursor {
     return v.value_or(0.0);
   }
   float value(const char* what) { return static_cast<float>(number(what)); }
+  // An integer field (laser type, remission mode): a number with no fraction, within int.
+  int integer(const char* what) {
+    std::optional<double> v;
+    if (error_.empty()) {
+      v = parseNumber(f_[pos_]);
+      if (!v || !(std::trunc(*v) == *v && *v >= std::numeric_limits<int>::min() &&
+                  *v <= std::numeric_limits<int>::max())) {
+        fail(what, "is not an integer");
+        v.reset();
+      }
+    }
+    ++pos_;
+    return v ? static_cast<int>(*v) : 0;
+  }
   std::size_t count(const char* what) {
     std::size_t v = 0;
     if (error_.empty() && !parseCount(f_[pos_], v))
@@ -335,13 +350,13 @@ bool CarmenReader::parse(CarmenKind kind, const std::vector<std::string_view>& f
     constexpr std::size_t kFixed = kConfig + 2 + kTail;
     if (n_fields < kFixed) return tooFew(kFixed);
     CarmenLaserConfig& cfg = r.config;
-    cfg.laser_type = static_cast<int>(c.number("laser_type"));
+    cfg.laser_type = c.integer("laser_type");
     cfg.start_angle = c.number("start_angle");
     cfg.fov = c.number("field_of_view");
     cfg.angular_resolution = c.number("angular_resolution");
     cfg.max_range = c.number("maximum_range");
     cfg.accuracy = c.number("accuracy");
-    cfg.remission_mode = static_cast<int>(c.number("remission_mode"));
+    cfg.remission_mode = c.integer("remission_mode");
     const std::size_t n = c.count("range count");
     if (!c.error().empty()) {
       reportMalformed(c.error());

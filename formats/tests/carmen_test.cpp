@@ -263,6 +263,29 @@ TEST(CarmenReader, MalformedLinesAreWarnedWithLineNumbersAndSkipped) {
   EXPECT_EQ(warnings[3], f + ":10: field 11 of FLASER (timestamp) '10x4.0' is not a number");
 }
 
+// The integer fields of a ROBOTLASER1 line (laser type, remission mode): a value past int, or
+// with a fraction, is an error at its field, not a cast (scripts/fuzz carmen found 2664629978 as
+// a remission mode: undefined behaviour; regression input formats/fuzz/carmen/regressions).
+TEST(CarmenReader, IntegerFieldsPastIntOrWithAFractionAreRefusedAtTheirField) {
+  TempFile file(
+      "ROBOTLASER1 0 -1 4 1 0 50 2664629978 2 1.0 1.0 0 0 0 0 0 0 0 0 0 0 0 0 7 host 7\n"
+      "ROBOTLASER1 1.5 -1 4 1 0 50 0 2 1.0 1.0 0 0 0 0 0 0 0 0 0 0 0 0 8 host 8\n"
+      "ROBOTLASER1 0 -1 4 1 0 50 0 2 1.0 1.0 0 0 0 0 0 0 0 0 0 0 0 0 9 host 9\n");
+  std::vector<std::string> warnings;
+  CarmenReader::Options options;
+  options.warn = [&](const std::string& w) { warnings.push_back(w); };
+  CarmenReader reader(file.path(), options);
+  std::vector<std::size_t> good_lines;
+  CarmenRecord r;
+  while (reader.next(r)) good_lines.push_back(r.line);
+  EXPECT_EQ(good_lines, (std::vector<std::size_t>{3}));
+  const std::string f = file.path().string();
+  ASSERT_EQ(warnings.size(), 2u);
+  EXPECT_EQ(warnings[0],
+            f + ":1: field 8 of ROBOTLASER1 (remission_mode) '2664629978' is not an integer");
+  EXPECT_EQ(warnings[1], f + ":2: field 2 of ROBOTLASER1 (laser_type) '1.5' is not an integer");
+}
+
 TEST(CarmenReader, StrictModeThrowsInputErrorWithFileAndLine) {
   TempFile file(kMalformedLog);
   CarmenReader::Options options;
