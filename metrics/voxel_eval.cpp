@@ -95,7 +95,7 @@ class BinaryDataCheck {
 
  private:
   void node(unsigned depth) {
-    if (pos_ + 2 > bytes_.size()) {
+    if (pos_ > bytes_.size() || bytes_.size() - pos_ < 2) {
       throw InputError("'" + path_ + "': OctoMap tree data end early (truncated file?)");
     }
     const unsigned char b[2] = {static_cast<unsigned char>(bytes_[pos_]),
@@ -278,7 +278,10 @@ std::shared_ptr<const octomap::OcTree> loadOcTree(const std::string& path) {
   if (!data || !(res > 0.0) || !std::isfinite(res) || size < 0) {
     throw InputError("'" + path + "': corrupt OctoMap header (needs res > 0, size and data)");
   }
-  const std::size_t start = h ? static_cast<std::size_t>(h.tellg()) : bytes.size();
+  // The data line may be the file's last, with no newline: then the stream is at its end, where
+  // tellg() answers -1 (the fuzzer's find: that became the offset SIZE_MAX).
+  const std::streamoff at = h && !h.eof() ? static_cast<std::streamoff>(h.tellg()) : -1;
+  const std::size_t start = at >= 0 ? static_cast<std::size_t>(at) : bytes.size();
   if (size > 0) {
     const std::size_t nodes = BinaryDataCheck(bytes, start, path).nodes();
     if (nodes != static_cast<std::size_t>(size)) {

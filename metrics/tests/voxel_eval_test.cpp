@@ -262,6 +262,12 @@ TEST(VoxelEval, ReaderReadsBtFilesAndNamesBadOnes) {
   tmp.write("deep.bt", bytes.substr(0, data) + std::string(64, '\xff'));
   const std::string deep = errorOf((tmp / "deep.bt").string());
   EXPECT_NE(deep.find("deep.bt"), std::string::npos) << deep;
+  // The data line last, with no newline: the stream ends on it (the octomap_bt fuzzer's find,
+  // whose start offset became SIZE_MAX; metrics/fuzz/octomap_bt/regressions).
+  tmp.write("noline.bt", std::string("# Octomap OcTree binary file\nid OcTree\nsize 9\nres 0.05\n"
+                                     "data\t\xf9\xc0\x03\x00"));
+  const std::string noline = errorOf((tmp / "noline.bt").string());
+  EXPECT_NE(noline.find("noline.bt': OctoMap tree data end early"), std::string::npos) << noline;
   tmp.write("nores.bt", "# Octomap OcTree binary file\nid OcTree\nsize 1\ndata\n\x00\x00");
   EXPECT_NE(errorOf((tmp / "nores.bt").string()).find("corrupt OctoMap header"), std::string::npos);
 }
