@@ -427,8 +427,14 @@ int cmdCalibrate(const CalibrateArgs& args) {
     std::fprintf(stderr, "strata: error: %s\n", result.error.c_str());
     return endRun(result, result.exit_code);
   }
+  if (g_abandon.load()) {
+    std::fprintf(stderr, "strata: interrupted twice: the calibration was abandoned; not "
+                         "finished: %s\n",
+                 joined(result.unfinished).c_str());
+    return endRun(result, kExitInterrupted);
+  }
   std::printf("%s\n", out.c_str());
-  return endRun(result, g_abandon.load() ? kExitInterrupted : kExitOk);
+  return kExitOk;
 }
 
 // Replaces this process with bin/strata-NAME beside this binary (else strata-NAME on PATH),
