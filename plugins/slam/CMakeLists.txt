@@ -6,6 +6,7 @@
 # the embedded schemas.
 add_library(strata_slam_core STATIC scan_points.cpp likelihood_field_2d.cpp point_grid_2d.cpp
   local_map_2d.cpp correlative_matcher.cpp icp_matcher.cpp scan_matching_stage.cpp
+  odometry_smoother.cpp
   branch_and_bound_matcher.cpp pose_graph_2d.cpp pose_graph_stage.cpp)
 set_target_properties(strata_slam_core PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)

@@ -76,6 +76,7 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   o.max_pending_scans = p.get<int>("max_pending_scans");
   o.max_scan_lead = fromSeconds(p.get<double>("max_scan_lead"));
   o.max_scan_lag = fromSeconds(p.get<double>("max_scan_lag"));
+  o.odom_smoothing = fromSeconds(p.get<double>("odom_smoothing"));
   o.jitter_sigma_xy = p.get<double>("jitter_sigma_xy");
   o.jitter_sigma_theta = p.get<double>("jitter_sigma_theta");
   o.max_consecutive_rejections = p.get<int>("max_consecutive_rejections");
@@ -136,6 +137,10 @@ void ScanMatchingStage::configure(StageContext& ctx) {
   jumps_ = &ctx.counter("odometry_jumps");
   switched_ = &ctx.counter("odom_lookup_switched");
   arrival_ = options_.odom_lookup == OdomLookup::kArrival;
+  if (options_.odom_smoothing > 0) {
+    const double* j = options_.odometry_jump;
+    smoother_.emplace(options_.odom_smoothing, std::array<double, 4>{j[0], j[1], j[2], j[3]});
+  }
 }
 
 void ScanMatchingStage::process(const Input& input) {
@@ -150,7 +155,11 @@ void ScanMatchingStage::process(const Input& input) {
   }
   if (auto odom = input.get(odom_in_)) {
     arrived_odom_ = odom->pose;
-    if (!odom_.add(odom->header.stamp, odom->pose)) odom_out_of_order_->add();
+    if (!odom_.add(odom->header.stamp, odom->pose)) {
+      odom_out_of_order_->add();
+    } else if (smoother_) {
+      smoother_->add(odom->header.stamp, odom->pose);
+    }
     drain(false);
   } else if (auto scan = input.get(scan_in_)) {
     // The odometry received so far tells how late the scan really is: see drain().
@@ -219,12 +228,14 @@ void ScanMatchingStage::drain(bool force) {
     } else if (stamp > odom_.newest()) {
       if (!force && !overflow) return;
       clamped_->add();
-      processScan(*scan, *odom_.at(odom_.newest()), jittered);
+      processScan(*scan, odomAt(odom_.newest()), jittered);
     } else if (stamp < odom_.oldest()) {
       clamped_->add();
-      processScan(*scan, *odom_.at(odom_.oldest()), jittered);
+      processScan(*scan, odomAt(odom_.oldest()), jittered);
     } else {
-      processScan(*scan, *odom_.at(stamp), jittered);
+      // Smoothing fits the odometry up to a window past the stamp: wait for it.
+      if (smoother_ && stamp > odom_.newest() - smoother_->window() && !force && !overflow) return;
+      processScan(*scan, odomAt(stamp), jittered);
     }
     last_lookup_ = stamp;
     pending_.pop_front();
@@ -232,7 +243,12 @@ void ScanMatchingStage::drain(bool force) {
   // Keep a few seconds of odometry behind the scans: Intel's stamps jitter back by up to 0.6 s.
   if (!odom_.empty() && odom_.newest() - odom_.oldest() > 60 * kNanosPerSecond) {
     odom_.trimBefore(odom_.newest() - 30 * kNanosPerSecond);
+    if (smoother_) smoother_->trimBefore(odom_.newest() - 30 * kNanosPerSecond);
   }
+}
+
+Pose2d ScanMatchingStage::odomAt(Time stamp) const {
+  return smoother_ ? smoother_->at(stamp) : *odom_.at(stamp);
 }
 
 void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& odom, bool jittered) {

@@ -59,6 +59,12 @@
 //   standing still reads the same) is predicted at the previous pose. The first fresh reading
 //   after a stall is applied to the pose of the scan of the last fresh reading, so that a turn
 //   the matcher followed during the stall is not added again. Jittered scans are never stale.
+// - Odometry smoothing (odom_lookup "stamp" only; odom_smoothing seconds, 0: off): the odometry
+//   pose at a lookup time is read from an OdometrySmoother (odometry_smoother.h) rather than
+//   interpolated: the path odometry drew, with the time along it fitted over +-odom_smoothing.
+//   A scan then waits until odometry reaches odom_smoothing past its lookup time (or finish(),
+//   or max_pending_scans). Standing still stays bit for bit still (stale, above); an odometry
+//   jump is not smoothed across.
 // - Motion prior: sigma_xy = motion_sigma_xy[0] + motion_sigma_xy[1] * distance travelled,
 //   sigma_theta = motion_sigma_theta[0] + motion_sigma_theta[1] * |rotation|, from the
 //   odometry delta since the previous scan.
@@ -74,6 +80,7 @@
 #include "correlative_matcher.h"
 #include "icp_matcher.h"
 #include "local_map_2d.h"
+#include "odometry_smoother.h"
 #include "scan_points.h"
 #include "strata/messages.h"
 #include "strata/pose_buffer.h"
@@ -103,6 +110,7 @@ struct ScanMatchingOptions {
   int max_pending_scans = 0;
   Time max_scan_lead = 0;  // see the contract: jittered stamps
   Time max_scan_lag = 0;
+  Time odom_smoothing = 0;  // see the contract: odometry smoothing (0: off)
   // Motion prior of a scan whose stamp was jittered (at least these, metres and radians).
   double jitter_sigma_xy = 0.0;
   double jitter_sigma_theta = 0.0;
@@ -145,6 +153,7 @@ class ScanMatchingStage : public Stage {
  private:
   void drain(bool force);
   void processScan(const msg::LaserScan& scan, const Pose2d& odom, bool jittered);
+  Pose2d odomAt(Time stamp) const;  // within the buffer: smoothed, or interpolated
 
   StageContext* ctx_ = nullptr;
   InputPort<msg::LaserScan> scan_in_;
@@ -153,6 +162,7 @@ class ScanMatchingStage : public Stage {
   ScanMatchingOptions options_;
   std::unique_ptr<LocalMap2D> map_;
   PoseBuffer odom_;
+  std::optional<OdometrySmoother> smoother_;  // odom_smoothing > 0: the same samples, smoothed
   struct Pending {
     Ptr<msg::LaserScan> scan;
     std::optional<Time> odom_at_arrival;  // newest odometry stamp when the scan arrived

@@ -127,13 +127,12 @@ TEST(IntelLoopClosure, CorrelativeBelowCartographer) {
   EXPECT_LT(e.all.rot_mean * kDeg, 0.5);
 }
 
-// MIT CSAIL: 0.0301 m with these defaults, short of the issue's 0.030 by 0.14 mm and below
-// Cartographer's 0.0319 (the note of issue 13 says so); held at 0.031 so that a regression fails.
-TEST(MitCsailLoopClosure, CorrelativeBelowCartographer) {
+// MIT CSAIL: 0.0289 m with these defaults (0.0301 before odom_smoothing).
+TEST(MitCsailLoopClosure, CorrelativeAtTheTargetAndBelowCartographer) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
   const auto e = runWithLoopClosure<CorrelativeStage>("mit-csail slam.correlative", mitCsail(),
                                                       STRATA_MIT_CSAIL_RELATIONS);
-  EXPECT_LT(e.all.trans_mean, 0.031);
+  EXPECT_LT(e.all.trans_mean, 0.030);
   EXPECT_LT(e.all.trans_mean, 0.0319);
 }
 

@@ -23,7 +23,8 @@ struct Drive {
   std::vector<Pose2d> truth;
 };
 
-Drive drive(int steps) {
+// stop_from..stop_to: scans during which the robot stands still (odometry repeats bit for bit).
+Drive drive(int steps, int stop_from = -1, int stop_to = -1) {
   const auto world = roomWorld();
   Drive d;
   Pose2d truth{-3.0, -1.2, 0.0}, odom = truth;
@@ -39,6 +40,7 @@ Drive drive(int steps) {
     d.truth.push_back(truth);
     // Out along y = -1.2, turn, back along y = -0.2 (a U-turn between the pillars).
     const Pose2d step = i < 40 || i >= 60 ? Pose2d{0.1, 0.0, 0.0} : Pose2d{0.05, 0.0, M_PI / 20};
+    if (i >= stop_from && i < stop_to) continue;
     truth = truth * step;
     odom = odom * Pose2d{step.x * 1.05, step.y, step.theta * 1.03};
   }
@@ -132,12 +134,22 @@ TEST(ScanMatchingStage, ScansWaitForOdometryAndStampsMayGoBackwards) {
   for (auto& r : reordered) {
     if (r.message == d.deliveries[14].message) r.message = jittered;
   }
-  auto runner = StageRunner::of<CorrelativeStage>(nlohmann::json::object());
+  // The stamp rules alone (odom_smoothing 0): every scan finds odometry at its lookup time.
+  auto runner = StageRunner::of<CorrelativeStage>(nlohmann::json{{"odom_smoothing", 0.0}});
   const auto poses = runStage(runner, reordered);
   ASSERT_EQ(poses.size(), 20u);
   EXPECT_EQ(poses[7]->header.stamp, jittered->header.stamp);
   EXPECT_EQ(runner.counter("scans_odometry_clamped"), 0);
   EXPECT_LT(maxError(poses, d.truth), 0.03);
+  // Smoothed, the scans wait 0.6 s longer; one in four is out of step, so odom_lookup auto
+  // switches to arrival with scans still waiting past the newest odometry, which places
+  // them (counted clamped). The drive is followed all the same.
+  auto smoothed = StageRunner::of<CorrelativeStage>(nlohmann::json::object());
+  const auto smoothed_poses = runStage(smoothed, reordered);
+  ASSERT_EQ(smoothed_poses.size(), 20u);
+  EXPECT_EQ(smoothed.counter("odom_lookup_switched"), 1);
+  EXPECT_LE(smoothed.counter("scans_odometry_clamped"), 3);
+  EXPECT_LT(maxError(smoothed_poses, d.truth), 0.03);
 }
 
 // odom_lookup: arrival. Every stamp, of scans and odometry alike, jitters by up to 0.6 s (as
@@ -252,11 +264,13 @@ void checkOdometryReset() {
 TEST(CorrelativeStage, OdometryResetIsAJumpNotAMove) { checkOdometryReset<CorrelativeStage>(); }
 TEST(IcpStage, OdometryResetIsAJumpNotAMove) { checkOdometryReset<IcpStage>(); }
 
-// Odometry that stalls mid-turn (MIT CSAIL's freezes for up to five scans, then jumps): the
-// scans during the stall are matched from the previous pose, and the jump after it is applied
-// to the pose of the last fresh reading, not on top of the turn already matched.
-template <class StageT>
-void checkStalledOdometry() {
+// Odometry that stalls mid-turn (MIT CSAIL's freezes for up to five scans, then jumps).
+// By default (odom_smoothing 0.6 s) the scans during the stall read their odometry off the
+// path at the length fitted over the samples around them: they move on, and none is stale.
+// With odom_smoothing 0 the scans during the stall are stale, matched from the previous pose,
+// and the jump after it is applied to the pose of the last fresh reading, not on top of the
+// turn already matched.
+Drive stalledDrive() {
   Drive d = drive(70);
   const auto frozen = d.deliveries[2 * 44 + 1].message;
   for (int i = 45; i <= 48; ++i) {
@@ -265,23 +279,63 @@ void checkStalledOdometry() {
     o->header.stamp = d.deliveries[2 * i + 1].message->header.stamp;
     d.deliveries[2 * i + 1].message = o;
   }
-  auto runner = StageRunner::of<StageT>(nlohmann::json::object());
-  const auto poses = runStage(runner, d.deliveries);
-  ASSERT_EQ(poses.size(), 70u);
-  EXPECT_EQ(runner.counter("odometry_stale"), 4);
-  EXPECT_LT(maxError(poses, d.truth), 0.03);
-  double worst_heading = 0.0;
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    worst_heading =
-        std::max(worst_heading, std::abs(normalizeAngle(poses[i]->pose.theta - d.truth[i].theta)));
-  }
-  EXPECT_LT(worst_heading, 0.02);
+  return d;
 }
 
-// ICP tracks the turn during the stall, so without the rule it would overshoot by the four
-// scans' turn (7.5 cm, 4 deg here). (The correlative matcher, whose window is bound to the
-// stalled prior, barely tracks it, and is 5 cm off either way.)
-TEST(IcpStage, StalledOdometryIsNotCountedTwice) { checkStalledOdometry<IcpStage>(); }
+double worstHeading(const std::vector<Ptr<msg::Pose2D>>& poses, const std::vector<Pose2d>& truth) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    worst = std::max(worst, std::abs(normalizeAngle(poses[i]->pose.theta - truth[i].theta)));
+  }
+  return worst;
+}
+
+template <class StageT>
+void checkStalledOdometry(double smoothing) {
+  const Drive d = stalledDrive();
+  auto runner = StageRunner::of<StageT>(nlohmann::json{{"odom_smoothing", smoothing}});
+  const auto poses = runStage(runner, d.deliveries);
+  ASSERT_EQ(poses.size(), 70u);
+  EXPECT_EQ(runner.counter("odometry_stale"), smoothing > 0 ? 0 : 4);
+  EXPECT_LT(maxError(poses, d.truth), 0.03);
+  EXPECT_LT(worstHeading(poses, d.truth), 0.02);
+}
+
+// ICP tracks the turn during the stall, so without the stale rule it would overshoot by the four
+// scans' turn (7.5 cm, 4 deg here). The correlative matcher, whose window is bound to the
+// stalled prior, barely tracks it (5 cm off either way) unless the odometry is smoothed.
+TEST(IcpStage, StalledOdometryIsNotCountedTwice) { checkStalledOdometry<IcpStage>(0.0); }
+TEST(IcpStage, StalledOdometryIsSmoothedOver) { checkStalledOdometry<IcpStage>(0.6); }
+TEST(CorrelativeStage, StalledOdometryIsSmoothedOver) {
+  checkStalledOdometry<CorrelativeStage>(0.6);
+}
+
+// A robot standing still for 4 s (odometry repeats bit for bit) is not smoothed into a crawl:
+// the scans whose smoothing window lies wholly in the stop are stale, predicted where they
+// stand, and every scan of the stop stays put.
+template <class StageT>
+void checkStandingStill() {
+  const Drive d = drive(60, 20, 40);
+  auto runner = StageRunner::of<StageT>(nlohmann::json::object());
+  const auto poses = runStage(runner, d.deliveries);
+  ASSERT_EQ(poses.size(), 60u);
+  // Scans 21-39 stand where scan 20 does; those 0.6 s or more from either end have a
+  // window of repeats only (24 to 37).
+  EXPECT_GE(runner.counter("odometry_stale"), 14);
+  // A stop this sudden (0.5 m/s to nothing between two scans) lags the fitted path by a few
+  // centimetres at its ends, which the matcher takes back to within 2 cm (correlative: 1.6 cm
+  // at scans 21-23; 7 mm without smoothing); no crawl in the middle: scans 26-37 stand within
+  // 5 mm of one another (the matchers' own scatter, smoothing or not).
+  EXPECT_LT(maxError(poses, d.truth), 0.02);
+  for (int i = 27; i <= 37; ++i) {
+    EXPECT_LT(std::hypot(poses[i]->pose.x - poses[26]->pose.x, poses[i]->pose.y - poses[26]->pose.y),
+              0.005)
+        << "scan " << i;
+  }
+}
+
+TEST(CorrelativeStage, StandingStillIsNotAStall) { checkStandingStill<CorrelativeStage>(); }
+TEST(IcpStage, StandingStillIsNotAStall) { checkStandingStill<IcpStage>(); }
 
 TEST(ScanMatchingStage, WithoutOdometryEveryScanIsStillPlacedAndCounted) {
   Drive d = drive(5);
