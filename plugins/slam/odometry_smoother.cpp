@@ -10,7 +10,7 @@ void OdometrySmoother::link(Sample& next, const Sample& prev) const {
   const double turn = normalizeAngle(next.pose.theta - prev.pose.theta);
   const double dt = toSeconds(next.stamp - prev.stamp);
   next.theta = prev.theta + turn;
-  if (step > std::max(jump_[0], jump_[1] * dt) || std::abs(turn) > std::max(jump_[2], jump_[3] * dt)) {
+  if (isOdometryJump(step, turn, dt, jump_.data())) {
     next.piece = prev.piece + 1;  // a jump: a new piece of path, no fit across it
     next.s = 0.0;
   } else {

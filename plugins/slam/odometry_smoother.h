@@ -22,7 +22,9 @@
 // does.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <deque>
 
 #include "strata/geometry.h"
@@ -30,13 +32,21 @@
 
 namespace strata::slam {
 
+// An odometry jump (a reset, a glitch; the stages' odometry_jump [m, m/s, rad, rad/s]): a move of
+// `distance` metres and `turn` radians in `seconds` beyond max(jump[0], jump[1] * seconds) or
+// max(jump[2], jump[3] * seconds).
+inline bool isOdometryJump(double distance, double turn, double seconds, const double* jump) {
+  return distance > std::max(jump[0], jump[1] * seconds) ||
+         std::abs(turn) > std::max(jump[2], jump[3] * seconds);
+}
+
 class OdometrySmoother {
  public:
   // Metres of path per radian turned: about a robot's radius (a point on its rim moves that far).
   static constexpr double kTurnLength = 0.3;
 
   // window: half-width of the fit (> 0); jump: [m, m/s, rad, rad/s] as the stages'
-  // odometry_jump (a step beyond max(jump[0], jump[1] * dt) or max(jump[2], jump[3] * dt)).
+  // odometry_jump (isOdometryJump).
   OdometrySmoother(Time window, const std::array<double, 4>& jump)
       : window_(window), jump_(jump) {}
 

@@ -274,10 +274,9 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
   // fresh reading was reset or glitched; its delta says nothing about this scan's motion.
   const double since =
       ref_stamp_ ? std::max(0.0, toSeconds(scan.header.stamp - *ref_stamp_)) : 0.0;
-  const double* j = options_.odometry_jump;
   const bool jump = ref_odom_ && !stale &&
-                    (std::hypot(moved.x, moved.y) > std::max(j[0], j[1] * since) ||
-                     std::abs(moved.theta) > std::max(j[2], j[3] * since));
+                    isOdometryJump(std::hypot(moved.x, moved.y), moved.theta, since,
+                                   options_.odometry_jump);
   if (jump) {
     jumps_->add();
     if (jumps_->value() <= 3) {
