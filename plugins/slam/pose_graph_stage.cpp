@@ -309,7 +309,7 @@ void PoseGraphStage::optimize(int max_iterations) {
 Pose2d PoseGraphStage::trajectoryPose(const ScanRef& s) const {
   const Pose2d here = scanPose(s);
   const std::size_t next = static_cast<std::size_t>(s.node) + 1;
-  if (next >= nodes_.size() || s.offset.x == 0.0 && s.offset.y == 0.0 && s.offset.theta == 0.0) {
+  if (next >= nodes_.size() || (s.offset.x == 0.0 && s.offset.y == 0.0 && s.offset.theta == 0.0)) {
     return here;
   }
   const Node& a = nodes_[static_cast<std::size_t>(s.node)];
