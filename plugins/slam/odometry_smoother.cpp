@@ -46,8 +46,8 @@ Pose2d OdometrySmoother::at(Time stamp) const {
   const auto n = std::distance(first, last) + 1;
   if (n < 3) {
     if (hi->stamp == stamp || hi->piece != piece) return here->pose;
-    const double u = static_cast<double>(stamp - here->stamp) /
-                     static_cast<double>(hi->stamp - here->stamp);
+    const double u =
+        static_cast<double>(stamp - here->stamp) / static_cast<double>(hi->stamp - here->stamp);
     return interpolate(here->pose, hi->pose, u);
   }
   // Least-squares line s = a + b (t - stamp); the length at the stamp is a.

@@ -47,8 +47,7 @@ class OdometrySmoother {
 
   // window: half-width of the fit (> 0); jump: [m, m/s, rad, rad/s] as the stages'
   // odometry_jump (isOdometryJump).
-  OdometrySmoother(Time window, const std::array<double, 4>& jump)
-      : window_(window), jump_(jump) {}
+  OdometrySmoother(Time window, const std::array<double, 4>& jump) : window_(window), jump_(jump) {}
 
   // Samples in stamp order (the stage's PoseBuffer refuses older ones first); a sample at the
   // newest stamp replaces it.

@@ -328,8 +328,9 @@ void checkStandingStill() {
   // 5 mm of one another (the matchers' own scatter, smoothing or not).
   EXPECT_LT(maxError(poses, d.truth), 0.02);
   for (int i = 27; i <= 37; ++i) {
-    EXPECT_LT(std::hypot(poses[i]->pose.x - poses[26]->pose.x, poses[i]->pose.y - poses[26]->pose.y),
-              0.005)
+    EXPECT_LT(
+        std::hypot(poses[i]->pose.x - poses[26]->pose.x, poses[i]->pose.y - poses[26]->pose.y),
+        0.005)
         << "scan " << i;
   }
 }
