@@ -32,6 +32,7 @@ if(STRATA_BUILD_TESTS)
   enable_testing()
   add_executable(slam_tests tests/scan_points_test.cpp tests/likelihood_field_2d_test.cpp
     tests/matcher_test.cpp tests/scan_matching_stage_test.cpp tests/real_log_test.cpp
+    tests/odometry_smoother_test.cpp
     tests/pose_graph_test.cpp tests/pose_graph_stage_test.cpp)
   # The stages run under strata::testing::StageRunner (strata/testing.h); the real logs are read
   # through the drivers' readers and scored with strata::formats' relations metric (that of
