@@ -59,6 +59,9 @@
 //   standing still reads the same) is predicted at the previous pose. The first fresh reading
 //   after a stall is applied to the pose of the scan of the last fresh reading, so that a turn
 //   the matcher followed during the stall is not added again. Jittered scans are never stale.
+//   With odom_smoothing (below) a freeze while the robot moves is smoothed over and not stale;
+//   the rule then catches a robot standing still, and freezes under the arrival lookup or with
+//   smoothing off.
 // - Odometry smoothing (odom_lookup "stamp" only; odom_smoothing seconds, 0: off): the odometry
 //   pose at a lookup time is read from an OdometrySmoother (odometry_smoother.h) rather than
 //   interpolated: the path odometry drew, with the time along it fitted over +-odom_smoothing.
