@@ -50,6 +50,7 @@ void Grid2DMapper::configure(StageContext& ctx) {
   laser_pose_ = laserPoseFromParams(p);
   max_free_range_ = p.get<double>("max_free_range");
   publish_every_ = p.get<int>("publish_every");
+  deferred_ = trajectory_in_.connected() && publish_every_ == 0;
 
   sync_.emplace(ctx, "scans", kPoseHistory);
   scans_inserted_ = &ctx.counter("scans_inserted");
@@ -74,9 +75,12 @@ void Grid2DMapper::drain() {
 }
 
 void Grid2DMapper::insert(const msg::LaserScan& scan, const Pose2d& robot) {
-  const ScanInsertStats stats = insertScan(scan, robot * laser_pose_, max_free_range_, grid_.get());
-  beams_invalid_->add(static_cast<std::int64_t>(stats.invalid));
-  beams_max_range_->add(static_cast<std::int64_t>(stats.max_range));
+  if (!deferred_) {
+    const ScanInsertStats stats =
+        insertScan(scan, robot * laser_pose_, max_free_range_, grid_.get());
+    beams_invalid_->add(static_cast<std::int64_t>(stats.invalid));
+    beams_max_range_->add(static_cast<std::int64_t>(stats.max_range));
+  }
   scans_inserted_->add();
   if (trajectory_in_.connected()) kept_.push_back({scan, robot});
   ++inserted_;
@@ -86,7 +90,8 @@ void Grid2DMapper::insert(const msg::LaserScan& scan, const Pose2d& robot) {
 
 void Grid2DMapper::rebuild() {
   grid_ = makeGridFromParams(ctx_->params(), "map.grid2d");
-  const std::vector<msg::Trajectory2D::Node>& nodes = trajectory_->nodes;
+  static const std::vector<msg::Trajectory2D::Node> kNone;
+  const std::vector<msg::Trajectory2D::Node>& nodes = trajectory_ ? trajectory_->nodes : kNone;
   // Join kept scans and nodes in order by stamp; a scan the back end never placed (or a node
   // whose scan this stage never inserted) is passed over, looking a few entries ahead.
   constexpr std::size_t kLookahead = 16;
@@ -105,14 +110,22 @@ void Grid2DMapper::rebuild() {
       robot = nodes[found].pose;
       j = found + 1;
     }
-    insertScan(kept_[i].scan, robot * laser_pose_, max_free_range_, grid_.get());
+    const ScanInsertStats stats =
+        insertScan(kept_[i].scan, robot * laser_pose_, max_free_range_, grid_.get());
+    if (deferred_) {
+      beams_invalid_->add(static_cast<std::int64_t>(stats.invalid));
+      beams_max_range_->add(static_cast<std::int64_t>(stats.max_range));
+    }
   }
-  drawn_revision_ = trajectory_->revision;
+  drawn_revision_ = trajectory_ ? trajectory_->revision : 0;
   rebuilds_->add();
 }
 
 void Grid2DMapper::publish() {
-  if (trajectory_ && trajectory_->revision != drawn_revision_) rebuild();
+  if ((trajectory_ && trajectory_->revision != drawn_revision_) || (deferred_ && !drawn_)) {
+    rebuild();
+  }
+  drawn_ = true;
   std::shared_ptr<msg::OccupancyGrid2D> m = grid_->toMessage();
   m->header.stamp = last_stamp_;
   m->header.frame_id = sync_->mapFrame();

@@ -34,7 +34,10 @@
 //   scan: nodes and kept scans are joined in order, by stamp, skipping what only one side has);
 //   scans newer than that trajectory stay at their `pose`. Counter "rebuilds". The back end
 //   sends its final trajectory from its finish(), which runs before this stage's (finish() is
-//   in topological order), so the map of a run is drawn from the final poses.
+//   in topological order), so the map of a run is drawn from the final poses. With
+//   `trajectory` wired and publish_every 0 (no map before the end), scans are only kept, and
+//   drawn once, at finish(): each scan goes into the grid once, not live and again on the
+//   redraw (the beam counters are then the final drawing's).
 // - Counters: scans_inserted, scans_too_old, scans_without_pose, poses_out_of_order,
 //   beams_invalid, beams_max_range, rebuilds.
 #pragma once
@@ -102,6 +105,8 @@ class Grid2DMapper : public Stage {
   std::vector<Kept> kept_;
   Ptr<msg::Trajectory2D> trajectory_;
   std::uint64_t drawn_revision_ = 0;
+  bool deferred_ = false;
+  bool drawn_ = false;  // trajectory wired, publish_every 0: scans drawn once, at the end
   Counter* rebuilds_ = nullptr;
 
   Counter* scans_inserted_ = nullptr;

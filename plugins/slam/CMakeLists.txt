@@ -33,13 +33,15 @@ if(STRATA_BUILD_TESTS)
   add_executable(slam_tests tests/scan_points_test.cpp tests/likelihood_field_2d_test.cpp
     tests/matcher_test.cpp tests/scan_matching_stage_test.cpp tests/real_log_test.cpp
     tests/odometry_smoother_test.cpp
-    tests/pose_graph_test.cpp tests/pose_graph_stage_test.cpp)
+    tests/pose_graph_test.cpp tests/pose_graph_stage_test.cpp tests/battery_test.cpp)
   # The stages run under strata::testing::StageRunner (strata/testing.h); the real logs are read
   # through the drivers' readers and scored with strata::formats' relations metric (that of
   # `strata eval`).
   target_include_directories(slam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-  target_link_libraries(slam_tests PRIVATE strata_slam_core strata_drivers_core strata::formats
-                        strata::testing GTest::gtest_main)
+  # The battery (tests/battery_test.cpp) perturbs the logs with perturb.laser_odom, as the
+  # battery sweep does.
+  target_link_libraries(slam_tests PRIVATE strata_slam_core strata_drivers_core strata_perturb_core
+                        strata::formats strata::testing GTest::gtest_main)
   set(data_dir ${PROJECT_SOURCE_DIR}/../shared/data)
   target_compile_definitions(slam_tests PRIVATE
     STRATA_MIT_CSAIL_CLF="${data_dir}/mit-csail/mit-csail.clf"

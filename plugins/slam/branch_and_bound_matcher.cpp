@@ -8,18 +8,29 @@ namespace strata::slam {
 PrecomputationStack::PrecomputationStack(const LikelihoodField2D& field, int levels) {
   levels = std::max(1, levels);
   resolution_ = field.resolution();
-  origin_ = field.origin();
-  pad_ = (1 << (levels - 1)) - 1;
-  width_ = field.width() + pad_;
-  height_ = field.height() + pad_;
+  // Crop to the cells above zero (the field grows with slack; a finished submap needs none).
+  int x0 = field.width(), y0 = field.height(), x1 = -1, y1 = -1;
+  for (int y = 0; y < field.height(); ++y) {
+    for (int x = 0; x < field.width(); ++x) {
+      if (field.at(x, y) <= 0.f) continue;
+      x0 = std::min(x0, x);
+      x1 = std::max(x1, x);
+      y0 = std::min(y0, y);
+      y1 = std::max(y1, y);
+    }
+  }
+  if (x1 < 0) x0 = y0 = 0;
+  origin_ = field.origin() + Eigen::Vector2d(x0, y0) * resolution_;
+  width_ = x1 - x0 + 1;
+  height_ = y1 - y0 + 1;
   const std::size_t cells = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
   grids_.assign(static_cast<std::size_t>(levels), {});
   std::vector<std::uint8_t>& fine = grids_[0];
   fine.assign(cells, 0);
-  for (int y = 0; y < field.height(); ++y) {
-    for (int x = 0; x < field.width(); ++x) {
-      const float v = field.at(x, y);
-      fine[static_cast<std::size_t>(y + pad_) * width_ + (x + pad_)] =
+  for (int y = 0; y < height_; ++y) {
+    for (int x = 0; x < width_; ++x) {
+      const float v = field.at(x + x0, y + y0);
+      fine[static_cast<std::size_t>(y) * width_ + x] =
           static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.f, 1.f) * 255.f));
     }
   }

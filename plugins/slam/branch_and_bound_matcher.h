@@ -8,8 +8,9 @@
 // scan's 90th-percentile range by about a cell) over the whole window, exactly, without visiting most of it:
 //   1. Precomputation (once per submap, PrecomputationStack): for each level h = 0..H, a grid
 //      whose cell (x, y) holds the maximum of the fine likelihood over the 2^h x 2^h cells
-//      [x, x + 2^h) x [y, y + 2^h). Stored as bytes (0..255), as Cartographer does, so that a
-//      submap's stack costs (H + 1) bytes per cell.
+//      [x, x + 2^h) x [y, y + 2^h). Stored as bytes (0..255), as Cartographer does, over the
+//      bounding box of the cells above zero only, so that a submap's stack costs (H + 1) bytes
+//      per cell it knows.
 //   2. For each rotation of the window, the points are rotated once and discretised.
 //   3. Depth-first branch and bound: a node (rotation, level h, offset (u, v)) covers the
 //      2^h x 2^h translations [u, u + 2^h) x [v, v + 2^h); its bound, the mean of level h at
@@ -42,20 +43,26 @@ class PrecomputationStack {
   int cellX(double x) const { return static_cast<int>(std::floor((x - origin_.x()) / resolution_)); }
   int cellY(double y) const { return static_cast<int>(std::floor((y - origin_.y()) / resolution_)); }
   // Level h at fine cell (x, y): the maximum over [x, x + 2^h) x [y, y + 2^h); 0 off the grid.
+  // The grid holds only the cells where the likelihood is above zero (no padding): a cell
+  // before the first, whose span still reaches the grid, reads the first cell's value, the
+  // maximum over a span that holds its own, so it is still an upper bound.
   std::uint8_t at(int h, int x, int y) const {
-    const int gx = x + pad_, gy = y + pad_;
-    if (static_cast<unsigned>(gx) >= static_cast<unsigned>(width_) ||
-        static_cast<unsigned>(gy) >= static_cast<unsigned>(height_)) {
-      return 0;
+    if (x < 0) {
+      if (x <= -(1 << h)) return 0;
+      x = 0;
     }
-    return grids_[static_cast<std::size_t>(h)][static_cast<std::size_t>(gy) * width_ + gx];
+    if (y < 0) {
+      if (y <= -(1 << h)) return 0;
+      y = 0;
+    }
+    if (x >= width_ || y >= height_) return 0;
+    return grids_[static_cast<std::size_t>(h)][static_cast<std::size_t>(y) * width_ + x];
   }
   std::size_t bytes() const;
 
  private:
   double resolution_ = 0.05;
   Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();
-  int pad_ = 0;  // 2^H - 1 cells before the field's first, where a coarse cell still reaches it
   int width_ = 0, height_ = 0;
   std::vector<std::vector<std::uint8_t>> grids_;
 };

@@ -148,9 +148,24 @@ MatchResult CorrelativeMatcher::search(const Points2d& points, const MotionPrior
   Pose2d pose{prior.prediction.x + best_u * res, prior.prediction.y + best_v * res,
               normalizeAngle(prior.prediction.theta + (best_a - n_half) * step)};
   result.score = best_likelihood;
-  if (best_likelihood < options_.min_score) {
-    result.failure = "score below min_score";
-    return result;
+  // The score counts the points that land near the map's structure (the pooled field above
+  // zero: within a coarse cell of it); a scan that sees much the map has not (a new corridor
+  // after a turn, scans far apart) is judged on what the map can say, if that is enough of it.
+  {
+    const int* c = &cells[static_cast<std::size_t>(best_a) * n * 2];
+    int near = 0;
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) {
+      if (field.pooled(c[2 * i] + best_u, c[2 * i + 1] + best_v) <= 0.f) continue;
+      ++near;
+      sum += field.at(c[2 * i] + best_u, c[2 * i + 1] + best_v);
+    }
+    result.overlap = static_cast<double>(near) * inv_n;
+    const double on_map = near > 0 ? sum / near : 0.0;
+    if (result.overlap < options_.min_overlap || on_map < options_.min_score) {
+      result.failure = "score below min_score";
+      return result;
+    }
   }
 
   // 4. Gauss-Newton refinement.

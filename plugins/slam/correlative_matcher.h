@@ -29,7 +29,13 @@
 //      distance and not the likelihood). A step that does not lower the cost is halved, then
 //      abandoned. The inverse of the Gauss-Newton information matrix, scaled by the residual
 //      variance, is the covariance.
-//   5. Recovery: when the best candidate's mean likelihood is below min_score, search once
+//   Acceptance: of the scan's points, those near the map's structure (the pooled field above
+//   zero at the best candidate: a map point within about a coarse cell) must be at least
+//   min_overlap of them, and their mean likelihood at least min_score. A scan that sees much
+//   the map has not seen yet (a new corridor after a turn; scans far apart) is judged on what
+//   the map can say about it: on MIT CSAIL at one scan in eight, the right pose of the scan
+//   after a turn scored 0.46 over all its points, and every later scan was lost.
+//   5. Recovery: when the best candidate fails that test, search once
 //      more over recovery_angular_window / recovery_linear_window, with the rotation prior
 //      widened to 1 rad (wheel odometry that stalls and then jumps, as MIT CSAIL's does, misses by
 //      more than any sensible window). Reject (ok = false) if that is below min_score too: the scan
@@ -42,13 +48,14 @@
 namespace strata::slam {
 
 struct CorrelativeOptions {
-  double linear_window = 0.3;    // metres, half-width of the search in x and y
-  double angular_window = 0.35;  // radians, half-width of the search in theta
+  double linear_window = 1.5;    // metres, largest half-width of the search in x and y
+  double angular_window = 1.6;   // radians, largest half-width of the search in theta
   double angular_step = 0.0;     // radians; 0: from the resolution and the farthest point
   double window_sigmas = 3.0;    // the windows shrink to this many prior standard deviations
   bool refine = true;
   int refine_iterations = 10;
-  double min_score = 0.5;
+  double min_score = 0.5;    // mean likelihood of the points near the map's structure
+  double min_overlap = 0.3;  // share of the points that must be near it
   double recovery_linear_window = 0.5;   // metres
   double recovery_angular_window = 3.2;  // radians (all headings)
 };

@@ -21,7 +21,12 @@ MatchResult IcpMatcher::match(const Points2d& points, const MotionPrior& prior,
     }
   };
   MatchResult best = matchFrom(points, prior, prior.prediction, grid, map_normals);
-  tryTurns(options_.start_angles, prior, best);
+  // The starts span the prior's rotation: one sigma of it each way (at least start_angles, at
+  // most restarts), so that a scan after a long turn (a sparse log) starts near its basin.
+  const int starts = std::max(
+      options_.start_angles,
+      std::min(options_.restarts, static_cast<int>(prior.sigma_theta / options_.restart_angle)));
+  tryTurns(starts, prior, best);
   if (best.ok) return best;
   // A broad rotation prior, not none: a corridor looks the same turned by pi.
   MotionPrior relaxed = prior;
@@ -46,7 +51,9 @@ MatchResult IcpMatcher::matchFrom(const Points2d& points, const MotionPrior& pri
                            1.0 / (prior.sigma_xy * prior.sigma_xy),
                            1.0 / (prior.sigma_theta * prior.sigma_theta));
   Pose2d pose = start;
-  double gate = options_.max_correspondence_distance;
+  // The first gate reaches two sigma of the prior's translation, if farther (at most 1.5 m):
+  // scans far apart start farther from their match.
+  double gate = std::max(options_.max_correspondence_distance, std::min(1.5, 2.0 * prior.sigma_xy));
   Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
   for (int it = 0; it < options_.max_iterations; ++it) {
     ++result.iterations;

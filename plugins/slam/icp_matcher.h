@@ -10,7 +10,8 @@
 //   1. Start from the odometry prediction.
 //   2. Each iteration: move the scan's points by the current pose; for each, find the nearest
 //      map point within the correspondence gate (PointGrid2D lookup). The gate starts at
-//      max_correspondence_distance and shrinks geometrically (factor gate_shrink) to
+//      max_correspondence_distance (or two sigma of the prior's translation, if farther: at most
+//      1.5 m) and shrinks geometrically (factor gate_shrink) to
 //      min_correspondence_distance, so early iterations can pull in a poor prediction and
 //      late ones ignore points that have no counterpart in the map (outlier policy 1).
 //   3. Residual r_i = n_q . (T p_i - q), n_q the map point's normal (from a line fit to its
@@ -22,7 +23,8 @@
 //   5. Converged when the step is below translation_epsilon and rotation_epsilon, or after
 //      max_iterations (which counts as converged too: the pose is whatever was reached).
 //   6. Starts: ICP runs from the prediction and from the prediction turned by +-restart_angle,
-//      ... +-start_angles x restart_angle, all under the motion prior; the accepted result with
+//      ... +-k x restart_angle, all under the motion prior (k: the prior's rotation sigma in
+//      restart_angles, at least start_angles, at most restarts); the accepted result with
 //      the most inliers wins (the prediction's on a tie). A turn that odometry misreads by more
 //      than the correspondences reach (10 deg at 3 m is 0.5 m) pulls a single start into the
 //      wrong basin, and the error stays in the heading for good.

@@ -29,20 +29,35 @@ void LocalMap2D::clear() {
   grid_dirty_ = true;
 }
 
+Points2d LocalMap2D::pointsNear(const Eigen::Vector2d& center, double radius) const {
+  Points2d out;
+  const double r2 = radius * radius;
+  for (const Keyframe& k : keyframes_) {
+    for (const auto& q : k.points) {
+      const Eigen::Vector2d p = k.pose * q;
+      if ((p - center).squaredNorm() <= r2) out.push_back(p);
+    }
+  }
+  return out;
+}
+
 const LikelihoodField2D& LocalMap2D::field() {
   return submaps_.empty() ? empty_field_ : submaps_.front().field;
 }
 
 void LocalMap2D::insertIntoSubmaps(const Keyframe& k) {
   Points2d all;
-  const double join2 = options_.join_distance * options_.join_distance;
+  const double beams = beamSpacing(k.points);
   const double spacing = 0.5 * options_.resolution;
   for (std::size_t i = 0; i < k.points.size(); ++i) {
     const Eigen::Vector2d p = k.pose * k.points[i];
     if (i > 0) {
       const Eigen::Vector2d q = all.back();
       const double d2 = (p - q).squaredNorm();
-      if (d2 < join2 && d2 > spacing * spacing) {
+      const double join = neighborGate(options_.join_distance,
+                                       std::min(k.points[i].norm(), k.points[i - 1].norm()),
+                                       beams, 1);
+      if (d2 < join * join && d2 > spacing * spacing) {
         const int steps = static_cast<int>(std::sqrt(d2) / spacing);
         for (int s = 1; s < steps; ++s) all.push_back(q + (p - q) * (double(s) / steps));
       }

@@ -19,7 +19,8 @@
 //   submap retires once it holds max_keyframes. field() is the oldest active one, which holds
 //   between max_keyframes / 2 and max_keyframes of the latest keyframes: rebuilding nothing,
 //   the cost per keyframe is that of its own points. Between two consecutive points of a scan
-//   closer than join_distance (the same surface) the segment is filled in: a wall must be a
+//   closer than join_distance, or than neighborGate() allows for a laser with few beams
+//   (scan_points.h), (the same surface) the segment is filled in: a wall must be a
 //   ridge of the likelihood, not a row of bumps at the beams' hits.
 // - pointGrid(): the points of the latest max_keyframes keyframes that have a normal, with
 //   those normals (mapNormals(), same order), at most one per thin_cell square (the newest
@@ -64,6 +65,9 @@ class LocalMap2D {
   bool empty() const { return keyframes_.empty(); }
   // Forgets every keyframe and submap (the next insert starts a new map).
   void clear();
+  // The keyframes' points in the map frame that lie within `radius` of `center` (for a
+  // relocalisation over a wider window than the matchers search).
+  Points2d pointsNear(const Eigen::Vector2d& center, double radius) const;
   std::size_t keyframes() const { return keyframes_.size(); }
   const LocalMapOptions& options() const { return options_; }
 

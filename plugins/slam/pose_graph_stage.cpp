@@ -228,14 +228,28 @@ void PoseGraphStage::addToSubmap(int id) {
   pts.reserve(n.points.size());
   for (const auto& p : n.points) pts.push_back(in_submap * p);
   s.field.insert(pts);
+  s.points.insert(s.points.end(), pts.begin(), pts.end());
   s.centre = (s.centre * static_cast<double>(s.nodes.size()) + Eigen::Vector2d(in_submap.x, in_submap.y)) /
              static_cast<double>(s.nodes.size() + 1);
   s.nodes.push_back(id);
   n.submap = static_cast<int>(submaps_.size()) - 1;
   if (static_cast<int>(s.nodes.size()) >= options_.submap_nodes) {
     s.stack = std::make_unique<PrecomputationStack>(s.field, options_.branch_and_bound_depth + 1);
+    s.field = LikelihoodField2D();
     s.finished = true;
   }
+}
+
+const LikelihoodField2D& PoseGraphStage::refineField(std::size_t si) {
+  for (auto& [index, field] : refine_fields_) {
+    if (index == si) return field;
+  }
+  constexpr std::size_t kCached = 8;
+  if (refine_fields_.size() >= kCached) refine_fields_.pop_front();
+  refine_fields_.emplace_back(si, LikelihoodField2D());
+  LikelihoodField2D& field = refine_fields_.back().second;
+  field.build(submaps_[si].points, options_.resolution, options_.likelihood_sigma, 1, 0.5);
+  return field;
 }
 
 void PoseGraphStage::tryClosures(int id) {
@@ -262,7 +276,7 @@ void PoseGraphStage::tryClosures(int id) {
     prior.prediction = found->pose;
     prior.sigma_xy = 10.0;
     prior.sigma_theta = 10.0;
-    const MatchResult refined = refiner_.match(n.points, prior, s.field);
+    const MatchResult refined = refiner_.match(n.points, prior, refineField(si));
     // Verification: the refined pose must still fit, and the correction it implies must be
     // one the front end's drift since the anchor can explain.
     bool ok = refined.ok && refined.score >= options_.search.min_score;

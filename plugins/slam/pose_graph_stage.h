@@ -19,7 +19,10 @@
 // - Submaps: every submap_nodes consecutive nodes with at least min_points points (after
 //   voxel_size) form a submap, in the frame of its first node (the anchor), built from their
 //   front-end poses as a LikelihoodField2D (resolution, likelihood_sigma). A submap is finished
-//   when it is full; only finished submaps are matched against.
+//   when it is full; only finished submaps are matched against. A finished submap keeps its
+//   points and the branch-and-bound stack (bytes, cropped to what it knows), not its field: the
+//   refinement rebuilds that from the points (the last few cached). Intel's peak memory fell
+//   from 773 MB to the README's figure with it.
 // - Loop closure (every closure_node_stride-th node with enough points): each finished submap
 //   whose nodes' mean position is within max_constraint_distance of the node's current
 //   estimate is a candidate (counter "closure_candidates"). Branch and bound
@@ -71,7 +74,7 @@ namespace strata::slam {
 struct PoseGraphOptions {
   ScanPointsOptions scan;
   double voxel_size = 0.05;
-  int min_points = 50;
+  int min_points = 20;
   double node_distance = 0.2;
   double node_angle = 0.15;
   double sequential_sigma_xy[2] = {0.01, 0.02};
@@ -130,7 +133,8 @@ class PoseGraphStage : public Stage {
     int anchor = 0;               // node whose frame the submap is in
     std::vector<int> nodes;
     Eigen::Vector2d centre{0, 0};  // mean node position, submap frame
-    LikelihoodField2D field;
+    LikelihoodField2D field;       // while the submap fills; released once finished
+    Points2d points;               // every node's points, submap frame
     std::unique_ptr<PrecomputationStack> stack;  // once finished
     bool finished = false;
   };
@@ -143,6 +147,9 @@ class PoseGraphStage : public Stage {
   void processPair(const msg::LaserScan& scan, const msg::Pose2D& pose);
   void addToSubmap(int node);
   void tryClosures(int node);
+  // The likelihood field of finished submap `si` for the closures' refinement, rebuilt from its
+  // points (a few recent ones are cached): finished submaps keep only their byte stacks.
+  const LikelihoodField2D& refineField(std::size_t si);
   void optimize(int max_iterations);
   // A scan's pose: its node's optimised pose times its front-end offset (the pose emitted live).
   Pose2d scanPose(const ScanRef& s) const { return graph_.node(s.node) * s.offset; }
@@ -166,6 +173,7 @@ class PoseGraphStage : public Stage {
   PoseGraph2D graph_;
   std::vector<Node> nodes_;
   std::vector<Submap> submaps_;
+  std::deque<std::pair<std::size_t, LikelihoodField2D>> refine_fields_;
   std::vector<ScanRef> scans_;
   int nodes_since_optimization_ = 0;
   bool closure_since_optimization_ = false;

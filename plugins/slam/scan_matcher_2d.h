@@ -27,6 +27,7 @@ struct MatchResult {
   Pose2d pose;
   std::array<double, 9> covariance{};  // row-major over (x, y, theta); zeros = unknown
   double score = 0.0;   // correlative: mean likelihood in [0, 1]; ICP: inlier fraction
+  double overlap = 1.0;  // correlative: the share of the points near the map's structure
   int iterations = 0;   // refinement iterations
   std::string failure;  // why it was rejected, one short phrase
 };

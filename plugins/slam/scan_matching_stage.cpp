@@ -4,9 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
+#include "branch_and_bound_matcher.h"
 #include "strata_slam_schemas.h"
 
 namespace strata::slam {
@@ -67,6 +70,7 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   o.min_points = p.get<int>("min_points");
   readPair(p, "motion_sigma_xy", o.motion_sigma_xy);
   readPair(p, "motion_sigma_theta", o.motion_sigma_theta);
+  o.motion_sigma_theta_per_metre = p.get<double>("motion_sigma_theta_per_metre");
   if (o.motion_sigma_xy[0] <= 0.0 || o.motion_sigma_theta[0] <= 0.0) {
     throw InputError("params 'motion_sigma_xy' and 'motion_sigma_theta': the base must be > 0");
   }
@@ -80,6 +84,16 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   o.jitter_sigma_xy = p.get<double>("jitter_sigma_xy");
   o.jitter_sigma_theta = p.get<double>("jitter_sigma_theta");
   o.max_consecutive_rejections = p.get<int>("max_consecutive_rejections");
+  o.prediction_tie = p.get<double>("prediction_tie");
+  o.relocalise_after = p.get<int>("relocalise_after");
+  const auto window = p.get<std::vector<double>>("relocalise_window");
+  if (window.size() != 2 || window[0] <= 0.0 || window[1] <= 0.0) {
+    throw InputError("param 'relocalise_window': expected [metres > 0, radians > 0]");
+  }
+  o.relocalise_window[0] = window[0];
+  o.relocalise_window[1] = window[1];
+  o.relocalise_min_score = p.get<double>("relocalise_min_score");
+  o.divergence_warn_share = p.get<double>("divergence_warn_share");
   return o;
 }
 
@@ -92,6 +106,7 @@ CorrelativeOptions correlativeOptions(const Params& p) {
   o.refine = p.get<bool>("refine");
   o.refine_iterations = p.get<int>("refine_iterations");
   o.min_score = p.get<double>("min_score");
+  o.min_overlap = p.get<double>("min_overlap");
   o.recovery_linear_window = p.get<double>("recovery_linear_window");
   o.recovery_angular_window = p.get<double>("recovery_angular_window");
   return o;
@@ -136,6 +151,11 @@ void ScanMatchingStage::configure(StageContext& ctx) {
   stale_ = &ctx.counter("odometry_stale");
   jumps_ = &ctx.counter("odometry_jumps");
   switched_ = &ctx.counter("odom_lookup_switched");
+  checked_ = &ctx.counter("predictions_checked");
+  won_[0] = &ctx.counter("prediction_odometry");
+  won_[1] = &ctx.counter("prediction_velocity");
+  won_[2] = &ctx.counter("prediction_previous");
+  relocalisations_ = &ctx.counter("relocalisations");
   arrival_ = options_.odom_lookup == OdomLookup::kArrival;
   if (options_.odom_smoothing > 0) {
     const double* j = options_.odometry_jump;
@@ -148,8 +168,8 @@ void ScanMatchingStage::process(const Input& input) {
     if (auto odom = input.get(odom_in_)) {
       arrived_odom_ = odom->pose;
     } else if (auto scan = input.get(scan_in_)) {
-      if (!arrived_odom_) clamped_->add();  // no odometry yet: the model predicts no motion
-      processScan(*scan, arrived_odom_.value_or(last_odom_.value_or(Pose2d{})), false);
+      if (!arrived_odom_) clamped_->add();  // no odometry yet: the scan alone places it
+      processScan(*scan, arrived_odom_, false, !arrived_odom_);
     }
     return;
   }
@@ -185,7 +205,9 @@ void ScanMatchingStage::process(const Input& input) {
 
 void ScanMatchingStage::finish() {
   drain(true);
-  if (options_.odom_lookup != OdomLookup::kStamp || ctx_ == nullptr) return;
+  if (ctx_ == nullptr) return;
+  report();
+  if (options_.odom_lookup != OdomLookup::kStamp) return;
   const std::int64_t scans = scans_->value();
   const std::int64_t out_of_step = jitter_->value() + odom_out_of_order_->value();
   if (out_of_step >= 5 && out_of_step * 100 >= scans) {
@@ -222,20 +244,20 @@ void ScanMatchingStage::drain(bool force) {
     const bool overflow = static_cast<int>(pending_.size()) > options_.max_pending_scans;
     if (odom_.empty()) {
       if (!force && !overflow) return;
-      // No odometry at all: the motion model predicts no motion.
+      // No odometry at all: the scan alone places it (predictions checked against the scan).
       clamped_->add();
-      processScan(*scan, last_odom_.value_or(Pose2d{}), jittered);
+      processScan(*scan, std::nullopt, jittered, true);
     } else if (stamp > odom_.newest()) {
       if (!force && !overflow) return;
       clamped_->add();
-      processScan(*scan, odomAt(odom_.newest()), jittered);
+      processScan(*scan, odomAt(odom_.newest()), jittered, true);
     } else if (stamp < odom_.oldest()) {
       clamped_->add();
-      processScan(*scan, odomAt(odom_.oldest()), jittered);
+      processScan(*scan, odomAt(odom_.oldest()), jittered, true);
     } else {
       // Smoothing fits the odometry up to a window past the stamp: wait for it.
       if (smoother_ && stamp > odom_.newest() - smoother_->window() && !force && !overflow) return;
-      processScan(*scan, odomAt(stamp), jittered);
+      processScan(*scan, odomAt(stamp), jittered, false);
     }
     last_lookup_ = stamp;
     pending_.pop_front();
@@ -251,88 +273,191 @@ Pose2d ScanMatchingStage::odomAt(Time stamp) const {
   return smoother_ ? smoother_->at(stamp) : *odom_.at(stamp);
 }
 
-void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& odom, bool jittered) {
+namespace {
+
+// The motion `m` scaled by `r` (a constant-velocity extrapolation over r times its duration).
+Pose2d scaled(const Pose2d& m, double r) { return Pose2d{m.x * r, m.y * r, m.theta * r}; }
+
+enum Prediction { kOdometry = 0, kVelocity = 1, kPrevious = 2 };
+const char* const kPredictionNames[] = {"odometry", "velocity", "previous pose"};
+
+}  // namespace
+
+void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optional<Pose2d>& odom,
+                                    bool jittered, bool clamped) {
   scans_->add();
   const Points2d points = scanToPoints(scan, options_.scan);
   const Points2d filtered = adaptiveVoxelFilter(points, options_.voxel_size,
                                                 options_.adaptive_max_voxel,
                                                 static_cast<std::size_t>(options_.adaptive_min_points));
-
-  MotionPrior prior;
-  const Pose2d delta = last_odom_ ? last_odom_->inverse() * odom : Pose2d{};
+  if (!odom && !warned_no_odometry_) {
+    warned_no_odometry_ = true;
+    ctx_->log().warn("scan at {:.6f}: no odometry received; scans are placed by scan matching "
+                     "alone (constant-velocity and previous-pose predictions) until it comes",
+                     toSeconds(scan.header.stamp));
+  }
+  const Pose2d odom_pose = odom.value_or(last_odom_.value_or(Pose2d{}));
+  const Pose2d delta = last_odom_ ? last_odom_->inverse() * odom_pose : Pose2d{};
   // Stale odometry (see the contract): not one bit changed since the previous scan. A scan
   // whose stamp jittered has its own rule (unaccounted_ below).
-  const bool stale = !jittered && last_odom_ && odom.x == last_odom_->x &&
-                     odom.y == last_odom_->y && odom.theta == last_odom_->theta;
+  const bool stale = odom && !jittered && last_odom_ && odom->x == last_odom_->x &&
+                     odom->y == last_odom_->y && odom->theta == last_odom_->theta;
   // Motion that jittered scans showed but odometry did not (see the contract): the odometry
   // delta of the next well-stamped scan contains it, and must not add it again.
   const Pose2d unseen = jittered ? Pose2d{} : unaccounted_;
   // After stale odometry, the delta since the last fresh reading is predicted from the pose
   // of that reading's scan: the matches during the stall do not count the motion twice.
-  Pose2d moved = ref_odom_ && !stale ? ref_odom_->inverse() * odom : delta;
-  // A jump (see the contract): odometry that moved farther than a robot can since its last
-  // fresh reading was reset or glitched; its delta says nothing about this scan's motion.
+  const Pose2d moved = ref_odom_ && !stale ? ref_odom_->inverse() * odom_pose : delta;
   const double since =
       ref_stamp_ ? std::max(0.0, toSeconds(scan.header.stamp - *ref_stamp_)) : 0.0;
-  const bool jump = ref_odom_ && !stale &&
+  const bool jump = odom && ref_odom_ && !stale &&
                     isOdometryJump(std::hypot(moved.x, moved.y), moved.theta, since,
                                    options_.odometry_jump);
-  if (jump) {
-    jumps_->add();
-    if (jumps_->value() <= 3) {
-      ctx_->log().warn("scan at {:.6f}: odometry jumped by ({:.3f} m, {:.3f} m, {:.3f} rad) since "
-                       "the last reading; predicted at the previous pose instead",
-                       toSeconds(scan.header.stamp), moved.x, moved.y, moved.theta);
+  if (jump) jumps_->add();
+  // A gap in time: the scan comes more than 3 usual intervals after the previous one.
+  const double dt = last_stamp_ ? toSeconds(scan.header.stamp - *last_stamp_) : 0.0;
+  const bool gap = interval_ema_ > 0.0 && dt > 3.0 * interval_ema_;
+  if (dt > 1e-3) interval_ema_ = interval_ema_ > 0.0 ? 0.9 * interval_ema_ + 0.1 * dt : dt;
+  const bool odd = !odom || stale || jump || clamped || gap;
+
+  // The predictions (see the contract), in the order in which they win ties.
+  std::vector<std::pair<Prediction, MotionPrior>> predictions;
+  if (last_pose_) {
+    const auto motionPrior = [&](const Pose2d& prediction, const Pose2d& motion, double scale) {
+      MotionPrior p;
+      p.prediction = prediction;
+      p.sigma_xy = options_.motion_sigma_xy[0] +
+                   scale * options_.motion_sigma_xy[1] * std::hypot(motion.x, motion.y);
+      p.sigma_theta = options_.motion_sigma_theta[0] +
+                      scale * (options_.motion_sigma_theta[1] * std::abs(motion.theta) +
+                               options_.motion_sigma_theta_per_metre *
+                                   std::hypot(motion.x, motion.y));
+      if (jittered) {
+        // The odometry delta of a scan whose stamp was jittered is a guess: let the scan speak.
+        p.sigma_xy = std::max(p.sigma_xy, options_.jitter_sigma_xy);
+        p.sigma_theta = std::max(p.sigma_theta, options_.jitter_sigma_theta);
+      }
+      return p;
+    };
+    MotionPrior from_odometry = motionPrior(
+        stale ? *last_pose_ : ref_pose_ ? *ref_pose_ * (unseen.inverse() * moved) : odom_pose,
+        moved, 1.0);
+    // Constant velocity over the time since the previous scan (the ratio of the intervals, at
+    // most 3; 1 where the stamps cannot say: bursts, jitter).
+    double ratio = 1.0;
+    if (last_motion_dt_ > kNanosPerSecond / 1000 && dt > 1e-3) {
+      ratio = std::min(3.0, dt / toSeconds(last_motion_dt_));
     }
-    moved = Pose2d{};
-  }
-  if (stale || jump) {
-    prior.prediction = *last_pose_;
+    const Pose2d velocity = last_motion_ ? scaled(*last_motion_, ratio) : Pose2d{};
+    // The previous pose is off by as much as the robot may have moved: the whole motion is 1 sigma.
+    MotionPrior from_velocity = motionPrior(*last_pose_ * velocity, velocity, 1.0);
+    MotionPrior from_previous = from_velocity;
+    from_previous.prediction = *last_pose_;
+    from_previous.sigma_xy += std::hypot(velocity.x, velocity.y);
+    from_previous.sigma_theta += std::abs(velocity.theta);
+    if (!odom) {
+      predictions = {{kVelocity, from_velocity}, {kPrevious, from_previous}};
+    } else if (stale) {
+      predictions = {{kPrevious, from_odometry}, {kVelocity, from_velocity}};
+    } else {
+      predictions = {{kOdometry, from_odometry}, {kVelocity, from_velocity},
+                     {kPrevious, from_previous}};
+    }
   } else {
-    prior.prediction = ref_pose_ ? *ref_pose_ * (unseen.inverse() * moved) : odom;
+    MotionPrior first;
+    first.prediction = odom_pose;
+    predictions = {{kOdometry, first}};
   }
-  prior.sigma_xy =
-      options_.motion_sigma_xy[0] + options_.motion_sigma_xy[1] * std::hypot(moved.x, moved.y);
-  prior.sigma_theta =
-      options_.motion_sigma_theta[0] + options_.motion_sigma_theta[1] * std::abs(moved.theta);
   if (stale) stale_->add();
-  if (jittered) {
-    // The odometry delta of a scan whose stamp was jittered is a guess: let the scan speak.
-    prior.sigma_xy = std::max(prior.sigma_xy, options_.jitter_sigma_xy);
-    prior.sigma_theta = std::max(prior.sigma_theta, options_.jitter_sigma_theta);
-  }
 
   auto out = std::make_shared<msg::Pose2D>();
   out->header.stamp = scan.header.stamp;
   out->header.frame_id = "map";
-  out->pose = prior.prediction;
-  bool matched = false;
+  out->pose = predictions.front().second.prediction;
+  MotionPrior chosen = predictions.front().second;
+  Prediction winner = predictions.front().first;
+  bool matched = false;   // the scan confirmed its pose (or defines the map)
+  bool inserted = false;  // the pose may go into the local map
   if (static_cast<int>(filtered.size()) < options_.min_points) {
     too_few_->add();
   } else if (map_->empty()) {
-    matched = true;  // the first scan defines the map
+    matched = inserted = true;  // the first scan defines the map
   } else {
-    const MatchResult m = match(filtered, prior, *map_);
-    if (m.ok) {
-      out->pose = m.pose;
-      out->covariance = m.covariance;
-      matched = true;
+    std::optional<MatchResult> best;
+    std::vector<Pose2d> tried;
+    int checked = 0;
+    for (const auto& [kind, prior] : predictions) {
+      // The first prediction answers alone when odometry looks ordinary. (Where its match is
+      // rejected, the others are no better informed: on MIT CSAIL the constant-velocity one then
+      // found a wall 0.12 m off; the recovery below is the answer to a rejection.)
+      if (checked == 1 && !odd) break;
+      const bool duplicate = std::any_of(tried.begin(), tried.end(), [&](const Pose2d& t) {
+        return std::hypot(t.x - prior.prediction.x, t.y - prior.prediction.y) < 0.01 &&
+               std::abs(normalizeAngle(t.theta - prior.prediction.theta)) < 0.01;
+      });
+      if (duplicate) continue;
+      tried.push_back(prior.prediction);
+      ++checked;
+      MatchResult m = match(filtered, prior, *map_);
+      // Among rejected matches none is better: the first prediction stands (the most informed).
+      const bool better = !best || (m.ok && !best->ok) ||
+                          (m.ok && best->ok && m.score > best->score + options_.prediction_tie);
+      if (better) {
+        best = std::move(m);
+        winner = kind;
+        chosen = prior;
+      }
+    }
+    if (std::getenv("SLAM_DEBUG")) {
+      std::fprintf(stderr, "%.6f odd=%d(j%d s%d c%d g%d) checked=%d winner=%d ok=%d score=%.3f fail=%s pred %.3f %.3f %.3f sig %.3f %.3f match %.3f %.3f %.3f\n",
+                   toSeconds(scan.header.stamp), odd, jump, stale, clamped, gap, checked, winner,
+                   best->ok, best->score, best->failure.c_str(), chosen.prediction.x, chosen.prediction.y, chosen.prediction.theta, chosen.sigma_xy, chosen.sigma_theta, best->pose.x, best->pose.y, best->pose.theta);
+    }
+    if (checked > 1) {
+      checked_->add();
+      won_[winner]->add();
+    }
+    if (jump && jumps_->value() <= 3) {
+      ctx_->log().warn("scan at {:.6f}: odometry jumped by ({:.3f} m, {:.3f} m, {:.3f} rad) since "
+                       "the last reading; the scan chose the {} prediction",
+                       toSeconds(scan.header.stamp), moved.x, moved.y, moved.theta,
+                       kPredictionNames[winner]);
+    }
+    out->pose = chosen.prediction;
+    if (best->ok) {
+      out->pose = best->pose;
+      out->covariance = best->covariance;
+      matched = inserted = true;
       consecutive_rejections_ = 0;
     } else {
       rejected_->add();
-      if (++consecutive_rejections_ >= options_.max_consecutive_rejections) {
+      ++consecutive_rejections_;
+      if (consecutive_rejections_ >= options_.relocalise_after) {
+        if (auto r = relocalise(filtered, chosen)) {
+          relocalisations_->add();
+          out->pose = r->pose;
+          out->covariance = r->covariance;
+          matched = inserted = true;
+          consecutive_rejections_ = 0;
+        }
+      }
+      if (!matched && consecutive_rejections_ >= options_.max_consecutive_rejections) {
         map_->clear();
         resets_->add();
         consecutive_rejections_ = 0;
-        matched = true;  // the scan at its prediction starts the new map
+        inserted = true;  // the scan at its prediction starts the new map
+        ctx_->log().warn("scan at {:.6f}: {} matches in a row rejected and no relocalisation "
+                         "within +-{} m: the local map restarts here",
+                         toSeconds(scan.header.stamp), options_.max_consecutive_rejections,
+                         options_.relocalise_window[0]);
       }
       if (rejected_->value() <= 5) {
-        ctx_->log().debug("scan at {:.6f}: match rejected ({}), using odometry",
-                          toSeconds(scan.header.stamp), m.failure);
+        ctx_->log().debug("scan at {:.6f}: match rejected ({}), {}", toSeconds(scan.header.stamp),
+                          best->failure, matched ? "relocalised" : "using the prediction");
       }
     }
   }
-  if (matched && map_->accepts(out->pose)) {
+  if (inserted && map_->accepts(out->pose)) {
     Points2d kept = points;
     Points2d normals =
         estimateNormals(kept, options_.normal_max_neighbor_distance, options_.normal_half_window);
@@ -342,19 +467,75 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const Pose2d& od
                  static_cast<std::size_t>(options_.keyframe_min_points));
     if (map_->insert(out->pose, kept, normals)) keyframes_->add();
   }
-  if (jittered && last_pose_ && !jump) {
+  if (last_pose_) {
+    const Pose2d step = last_pose_->inverse() * out->pose;
+    const double d = std::hypot(step.x, step.y);
+    distance_ += d;
+    if (!matched) distance_unmatched_ += d;
+    last_motion_ = step;
+    last_motion_dt_ = last_stamp_ ? scan.header.stamp - *last_stamp_ : 0;
+  }
+  if (jittered && last_pose_ && winner == kOdometry && !jump) {
     unaccounted_ = unaccounted_ * (delta.inverse() * (last_pose_->inverse() * out->pose));
   } else {
     unaccounted_ = Pose2d{};
   }
-  last_odom_ = odom;
+  last_stamp_ = scan.header.stamp;
+  if (odom) last_odom_ = odom;
   last_pose_ = out->pose;
-  if (!stale) {
+  if (odom && !stale) {
     ref_odom_ = odom;
     ref_pose_ = out->pose;
     ref_stamp_ = scan.header.stamp;
   }
   pose_out_.emit(std::move(out));
+}
+
+std::optional<MatchResult> ScanMatchingStage::relocalise(const Points2d& points,
+                                                         const MotionPrior& prior) {
+  double reach = 0.0;
+  for (const auto& p : points) reach = std::max(reach, p.norm());
+  const double window = options_.relocalise_window[0];
+  const Eigen::Vector2d centre(prior.prediction.x, prior.prediction.y);
+  const Points2d map_points = map_->pointsNear(centre, window + reach + 1.0);
+  if (map_points.empty()) return std::nullopt;
+  LikelihoodField2D field;
+  const double res = map_->options().resolution;
+  field.build(map_points, res, map_->options().sigma, 1, window + 1.0);
+  // Levels: the coarsest cell spans about the window.
+  int levels = 1;
+  while ((1 << (levels - 1)) * res < window && levels < 8) ++levels;
+  const PrecomputationStack stack(field, levels);
+  BranchAndBoundOptions search;
+  search.linear_window = window;
+  search.angular_window = options_.relocalise_window[1];
+  search.min_score = options_.relocalise_min_score;
+  const auto found = branchAndBoundMatch(points, prior.prediction, stack, search);
+  if (!found) return std::nullopt;
+  MotionPrior refine;
+  refine.prediction = found->pose;
+  refine.sigma_xy = options_.motion_sigma_xy[0];
+  refine.sigma_theta = options_.motion_sigma_theta[0];
+  MatchResult m = match(points, refine, *map_);
+  if (!m.ok) return std::nullopt;
+  return m;
+}
+
+void ScanMatchingStage::report() {
+  const double share = distance_ > 0.0 ? distance_unmatched_ / distance_ : 0.0;
+  ctx_->metric("unmatched_share", share);
+  ctx_->metric("relocalisations", static_cast<double>(relocalisations_->value()));
+  ctx_->log().info("{} scans: {} matches rejected, {} relocalised, {} local-map restarts, {} with "
+                   "too few points; {:.1f} % of the {:.1f} m driven rests on predictions the scan "
+                   "did not confirm",
+                   scans_->value(), rejected_->value(), relocalisations_->value(),
+                   resets_->value(), too_few_->value(), 100.0 * share, distance_);
+  if (share > options_.divergence_warn_share || resets_->value() > 0) {
+    ctx_->log().warn("the trajectory may have diverged: {:.1f} % of the distance driven was not "
+                     "confirmed by a scan match (warning level {:.1f} %, divergence_warn_share) "
+                     "and the local map restarted {} times",
+                     100.0 * share, 100.0 * options_.divergence_warn_share, resets_->value());
+  }
 }
 
 void CorrelativeStage::configureMatcher(const Params& params, LocalMapOptions& map) {

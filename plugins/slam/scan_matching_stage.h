@@ -5,7 +5,8 @@
 // - Inputs: `scan` (LaserScan, required), `odom` (Odometry, required). Output: `pose` (Pose2D,
 //   frame "map", child "base_link"), exactly one per scan, in the order the scans arrived,
 //   stamped with the scan's stamp, with the matcher's covariance (zeros when there is none).
-// - The map frame is the odometry frame at the first scan: the first pose equals the first
+// - The map frame is the odometry frame at the first scan (without odometry: the first scan's
+//   pose is the origin): the first pose equals the first
 //   odometry pose, and the first scan starts the local map.
 // - Odometry: every odom message goes into a PoseBuffer; the odometry pose at a scan's stamp is
 //   interpolated from it. A scan whose stamp is later than the newest odometry waits (in
@@ -49,11 +50,33 @@
 //   of them), then
 //   "arrival" for the rest of the run, with one info line and counter "odom_lookup_switched"
 //   (Intel switches within its first minute; MIT CSAIL and the simulator's logs never do).
-// - Odometry jump (counter "odometry_jumps", a warning for the first few): odometry that moved
-//   more than odometry_jump allows since the last fresh reading (a reset to zero, a wheel
-//   encoder glitch) is not believed: the scan is predicted at the previous pose, with the
-//   matcher's recovery search behind it if it does not fit there, and odometry deltas start
-//   again from the new reading.
+// - Predictions checked against the scan (counters "predictions_checked", "prediction_odometry",
+//   "prediction_velocity", "prediction_previous"): a scan is matched from the odometry
+//   prediction; when odometry looks odd, it is matched again from a
+//   constant-velocity prediction (the motion between the two previous poses, scaled to the time
+//   since the previous scan, at most 3x) and from the previous pose, and the match whose score
+//   (the matcher's own: mean likelihood, inlier fraction) is best wins; a prediction wins a tie
+//   (within prediction_tie) over those after it in the order odometry, velocity, previous
+//   (stale odometry: previous, then velocity; no odometry: velocity, then previous). Odometry
+//   looks odd when it jumped (odometry_jump: more than a robot moves in the time since the last
+//   fresh reading; counter "odometry_jumps", a warning for the first few), is stale (below), is
+//   missing (no odometry received yet) or clamped (the scan is past the newest odometry), or
+//   when the scan follows the previous one after more than 3 times the usual interval.
+//   Nothing is discarded by these tests: they only decide when to ask the scan. Odometry deltas
+//   start again from the reading of every scan whose odometry was odd, so that an odometry
+//   reset (a jump to the origin) is one step, not a new origin.
+// - Recovery (counter "relocalisations"): from the relocalise_after-th rejected match in a row,
+//   the scan is searched (branch and bound, BranchAndBoundMatcher) over relocalise_window
+//   [metres, radians] around the chosen prediction against the local map's keyframes within
+//   reach, and the best pose scoring at least relocalise_min_score is refined by the matcher
+//   (from it, under a tight prior) and kept. Only when that fails too, max_consecutive_rejections
+//   in a row restart the local map (below). The pose graph behind the front end sees the
+//   relocalised pose like any other, with its covariance.
+// - Divergence report: at finish() an info line with the scans matched, rejected, relocalised
+//   and the local-map resets, and metrics "unmatched_share" (the share of the distance driven
+//   at poses the scan did not confirm: too few points, rejected, a reset) and
+//   "relocalisations"; a warning when unmatched_share exceeds divergence_warn_share (the
+//   trajectory may have diverged) or the local map restarted.
 // - Stale odometry (counter "odometry_stale"): a scan whose odometry pose is bit for bit the
 //   previous scan's (MIT CSAIL's freezes for up to five scans mid-turn, then jumps; a robot
 //   standing still reads the same) is predicted at the previous pose. The first fresh reading
@@ -69,7 +92,9 @@
 //   or max_pending_scans). Standing still stays bit for bit still (stale, above); an odometry
 //   jump is not smoothed across.
 // - Motion prior: sigma_xy = motion_sigma_xy[0] + motion_sigma_xy[1] * distance travelled,
-//   sigma_theta = motion_sigma_theta[0] + motion_sigma_theta[1] * |rotation|, from the
+//   sigma_theta = motion_sigma_theta[0] + motion_sigma_theta[1] * |rotation| +
+//   motion_sigma_theta_per_metre * distance travelled (wheel odometry's heading drifts as it
+//   drives: on MIT CSAIL 0.25 rad over 1.7 m at the 90th percentile), from the
 //   odometry delta since the previous scan.
 // - configure() throws InputError for params the schema cannot rule out (the correspondence
 //   gates out of order, laser_pose not of 3 numbers, a search window wider than the map margin).
@@ -99,8 +124,9 @@ enum class OdomLookup { kAuto, kStamp, kArrival };
 struct ScanMatchingOptions {
   ScanPointsOptions scan;  // laser_pose, min_range, max_range
   OdomLookup odom_lookup = OdomLookup::kAuto;
-  // Odometry jump (a reset): more than [0] metres (or [1] m/s times the time since the last
-  // fresh reading, if more) or [2] radians (or [3] rad/s times that time).
+  // Odometry that looks like a jump (a reset, a glitch, a long gap): more than [0] metres (or
+  // [1] m/s times the time since the last fresh reading, if more) or [2] radians (or [3] rad/s
+  // times that time). It is not discarded: the scan chooses between predictions.
   double odometry_jump[4] = {1.0, 2.0, 1.0, 3.0};
   double voxel_size = 0.0;
   int adaptive_min_points = 0;   // adaptiveVoxelFilter: 0 = the plain voxel filter
@@ -109,6 +135,7 @@ struct ScanMatchingOptions {
   int min_points = 0;
   double motion_sigma_xy[2] = {};     // metres, metres per metre
   double motion_sigma_theta[2] = {};  // radians, radians per radian
+  double motion_sigma_theta_per_metre = 0.0;  // radians per metre travelled
   LocalMapOptions map;                // map_keyframes, keyframe_distance, keyframe_angle
   int max_pending_scans = 0;
   Time max_scan_lead = 0;  // see the contract: jittered stamps
@@ -120,6 +147,14 @@ struct ScanMatchingOptions {
   // After this many rejected matches in a row the local map no longer describes where the
   // robot is: it restarts from the current scan at the predicted pose.
   int max_consecutive_rejections = 0;
+  // Predictions checked against the scan: a score margin within which the earlier wins.
+  double prediction_tie = 0.02;
+  // Recovery: from this many rejections in a row, a branch-and-bound search over the window.
+  int relocalise_after = 3;
+  double relocalise_window[2] = {2.0, 3.2};  // metres, radians (half-widths)
+  double relocalise_min_score = 0.55;
+  // Divergence report: warn above this share of the distance driven on odometry alone.
+  double divergence_warn_share = 0.05;
   // Normals of keyframe points (ICP's lines): beam-order neighbours on each side, and how far
   // they may be from the point.
   int normal_half_window = 3;
@@ -155,7 +190,12 @@ class ScanMatchingStage : public Stage {
 
  private:
   void drain(bool force);
-  void processScan(const msg::LaserScan& scan, const Pose2d& odom, bool jittered);
+  // odom: the odometry pose at the scan (nullopt: none received); clamped: past the newest.
+  void processScan(const msg::LaserScan& scan, const std::optional<Pose2d>& odom, bool jittered,
+                   bool clamped);
+  // Recovery: a wide branch-and-bound search around prior.prediction, then the matcher from it.
+  std::optional<MatchResult> relocalise(const Points2d& points, const MotionPrior& prior);
+  void report();  // the divergence report (see the contract)
   Pose2d odomAt(Time stamp) const;  // within the buffer: smoothed, or interpolated
 
   StageContext* ctx_ = nullptr;
@@ -191,6 +231,16 @@ class ScanMatchingStage : public Stage {
   Counter* stale_ = nullptr;
   Counter* jumps_ = nullptr;
   Counter* switched_ = nullptr;
+  Counter* checked_ = nullptr;
+  Counter* won_[3] = {};  // prediction_odometry, prediction_velocity, prediction_previous
+  Counter* relocalisations_ = nullptr;
+  // Constant-velocity prediction: the motion between the two previous poses and its duration.
+  std::optional<Pose2d> last_motion_;
+  Time last_motion_dt_ = 0;
+  std::optional<Time> last_stamp_;
+  double interval_ema_ = 0.0;  // seconds, the usual time between scans
+  double distance_ = 0.0, distance_unmatched_ = 0.0;
+  bool warned_no_odometry_ = false;
   bool arrival_ = false;  // the arrival lookup is in force (param, or "auto" switched)
   std::optional<Time> ref_stamp_;  // stamp of the last fresh reading's scan
 };

@@ -42,16 +42,28 @@ Points2d scanToPoints(const msg::LaserScan& scan, const ScanPointsOptions& optio
   return out;
 }
 
+double beamSpacing(const Points2d& points) {
+  double spacing = 0.0;
+  for (std::size_t i = 1; i < points.size(); ++i) {
+    const double a = std::abs(normalizeAngle(std::atan2(points[i].y(), points[i].x()) -
+                                             std::atan2(points[i - 1].y(), points[i - 1].x())));
+    if (a > 1e-5 && (spacing == 0.0 || a < spacing)) spacing = a;
+  }
+  return spacing;
+}
+
 Points2d estimateNormals(const Points2d& points, double max_neighbor_distance, int half_window) {
   const int n = static_cast<int>(points.size());
-  const double max_d2 = max_neighbor_distance * max_neighbor_distance;
+  const double spacing = beamSpacing(points);
   Points2d normals(points.size(), Eigen::Vector2d::Zero());
   for (int i = 0; i < n; ++i) {
     Eigen::Vector2d sum = Eigen::Vector2d::Zero();
     Eigen::Matrix2d outer = Eigen::Matrix2d::Zero();
     int count = 0;
+    const double range = points[i].norm();
     for (int j = std::max(0, i - half_window); j <= std::min(n - 1, i + half_window); ++j) {
-      if ((points[j] - points[i]).squaredNorm() > max_d2) continue;
+      const double gate = neighborGate(max_neighbor_distance, range, spacing, std::abs(j - i));
+      if ((points[j] - points[i]).squaredNorm() > gate * gate) continue;
       sum += points[j];
       outer += points[j] * points[j].transpose();
       ++count;

@@ -6,8 +6,9 @@
 //   in the robot's base frame: laser_pose * (r cos a, r sin a). Max-range misses and invalid
 //   readings give no point. Points keep beam order, which estimateNormals() relies on.
 // - estimateNormals() fits a line to each point and its beam-order neighbours (up to
-//   `half_window` on each side, only those closer than `max_neighbor_distance` to it, so a
-//   depth jump between two objects never joins them) and returns its unit normal, or a zero
+//   `half_window` on each side, only those closer than `max_neighbor_distance` to it, or than
+//   neighborGate() allows for a laser with few beams, so a depth jump between two objects
+//   never joins them) and returns its unit normal, or a zero
 //   vector where fewer than 3 points are close or the neighbourhood is not line-like (the
 //   smaller PCA eigenvalue above 1/10 of the larger one: a corner, clutter).
 // - voxelFilter() keeps one point per square cell of side `cell` (the centroid of the points
@@ -41,6 +42,20 @@ Points2d scanToPoints(const msg::LaserScan& scan, const ScanPointsOptions& optio
 ScanPointsOptions scanPointsOptions(const Params& params);
 void readPair(const Params& params, const std::string& key, double out[2]);
 
+// The angular spacing of a scan's beams, read off its points in beam order (the smallest angle,
+// seen from the base frame's origin, between consecutive points; 0 for fewer than 2): what a
+// neighbour gate must allow for a laser with few beams.
+double beamSpacing(const Points2d& points);
+
+// The gate for two points `beams` beams apart at range `range`: the larger of `base` and 2.5
+// times the spacing a surface at up to 66 degrees of incidence has there (range * spacing *
+// beams / cos 66deg is 2.5 times range * spacing * beams). So a 45-beam scan (a 180-beam laser
+// decimated by 4) still joins a wall's points, while a 361-beam one keeps today's gate.
+inline double neighborGate(double base, double range, double spacing, int beams) {
+  return std::max(base, 2.5 * range * spacing * beams);
+}
+
+// max_neighbor_distance is widened by neighborGate() from the points' own beamSpacing().
 Points2d estimateNormals(const Points2d& points, double max_neighbor_distance, int half_window);
 
 Points2d voxelFilter(const Points2d& points, double cell);

@@ -77,6 +77,7 @@ TEST(Grid2DMapper, InterpolatesThePoseBetweenStamps) {
   EXPECT_EQ(r.counter("scans_inserted"), 0);
   pose(r, 2 * kSec, {2.0, 0.025, 0.0});
   EXPECT_EQ(r.counter("scans_inserted"), 1);
+  r.finish();  // trajectory wired, publish_every 0: the grid is drawn at the end
   const LogOddsGrid2D& g = *r.as<Grid2DMapper>().grid();
   // At t = 1 s the robot is at x = 1.0 (midway), so the beam ends at x = 2.02, not 1.02 / 3.02.
   EXPECT_TRUE(g.obstacle(g.cellAt(2.02, 0.025)));
@@ -121,6 +122,7 @@ TEST(Grid2DMapper, LaserPoseParamPlacesTheSensor) {
   auto r = runner({{"laser_pose", {0.5, 0.0, M_PI / 2}}});
   pose(r, 0, {1.02, 1.02, M_PI / 2});  // robot facing +y
   scan(r, 0, 1.0f);
+  r.finish();
   const LogOddsGrid2D& g = *r.as<Grid2DMapper>().grid();
   // Laser at (1.02, 1.52) facing -x (pi/2 + pi/2): the beam ends at (0.02, 1.52).
   EXPECT_TRUE(g.obstacle(g.cellAt(0.02, 1.52)));

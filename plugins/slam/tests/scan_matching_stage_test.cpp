@@ -57,6 +57,15 @@ double maxError(const std::vector<Ptr<msg::Pose2D>>& poses, const std::vector<Po
   return worst;
 }
 
+double worstHeadingOf(const std::vector<Ptr<msg::Pose2D>>& poses,
+                      const std::vector<Pose2d>& truth) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    worst = std::max(worst, std::abs(normalizeAngle(poses[i]->pose.theta - truth[i].theta)));
+  }
+  return worst;
+}
+
 template <class StageT>
 void checkDrive() {
   const Drive d = drive(90);
@@ -239,8 +248,8 @@ TEST(ScanMatchingStage, AutoLookupSwitchesToArrivalOnAJitteredLogOnly) {
   EXPECT_LT(maxError(clean_poses, d.truth), 0.03);
 }
 
-// Odometry reset to zero mid-run (a driver restart): the jump is counted and not believed, the
-// scan is placed by matching from the previous pose, and the run goes on at the right place.
+// Odometry reset to zero mid-run (a driver restart): the jump is counted, the predictions are
+// checked against the scan, and the run goes on at the right place.
 template <class StageT>
 void checkOdometryReset() {
   Drive d = drive(60);
@@ -257,12 +266,144 @@ void checkOdometryReset() {
   const auto poses = runStage(runner, d.deliveries);
   ASSERT_EQ(poses.size(), 60u);
   EXPECT_EQ(runner.counter("odometry_jumps"), 1);
+  EXPECT_EQ(runner.counter("predictions_checked"), 1);
+  // The correlative match from the reset odometry's prediction fails; ICP's, whose starts and
+  // gate widen with the jump's prior, may find the pose from there too: either way the scan
+  // decided, and the pose is right.
+  EXPECT_EQ(runner.counter("prediction_odometry") + runner.counter("prediction_velocity") +
+                runner.counter("prediction_previous"),
+            1);
   EXPECT_NE(runner.log().find("odometry jumped"), std::string::npos) << runner.log();
-  EXPECT_LT(maxError(poses, d.truth), 0.05);
+  EXPECT_LT(maxError(poses, d.truth), 0.03);
+  EXPECT_EQ(runner.counter("local_map_resets"), 0);
 }
 
-TEST(CorrelativeStage, OdometryResetIsAJumpNotAMove) { checkOdometryReset<CorrelativeStage>(); }
-TEST(IcpStage, OdometryResetIsAJumpNotAMove) { checkOdometryReset<IcpStage>(); }
+TEST(CorrelativeStage, OdometryResetIsCheckedAgainstTheScan) {
+  checkOdometryReset<CorrelativeStage>();
+}
+TEST(IcpStage, OdometryResetIsCheckedAgainstTheScan) { checkOdometryReset<IcpStage>(); }
+
+// A real turn in one odometry reading (unseen log A: a reading that turned 1.0 rad and moved
+// 0.4 m since the previous one): scans and odometry both missing for seven scans of the U-turn,
+// so that the next reading has turned 1.1 rad. It looks like a jump, and it is believed,
+// because the scan fits the odometry prediction best.
+template <class StageT>
+void checkRealTurnInOneReading() {
+  const Drive full = drive(90);
+  Drive d;
+  for (int i = 0; i < 90; ++i) {
+    if (i >= 43 && i < 50) continue;
+    d.deliveries.push_back(full.deliveries[2 * i]);
+    d.deliveries.push_back(full.deliveries[2 * i + 1]);
+    d.truth.push_back(full.truth[i]);
+  }
+  auto runner = StageRunner::of<StageT>(nlohmann::json::object());
+  const auto poses = runStage(runner, d.deliveries);
+  ASSERT_EQ(poses.size(), 83u);
+  EXPECT_EQ(runner.counter("odometry_jumps"), 1);
+  EXPECT_EQ(runner.counter("prediction_odometry"), 1);
+  EXPECT_LT(maxError(poses, d.truth), 0.03);
+  EXPECT_LT(worstHeadingOf(poses, d.truth), 0.02);
+  EXPECT_EQ(runner.counter("matches_rejected"), 0);
+}
+
+TEST(CorrelativeStage, RealTurnInOneOdometryReadingIsBelieved) {
+  checkRealTurnInOneReading<CorrelativeStage>();
+}
+TEST(IcpStage, RealTurnInOneOdometryReadingIsBelieved) { checkRealTurnInOneReading<IcpStage>(); }
+
+// No odometry at all: every scan is placed by scan matching alone, from the constant-velocity
+// prediction, with one warning; the robot's path is still followed.
+template <class StageT>
+void checkNoOdometry() {
+  const Drive d = drive(90);
+  std::vector<Delivery> scans;
+  for (const auto& x : d.deliveries) {
+    if (x.port == "scan") scans.push_back(x);
+  }
+  auto runner = StageRunner::of<StageT>(nlohmann::json::object());
+  const auto poses = runStage(runner, scans);
+  ASSERT_EQ(poses.size(), 90u);
+  EXPECT_NE(runner.log().find("no odometry received"), std::string::npos) << runner.log();
+  EXPECT_GT(runner.counter("prediction_velocity"), 60);
+  // Without odometry the map frame is the first scan's: the path relative to it.
+  double worst = 0.0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const Pose2d est = poses[0]->pose.inverse() * poses[i]->pose;
+    const Pose2d truth = d.truth[0].inverse() * d.truth[i];
+    worst = std::max(worst, std::hypot(est.x - truth.x, est.y - truth.y));
+  }
+  EXPECT_LT(worst, 0.05);
+  EXPECT_EQ(runner.counter("local_map_resets"), 0);
+}
+
+TEST(CorrelativeStage, WithoutOdometryTheScansAloneFollowThePath) {
+  checkNoOdometry<CorrelativeStage>();
+}
+TEST(IcpStage, WithoutOdometryTheScansAloneFollowThePath) { checkNoOdometry<IcpStage>(); }
+
+// A laser mounted upside down lists its beams the other way round (negative angle_increment,
+// angle_min at the left end): the same scans reversed give the same poses.
+template <class StageT>
+void checkUpsideDownLaser() {
+  const Drive d = drive(60);
+  Drive flipped = d;
+  for (auto& x : flipped.deliveries) {
+    if (x.port != "scan") continue;
+    auto s = std::make_shared<msg::LaserScan>(
+        *std::static_pointer_cast<const msg::LaserScan>(x.message));
+    std::reverse(s->ranges.begin(), s->ranges.end());
+    s->angle_min = s->angle_min + s->angle_increment * static_cast<float>(s->ranges.size() - 1);
+    s->angle_increment = -s->angle_increment;
+    x.message = s;
+  }
+  auto a = StageRunner::of<StageT>(nlohmann::json::object());
+  auto b = StageRunner::of<StageT>(nlohmann::json::object());
+  const auto upright = runStage(a, d.deliveries);
+  const auto upside_down = runStage(b, flipped.deliveries);
+  ASSERT_EQ(upside_down.size(), upright.size());
+  EXPECT_LT(maxError(upside_down, d.truth), 0.03);
+  for (std::size_t i = 0; i < upright.size(); ++i) {
+    // The voxel filter keeps the first point of a cell, so the two see slightly other points:
+    // within the matchers' own scatter (5 mm, as standing still).
+    EXPECT_NEAR(upside_down[i]->pose.x, upright[i]->pose.x, 5e-3) << i;
+    EXPECT_NEAR(upside_down[i]->pose.y, upright[i]->pose.y, 5e-3) << i;
+  }
+}
+
+TEST(CorrelativeStage, UpsideDownLaserGivesTheSamePoses) { checkUpsideDownLaser<CorrelativeStage>(); }
+TEST(IcpStage, UpsideDownLaserGivesTheSamePoses) { checkUpsideDownLaser<IcpStage>(); }
+
+// A kidnap: the robot pushed 0.6 m sideways between two scans, odometry unaware. The match from
+// the odometry prediction is rejected; the relocalisation finds the robot, and the path goes on
+// without a local-map restart.
+template <class StageT>
+void checkKidnap() {
+  Drive d = drive(90);
+  // From scan 20 on, odometry's later path lacks the push: the scans see the robot 0.6 m to its
+  // left of where odometry puts it.
+  for (std::size_t i = 0; i < d.deliveries.size(); ++i) {
+    if (d.deliveries[i].port != "odom" || i / 2 < 20) continue;
+    auto o = std::make_shared<msg::Odometry>(
+        *std::static_pointer_cast<const msg::Odometry>(d.deliveries[i].message));
+    o->pose = o->pose * Pose2d{0.0, -0.6, 0.0};
+    d.deliveries[i].message = o;
+  }
+  auto runner = StageRunner::of<StageT>(nlohmann::json::object());
+  const auto poses = runStage(runner, d.deliveries);
+  ASSERT_EQ(poses.size(), 90u);
+  EXPECT_EQ(runner.counter("local_map_resets"), 0);
+  // Every scan from the third after the push on is back within 3 cm.
+  double worst = 0.0;
+  for (std::size_t i = 23; i < poses.size(); ++i) {
+    worst = std::max(worst, std::hypot(poses[i]->pose.x - d.truth[i].x,
+                                       poses[i]->pose.y - d.truth[i].y));
+  }
+  EXPECT_LT(worst, 0.03);
+}
+
+TEST(CorrelativeStage, KidnapIsFoundAgain) { checkKidnap<CorrelativeStage>(); }
+TEST(IcpStage, KidnapIsFoundAgain) { checkKidnap<IcpStage>(); }
 
 // Odometry that stalls mid-turn (MIT CSAIL's freezes for up to five scans, then jumps).
 // By default (odom_smoothing 0.6 s) the scans during the stall read their odometry off the
@@ -282,14 +423,6 @@ Drive stalledDrive() {
   return d;
 }
 
-double worstHeading(const std::vector<Ptr<msg::Pose2D>>& poses, const std::vector<Pose2d>& truth) {
-  double worst = 0.0;
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    worst = std::max(worst, std::abs(normalizeAngle(poses[i]->pose.theta - truth[i].theta)));
-  }
-  return worst;
-}
-
 template <class StageT>
 void checkStalledOdometry(double smoothing) {
   const Drive d = stalledDrive();
@@ -298,7 +431,7 @@ void checkStalledOdometry(double smoothing) {
   ASSERT_EQ(poses.size(), 70u);
   EXPECT_EQ(runner.counter("odometry_stale"), smoothing > 0 ? 0 : 4);
   EXPECT_LT(maxError(poses, d.truth), 0.03);
-  EXPECT_LT(worstHeading(poses, d.truth), 0.02);
+  EXPECT_LT(worstHeadingOf(poses, d.truth), 0.02);
 }
 
 // ICP tracks the turn during the stall, so without the stale rule it would overshoot by the four
@@ -390,6 +523,7 @@ void checkDefaults() {
   EXPECT_EQ(a.motion_sigma_xy[1], d["motion_sigma_xy"][1].get<double>());
   EXPECT_EQ(a.motion_sigma_theta[0], d["motion_sigma_theta"][0].get<double>());
   EXPECT_EQ(a.motion_sigma_theta[1], d["motion_sigma_theta"][1].get<double>());
+  EXPECT_EQ(a.motion_sigma_theta_per_metre, d["motion_sigma_theta_per_metre"].get<double>());
   const LocalMapOptions& m = stage.localMap().options();
   EXPECT_EQ(m.max_keyframes, d["map_keyframes"].get<int>());
   EXPECT_EQ(m.keyframe_distance, d["keyframe_distance"].get<double>());
@@ -400,6 +534,12 @@ void checkDefaults() {
   EXPECT_EQ(a.max_scan_lag, fromSeconds(d["max_scan_lag"].get<double>()));
   EXPECT_EQ(a.jitter_sigma_xy, d["jitter_sigma_xy"].get<double>());
   EXPECT_EQ(a.jitter_sigma_theta, d["jitter_sigma_theta"].get<double>());
+  EXPECT_EQ(a.prediction_tie, d["prediction_tie"].get<double>());
+  EXPECT_EQ(a.relocalise_after, d["relocalise_after"].get<int>());
+  EXPECT_EQ(a.relocalise_window[0], d["relocalise_window"][0].get<double>());
+  EXPECT_EQ(a.relocalise_window[1], d["relocalise_window"][1].get<double>());
+  EXPECT_EQ(a.relocalise_min_score, d["relocalise_min_score"].get<double>());
+  EXPECT_EQ(a.divergence_warn_share, d["divergence_warn_share"].get<double>());
   // What configureMatcher() reads from the same default-filled params.
   const Params filled(runner.params());
   if (std::is_same_v<StageT, CorrelativeStage>) {
@@ -414,6 +554,7 @@ void checkDefaults() {
     EXPECT_EQ(c.refine, d["refine"].get<bool>());
     EXPECT_EQ(c.refine_iterations, d["refine_iterations"].get<int>());
     EXPECT_EQ(c.min_score, d["min_score"].get<double>());
+    EXPECT_EQ(c.min_overlap, d["min_overlap"].get<double>());
     EXPECT_EQ(c.recovery_linear_window, d["recovery_linear_window"].get<double>());
     EXPECT_EQ(c.recovery_angular_window, d["recovery_angular_window"].get<double>());
   } else {
