@@ -1,7 +1,9 @@
 # The perturbed-log battery of issue #24: each benchmark log clean and under one perturbation
 # at a time (perturb.laser_odom, docs/perturb.md), both front ends with loop closure, the shipped
-# defaults otherwise. Scored against the unperturbed log's relations (Kummerle et al. 2009);
-# relations whose scan was dropped are left out (eval's `unmatched`). 16 variants x 2 front ends
+# defaults otherwise. Scored against the unperturbed log's relations (Kummerle et al. 2009); where
+# a scan was dropped, its pose is interpolated between the poses around it (interpolate_gap 3 s),
+# which adds the chord's error on turns (the clean run's trajectory, thinned and scored alike,
+# is the reference: docs/slam_robustness.md). 16 variants x 2 front ends
 # x 2 logs = 64 runs, about 25 minutes on 2 cores.
 #
 #   build/bin/strata sweep sweeps/slam_battery.yaml --out out/slam_battery -j 2
@@ -36,11 +38,14 @@ axes:
     variants:
       - name: clean
       - name: scans_1_in_2
-        set: [perturb.keep_every_scan=2]
+        set: [perturb.keep_every_scan=2, eval_slam.interpolate_gap=3,
+              eval_frontend.interpolate_gap=3]
       - name: scans_1_in_4
-        set: [perturb.keep_every_scan=4]
+        set: [perturb.keep_every_scan=4, eval_slam.interpolate_gap=3,
+              eval_frontend.interpolate_gap=3]
       - name: scans_1_in_8
-        set: [perturb.keep_every_scan=8]
+        set: [perturb.keep_every_scan=8, eval_slam.interpolate_gap=3,
+              eval_frontend.interpolate_gap=3]
       - name: beams_1_in_2
         set: [perturb.beam_decimation=2]
       - name: beams_1_in_4

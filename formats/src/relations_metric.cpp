@@ -38,20 +38,42 @@ std::optional<std::size_t> findStamp(const std::vector<StampedPose>& poses, Time
   return best;
 }
 
+// The pose at `t`: the nearest within `tolerance`, else (gap > 0) interpolated between the poses
+// around t if they are at most `gap` apart.
+std::optional<Eigen::Isometry3d> poseAt(const std::vector<StampedPose>& poses, Time t,
+                                        Time tolerance, Time gap) {
+  if (const auto i = findStamp(poses, t, tolerance)) return poses[*i].pose;
+  if (gap <= 0) return std::nullopt;
+  const auto it = std::lower_bound(poses.begin(), poses.end(), t,
+                                   [](const StampedPose& p, Time s) { return p.stamp < s; });
+  if (it == poses.begin() || it == poses.end()) return std::nullopt;
+  const StampedPose& a = *std::prev(it);
+  const StampedPose& b = *it;
+  if (b.stamp - a.stamp > gap || b.stamp <= a.stamp) return std::nullopt;
+  const double f = static_cast<double>(t - a.stamp) / static_cast<double>(b.stamp - a.stamp);
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.translation() = (1.0 - f) * a.pose.translation() + f * b.pose.translation();
+  out.linear() = Eigen::Quaterniond(a.pose.rotation())
+                     .slerp(f, Eigen::Quaterniond(b.pose.rotation()))
+                     .toRotationMatrix();
+  return out;
+}
+
 }  // namespace
 
 RelationsResult evaluateRelations(const std::vector<StampedPose>& estimate,
-                                  const std::vector<Relation>& relations, Time tolerance) {
+                                  const std::vector<Relation>& relations, Time tolerance,
+                                  Time interpolate_gap) {
   RelationsResult r;
   r.relations = relations.size();
   for (const Relation& rel : relations) {
-    const std::optional<std::size_t> i1 = findStamp(estimate, rel.t1, tolerance);
-    const std::optional<std::size_t> i2 = findStamp(estimate, rel.t2, tolerance);
-    if (!i1 || !i2) {
+    const auto p1 = poseAt(estimate, rel.t1, tolerance, interpolate_gap);
+    const auto p2 = poseAt(estimate, rel.t2, tolerance, interpolate_gap);
+    if (!p1 || !p2) {
       ++r.unmatched;
       continue;
     }
-    const Eigen::Isometry3d est = estimate[*i1].pose.inverse() * estimate[*i2].pose;
+    const Eigen::Isometry3d est = p1->inverse() * *p2;
     const Eigen::Isometry3d err = rel.delta.inverse() * est;
     r.trans_errors.push_back(err.translation().norm());
     r.rot_errors.push_back(Eigen::AngleAxisd(err.rotation()).angle());

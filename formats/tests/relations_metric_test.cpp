@@ -135,5 +135,26 @@ TEST(RelationsMetric, PlanarErrorsAreTheSE2Ones) {
   EXPECT_DOUBLE_EQ(r.trans_std, 0.0);
 }
 
+// A run that left scans out: with interpolate_gap, a relation stamp without a pose is
+// interpolated between the poses around it (exact on a straight line at constant speed), and a
+// gap wider than interpolate_gap still leaves it unmatched.
+TEST(RelationsMetric, InterpolatesAcrossALeftOutPose) {
+  std::vector<StampedPose> truth;
+  for (int i = 0; i < 10; ++i) {
+    truth.push_back({i * kSec, poseFromXyzRpy(0.3 * i, 0.1 * i, 0.0, 0.0, 0.0, 0.5)});
+  }
+  const std::vector<Relation> relations = relationsOf(truth);
+  std::vector<StampedPose> kept;
+  for (int i = 0; i < 10; i += 3) kept.push_back(truth[static_cast<std::size_t>(i)]);  // 0 3 6 9
+  const RelationsResult none = evaluateRelations(kept, relations, kSec / 1000);
+  EXPECT_EQ(none.matched, 0u);
+  const RelationsResult within = evaluateRelations(kept, relations, kSec / 1000, 3 * kSec);
+  EXPECT_EQ(within.matched, relations.size());
+  EXPECT_LT(within.trans_max, 1e-9);
+  EXPECT_LT(within.rot_max, 1e-9);
+  const RelationsResult narrow = evaluateRelations(kept, relations, kSec / 1000, 2 * kSec);
+  EXPECT_EQ(narrow.matched, 0u);
+}
+
 }  // namespace
 }  // namespace strata::formats

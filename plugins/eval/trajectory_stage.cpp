@@ -72,6 +72,7 @@ void TrajectoryEval::configure(StageContext& ctx) {
                 : Metric::kAte;
   max_dt_ = p.get<double>("max_dt");
   stamp_tolerance_ = p.get<double>("stamp_tolerance");
+  interpolate_gap_ = p.get<double>("interpolate_gap");
   std::error_code ec;
   if (!fs::is_regular_file(truth_path_, ec)) {
     throw InputError("param 'ground_truth': no such file: '" + truth_path_ + "'");
@@ -183,7 +184,8 @@ bool TrajectoryEval::scoreAte(const std::vector<formats::StampedPose>& est, json
 
 bool TrajectoryEval::scoreRelations(const std::vector<formats::StampedPose>& est, json* out) {
   const formats::RelationsResult r =
-      formats::evaluateRelations(est, relations_, fromSeconds(stamp_tolerance_));
+      formats::evaluateRelations(est, relations_, fromSeconds(stamp_tolerance_),
+                                 fromSeconds(interpolate_gap_));
   if (r.matched == 0) {
     ctx_->log().warn(
         "{}: not scored: no relation of '{}' matches two of the {} estimated poses within "
@@ -213,6 +215,7 @@ bool TrajectoryEval::scoreRelations(const std::vector<formats::StampedPose>& est
                    {"n", r.matched},
                    {"unmatched", r.unmatched},
                    {"stamp_tolerance_s", stamp_tolerance_},
+                   {"interpolate_gap_s", interpolate_gap_},
                    {"trans_mean_m", r.trans_mean},
                    {"trans_std_m", r.trans_std},
                    {"trans_max_m", r.trans_max},

@@ -25,7 +25,9 @@
 //   "ate" otherwise), "ate" or "relations". "ate" with a *.relations file is refused at load
 //   (check_params): its lines would read as nonsense poses.
 // - Params `max_dt` (ATE pairing, s; default 0.02 as `strata eval traj --max-dt`) and
-//   `stamp_tolerance` (relations matching, s; default 0.001 as `--stamp-tolerance`).
+//   `stamp_tolerance` (relations matching, s; default 0.001 as `--stamp-tolerance`);
+//   `interpolate_gap` (s, default 0 = off, as `--interpolate-gap`): a relation stamp without a
+//   pose takes the pose interpolated between the two around it, if at most that far apart.
 // - Param `path` (default "": none): a JSON file (through ctx.outputPath()) written atomically at
 //   finish() with the keys `strata eval traj --json` prints ("estimate" is the input port the
 //   poses came from), plus "label" (param `label`, default the stage id) and "partial" (the run
@@ -86,6 +88,7 @@ class TrajectoryEval : public Stage {
   std::vector<formats::Relation> relations_;       // relations
   double max_dt_ = 0;                              // s
   double stamp_tolerance_ = 0;                     // s
+  double interpolate_gap_ = 0;                     // s (0: off)
   std::filesystem::path out_path_;
   std::string label_;
   std::vector<std::pair<Time, Pose2d>> poses_;  // `pose`, in arrival order

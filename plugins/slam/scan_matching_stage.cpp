@@ -4,8 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -94,6 +92,7 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   o.relocalise_window[1] = window[1];
   o.relocalise_min_score = p.get<double>("relocalise_min_score");
   o.divergence_warn_share = p.get<double>("divergence_warn_share");
+  o.odd_warn_share = p.get<double>("odd_warn_share");
   return o;
 }
 
@@ -408,11 +407,6 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
         chosen = prior;
       }
     }
-    if (std::getenv("SLAM_DEBUG")) {
-      std::fprintf(stderr, "%.6f odd=%d(j%d s%d c%d g%d) checked=%d winner=%d ok=%d score=%.3f fail=%s pred %.3f %.3f %.3f sig %.3f %.3f match %.3f %.3f %.3f\n",
-                   toSeconds(scan.header.stamp), odd, jump, stale, clamped, gap, checked, winner,
-                   best->ok, best->score, best->failure.c_str(), chosen.prediction.x, chosen.prediction.y, chosen.prediction.theta, chosen.sigma_xy, chosen.sigma_theta, best->pose.x, best->pose.y, best->pose.theta);
-    }
     if (checked > 1) {
       checked_->add();
       won_[winner]->add();
@@ -523,7 +517,11 @@ std::optional<MatchResult> ScanMatchingStage::relocalise(const Points2d& points,
 
 void ScanMatchingStage::report() {
   const double share = distance_ > 0.0 ? distance_unmatched_ / distance_ : 0.0;
+  const double odd = scans_->value() > 0 ? static_cast<double>(checked_->value()) /
+                                               static_cast<double>(scans_->value())
+                                         : 0.0;
   ctx_->metric("unmatched_share", share);
+  ctx_->metric("odd_odometry_share", odd);
   ctx_->metric("relocalisations", static_cast<double>(relocalisations_->value()));
   ctx_->log().info("{} scans: {} matches rejected, {} relocalised, {} local-map restarts, {} with "
                    "too few points; {:.1f} % of the {:.1f} m driven rests on predictions the scan "
@@ -535,6 +533,13 @@ void ScanMatchingStage::report() {
                      "confirmed by a scan match (warning level {:.1f} %, divergence_warn_share) "
                      "and the local map restarted {} times",
                      100.0 * share, 100.0 * options_.divergence_warn_share, resets_->value());
+  }
+  if (odd > options_.odd_warn_share) {
+    ctx_->log().warn("odometry looked odd (stale, jumping, missing, late) at {:.1f} % of the scans "
+                     "(warning level {:.1f} %, odd_warn_share): there the scans alone placed the "
+                     "robot, and the trajectory may have diverged; a log whose messages are out of "
+                     "order (more than odom_lookup can tell from jittered stamps) looks like this",
+                     100.0 * odd, 100.0 * options_.odd_warn_share);
   }
 }
 

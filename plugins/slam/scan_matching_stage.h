@@ -76,7 +76,9 @@
 //   and the local-map resets, and metrics "unmatched_share" (the share of the distance driven
 //   at poses the scan did not confirm: too few points, rejected, a reset) and
 //   "relocalisations"; a warning when unmatched_share exceeds divergence_warn_share (the
-//   trajectory may have diverged) or the local map restarted.
+//   trajectory may have diverged) or the local map restarted; metric "odd_odometry_share" (the
+//   share of the scans whose odometry looked odd) and a warning above odd_warn_share (on the
+//   battery: 27-38 % where the log's order was shuffled, at most 15.5 % in every other case).
 // - Stale odometry (counter "odometry_stale"): a scan whose odometry pose is bit for bit the
 //   previous scan's (MIT CSAIL's freezes for up to five scans mid-turn, then jumps; a robot
 //   standing still reads the same) is predicted at the previous pose. The first fresh reading
@@ -155,6 +157,7 @@ struct ScanMatchingOptions {
   double relocalise_min_score = 0.55;
   // Divergence report: warn above this share of the distance driven on odometry alone.
   double divergence_warn_share = 0.05;
+  double odd_warn_share = 0.2;  // ... or above this share of scans whose odometry looked odd
   // Normals of keyframe points (ICP's lines): beam-order neighbours on each side, and how far
   // they may be from the point.
   int normal_half_window = 3;

@@ -50,7 +50,8 @@ int evalRelations(const std::string& est_path, const std::string& gt_path, const
   const auto estimate = formats::loadSortedTrajectory(est_path);
   const auto relations = formats::loadRelations(gt_path);
   if (relations.empty()) throw InputError("'" + gt_path + "' holds no relations");
-  const auto r = formats::evaluateRelations(estimate, relations, fromSeconds(args.stamp_tolerance));
+  const auto r = formats::evaluateRelations(estimate, relations, fromSeconds(args.stamp_tolerance),
+                                            fromSeconds(args.interpolate_gap));
   if (r.matched == 0) {
     throw InputError("no relation of '" + gt_path + "' matches two poses of '" + est_path +
                      "' within " + std::to_string(args.stamp_tolerance) +
@@ -62,6 +63,7 @@ int evalRelations(const std::string& est_path, const std::string& gt_path, const
         {"ground_truth", gt_path},         {"poses", estimate.size()},
         {"relations", r.relations},        {"n", r.matched},
         {"unmatched", r.unmatched},        {"stamp_tolerance_s", args.stamp_tolerance},
+        {"interpolate_gap_s", args.interpolate_gap},
         {"trans_mean_m", r.trans_mean},    {"trans_std_m", r.trans_std},
         {"trans_max_m", r.trans_max},      {"rot_mean_deg", r.rot_mean * kDeg},
         {"rot_std_deg", r.rot_std * kDeg}, {"rot_max_deg", r.rot_max * kDeg}};
@@ -302,6 +304,11 @@ CLI::App* addEvalCommand(CLI::App& app, EvalArgs& args) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--stamp-tolerance", args.stamp_tolerance,
                   "relations: largest difference between a relation stamp and a pose stamp, s")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--interpolate-gap", args.interpolate_gap,
+                  "relations: a relation stamp without a pose within --stamp-tolerance takes the "
+                  "pose interpolated between the poses around it, if at most this far apart, s "
+                  "(default 0: off)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--mask", args.mask,
                   "map: count only the cells known in this map (e.g. the fused map of the same "

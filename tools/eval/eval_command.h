@@ -31,6 +31,7 @@ struct EvalArgs {
   std::vector<std::string> operands;
   double max_dt = 0.02;            // s, ATE: largest stamp difference of a pair
   double stamp_tolerance = 0.001;  // s, relations: largest stamp difference of a match
+  double interpolate_gap = 0.0;    // s, relations: interpolate between poses this close (0: off)
   bool json = false;
   std::string mask;         // map: count the cells known in this map (map_server YAML) instead
   std::string camera_path;  // voxels: TUM camera positions for the range split

@@ -540,6 +540,7 @@ void checkDefaults() {
   EXPECT_EQ(a.relocalise_window[1], d["relocalise_window"][1].get<double>());
   EXPECT_EQ(a.relocalise_min_score, d["relocalise_min_score"].get<double>());
   EXPECT_EQ(a.divergence_warn_share, d["divergence_warn_share"].get<double>());
+  EXPECT_EQ(a.odd_warn_share, d["odd_warn_share"].get<double>());
   // What configureMatcher() reads from the same default-filled params.
   const Params filled(runner.params());
   if (std::is_same_v<StageT, CorrelativeStage>) {

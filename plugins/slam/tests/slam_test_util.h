@@ -198,16 +198,17 @@ inline formats::StampedPose stampedPose(Time stamp, const Pose2d& pose) {
 }
 
 // `trajectory` in any order (sorted here, stably, as formats::loadSortedTrajectory sorts a file).
+// interpolate_gap: see formats::evaluateRelations (0: off).
 inline RelationsScore scoreRelations(std::vector<formats::StampedPose> trajectory,
-                                     const std::string& relations_path) {
+                                     const std::string& relations_path, Time interpolate_gap = 0) {
   std::stable_sort(trajectory.begin(), trajectory.end(),
                    [](const auto& a, const auto& b) { return a.stamp < b.stamp; });
   const std::vector<formats::Relation> relations = formats::loadRelations(relations_path);
   std::vector<formats::Relation> local;
   std::copy_if(relations.begin(), relations.end(), std::back_inserter(local),
                [](const formats::Relation& r) { return std::abs(r.t2 - r.t1) < kLocalSpan; });
-  return {formats::evaluateRelations(trajectory, relations, kRelationsTolerance),
-          formats::evaluateRelations(trajectory, local, kRelationsTolerance)};
+  return {formats::evaluateRelations(trajectory, relations, kRelationsTolerance, interpolate_gap),
+          formats::evaluateRelations(trajectory, local, kRelationsTolerance, interpolate_gap)};
 }
 
 inline std::vector<formats::StampedPose> trajectoryOf(const std::vector<Ptr<msg::Pose2D>>& poses) {

@@ -6,7 +6,8 @@
 // at t2 in the robot's frame at t1:
 //   1. find the estimated poses P1, P2 whose stamps are nearest t1 and t2, within `tolerance`
 //      (inclusive; of two equally near, the earlier); a relation with either stamp unmatched
-//      is counted in `unmatched` and left out. Every relation stamp of the benchmark files is a
+//      is counted in `unmatched` and left out (or, with interpolate_gap, interpolated between
+//      the poses around it: below). Every relation stamp of the benchmark files is a
 //      scan stamp, so with a pose per scan each matches to the nanosecond (1 ms is the CLI's
 //      default);
 //   2. estimated relation delta = P1^-1 * P2;
@@ -36,7 +37,12 @@ struct RelationsResult {
 };
 
 // `estimate` sorted by stamp (loadSortedTrajectory() gives it so). tolerance in ns (>= 0).
+// interpolate_gap (ns, 0: off): a relation stamp that no pose matches within tolerance takes the
+// pose interpolated (translation linearly, rotation by slerp) between the poses just before and
+// after it, if those are at most interpolate_gap apart; for a run that left scans out (a scan
+// rate perturbation), at the cost of the interpolation's own error on turns.
 RelationsResult evaluateRelations(const std::vector<StampedPose>& estimate,
-                                  const std::vector<Relation>& relations, Time tolerance);
+                                  const std::vector<Relation>& relations, Time tolerance,
+                                  Time interpolate_gap = 0);
 
 }  // namespace strata::formats
