@@ -183,9 +183,8 @@ bool TrajectoryEval::scoreAte(const std::vector<formats::StampedPose>& est, json
 }
 
 bool TrajectoryEval::scoreRelations(const std::vector<formats::StampedPose>& est, json* out) {
-  const formats::RelationsResult r =
-      formats::evaluateRelations(est, relations_, fromSeconds(stamp_tolerance_),
-                                 fromSeconds(interpolate_gap_));
+  const formats::RelationsResult r = formats::evaluateRelations(
+      est, relations_, fromSeconds(stamp_tolerance_), fromSeconds(interpolate_gap_));
   if (r.matched == 0) {
     ctx_->log().warn(
         "{}: not scored: no relation of '{}' matches two of the {} estimated poses within "

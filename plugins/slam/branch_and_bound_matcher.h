@@ -5,7 +5,8 @@
 // section V-D and Algorithm 3. The score of a pose is the mean of the submap's likelihood
 // (LikelihoodField2D, in [0, 1]) at the scan's points; the search finds the best pose on the
 // grid of translations (one cell apart) and rotations (one step moves a point at the
-// scan's 90th-percentile range by about a cell) over the whole window, exactly, without visiting most of it:
+// scan's 90th-percentile range by about a cell) over the whole window, exactly, without visiting
+// most of it:
 //   1. Precomputation (once per submap, PrecomputationStack): for each level h = 0..H, a grid
 //      whose cell (x, y) holds the maximum of the fine likelihood over the 2^h x 2^h cells
 //      [x, x + 2^h) x [y, y + 2^h). Stored as bytes (0..255), as Cartographer does, over the

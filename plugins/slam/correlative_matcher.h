@@ -54,8 +54,8 @@ struct CorrelativeOptions {
   double window_sigmas = 3.0;    // the windows shrink to this many prior standard deviations
   bool refine = true;
   int refine_iterations = 10;
-  double min_score = 0.5;    // mean likelihood of the points near the map's structure
-  double min_overlap = 0.3;  // share of the points that must be near it
+  double min_score = 0.5;                // mean likelihood of the points near the map's structure
+  double min_overlap = 0.3;              // share of the points that must be near it
   double recovery_linear_window = 0.5;   // metres
   double recovery_angular_window = 3.2;  // radians (all headings)
 };

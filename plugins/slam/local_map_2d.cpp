@@ -54,9 +54,8 @@ void LocalMap2D::insertIntoSubmaps(const Keyframe& k) {
     if (i > 0) {
       const Eigen::Vector2d q = all.back();
       const double d2 = (p - q).squaredNorm();
-      const double join = neighborGate(options_.join_distance,
-                                       std::min(k.points[i].norm(), k.points[i - 1].norm()),
-                                       beams, 1);
+      const double join = neighborGate(
+          options_.join_distance, std::min(k.points[i].norm(), k.points[i - 1].norm()), beams, 1);
       if (d2 < join * join && d2 > spacing * spacing) {
         const int steps = static_cast<int>(std::sqrt(d2) / spacing);
         for (int s = 1; s < steps; ++s) all.push_back(q + (p - q) * (double(s) / steps));

@@ -291,9 +291,10 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
                                                 static_cast<std::size_t>(options_.adaptive_min_points));
   if (!odom && !warned_no_odometry_) {
     warned_no_odometry_ = true;
-    ctx_->log().warn("scan at {:.6f}: no odometry received; scans are placed by scan matching "
-                     "alone (constant-velocity and previous-pose predictions) until it comes",
-                     toSeconds(scan.header.stamp));
+    ctx_->log().warn(
+        "scan at {:.6f}: no odometry received; scans are placed by scan matching "
+        "alone (constant-velocity and previous-pose predictions) until it comes",
+        toSeconds(scan.header.stamp));
   }
   const Pose2d odom_pose = odom.value_or(last_odom_.value_or(Pose2d{}));
   const Pose2d delta = last_odom_ ? last_odom_->inverse() * odom_pose : Pose2d{};
@@ -309,9 +310,9 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
   const Pose2d moved = ref_odom_ && !stale ? ref_odom_->inverse() * odom_pose : delta;
   const double since =
       ref_stamp_ ? std::max(0.0, toSeconds(scan.header.stamp - *ref_stamp_)) : 0.0;
-  const bool jump = odom && ref_odom_ && !stale &&
-                    isOdometryJump(std::hypot(moved.x, moved.y), moved.theta, since,
-                                   options_.odometry_jump);
+  const bool jump =
+      odom && ref_odom_ && !stale &&
+      isOdometryJump(std::hypot(moved.x, moved.y), moved.theta, since, options_.odometry_jump);
   if (jump) jumps_->add();
   // A gap in time: the scan comes more than 3 usual intervals after the previous one.
   const double dt = last_stamp_ ? toSeconds(scan.header.stamp - *last_stamp_) : 0.0;
@@ -327,10 +328,10 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
       p.prediction = prediction;
       p.sigma_xy = options_.motion_sigma_xy[0] +
                    scale * options_.motion_sigma_xy[1] * std::hypot(motion.x, motion.y);
-      p.sigma_theta = options_.motion_sigma_theta[0] +
-                      scale * (options_.motion_sigma_theta[1] * std::abs(motion.theta) +
-                               options_.motion_sigma_theta_per_metre *
-                                   std::hypot(motion.x, motion.y));
+      p.sigma_theta =
+          options_.motion_sigma_theta[0] +
+          scale * (options_.motion_sigma_theta[1] * std::abs(motion.theta) +
+                   options_.motion_sigma_theta_per_metre * std::hypot(motion.x, motion.y));
       if (jittered) {
         // The odometry delta of a scan whose stamp was jittered is a guess: let the scan speak.
         p.sigma_xy = std::max(p.sigma_xy, options_.jitter_sigma_xy);
@@ -338,9 +339,10 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
       }
       return p;
     };
-    MotionPrior from_odometry = motionPrior(
-        stale ? *last_pose_ : ref_pose_ ? *ref_pose_ * (unseen.inverse() * moved) : odom_pose,
-        moved, 1.0);
+    MotionPrior from_odometry = motionPrior(stale       ? *last_pose_
+                                            : ref_pose_ ? *ref_pose_ * (unseen.inverse() * moved)
+                                                        : odom_pose,
+                                            moved, 1.0);
     // Constant velocity over the time since the previous scan (the ratio of the intervals, at
     // most 3; 1 where the stamps cannot say: bursts, jitter).
     double ratio = 1.0;
@@ -359,8 +361,8 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
     } else if (stale) {
       predictions = {{kPrevious, from_odometry}, {kVelocity, from_velocity}};
     } else {
-      predictions = {{kOdometry, from_odometry}, {kVelocity, from_velocity},
-                     {kPrevious, from_previous}};
+      predictions = {
+          {kOdometry, from_odometry}, {kVelocity, from_velocity}, {kPrevious, from_previous}};
     }
   } else {
     MotionPrior first;
@@ -412,10 +414,10 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
       won_[winner]->add();
     }
     if (jump && jumps_->value() <= 3) {
-      ctx_->log().warn("scan at {:.6f}: odometry jumped by ({:.3f} m, {:.3f} m, {:.3f} rad) since "
-                       "the last reading; the scan chose the {} prediction",
-                       toSeconds(scan.header.stamp), moved.x, moved.y, moved.theta,
-                       kPredictionNames[winner]);
+      ctx_->log().warn(
+          "scan at {:.6f}: odometry jumped by ({:.3f} m, {:.3f} m, {:.3f} rad) since "
+          "the last reading; the scan chose the {} prediction",
+          toSeconds(scan.header.stamp), moved.x, moved.y, moved.theta, kPredictionNames[winner]);
     }
     out->pose = chosen.prediction;
     if (best->ok) {
@@ -440,10 +442,11 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
         resets_->add();
         consecutive_rejections_ = 0;
         inserted = true;  // the scan at its prediction starts the new map
-        ctx_->log().warn("scan at {:.6f}: {} matches in a row rejected and no relocalisation "
-                         "within +-{} m: the local map restarts here",
-                         toSeconds(scan.header.stamp), options_.max_consecutive_rejections,
-                         options_.relocalise_window[0]);
+        ctx_->log().warn(
+            "scan at {:.6f}: {} matches in a row rejected and no relocalisation "
+            "within +-{} m: the local map restarts here",
+            toSeconds(scan.header.stamp), options_.max_consecutive_rejections,
+            options_.relocalise_window[0]);
       }
       if (rejected_->value() <= 5) {
         ctx_->log().debug("scan at {:.6f}: match rejected ({}), {}", toSeconds(scan.header.stamp),
@@ -523,23 +526,26 @@ void ScanMatchingStage::report() {
   ctx_->metric("unmatched_share", share);
   ctx_->metric("odd_odometry_share", odd);
   ctx_->metric("relocalisations", static_cast<double>(relocalisations_->value()));
-  ctx_->log().info("{} scans: {} matches rejected, {} relocalised, {} local-map restarts, {} with "
-                   "too few points; {:.1f} % of the {:.1f} m driven rests on predictions the scan "
-                   "did not confirm",
-                   scans_->value(), rejected_->value(), relocalisations_->value(),
-                   resets_->value(), too_few_->value(), 100.0 * share, distance_);
+  ctx_->log().info(
+      "{} scans: {} matches rejected, {} relocalised, {} local-map restarts, {} with "
+      "too few points; {:.1f} % of the {:.1f} m driven rests on predictions the scan "
+      "did not confirm",
+      scans_->value(), rejected_->value(), relocalisations_->value(), resets_->value(),
+      too_few_->value(), 100.0 * share, distance_);
   if (share > options_.divergence_warn_share || resets_->value() > 0) {
-    ctx_->log().warn("the trajectory may have diverged: {:.1f} % of the distance driven was not "
-                     "confirmed by a scan match (warning level {:.1f} %, divergence_warn_share) "
-                     "and the local map restarted {} times",
-                     100.0 * share, 100.0 * options_.divergence_warn_share, resets_->value());
+    ctx_->log().warn(
+        "the trajectory may have diverged: {:.1f} % of the distance driven was not "
+        "confirmed by a scan match (warning level {:.1f} %, divergence_warn_share) "
+        "and the local map restarted {} times",
+        100.0 * share, 100.0 * options_.divergence_warn_share, resets_->value());
   }
   if (odd > options_.odd_warn_share) {
-    ctx_->log().warn("odometry looked odd (stale, jumping, missing, late) at {:.1f} % of the scans "
-                     "(warning level {:.1f} %, odd_warn_share): there the scans alone placed the "
-                     "robot, and the trajectory may have diverged; a log whose messages are out of "
-                     "order (more than odom_lookup can tell from jittered stamps) looks like this",
-                     100.0 * odd, 100.0 * options_.odd_warn_share);
+    ctx_->log().warn(
+        "odometry looked odd (stale, jumping, missing, late) at {:.1f} % of the scans "
+        "(warning level {:.1f} %, odd_warn_share): there the scans alone placed the "
+        "robot, and the trajectory may have diverged; a log whose messages are out of "
+        "order (more than odom_lookup can tell from jittered stamps) looks like this",
+        100.0 * odd, 100.0 * options_.odd_warn_share);
   }
 }
 

@@ -29,13 +29,13 @@
 //   (laser_pose), thinned by a voxel filter of voxel_size, coarsened up to adaptive_max_voxel
 //   while at least adaptive_min_points remain (adaptiveVoxelFilter: a dense scan costs what a
 //   sparse one does). A keyframe keeps its points in beam order, thinned only when it has more
-//   than keyframe_min_points (adaptiveThin: the first point per cell, at least that many left). Fewer than min_points points: the
-//   prediction is the pose (counter "scans_too_few_points"). Otherwise the matcher runs; a
-//   rejected match also falls back to the prediction (counter "matches_rejected"). Matched
-//   scans are offered to the local map (LocalMap2D's keyframe policy; counter "keyframes").
-//   After max_consecutive_rejections rejected matches in a row, the local map restarts from
-//   the current scan at its predicted pose (counter "local_map_resets"): a map the robot has
-//   left, or that a bad match spoiled, would otherwise reject every scan from then on.
+//   than keyframe_min_points (adaptiveThin: the first point per cell, at least that many left).
+//   Fewer than min_points points: the prediction is the pose (counter "scans_too_few_points").
+//   Otherwise the matcher runs; a rejected match also falls back to the prediction (counter
+//   "matches_rejected"). Matched scans are offered to the local map (LocalMap2D's keyframe policy;
+//   counter "keyframes"). After max_consecutive_rejections rejected matches in a row, the local map
+//   restarts from the current scan at its predicted pose (counter "local_map_resets"): a map the
+//   robot has left, or that a bad match spoiled, would otherwise reject every scan from then on.
 // - odom_lookup "arrival" (for logs whose stamps cannot be trusted but whose order can, as
 //   Intel's: its scan and odometry stamps both jitter, while in bag order each scan follows
 //   its odometry message within a millisecond): the odometry of a scan is the last odometry
@@ -198,7 +198,7 @@ class ScanMatchingStage : public Stage {
                    bool clamped);
   // Recovery: a wide branch-and-bound search around prior.prediction, then the matcher from it.
   std::optional<MatchResult> relocalise(const Points2d& points, const MotionPrior& prior);
-  void report();  // the divergence report (see the contract)
+  void report();                    // the divergence report (see the contract)
   Pose2d odomAt(Time stamp) const;  // within the buffer: smoothed, or interpolated
 
   StageContext* ctx_ = nullptr;

@@ -58,15 +58,21 @@ int evalRelations(const std::string& est_path, const std::string& gt_path, const
                      " s (are the stamps the scans' own?)");
   }
   if (args.json) {
-    const json out = {
-        {"metric", "relations"},           {"estimate", est_path},
-        {"ground_truth", gt_path},         {"poses", estimate.size()},
-        {"relations", r.relations},        {"n", r.matched},
-        {"unmatched", r.unmatched},        {"stamp_tolerance_s", args.stamp_tolerance},
-        {"interpolate_gap_s", args.interpolate_gap},
-        {"trans_mean_m", r.trans_mean},    {"trans_std_m", r.trans_std},
-        {"trans_max_m", r.trans_max},      {"rot_mean_deg", r.rot_mean * kDeg},
-        {"rot_std_deg", r.rot_std * kDeg}, {"rot_max_deg", r.rot_max * kDeg}};
+    const json out = {{"metric", "relations"},
+                      {"estimate", est_path},
+                      {"ground_truth", gt_path},
+                      {"poses", estimate.size()},
+                      {"relations", r.relations},
+                      {"n", r.matched},
+                      {"unmatched", r.unmatched},
+                      {"stamp_tolerance_s", args.stamp_tolerance},
+                      {"interpolate_gap_s", args.interpolate_gap},
+                      {"trans_mean_m", r.trans_mean},
+                      {"trans_std_m", r.trans_std},
+                      {"trans_max_m", r.trans_max},
+                      {"rot_mean_deg", r.rot_mean * kDeg},
+                      {"rot_std_deg", r.rot_std * kDeg},
+                      {"rot_max_deg", r.rot_max * kDeg}};
     std::printf("%s\n", out.dump().c_str());
     return 0;
   }

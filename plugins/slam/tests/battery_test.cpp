@@ -1,10 +1,10 @@
 // The perturbed-log battery of issue #24, its cheap cases: MIT CSAIL (1,988 scans) perturbed by
 // perturb.laser_odom (the stage the sweep uses, plugins/perturb), each front end with
 // slam.pose_graph behind it, scored with the relations metric against the unperturbed log's
-// relations (where a scan was dropped, its pose is interpolated between the two around it). A case passes within 1.5x of the
-// clean run's error, or within 0.05 m where 1.5x is smaller (today: 0.05 m for both front
-// ends). The whole battery, Intel included, is `strata sweep sweeps/slam_battery.yaml`
-// (README); Intel at one scan in eight is here too, as the sparsest case.
+// relations (where a scan was dropped, its pose is interpolated between the two around it). A case
+// passes within 1.5x of the clean run's error, or within 0.05 m where 1.5x is smaller (today: 0.05
+// m for both front ends). The whole battery, Intel included, is `strata sweep
+// sweeps/slam_battery.yaml` (README); Intel at one scan in eight is here too, as the sparsest case.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -79,15 +79,16 @@ Outcome run(const char* name, const std::vector<Delivery>& log, const std::strin
   o.error = e.all.trans_mean;
   o.rejected = front.counter("matches_rejected");
   o.resets = front.counter("local_map_resets");
-  std::printf("%s: %.4f m over %zu relations (%zu left out); rejected %lld, restarts %lld, "
-              "checked %lld (odometry %lld, velocity %lld, previous %lld), relocalised %lld\n",
-              name, o.error, e.all.matched, e.all.unmatched, static_cast<long long>(o.rejected),
-              static_cast<long long>(o.resets),
-              static_cast<long long>(front.counter("predictions_checked")),
-              static_cast<long long>(front.counter("prediction_odometry")),
-              static_cast<long long>(front.counter("prediction_velocity")),
-              static_cast<long long>(front.counter("prediction_previous")),
-              static_cast<long long>(front.counter("relocalisations")));
+  std::printf(
+      "%s: %.4f m over %zu relations (%zu left out); rejected %lld, restarts %lld, "
+      "checked %lld (odometry %lld, velocity %lld, previous %lld), relocalised %lld\n",
+      name, o.error, e.all.matched, e.all.unmatched, static_cast<long long>(o.rejected),
+      static_cast<long long>(o.resets),
+      static_cast<long long>(front.counter("predictions_checked")),
+      static_cast<long long>(front.counter("prediction_odometry")),
+      static_cast<long long>(front.counter("prediction_velocity")),
+      static_cast<long long>(front.counter("prediction_previous")),
+      static_cast<long long>(front.counter("relocalisations")));
   return o;
 }
 
@@ -132,7 +133,7 @@ void checkCase(const char* name, const nlohmann::json& perturbation) {
   EXPECT_LE(o.resets, perturbation.value("keep_every_scan", 1) >= 8 ? 1 : 0) << name;
 }
 
-#define BATTERY_CASE(Name, params)                                                   \
+#define BATTERY_CASE(Name, params)                                                         \
   TEST(MitCsailBattery, Correlative##Name) { checkCase<CorrelativeStage>(#Name, params); } \
   TEST(MitCsailBattery, Icp##Name) { checkCase<IcpStage>(#Name, params); }
 

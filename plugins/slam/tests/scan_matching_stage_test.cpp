@@ -371,7 +371,9 @@ void checkUpsideDownLaser() {
   }
 }
 
-TEST(CorrelativeStage, UpsideDownLaserGivesTheSamePoses) { checkUpsideDownLaser<CorrelativeStage>(); }
+TEST(CorrelativeStage, UpsideDownLaserGivesTheSamePoses) {
+  checkUpsideDownLaser<CorrelativeStage>();
+}
 TEST(IcpStage, UpsideDownLaserGivesTheSamePoses) { checkUpsideDownLaser<IcpStage>(); }
 
 // A kidnap: the robot pushed 0.6 m sideways between two scans, odometry unaware. The match from
@@ -396,8 +398,8 @@ void checkKidnap() {
   // Every scan from the third after the push on is back within 3 cm.
   double worst = 0.0;
   for (std::size_t i = 23; i < poses.size(); ++i) {
-    worst = std::max(worst, std::hypot(poses[i]->pose.x - d.truth[i].x,
-                                       poses[i]->pose.y - d.truth[i].y));
+    worst = std::max(worst,
+                     std::hypot(poses[i]->pose.x - d.truth[i].x, poses[i]->pose.y - d.truth[i].y));
   }
   EXPECT_LT(worst, 0.03);
 }
