@@ -48,6 +48,22 @@ class PrecomputationStack {
   // before the first, whose span still reaches the grid, reads the first cell's value, the
   // maximum over a span that holds its own, so it is still an upper bound.
   std::uint8_t at(int h, int x, int y) const {
+    if (static_cast<unsigned>(x) < static_cast<unsigned>(width_) &&
+        static_cast<unsigned>(y) < static_cast<unsigned>(height_)) {
+      return grids_[static_cast<std::size_t>(h)][static_cast<std::size_t>(y) * width_ + x];
+    }
+    return outside(h, x, y);
+  }
+  std::size_t bytes() const;
+
+ private:
+  double resolution_ = 0.05;
+  Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();
+  int width_ = 0, height_ = 0;
+  std::vector<std::vector<std::uint8_t>> grids_;
+
+  // at() off the grid (the rare case: kept out of the hot path).
+  std::uint8_t outside(int h, int x, int y) const {
     if (x < 0) {
       if (x <= -(1 << h)) return 0;
       x = 0;
@@ -59,13 +75,6 @@ class PrecomputationStack {
     if (x >= width_ || y >= height_) return 0;
     return grids_[static_cast<std::size_t>(h)][static_cast<std::size_t>(y) * width_ + x];
   }
-  std::size_t bytes() const;
-
- private:
-  double resolution_ = 0.05;
-  Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();
-  int width_ = 0, height_ = 0;
-  std::vector<std::vector<std::uint8_t>> grids_;
 };
 
 struct BranchAndBoundOptions {

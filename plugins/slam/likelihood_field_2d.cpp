@@ -27,11 +27,9 @@ void LikelihoodField2D::cover(const Eigen::Vector2d& lo, const Eigen::Vector2d& 
       cell_hi.y() < oy + height_) {
     return;
   }
-  // Grow by a slack of 64 cells on every side, so that a map that keeps growing does not copy
-  // the grid on every insertion.
-  constexpr int kSlack = 64;
-  int nx0 = cell_lo.x() - kSlack, ny0 = cell_lo.y() - kSlack;
-  int nx1 = cell_hi.x() + kSlack, ny1 = cell_hi.y() + kSlack;
+  // Grow by slack_ cells on every side (kGrowthSlack; none for build()).
+  int nx0 = cell_lo.x() - slack_, ny0 = cell_lo.y() - slack_;
+  int nx1 = cell_hi.x() + slack_, ny1 = cell_hi.y() + slack_;
   if (width_ > 0) {
     nx0 = std::min(nx0, ox);
     ny0 = std::min(ny0, oy);

@@ -38,10 +38,14 @@ class LikelihoodField2D {
  public:
   void reset(double resolution, double sigma, int coarse_factor, double margin);
   void insert(const std::vector<Eigen::Vector2d>& points);
+  // One insertion into an empty field, covering the points (and the margin) exactly: no slack
+  // for growth (a field built once, as slam.pose_graph's refinement fields are).
   void build(const std::vector<Eigen::Vector2d>& points, double resolution, double sigma,
              int coarse_factor, double margin) {
     reset(resolution, sigma, coarse_factor, margin);
+    slack_ = 0;
     insert(points);
+    slack_ = kGrowthSlack;
   }
 
   bool empty() const { return width_ == 0; }
@@ -83,6 +87,10 @@ class LikelihoodField2D {
                           Eigen::Vector2d* gradient) const;
 
   double cap_ = 9.0 * 0.05 * 0.05;
+  // Cells added on every side when the field grows, so that a map that keeps growing does not
+  // copy the grid on every insertion.
+  static constexpr int kGrowthSlack = 64;
+  int slack_ = kGrowthSlack;
   std::vector<float> fine_;
   std::vector<float> pooled_;
   std::vector<float> sq_dist_;

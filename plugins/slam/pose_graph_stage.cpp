@@ -244,7 +244,7 @@ const LikelihoodField2D& PoseGraphStage::refineField(std::size_t si) {
   for (auto& [index, field] : refine_fields_) {
     if (index == si) return field;
   }
-  constexpr std::size_t kCached = 8;
+  constexpr std::size_t kCached = 4;
   if (refine_fields_.size() >= kCached) refine_fields_.pop_front();
   refine_fields_.emplace_back(si, LikelihoodField2D());
   LikelihoodField2D& field = refine_fields_.back().second;
