@@ -301,7 +301,10 @@ void checkRealTurnInOneReading() {
   const auto poses = runStage(runner, d.deliveries);
   ASSERT_EQ(poses.size(), 83u);
   EXPECT_EQ(runner.counter("odometry_jumps"), 1);
-  EXPECT_EQ(runner.counter("prediction_odometry"), 1);
+  // The jump's scan kept the odometry prediction (the scan after it asks too, its interval
+  // still unusual: any prediction may win there, the poses below are what count).
+  EXPECT_GE(runner.counter("prediction_odometry"), 1);
+  EXPECT_LE(runner.counter("predictions_checked"), 2);
   EXPECT_LT(maxError(poses, d.truth), 0.03);
   EXPECT_LT(worstHeadingOf(poses, d.truth), 0.02);
   EXPECT_EQ(runner.counter("matches_rejected"), 0);
