@@ -323,15 +323,14 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
   // The predictions (see the contract), in the order in which they win ties.
   std::vector<std::pair<Prediction, MotionPrior>> predictions;
   if (last_pose_) {
-    const auto motionPrior = [&](const Pose2d& prediction, const Pose2d& motion, double scale) {
+    const auto motionPrior = [&](const Pose2d& prediction, const Pose2d& motion) {
       MotionPrior p;
       p.prediction = prediction;
       p.sigma_xy = options_.motion_sigma_xy[0] +
-                   scale * options_.motion_sigma_xy[1] * std::hypot(motion.x, motion.y);
-      p.sigma_theta =
-          options_.motion_sigma_theta[0] +
-          scale * (options_.motion_sigma_theta[1] * std::abs(motion.theta) +
-                   options_.motion_sigma_theta_per_metre * std::hypot(motion.x, motion.y));
+                   options_.motion_sigma_xy[1] * std::hypot(motion.x, motion.y);
+      p.sigma_theta = options_.motion_sigma_theta[0] +
+                      options_.motion_sigma_theta[1] * std::abs(motion.theta) +
+                      options_.motion_sigma_theta_per_metre * std::hypot(motion.x, motion.y);
       if (jittered) {
         // The odometry delta of a scan whose stamp was jittered is a guess: let the scan speak.
         p.sigma_xy = std::max(p.sigma_xy, options_.jitter_sigma_xy);
@@ -342,7 +341,7 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
     MotionPrior from_odometry = motionPrior(stale       ? *last_pose_
                                             : ref_pose_ ? *ref_pose_ * (unseen.inverse() * moved)
                                                         : odom_pose,
-                                            moved, 1.0);
+                                            moved);
     // Constant velocity over the time since the previous scan (the ratio of the intervals, at
     // most 3; 1 where the stamps cannot say: bursts, jitter).
     double ratio = 1.0;
@@ -351,7 +350,7 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
     }
     const Pose2d velocity = last_motion_ ? scaled(*last_motion_, ratio) : Pose2d{};
     // The previous pose is off by as much as the robot may have moved: the whole motion is 1 sigma.
-    MotionPrior from_velocity = motionPrior(*last_pose_ * velocity, velocity, 1.0);
+    MotionPrior from_velocity = motionPrior(*last_pose_ * velocity, velocity);
     MotionPrior from_previous = from_velocity;
     from_previous.prediction = *last_pose_;
     from_previous.sigma_xy += std::hypot(velocity.x, velocity.y);

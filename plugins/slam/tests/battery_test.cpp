@@ -21,12 +21,8 @@
 namespace strata::slam {
 namespace {
 
-namespace fs = std::filesystem;
 using namespace strata::slam::testing;
 using strata::testing::StageRunner;
-
-#define SKIP_WITHOUT(path) \
-  if (!fs::exists(path)) GTEST_SKIP() << "data not found: " << (path)
 
 // The log through perturb.laser_odom, in the order it emits (one message per input, none held:
 // no shuffle_window here).
@@ -92,15 +88,11 @@ Outcome run(const char* name, const std::vector<Delivery>& log, const std::strin
   return o;
 }
 
-const std::vector<Delivery>& mitCsail() {
-  static const std::vector<Delivery> d = readCarmen(STRATA_MIT_CSAIL_CLF);
-  return d;
-}
-
 // Clean runs of both front ends, once per binary.
 template <class StageT>
 const Outcome& clean() {
-  static const Outcome o = run<StageT>("mit-csail clean", mitCsail(), STRATA_MIT_CSAIL_RELATIONS);
+  static const Outcome o =
+      run<StageT>("mit-csail clean", mitCsailLog(), STRATA_MIT_CSAIL_RELATIONS);
   return o;
 }
 
@@ -124,7 +116,7 @@ void checkCase(const char* name, const nlohmann::json& perturbation) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
   const double ref = reference<StageT>(perturbation);
   const double bound = std::max(1.5 * ref, 0.05);
-  const auto log = perturbed(mitCsail(), perturbation);
+  const auto log = perturbed(mitCsailLog(), perturbation);
   const Outcome o = run<StageT>(name, log, STRATA_MIT_CSAIL_RELATIONS);
   std::printf("%s: reference %.4f m, bound %.4f m\n", name, ref, bound);
   EXPECT_LT(o.error, bound) << name << " " << perturbation.dump();
@@ -162,8 +154,7 @@ TEST(IntelBattery, CorrelativeOneScanInEight) {
 #ifndef NDEBUG
   GTEST_SKIP() << "Debug build: the Intel log runs in an optimised build";
 #endif
-  static const std::vector<Delivery> intel = readRosbag(STRATA_INTEL_BAG);
-  const auto log = perturbed(intel, {{"keep_every_scan", 8}});
+  const auto log = perturbed(intelLog(), {{"keep_every_scan", 8}});
   const Outcome o = run<CorrelativeStage>("intel 1 in 8", log, STRATA_INTEL_RELATIONS);
   // The clean run's 0.0188 m (README) thinned alike scores more than 0.05 m where interpolated
   // across Intel's jittered stamps, so the bound is the floor: 0.05 m over the relations whose

@@ -28,12 +28,8 @@
 namespace strata::slam {
 namespace {
 
-namespace fs = std::filesystem;
 using namespace strata::slam::testing;
 using strata::testing::StageRunner;
-
-#define SKIP_WITHOUT(path) \
-  if (!fs::exists(path)) GTEST_SKIP() << "data not found: " << (path)
 
 // The whole Intel log takes 10-45 s per matcher with optimisation, minutes without: in a Debug
 // build its figures come from slam_bench and pipelines/intel_slam.yaml instead.
@@ -42,15 +38,6 @@ using strata::testing::StageRunner;
 #else
 #define SKIP_IN_DEBUG() GTEST_SKIP() << "Debug build: run the Intel log with an optimised build"
 #endif
-
-const std::vector<Delivery>& mitCsail() {
-  static const std::vector<Delivery> d = readCarmen(STRATA_MIT_CSAIL_CLF);
-  return d;
-}
-const std::vector<Delivery>& intel() {
-  static const std::vector<Delivery> d = readRosbag(STRATA_INTEL_BAG);
-  return d;
-}
 
 constexpr double kDeg = 180.0 / M_PI;
 
@@ -120,7 +107,7 @@ RelationsScore runWithLoopClosure(const char* name, const std::vector<Delivery>&
 TEST(IntelLoopClosure, CorrelativeBelowCartographer) {
   SKIP_WITHOUT(STRATA_INTEL_BAG);
   SKIP_IN_DEBUG();
-  const auto e = runWithLoopClosure<CorrelativeStage>("intel slam.correlative", intel(),
+  const auto e = runWithLoopClosure<CorrelativeStage>("intel slam.correlative", intelLog(),
                                                       STRATA_INTEL_RELATIONS);
   EXPECT_LT(e.all.trans_mean, 0.025);
   EXPECT_LT(e.all.trans_mean, 0.0229);
@@ -130,7 +117,7 @@ TEST(IntelLoopClosure, CorrelativeBelowCartographer) {
 // MIT CSAIL: 0.0289 m with these defaults (0.0301 before odom_smoothing).
 TEST(MitCsailLoopClosure, CorrelativeAtTheTargetAndBelowCartographer) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
-  const auto e = runWithLoopClosure<CorrelativeStage>("mit-csail slam.correlative", mitCsail(),
+  const auto e = runWithLoopClosure<CorrelativeStage>("mit-csail slam.correlative", mitCsailLog(),
                                                       STRATA_MIT_CSAIL_RELATIONS);
   EXPECT_LT(e.all.trans_mean, 0.030);
   EXPECT_LT(e.all.trans_mean, 0.0319);
@@ -139,13 +126,13 @@ TEST(MitCsailLoopClosure, CorrelativeAtTheTargetAndBelowCartographer) {
 TEST(MitCsailLoopClosure, IcpAtTheTarget) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
   const auto e =
-      runWithLoopClosure<IcpStage>("mit-csail slam.icp", mitCsail(), STRATA_MIT_CSAIL_RELATIONS);
+      runWithLoopClosure<IcpStage>("mit-csail slam.icp", mitCsailLog(), STRATA_MIT_CSAIL_RELATIONS);
   EXPECT_LT(e.all.trans_mean, 0.030);
 }
 
 TEST(MitCsail, CorrelativeRelationsError) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
-  const auto e = runOnLog<CorrelativeStage>("mit-csail slam.correlative", mitCsail(),
+  const auto e = runOnLog<CorrelativeStage>("mit-csail slam.correlative", mitCsailLog(),
                                             STRATA_MIT_CSAIL_RELATIONS);
   EXPECT_LT(e.local.trans_mean, 0.035);
   EXPECT_LT(e.all.trans_mean, 0.106);
@@ -153,7 +140,8 @@ TEST(MitCsail, CorrelativeRelationsError) {
 
 TEST(MitCsail, IcpRelationsError) {
   SKIP_WITHOUT(STRATA_MIT_CSAIL_CLF);
-  const auto e = runOnLog<IcpStage>("mit-csail slam.icp", mitCsail(), STRATA_MIT_CSAIL_RELATIONS);
+  const auto e =
+      runOnLog<IcpStage>("mit-csail slam.icp", mitCsailLog(), STRATA_MIT_CSAIL_RELATIONS);
   EXPECT_LT(e.local.trans_mean, 0.035);
   EXPECT_LT(e.all.trans_mean, 0.106);
 }
@@ -177,7 +165,7 @@ TEST(Intel, CorrelativeRelationsError) {
   SKIP_WITHOUT(STRATA_INTEL_BAG);
   SKIP_IN_DEBUG();
   const auto e =
-      runOnLog<CorrelativeStage>("intel slam.correlative", intel(), STRATA_INTEL_RELATIONS,
+      runOnLog<CorrelativeStage>("intel slam.correlative", intelLog(), STRATA_INTEL_RELATIONS,
                                  {{"odom_lookup", "arrival"}});  // as pipelines/intel_slam.yaml
   EXPECT_LT(e.local.trans_mean, 0.02);
   EXPECT_LT(e.all.trans_mean, 0.15);
@@ -186,7 +174,7 @@ TEST(Intel, CorrelativeRelationsError) {
 TEST(Intel, IcpRelationsError) {
   SKIP_WITHOUT(STRATA_INTEL_BAG);
   SKIP_IN_DEBUG();
-  const auto e = runOnLog<IcpStage>("intel slam.icp", intel(), STRATA_INTEL_RELATIONS,
+  const auto e = runOnLog<IcpStage>("intel slam.icp", intelLog(), STRATA_INTEL_RELATIONS,
                                     {{"odom_lookup", "arrival"}});
   EXPECT_LT(e.local.trans_mean, 0.02);
   EXPECT_LT(e.all.trans_mean, 0.15);
@@ -196,13 +184,13 @@ TEST(Intel, OdometryAloneIsWorse) {
   SKIP_WITHOUT(STRATA_INTEL_BAG);
   std::vector<formats::StampedPose> odom;
   PoseBuffer buffer;
-  for (const auto& d : intel()) {
+  for (const auto& d : intelLog()) {
     if (d.port == "odom") {
       buffer.add(d.message->header.stamp,
                  std::static_pointer_cast<const msg::Odometry>(d.message)->pose);
     }
   }
-  for (const auto& d : intel()) {
+  for (const auto& d : intelLog()) {
     if (d.port == "scan") {
       if (auto p = buffer.at(d.message->header.stamp))
         odom.push_back(stampedPose(d.message->header.stamp, *p));

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <iterator>
 #include <limits>
 #include <memory>
@@ -18,8 +19,8 @@
 #include <vector>
 
 #include "carmen_driver.h"
-#include "rosbag_driver.h"
 #include "pose_graph_stage.h"
+#include "rosbag_driver.h"
 #include "scan_matching_stage.h"
 #include "strata/formats/relations.h"
 #include "strata/formats/relations_metric.h"
@@ -181,6 +182,23 @@ inline std::vector<Delivery> readRosbag(const std::string& path) {
   return playDriver<drivers::RosbagDriver>(
       {{"path", path}}, {drivers::RosbagDriver::kImage.name, drivers::RosbagDriver::kTf.name});
 }
+
+// The two benchmark logs, each read once per binary (the paths are the slam tests' compile
+// definitions), and the skip of a test whose data is absent.
+#ifdef STRATA_MIT_CSAIL_CLF
+inline const std::vector<Delivery>& mitCsailLog() {
+  static const std::vector<Delivery> d = readCarmen(STRATA_MIT_CSAIL_CLF);
+  return d;
+}
+#endif
+#ifdef STRATA_INTEL_BAG
+inline const std::vector<Delivery>& intelLog() {
+  static const std::vector<Delivery> d = readRosbag(STRATA_INTEL_BAG);
+  return d;
+}
+#endif
+#define SKIP_WITHOUT(path) \
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "data not found: " << (path)
 
 // The relations metric of the SLAM figures: formats::evaluateRelations, the code behind
 // `strata eval traj EST GT.relations`, with the CLI's default 1 ms stamp tolerance, over every
