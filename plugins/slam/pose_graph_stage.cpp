@@ -128,23 +128,43 @@ void PoseGraphStage::configure(StageContext& ctx) {
 }
 
 void PoseGraphStage::process(const Input& input) {
-  if (Ptr<msg::LaserScan> s = input.get(scan_in_)) scans_waiting_.push_back(std::move(s));
+  if (Ptr<msg::LaserScan> s = input.get(scan_in_)) {
+    newest_scan_ = newest_scan_ ? std::max(*newest_scan_, s->header.stamp) : s->header.stamp;
+    scans_waiting_.push_back(std::move(s));
+  }
   if (Ptr<msg::Pose2D> p = input.get(pose_in_)) poses_waiting_.push_back(std::move(p));
-  while (!scans_waiting_.empty() && !poses_waiting_.empty()) {
-    const Ptr<msg::LaserScan> scan = std::move(scans_waiting_.front());
-    const Ptr<msg::Pose2D> pose = std::move(poses_waiting_.front());
-    scans_waiting_.pop_front();
-    poses_waiting_.pop_front();
-    if (scan->header.stamp != pose->header.stamp) {
+  pairWaiting(false);
+}
+
+void PoseGraphStage::pairWaiting(bool finishing) {
+  while (!poses_waiting_.empty()) {
+    const Time stamp = poses_waiting_.front()->header.stamp;
+    // The pose's scan is the first waiting scan of its stamp: the front one, unless the front
+    // end put the scans back in stamp order (see the contract).
+    const auto it = std::find_if(scans_waiting_.begin(), scans_waiting_.end(),
+                                 [&](const auto& s) { return s->header.stamp == stamp; });
+    if (it == scans_waiting_.end()) {
+      if (!finishing && !(newest_scan_ && *newest_scan_ > stamp + kPairWindow)) return;
       mismatched_->add();
       if (mismatched_->value() <= 3) {
-        ctx_->log().warn("scan at {:.6f} paired with a pose stamped {:.6f}: is `pose` the front "
-                         "end that matched `scan`? pair skipped",
-                         toSeconds(scan->header.stamp), toSeconds(pose->header.stamp));
+        ctx_->log().warn(
+            "the pose stamped {:.6f} has no scan of its stamp (scans have reached "
+            "{:.6f}): is `pose` the front end that matched `scan`? pair skipped",
+            toSeconds(stamp), newest_scan_ ? toSeconds(*newest_scan_) : 0.0);
       }
+      poses_waiting_.pop_front();
       continue;
     }
+    const Ptr<msg::LaserScan> scan = std::move(*it);
+    scans_waiting_.erase(it);
+    const Ptr<msg::Pose2D> pose = std::move(poses_waiting_.front());
+    poses_waiting_.pop_front();
     processPair(*scan, *pose);
+    // A scan stamped this far before a paired pose will not get its own.
+    while (!scans_waiting_.empty() && scans_waiting_.front()->header.stamp + kPairWindow < stamp) {
+      scans_waiting_.pop_front();
+      ++scans_unpaired_;
+    }
   }
 }
 
@@ -376,9 +396,11 @@ void PoseGraphStage::writeConstraints() const {
 
 void PoseGraphStage::finish() {
   if (ctx_ == nullptr) return;
-  if (!scans_waiting_.empty() || !poses_waiting_.empty()) {
-    ctx_->log().warn("{} scans and {} poses were left without their pair",
-                     scans_waiting_.size(), poses_waiting_.size());
+  pairWaiting(true);
+  scans_unpaired_ += scans_waiting_.size();
+  scans_waiting_.clear();
+  if (scans_unpaired_ > 0) {
+    ctx_->log().warn("{} scans were left without a pose of their stamp", scans_unpaired_);
   }
   optimize(options_.max_iterations_final);
   writeConstraints();

@@ -5,11 +5,13 @@
 // SLAM behind it).
 //
 // Contract
-// - Inputs: `scan` (LaserScan) and `pose` (Pose2D, the front end's, one per scan in scan
-//   order, stamped with the scan's stamp: the front ends' contract). The i-th pose belongs to
-//   the i-th scan whatever the stamps (they may jitter or repeat); a pose whose stamp is not
-//   its scan's is a wiring error: the pair is skipped with a warning (counter
-//   "pairs_mismatched").
+// - Inputs: `scan` (LaserScan) and `pose` (Pose2D, the front end's, one per scan, stamped with
+//   the scan's stamp: the front ends' contract). A pose belongs to the first scan waiting with
+//   its stamp: the scans' order where the front end kept it (stamps may jitter or repeat), stamp
+//   order where it put a shuffled log back in order (odom_lookup, reorder_window). A pose whose
+//   scan has not come while scans stamped more than kPairWindow (2 s) after it have is a wiring
+//   error: the pose is skipped with a warning (counter "pairs_mismatched"); a scan stamped that
+//   long before a paired pose is left without one (a warning at finish()).
 // - Nodes: the first scan, and every scan whose front-end pose is node_distance or node_angle
 //   away from the previous node's. The scans between two nodes ride on the earlier node: their
 //   pose is the node's optimised pose times their front-end pose relative to it.
@@ -44,14 +46,16 @@
 //   since the last one, and once at finish() (max_iterations_final). A closure whose residual
 //   exceeds rejection_chi2 afterwards is dropped (counter "closures_rejected_optimization").
 //   Counters "optimizations" and "optimization_ms".
-// - Outputs: `pose`, one per scan in scan order (the scan's stamp, frame "map"): the graph's
+// - Outputs: `pose`, one per paired scan, in the order of the front end's poses (the scan's
+//   stamp, frame "map"): the graph's
 //   estimate when the scan arrived (the newest optimised node times the front-end motion
 //   since); `trajectory` (Trajectory2D): every scan's pose, after each optimisation and once at
 //   finish() (the final estimate; revision counts up).
 // - Param `constraints` (optional): a text file written at finish() with one line per edge
 //   (kind, nodes, the scans' stamps, relative pose, sigmas, whether it is active) and the
 //   optimised node poses, for plots (tools/plot_constraints) and audits.
-// - Deterministic: one thread, pairs processed in scan order, whatever the runtime's threads.
+// - Deterministic: one thread, pairs processed in the order of the front end's poses, whatever
+//   the runtime's threads.
 #pragma once
 
 #include <cstdint>
@@ -170,6 +174,10 @@ class PoseGraphStage : public Stage {
 
   std::deque<Ptr<msg::LaserScan>> scans_waiting_;
   std::deque<Ptr<msg::Pose2D>> poses_waiting_;
+  std::optional<Time> newest_scan_;  // the newest scan stamp received
+  std::size_t scans_unpaired_ = 0;
+  static constexpr Time kPairWindow = 2 * kNanosPerSecond;
+  void pairWaiting(bool finishing);  // pairs each waiting pose with its scan (the contract)
   PoseGraph2D graph_;
   std::vector<Node> nodes_;
   std::vector<Submap> submaps_;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,19 @@
 namespace strata::slam {
 
 namespace {
+
+// The order test of odom_lookup auto (see the contract): the odometry readings it keeps at most,
+// the path (metres, plus 0.3 m per radian) the robot must have moved before it decides, and
+// how much shorter one order's path must be than the other's to be taken as the true order.
+constexpr std::size_t kOrderRecord = 2000;
+constexpr double kOrderMinPath = 0.5;
+constexpr double kOrderShorter = 0.9;
+// Smoothing stops where odometry in stamp order steps back (more than 120 degrees off the
+// previous step, both longer than kBackStepFloor metres) at more than kBackStepShare of its
+// steps, once kBackStepMinSteps were seen.
+constexpr double kBackStepFloor = 0.005;
+constexpr double kBackStepShare = 0.02;
+constexpr std::int64_t kBackStepMinSteps = 100;
 
 // Both stages' ports: scans and odometry in, one pose per scan out.
 StageSpec scanMatchingSpec(const char* type, const char* summary, const char* schema) {
@@ -79,6 +93,7 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   o.max_scan_lead = fromSeconds(p.get<double>("max_scan_lead"));
   o.max_scan_lag = fromSeconds(p.get<double>("max_scan_lag"));
   o.odom_smoothing = fromSeconds(p.get<double>("odom_smoothing"));
+  o.reorder_window = fromSeconds(p.get<double>("reorder_window"));
   o.jitter_sigma_xy = p.get<double>("jitter_sigma_xy");
   o.jitter_sigma_theta = p.get<double>("jitter_sigma_theta");
   o.max_consecutive_rejections = p.get<int>("max_consecutive_rejections");
@@ -155,6 +170,7 @@ void ScanMatchingStage::configure(StageContext& ctx) {
   won_[1] = &ctx.counter("prediction_velocity");
   won_[2] = &ctx.counter("prediction_previous");
   relocalisations_ = &ctx.counter("relocalisations");
+  reordered_ = &ctx.counter("messages_reordered");
   arrival_ = options_.odom_lookup == OdomLookup::kArrival;
   if (options_.odom_smoothing > 0) {
     const double* j = options_.odometry_jump;
@@ -163,7 +179,7 @@ void ScanMatchingStage::configure(StageContext& ctx) {
 }
 
 void ScanMatchingStage::process(const Input& input) {
-  if (arrival_) {
+  if (arrival_ && (order_decided_ || options_.odom_lookup != OdomLookup::kAuto)) {
     if (auto odom = input.get(odom_in_)) {
       arrived_odom_ = odom->pose;
     } else if (auto scan = input.get(scan_in_)) {
@@ -172,37 +188,207 @@ void ScanMatchingStage::process(const Input& input) {
     }
     return;
   }
-  if (auto odom = input.get(odom_in_)) {
-    arrived_odom_ = odom->pose;
-    if (!odom_.add(odom->header.stamp, odom->pose)) {
-      odom_out_of_order_->add();
-    } else if (smoother_) {
-      smoother_->add(odom->header.stamp, odom->pose);
-    }
-    drain(false);
-  } else if (auto scan = input.get(scan_in_)) {
-    // The odometry received so far tells how late the scan really is: see drain().
-    pending_.push_back(
-        {std::move(scan), odom_.empty() ? std::nullopt : std::optional<Time>(odom_.newest())});
-    drain(false);
+  Ptr<msg::Odometry> odom = input.get(odom_in_);
+  Ptr<msg::LaserScan> scan = odom ? nullptr : input.get(scan_in_);
+  if (!odom && !scan) return;
+  const Time stamp = odom ? odom->header.stamp : scan->header.stamp;
+  if (odom && options_.odom_lookup == OdomLookup::kAuto && !order_decided_ &&
+      order_record_.size() < kOrderRecord) {
+    order_record_.emplace_back(stamp, odom->pose);
   }
-  if (options_.odom_lookup != OdomLookup::kAuto || arrival_) return;
-  const std::int64_t scans = scans_->value();
-  const std::int64_t out_of_step = jitter_->value() + odom_out_of_order_->value();
-  if (scans >= 5 && out_of_step >= 5 && out_of_step * 100 >= scans) {
-    // The log's stamps cannot be trusted while its order can: the scans still waiting take
-    // the stamp lookup, every later one the last odometry received before it.
-    drain(true);
-    arrival_ = true;
-    switched_->add();
-    ctx_->log().info("odom_lookup auto: {} of the first {} scans had jittered stamps and {} "
-                     "odometry messages arrived out of stamp order; from here on each scan "
-                     "takes the last odometry received before it (odom_lookup: arrival)",
-                     jitter_->value(), scans, odom_out_of_order_->value());
+  // How late messages come tells how long to hold each: the most a message arrived behind the
+  // newest stamp of its stream, up to reorder_window (a stream in order holds nothing).
+  Stream& stream = odom ? odom_stream_ : scan_stream_;
+  if (stream.newest && stamp < *stream.newest &&
+      *stream.newest - stamp <= options_.reorder_window) {
+    stream.hold = std::max(stream.hold, *stream.newest - stamp);
+  }
+  stream.newest = stream.newest ? std::max(*stream.newest, stamp) : stamp;
+  if (arrival_) {
+    // The arrival lookup until the order test decides (see the contract): the odometry also
+    // joins the buffer, for the stamp lookup should the test trust the stamps.
+    if (odom) {
+      takeOdometry(stamp, arrivals_, *odom);
+    } else {
+      if (!arrived_odom_) clamped_->add();
+      processScan(*scan, arrived_odom_, false, !arrived_odom_);
+    }
+    ++arrivals_;
+    autoLookup();
+    return;
+  }
+  if (!stamps_trusted_ && options_.odom_lookup != OdomLookup::kStamp) {
+    // Until the stamps are known to be true, messages keep their arrival order (Intel's stamps
+    // are jittered, its order true): odometry behind the newest is dropped, late scans are
+    // held at the previous lookup time (drain()).
+    if (scan) {
+      pending_.push_back({scan, odom_stream_.newest});
+    } else {
+      takeOdometry(stamp, arrivals_, *odom);
+    }
+  } else {
+    stream.held.emplace(std::make_pair(stamp, arrivals_),
+                        Held{std::move(odom), scan, odom_stream_.newest});
+  }
+  ++arrivals_;
+  release(false);
+  drain(false);
+  autoLookup();
+}
+
+void ScanMatchingStage::release(bool all) {
+  for (Stream* stream : {&odom_stream_, &scan_stream_}) {
+    auto& held = stream->held;
+    while (!held.empty() && (all || held.begin()->first.first + stream->hold <= *stream->newest)) {
+      const auto [stamp, seq] = held.begin()->first;
+      const Held h = std::move(held.begin()->second);
+      held.erase(held.begin());
+      if (stream->released_any && seq < stream->released_max) {
+        reordered_->add();  // taken out of arrival order
+      } else {
+        stream->released_max = seq;
+      }
+      stream->released_any = true;
+      if (h.scan) {
+        // The odometry seen so far tells how late the scan really is: see drain().
+        pending_.push_back({h.scan, h.odom_seen});
+        continue;
+      }
+      takeOdometry(stamp, seq, *h.odom);
+    }
   }
 }
 
+void ScanMatchingStage::takeOdometry(Time stamp, std::uint64_t seq, const msg::Odometry& odom) {
+  if (!arrived_odom_ || seq > arrived_seq_) {
+    arrived_odom_ = odom.pose;
+    arrived_seq_ = seq;
+  }
+  if (!odom_.add(stamp, odom.pose)) {
+    odom_out_of_order_->add();
+    return;
+  }
+  if (!smoother_) return;
+  smoother_->add(stamp, odom.pose);
+  // Smoothing re-times odometry whose order is true. Readings out of their true order (stamps
+  // that jitter: Intel's, taken in stamp order where its order was lost) step back along the
+  // path they drew; where they do at more than kBackStepShare of the steps, smoothing stops
+  // for the rest of the run (see the contract).
+  if (last_taken_) {
+    const double dx = odom.pose.x - last_taken_->x, dy = odom.pose.y - last_taken_->y;
+    const double step = std::hypot(dx, dy);
+    if (step > kBackStepFloor) {
+      const double prev = std::hypot(last_step_[0], last_step_[1]);
+      if (prev > kBackStepFloor) {
+        ++steps_;
+        if (dx * last_step_[0] + dy * last_step_[1] < -0.5 * step * prev) ++back_steps_;
+      }
+      last_step_[0] = dx;
+      last_step_[1] = dy;
+    }
+  }
+  last_taken_ = odom.pose;
+  if (steps_ >= kBackStepMinSteps &&
+      static_cast<double>(back_steps_) > kBackStepShare * static_cast<double>(steps_)) {
+    smoother_.reset();
+    ctx_->log().info(
+        "odometry in stamp order stepped back along its path at {} of {} steps: its readings are "
+        "out of their true order, and odom_smoothing stops here (the odometry is interpolated at "
+        "each scan's stamp)",
+        back_steps_, steps_);
+  }
+}
+
+namespace {
+
+// The order test: the path odometry draws through its readings in the given order, metres plus
+// kOrderMetresPerRadian per radian turned. Taken in their true order, the readings draw the
+// robot's path; out of it, a zig-zag back and forth along it.
+constexpr double kOrderMetresPerRadian = 0.3;
+double pathLength(const std::vector<std::pair<Time, Pose2d>>& readings) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < readings.size(); ++i) {
+    const Pose2d& a = readings[i - 1].second;
+    const Pose2d& b = readings[i].second;
+    length += std::hypot(b.x - a.x, b.y - a.y) +
+              kOrderMetresPerRadian * std::abs(normalizeAngle(b.theta - a.theta));
+  }
+  return length;
+}
+
+}  // namespace
+
+void ScanMatchingStage::autoLookup() {
+  if (options_.odom_lookup != OdomLookup::kAuto || order_decided_) return;
+  const std::int64_t scans = scans_->value();
+  const std::int64_t out_of_step = jitter_->value() + odom_out_of_order_->value();
+  if (!arrival_ && (scans < 5 || out_of_step < 5 || out_of_step * 100 < scans)) return;
+  // The log is out of step: either its stamps are wrong and its order true (Intel), or its
+  // stamps true and its order not (messages reordered on the way). The odometry itself tells
+  // which: the order that draws the shorter path is the true one. Tested every 10 readings
+  // until the robot has moved enough to tell (kOrderMinPath), at most kOrderRecord readings.
+  const bool full = order_record_.size() >= kOrderRecord;
+  if (!full && order_tested_at_ > 0 && order_record_.size() < order_tested_at_ + 10) return;
+  order_tested_at_ = order_record_.size();
+  std::vector<std::pair<Time, Pose2d>> by_stamp = order_record_;
+  std::stable_sort(by_stamp.begin(), by_stamp.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  const double in_arrival = pathLength(order_record_);
+  const double in_stamp = pathLength(by_stamp);
+  // Odometry in stamp order already: it cannot tell, and the scans' stamps are what is off.
+  const bool in_order =
+      std::is_sorted(order_record_.begin(), order_record_.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+  const bool stamps_true = in_stamp < kOrderShorter * in_arrival;
+  const bool order_true = in_order || in_arrival < kOrderShorter * in_stamp;
+  if (!full && !in_order && (in_arrival < kOrderMinPath || (!stamps_true && !order_true))) {
+    // Not yet enough evidence either way: the arrival lookup meanwhile, as for a log whose
+    // stamps jitter (the likelier of the two: recorders keep the order they received).
+    if (!arrival_) {
+      switchToArrival();
+      ctx_->log().info(
+          "odom_lookup auto: {} of the first {} scans had jittered stamps and {} "
+          "odometry messages arrived out of stamp order; each scan takes the last "
+          "odometry received before it until the odometry tells which order is "
+          "true (it has drawn {:.2f} m so far)",
+          jitter_->value(), scans, odom_out_of_order_->value(), in_arrival);
+    }
+    return;
+  }
+  order_decided_ = true;
+  order_record_ = {};
+  if (stamps_true) {
+    arrival_ = false;  // back from the interim arrival lookup, if it was in force
+    stamps_trusted_ = true;
+    ctx_->log().info(
+        "odom_lookup auto: messages arrive out of stamp order (odometry draws a {:.2f} m path "
+        "in arrival order, {:.2f} m in stamp order): the stamps are taken as true; scans and "
+        "odometry are put back in stamp order (held up to {:.3f} s, reorder_window) and each "
+        "scan takes the odometry at its stamp",
+        in_arrival, in_stamp, toSeconds(std::max(odom_stream_.hold, scan_stream_.hold)));
+    return;
+  }
+  if (!arrival_) switchToArrival();
+  ctx_->log().info(
+      "odom_lookup auto: {} of the first {} scans had jittered stamps and {} "
+      "odometry messages arrived out of stamp order, while the odometry in arrival "
+      "order draws the shorter path ({:.2f} m against {:.2f} m in stamp order): "
+      "from here on each scan takes the last odometry received before it "
+      "(odom_lookup: arrival)",
+      jitter_->value(), scans, odom_out_of_order_->value(), in_arrival, in_stamp);
+}
+
+void ScanMatchingStage::switchToArrival() {
+  // Only odometry is held (scans keep their arrival order until the stamps are trusted): all
+  // of it joins the buffer, and the scans waiting take the stamp lookup.
+  release(true);
+  drain(true);
+  arrival_ = true;
+  switched_->add();
+}
+
 void ScanMatchingStage::finish() {
+  release(true);
   drain(true);
   if (ctx_ == nullptr) return;
   report();
@@ -230,7 +416,7 @@ void ScanMatchingStage::drain(bool force) {
     //   predicted where the previous one was, and the matcher absorbs one scan's motion.
     Time stamp = scan->header.stamp;
     const std::optional<Time> arrival = pending_.front().odom_at_arrival;
-    if (arrival &&
+    if (arrival && !stamps_trusted_ &&
         (stamp > *arrival + options_.max_scan_lead || stamp < *arrival - options_.max_scan_lag)) {
       stamp = *arrival;
     }

@@ -3,8 +3,16 @@
 //
 // Contract (both stages)
 // - Inputs: `scan` (LaserScan, required), `odom` (Odometry, required). Output: `pose` (Pose2D,
-//   frame "map", child "base_link"), exactly one per scan, in the order the scans arrived,
-//   stamped with the scan's stamp, with the matcher's covariance (zeros when there is none).
+//   frame "map", child "base_link"), exactly one per scan, in the order the scans are taken
+//   (arrival order, or stamp order where the stage reorders: below), stamped with the scan's
+//   stamp, with the matcher's covariance (zeros when there is none).
+// - Reordering (odom_lookup "stamp", and "auto" once its order test trusts the stamps: below):
+//   scans and odometry are taken in stamp order, each held until the newest stamp of its
+//   stream is the stream's hold past its own; the hold is the most a message of the stream so
+//   far came behind that stream's newest stamp (at most reorder_window; counter
+//   "messages_reordered": those taken out of arrival order). A log in order holds nothing and
+//   is taken as it arrives; a message later than the hold is taken when it comes, by the rules
+//   below. Until its order test decides, "auto" keeps the arrival order.
 // - The map frame is the odometry frame at the first scan (without odometry: the first scan's
 //   pose is the origin): the first pose equals the first
 //   odometry pose, and the first scan starts the local map.
@@ -21,8 +29,8 @@
 //   than the previous scan's. The pose is still stamped with the scan's own stamp. The motion prior
 //   of such a scan is widened to at least jitter_sigma_xy / jitter_sigma_theta, and the motion it
 //   was matched with beyond its odometry delta is taken out of the next well-stamped scan's delta,
-//   which contains it, so that it is not counted twice. Odometry that goes backwards is dropped by
-//   the buffer (counter "odom_out_of_order").
+//   which contains it, so that it is not counted twice. Odometry that goes backwards past the
+//   reorder hold is dropped by the buffer (counter "odom_out_of_order").
 // - Per scan: prediction = previous pose * (odometry at previous scan)^-1 * (odometry now) (see
 //   stale odometry for the exception). The
 //   scan's valid beams within [min_range, max_range] become points in the base frame
@@ -47,9 +55,20 @@
 //   with "arrival").
 // - odom_lookup "auto" (the default: what a log needs is read from the log): "stamp" until the
 //   same test holds for the scans so far (at least 5 scans, at least 5 out of step, at least 1 %
-//   of them), then
-//   "arrival" for the rest of the run, with one info line and counter "odom_lookup_switched"
-//   (Intel switches within its first minute; MIT CSAIL and the simulator's logs never do).
+//   of them). Then the odometry is asked which order is true, the log's arrival order (its
+//   stamps jitter: Intel) or its stamp order (messages reordered on the way): its readings so
+//   far, kept in arrival order, draw one path in arrival order and another in stamp order
+//   (metres plus 0.3 m per radian), and readings out of their true order step back and forth.
+//   - The arrival order's path 10 % shorter, or the odometry in stamp order already (only the
+//     scans' stamps are off): "arrival" for the rest of the run (one info line, counter
+//     "odom_lookup_switched"; Intel decides within its first minute, MIT CSAIL and the
+//     simulator's logs never test).
+//   - The stamp order's path 10 % shorter: the stamps are trusted for the rest of the run
+//     (reordering, above, and none of the jitter rules; one info line).
+//   - Neither, or less than 0.5 m drawn: "arrival" meanwhile (counted switched; one info line),
+//     the odometry still kept in the buffer, and the test again every 10 readings (at 2000
+//     readings undecided, "arrival" for good). Where it then trusts the stamps, the stamp
+//     lookup resumes with them.
 // - Predictions checked against the scan (counters "predictions_checked", "prediction_odometry",
 //   "prediction_velocity", "prediction_previous"): a scan is matched from the odometry
 //   prediction; when odometry looks odd, it is matched again from a
@@ -78,7 +97,7 @@
 //   "relocalisations"; a warning when unmatched_share exceeds divergence_warn_share (the
 //   trajectory may have diverged) or the local map restarted; metric "odd_odometry_share" (the
 //   share of the scans whose odometry looked odd) and a warning above odd_warn_share (on the
-//   battery: 27-38 % where the log's order was shuffled, at most 15.5 % in every other case).
+//   battery: at most 15.5 %; 27-38 % where the log's order was shuffled, before reordering).
 // - Stale odometry (counter "odometry_stale"): a scan whose odometry pose is bit for bit the
 //   previous scan's (MIT CSAIL's freezes for up to five scans mid-turn, then jumps; a robot
 //   standing still reads the same) is predicted at the previous pose. The first fresh reading
@@ -92,7 +111,11 @@
 //   interpolated: the path odometry drew, with the time along it fitted over +-odom_smoothing.
 //   A scan then waits until odometry reaches odom_smoothing past its lookup time (or finish(),
 //   or max_pending_scans). Standing still stays bit for bit still (stale, above); an odometry
-//   jump is not smoothed across.
+//   jump is not smoothed across. Smoothing assumes the readings come in their true order: where
+//   the odometry taken (stamp order) steps back along its path (a step longer than 5 mm more
+//   than 120 degrees off the previous one) at more than 2 % of its steps, once 100 were seen,
+//   it stops for the rest of the run with one info line (Intel reordered by stamp: 12 of its
+//   first 100 steps).
 // - Motion prior: sigma_xy = motion_sigma_xy[0] + motion_sigma_xy[1] * distance travelled,
 //   sigma_theta = motion_sigma_theta[0] + motion_sigma_theta[1] * |rotation| +
 //   motion_sigma_theta_per_metre * distance travelled (wheel odometry's heading drifts as it
@@ -104,8 +127,11 @@
 
 #include <cstdint>
 #include <deque>
+#include <map>
 #include <memory>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "correlative_matcher.h"
 #include "icp_matcher.h"
@@ -143,6 +169,7 @@ struct ScanMatchingOptions {
   Time max_scan_lead = 0;  // see the contract: jittered stamps
   Time max_scan_lag = 0;
   Time odom_smoothing = 0;  // see the contract: odometry smoothing (0: off)
+  Time reorder_window = 0;  // see the contract: reordering (0: off)
   // Motion prior of a scan whose stamp was jittered (at least these, metres and radians).
   double jitter_sigma_xy = 0.0;
   double jitter_sigma_theta = 0.0;
@@ -214,6 +241,34 @@ class ScanMatchingStage : public Stage {
     std::optional<Time> odom_at_arrival;  // newest odometry stamp when the scan arrived
   };
   std::deque<Pending> pending_;
+  // Reordering (see the contract): messages wait in their stream's `held`, in stamp order,
+  // until the newest stamp of the stream is `hold` past theirs.
+  struct Held {
+    Ptr<msg::Odometry> odom;
+    Ptr<msg::LaserScan> scan;
+    std::optional<Time> odom_seen;  // a scan: the newest odometry stamp seen when it arrived
+  };
+  // Hands the held messages on, in stamp order: those the hold has passed, or all.
+  void release(bool all);
+  void takeOdometry(Time stamp, std::uint64_t seq, const msg::Odometry& odom);
+  void autoLookup();  // odom_lookup auto: the order test (see the contract)
+  void switchToArrival();
+  struct Stream {                                         // odometry's or the scans'
+    std::map<std::pair<Time, std::uint64_t>, Held> held;  // (stamp, arrival number)
+    std::optional<Time> newest;                           // the newest stamp seen
+    Time hold = 0;
+    std::uint64_t released_max = 0;
+    bool released_any = false;
+  };
+  Stream odom_stream_, scan_stream_;
+  std::uint64_t arrivals_ = 0, arrived_seq_ = 0;
+  std::vector<std::pair<Time, Pose2d>> order_record_;  // odometry in arrival order, until decided
+  std::size_t order_tested_at_ = 0;
+  bool order_decided_ = false;
+  std::optional<Pose2d> last_taken_;  // the back-step test of odometry smoothing
+  double last_step_[2] = {0.0, 0.0};
+  std::int64_t steps_ = 0, back_steps_ = 0;
+  bool stamps_trusted_ = false;  // the order test found the stamps true and the order not
   std::optional<Pose2d> last_pose_, last_odom_;
   std::optional<Pose2d> arrived_odom_;
   std::optional<Pose2d> ref_pose_, ref_odom_;  // pose and odometry of the last fresh reading's scan
@@ -237,6 +292,7 @@ class ScanMatchingStage : public Stage {
   Counter* checked_ = nullptr;
   Counter* won_[3] = {};  // prediction_odometry, prediction_velocity, prediction_previous
   Counter* relocalisations_ = nullptr;
+  Counter* reordered_ = nullptr;
   // Constant-velocity prediction: the motion between the two previous poses and its duration.
   std::optional<Pose2d> last_motion_;
   Time last_motion_dt_ = 0;

@@ -24,29 +24,21 @@ namespace {
 using namespace strata::slam::testing;
 using strata::testing::StageRunner;
 
-// The log through perturb.laser_odom, in the order it emits (one message per input, none held:
-// no shuffle_window here).
+// The log through perturb.laser_odom, in the order it emits (shuffle_window: held and
+// released out of order).
 std::vector<Delivery> perturbed(const std::vector<Delivery>& log, const nlohmann::json& params) {
   using perturb::LaserOdomPerturb;
   auto r = StageRunner::of<LaserOdomPerturb>(params);
-  std::vector<Delivery> out;
-  std::size_t scans = 0, odoms = 0;
-  const auto collect = [&] {
-    const auto s = r.outputs(LaserOdomPerturb::kScan);
-    const auto o = r.outputs(LaserOdomPerturb::kOdom);
-    for (; scans < s.size(); ++scans) out.push_back({"scan", s[scans]});
-    for (; odoms < o.size(); ++odoms) out.push_back({"odom", o[odoms]});
-  };
   for (const auto& d : log) {
     if (d.port == "scan") {
       r.push(LaserOdomPerturb::kScan, std::static_pointer_cast<const msg::LaserScan>(d.message));
     } else {
       r.push(LaserOdomPerturb::kOdom, std::static_pointer_cast<const msg::Odometry>(d.message));
     }
-    collect();
   }
   r.finish();
-  collect();
+  std::vector<Delivery> out;
+  for (const auto& e : r.emitted()) out.push_back({e.port, e.message});
   return out;
 }
 
@@ -133,6 +125,9 @@ BATTERY_CASE(OdometryGapOf2sInTurns, (nlohmann::json{{"odom_gap", 2.0}}))
 BATTERY_CASE(OdometryGapOf5sInTurns, (nlohmann::json{{"odom_gap", 5.0}}))
 BATTERY_CASE(OdometryJumpOf1rad, (nlohmann::json{{"odom_jump_turn", 1.0}}))
 BATTERY_CASE(OdometryReset, (nlohmann::json{{"odom_reset_at", 120.0}}))
+// Scans and odometry each held up to 0.5 s past the newest stamp: about 80 % of the messages
+// arrive out of stamp order; odom_lookup auto finds the stamps true and puts them back.
+BATTERY_CASE(OrderShuffledWithinHalfASecond, (nlohmann::json{{"shuffle_window", 0.5}}))
 // The scan rate: the default front end (slam.correlative) holds at one scan in four and in eight
 // (1 m and 2 m apart on MIT CSAIL); slam.icp does at one in eight but not at one in four (0.073
 // m against a bound of 0.059 m: README, the battery's open cases), so only its passing case is

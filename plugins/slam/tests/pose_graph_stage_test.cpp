@@ -14,6 +14,8 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <random>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -223,6 +225,84 @@ TEST(PoseGraphStage, StampsOutOfOrderKeepTheScanOrder) {
               static_cast<long long>(r.front.counter("odom_lookup_switched")));
   EXPECT_GT(r.graph.counter("closures_accepted"), 0);
   EXPECT_LT(graph, 0.05);
+}
+
+// The log reordered on the way (each message held up to 0.5 s): the front end puts it back in
+// stamp order, so its poses no longer come in the scans' arrival order; each pose finds the scan
+// of its stamp, none is skipped, and the loop still closes.
+TEST(PoseGraphStage, PosesInStampOrderFindTheirScansInAShuffledLog) {
+  const Drive& d = twoLaps();
+  Drive shuffled = d;
+  shuffled.deliveries = shuffledWithin(d.deliveries, kNanosPerSecond / 2);
+  GraphRun r = runBoth(shuffled);
+  ASSERT_EQ(r.frontend.size(), d.truth.size());
+  EXPECT_GT(r.front.counter("messages_reordered"), 100);
+  // Scan arrival order and pose order differ.
+  std::vector<Time> arrival;
+  for (const auto& x : shuffled.deliveries) {
+    if (x.port == "scan") arrival.push_back(x.message->header.stamp);
+  }
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < arrival.size(); ++i)
+    differ += arrival[i] != r.frontend[i]->header.stamp;
+  EXPECT_GT(differ, 50u);
+  EXPECT_EQ(r.graph.counter("pairs_mismatched"), 0);
+  EXPECT_EQ(r.graph.counter("scans"), 336);
+  EXPECT_EQ(r.graph.log().find("without a pose"), std::string::npos) << r.graph.log();
+  // Every scan's pose, each at its own stamp.
+  std::map<Time, Pose2d> truth;
+  for (std::size_t i = 0; i < d.stamps.size(); ++i) truth[d.stamps[i]] = d.truth[i];
+  ASSERT_EQ(r.trajectory.size(), d.stamps.size());
+  double worst = 0.0;
+  for (const auto& p : r.trajectory) {
+    ASSERT_EQ(truth.count(p->header.stamp), 1u);
+    const Pose2d& t = truth[p->header.stamp];
+    worst = std::max(worst, std::hypot(p->pose.x - t.x, p->pose.y - t.y));
+  }
+  std::printf(
+      "shuffled within 0.5 s: %zu of %zu poses out of the scans' arrival order; worst "
+      "%.4f m with loop closure\n",
+      differ, arrival.size(), worst);
+  EXPECT_GT(r.graph.counter("closures_accepted"), 0);
+  EXPECT_LT(worst, 0.05);
+}
+
+// Every 5th odometry reading stamped 0.25 s early (scans 0.2 s apart; Intel's go back by up to
+// 0.26 s) while the order is true, taken in stamp order (odom_lookup stamp): in that order the
+// odometry steps back along its path, and the front end stops smoothing it (odom_smoothing
+// re-times readings that come in their true order). The clean log is smoothed to the end.
+TEST(PoseGraphStage, OdometrySmoothingStopsWhereStampOrderStepsBack) {
+  const Drive& d = twoLaps();
+  Drive jittered = d;
+  std::size_t n = 0;
+  for (auto& x : jittered.deliveries) {
+    if (x.port != "odom" || ++n % 5 != 0) continue;
+    auto o =
+        std::make_shared<msg::Odometry>(*std::static_pointer_cast<const msg::Odometry>(x.message));
+    o->header.stamp -= kNanosPerSecond / 4;
+    x.message = o;
+  }
+  const nlohmann::json stamp = {{"odom_lookup", "stamp"}};
+  auto front = StageRunner::of<CorrelativeStage>(stamp);
+  const auto poses = runStage(front, jittered.deliveries);
+  ASSERT_EQ(poses.size(), d.truth.size());
+  EXPECT_NE(front.log().find("odom_smoothing stops here"), std::string::npos) << front.log();
+  auto graph = StageRunner::of<PoseGraphStage>();
+  const double worst = maxError(runBackEnd(graph, jittered.deliveries, poses), d.truth);
+  auto clean = StageRunner::of<CorrelativeStage>(stamp);
+  ASSERT_EQ(runStage(clean, d.deliveries).size(), d.truth.size());
+  EXPECT_EQ(clean.log().find("odom_smoothing stops"), std::string::npos) << clean.log();
+  // Stopped after its first 100 steps, smoothing leaves the front end within 1 cm of one that
+  // never smoothed (odom_smoothing 0).
+  auto plain = StageRunner::of<CorrelativeStage>(
+      nlohmann::json{{"odom_lookup", "stamp"}, {"odom_smoothing", 0.0}});
+  const auto plain_poses = runStage(plain, jittered.deliveries);
+  std::printf(
+      "every 5th odometry stamp 0.25 s early: worst %.4f m front end (%.4f m never "
+      "smoothed), %.4f m with loop closure\n",
+      maxError(poses, d.truth), maxError(plain_poses, d.truth), worst);
+  EXPECT_LT(maxError(poses, d.truth), maxError(plain_poses, d.truth) + 0.01);
+  EXPECT_LT(worst, 0.07);
 }
 
 TEST(PoseGraphStage, AMisWiredPoseStreamIsCountedAndSkipped) {

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <type_traits>
 
@@ -148,7 +149,7 @@ TEST(ScanMatchingStage, ScansWaitForOdometryAndStampsMayGoBackwards) {
   const auto poses = runStage(runner, reordered);
   ASSERT_EQ(poses.size(), 20u);
   EXPECT_EQ(poses[7]->header.stamp, jittered->header.stamp);
-  EXPECT_EQ(runner.counter("scans_odometry_clamped"), 0);
+  EXPECT_EQ(runner.counter("scans_odometry_clamped"), 0) << runner.log();
   EXPECT_LT(maxError(poses, d.truth), 0.03);
   // Smoothed, the scans wait 0.6 s longer; one in four is out of step, so odom_lookup auto
   // switches to arrival with scans still waiting past the newest odometry, which places
@@ -240,13 +241,70 @@ TEST(ScanMatchingStage, AutoLookupSwitchesToArrivalOnAJitteredLogOnly) {
   EXPECT_EQ(runner.counter("odom_lookup_switched"), 1);
   EXPECT_NE(runner.log().find("odom_lookup auto"), std::string::npos) << runner.log();
   EXPECT_EQ(runner.log().find("set odom_lookup: arrival"), std::string::npos) << runner.log();
-  EXPECT_LT(maxError(poses, jittered.truth), 0.05);
+  EXPECT_LT(maxError(poses, jittered.truth), 0.05) << runner.log();
   auto clean = StageRunner::of<CorrelativeStage>(nlohmann::json::object());
   const Drive d = drive(30);
   const auto clean_poses = runStage(clean, d.deliveries);
   EXPECT_EQ(clean.counter("odom_lookup_switched"), 0);
   EXPECT_LT(maxError(clean_poses, d.truth), 0.03);
 }
+
+// A log whose messages were reordered on the way (each held up to 0.5 s, 2.5 scans): the stamps
+// are true and the order is not. odom_lookup auto asks the odometry, which draws the shorter path
+// in stamp order, trusts the stamps, and puts scans and odometry back in stamp order.
+template <class StageT>
+void checkShuffledLog() {
+  const Drive d = drive(60);
+  const auto shuffled = shuffledWithin(d.deliveries, kNanosPerSecond / 2);
+  // The scan of each stamp (drive(): every 0.2 s from 200 s).
+  const auto truthAt = [&](Time stamp) {
+    return d.truth.at(static_cast<std::size_t>(stamp / (kNanosPerSecond / 5) - 1000));
+  };
+  const auto worst = [&](const std::vector<Ptr<msg::Pose2D>>& poses) {
+    double w = 0.0;
+    for (const auto& p : poses) {
+      const Pose2d t = truthAt(p->header.stamp);
+      w = std::max(w, std::hypot(p->pose.x - t.x, p->pose.y - t.y));
+    }
+    return w;
+  };
+  auto runner = StageRunner::of<StageT>(nlohmann::json::object());
+  const auto poses = runStage(runner, shuffled);
+  ASSERT_EQ(poses.size(), 60u);
+  EXPECT_EQ(runner.counter("odom_lookup_switched"), 0);
+  EXPECT_GT(runner.counter("messages_reordered"), 10);
+  EXPECT_NE(runner.log().find("the stamps are taken as true"), std::string::npos) << runner.log();
+  // Once the stamps are trusted, the poses come in stamp order (the last 40 scans at least).
+  for (std::size_t i = 21; i < poses.size(); ++i) {
+    EXPECT_LT(poses[i - 1]->header.stamp, poses[i]->header.stamp) << "pose " << i;
+  }
+  const double reordered = worst(poses);
+  EXPECT_LT(reordered, 0.03);
+  // Taken as they arrive (reorder_window 0: nothing held), the scans more than three times as
+  // often find odometry out of step (a jittered stamp, odometry dropped, predictions to check).
+  // This room is rich enough for the matcher to absorb it (MIT CSAIL's corridors are not: its
+  // battery case, 0.21 m as arrived, is in battery_test.cpp).
+  auto unordered = StageRunner::of<StageT>(nlohmann::json{{"reorder_window", 0.0}});
+  const auto unordered_poses = runStage(unordered, shuffled);
+  ASSERT_EQ(unordered_poses.size(), 60u);
+  EXPECT_EQ(unordered.counter("messages_reordered"), 0);
+  const auto outOfStep = [](const StageRunner& r) {
+    return r.counter("scan_stamps_jittered") + r.counter("odom_out_of_order") +
+           r.counter("predictions_checked");
+  };
+  std::printf(
+      "shuffled within 0.5 s: worst %.4f m reordered, %.4f m as arrived; out of step "
+      "%lld reordered, %lld as arrived\n",
+      reordered, worst(unordered_poses), static_cast<long long>(outOfStep(runner)),
+      static_cast<long long>(outOfStep(unordered)));
+  EXPECT_GT(outOfStep(unordered), 3 * outOfStep(runner));
+  EXPECT_LT(worst(unordered_poses), 0.05);
+}
+
+TEST(ScanMatchingStage, CorrelativePutsAShuffledLogBackInStampOrder) {
+  checkShuffledLog<CorrelativeStage>();
+}
+TEST(ScanMatchingStage, IcpPutsAShuffledLogBackInStampOrder) { checkShuffledLog<IcpStage>(); }
 
 // Odometry reset to zero mid-run (a driver restart): the jump is counted, the predictions are
 // checked against the scan, and the run goes on at the right place.

@@ -13,6 +13,7 @@
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <set>
 #include <string>
 #include <utility>
@@ -123,6 +124,25 @@ inline std::vector<Ptr<msg::Pose2D>> runStage(strata::testing::StageRunner& runn
 // (empty if it emitted none).
 // feedBackEnd() does the feeding alone, without finish(): the graph as it stands before its
 // final optimisation.
+// The deliveries as a network or a recorder that reorders them might hand them on: each held
+// until the newest stamp so far is a pseudo-random 0 .. `window` past it (the perturbation of
+// perturb.laser_odom's shuffle_window, without the stage), then passed on by that time.
+inline std::vector<Delivery> shuffledWithin(const std::vector<Delivery>& deliveries, Time window) {
+  std::vector<std::pair<std::pair<Time, std::size_t>, Delivery>> keyed;
+  Time newest = std::numeric_limits<Time>::min();
+  std::minstd_rand random(7);  // the same sequence on every platform
+  for (std::size_t i = 0; i < deliveries.size(); ++i) {
+    newest = std::max(newest, deliveries[i].message->header.stamp);
+    const Time hold = static_cast<Time>(random() % 11) * (window / 10);
+    keyed.push_back({{newest + hold, i}, deliveries[i]});
+  }
+  std::sort(keyed.begin(), keyed.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Delivery> out;
+  for (auto& k : keyed) out.push_back(std::move(k.second));
+  return out;
+}
+
 inline void feedBackEnd(strata::testing::StageRunner& graph,
                         const std::vector<Delivery>& deliveries,
                         const std::vector<Ptr<msg::Pose2D>>& frontend) {
