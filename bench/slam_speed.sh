@@ -10,7 +10,8 @@
 #   bench/slam_speed.sh build/bin/strata [../base/build/bin/strata ...]
 #
 # Prints one line per binary and run: log seconds, wall seconds, the real-time factor, peak
-# memory (maximum resident set size) and the busiest stages.
+# memory (maximum resident set size) and the busiest stages. STRATA_FRONT_ENDS="icp" (or
+# "correlative") runs one front end only; both by default.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 utm="${STRATA_UTM30_DATASET:-out/paper_room_utm30}"
@@ -35,7 +36,7 @@ print(f"{binary}: {label}: {float(seconds):.1f} s of log in {float(wall):.1f} s 
 PY
 }
 for bin in "$@"; do
-  for fe in correlative icp; do
+  for fe in ${STRATA_FRONT_ENDS:-correlative icp}; do
     run "$bin" "intel slam.$fe" 2691.0 pipelines/intel_slam.yaml --set slam.type=slam.$fe
     run "$bin" "UTM-30LX room slam.$fe" 94.3 pipelines/laser_slam.yaml --set log.path="$utm" \
       --set eval_slam.ground_truth="$utm/trajectory.txt" \

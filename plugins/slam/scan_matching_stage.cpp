@@ -753,14 +753,32 @@ MatchResult CorrelativeStage::match(const Points2d& points, const MotionPrior& p
 void IcpStage::configureMatcher(const Params& params, LocalMapOptions& map) {
   const IcpOptions o = icpOptions(params);
   map.neighbor_cell = 0.1;  // see LocalMapOptions
-  map.field = false;
   map.thin_cell = params.get<double>("thin_cell");
   matcher_ = IcpMatcher(o);
+  // The seed search (see the contract): the correlative matcher's defaults, on the local
+  // map's likelihood field at its defaults.
+  const CorrelativeOptions seed;
+  map.field = true;
+  map.margin = std::max(seed.linear_window, seed.recovery_linear_window) + 0.5;
+  seeder_ = CorrelativeMatcher(seed);
 }
 
 MatchResult IcpStage::match(const Points2d& points, const MotionPrior& prior, LocalMap2D& map) {
   const PointGrid2D& grid = map.pointGrid();
-  return matcher_.match(points, prior, grid, map.mapNormals());
+  MatchResult icp = matcher_.match(points, prior, grid, map.mapNormals());
+  const bool wide = prior.sigma_xy > kSeedSigmaXy;
+  if (icp.ok && !wide) return icp;
+  // ICP's basin is narrower than the prior, or ICP failed: an exhaustive correlative search
+  // over the prior's window seeds it again, and the better of the two ICP matches is kept.
+  const MatchResult seed = seeder_.match(points, prior, map.field());
+  if (!seed.ok) return icp;
+  MotionPrior tight = prior;
+  tight.prediction = seed.pose;
+  tight.sigma_xy = std::min(prior.sigma_xy, kSeedSigmaXy / 2.0);
+  tight.sigma_theta = std::min(prior.sigma_theta, kSeedSigmaTheta);
+  MatchResult seeded = matcher_.match(points, tight, grid, map.mapNormals());
+  if (!seeded.ok) return icp;
+  return !icp.ok || seeded.score > icp.score ? seeded : icp;
 }
 
 }  // namespace strata::slam

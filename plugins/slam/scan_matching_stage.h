@@ -121,6 +121,13 @@
 //   motion_sigma_theta_per_metre * distance travelled (wheel odometry's heading drifts as it
 //   drives: on MIT CSAIL 0.25 rad over 1.7 m at the 90th percentile), from the
 //   odometry delta since the previous scan.
+// - slam.icp's seed search: where the motion prior is wider than ICP's basin (sigma_xy above
+//   0.2 m or sigma_theta above 0.25 rad: scans far apart, a fast turn) or ICP rejected the
+//   match, the correlative matcher (its defaults, over the prior's window, on the local map's
+//   likelihood field, which slam.icp keeps as slam.correlative does) seeds ICP again under a
+//   prior of half those sigmas, and the accepted ICP match of the higher score is kept. (MIT
+//   CSAIL at one scan in four: ICP from the odometry alone settled in local minima, 0.073 m
+//   against the reference's 0.040 m.)
 // - configure() throws InputError for params the schema cannot rule out (the correspondence
 //   gates out of order, laser_pose not of 3 numbers, a search window wider than the map margin).
 #pragma once
@@ -326,6 +333,9 @@ class IcpStage : public ScanMatchingStage {
 
  private:
   IcpMatcher matcher_;
+  CorrelativeMatcher seeder_;  // the seed search where the prior is wide or ICP failed
+  static constexpr double kSeedSigmaXy = 0.2;     // metres: a prior wider than this is seeded
+  static constexpr double kSeedSigmaTheta = 0.1;  // radians: the seeded ICP's prior, at most
 };
 
 }  // namespace strata::slam
