@@ -128,12 +128,14 @@ BATTERY_CASE(OdometryReset, (nlohmann::json{{"odom_reset_at", 120.0}}))
 // Scans and odometry each held up to 0.5 s past the newest stamp: about 80 % of the messages
 // arrive out of stamp order; odom_lookup auto finds the stamps true and puts them back.
 BATTERY_CASE(OrderShuffledWithinHalfASecond, (nlohmann::json{{"shuffle_window", 0.5}}))
-// The scan rate: the default front end (slam.correlative) holds at one scan in four and in eight
-// (1 m and 2 m apart on MIT CSAIL); slam.icp does at one in eight but not at one in four (0.073
-// m against a bound of 0.059 m: README, the battery's open cases), so only its passing case is
-// asserted here.
+// The scan rate: both front ends hold at one scan in four and in eight (1 m and 2 m apart on MIT
+// CSAIL); slam.icp at one in four only since the correlative search seeds it where the prior is
+// wide (0.073 m before, against a bound of 0.059 m).
 TEST(MitCsailBattery, CorrelativeOneScanInFour) {
   checkCase<CorrelativeStage>("OneScanInFour", {{"keep_every_scan", 4}});
+}
+TEST(MitCsailBattery, IcpOneScanInFour) {
+  checkCase<IcpStage>("OneScanInFour", {{"keep_every_scan", 4}});
 }
 TEST(MitCsailBattery, CorrelativeOneScanInEight) {
   checkCase<CorrelativeStage>("OneScanInEight", {{"keep_every_scan", 8}});
