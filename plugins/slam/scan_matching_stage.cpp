@@ -243,12 +243,11 @@ void ScanMatchingStage::release(bool all) {
       const auto [stamp, seq] = held.begin()->first;
       const Held h = std::move(held.begin()->second);
       held.erase(held.begin());
-      if (stream->released_any && seq < stream->released_max) {
+      if (stream->released_max && seq < *stream->released_max) {
         reordered_->add();  // taken out of arrival order
       } else {
         stream->released_max = seq;
       }
-      stream->released_any = true;
       if (h.scan) {
         // The odometry seen so far tells how late the scan really is: see drain().
         pending_.push_back({h.scan, h.odom_seen});
@@ -302,16 +301,15 @@ void ScanMatchingStage::takeOdometry(Time stamp, std::uint64_t seq, const msg::O
 namespace {
 
 // The order test: the path odometry draws through its readings in the given order, metres plus
-// kOrderMetresPerRadian per radian turned. Taken in their true order, the readings draw the
+// the smoother's kTurnLength per radian turned. Taken in their true order, the readings draw the
 // robot's path; out of it, a zig-zag back and forth along it.
-constexpr double kOrderMetresPerRadian = 0.3;
 double pathLength(const std::vector<std::pair<Time, Pose2d>>& readings) {
   double length = 0.0;
   for (std::size_t i = 1; i < readings.size(); ++i) {
     const Pose2d& a = readings[i - 1].second;
     const Pose2d& b = readings[i].second;
     length += std::hypot(b.x - a.x, b.y - a.y) +
-              kOrderMetresPerRadian * std::abs(normalizeAngle(b.theta - a.theta));
+              OdometrySmoother::kTurnLength * std::abs(normalizeAngle(b.theta - a.theta));
   }
   return length;
 }

@@ -264,8 +264,7 @@ class ScanMatchingStage : public Stage {
     std::map<std::pair<Time, std::uint64_t>, Held> held;  // (stamp, arrival number)
     std::optional<Time> newest;                           // the newest stamp seen
     Time hold = 0;
-    std::uint64_t released_max = 0;
-    bool released_any = false;
+    std::optional<std::uint64_t> released_max;  // the latest arrival number handed on
   };
   Stream odom_stream_, scan_stream_;
   std::uint64_t arrivals_ = 0, arrived_seq_ = 0;
