@@ -45,16 +45,18 @@ ScanInsertStats insertScan(const msg::LaserScan& scan, const Pose2d& laser_in_ma
     }
   }
   grid->growToContain(lo, hi);
+  // Every cell of [lo, hi] at its extremes is a ray's end or the origin, each updated below.
+  grid->markObserved(lo, hi);
 
-  for (const Eigen::Vector2d& e : hits) grid->updateHit(grid->cellAt(e.x(), e.y()));
+  for (const Eigen::Vector2d& e : hits) grid->updateHitInside(grid->cellAt(e.x(), e.y()));
   for (const Eigen::Vector2d& e : hits) {
     const CellIndex end = grid->cellAt(e.x(), e.y());
     traverseRay(*grid, origin, e, [&](CellIndex c) {
-      if (!(c == end)) grid->updateMiss(c);
+      if (!(c == end)) grid->updateMissInside(c);
     });
   }
   for (const Eigen::Vector2d& e : misses) {
-    traverseRay(*grid, origin, e, [&](CellIndex c) { grid->updateMiss(c); });
+    traverseRay(*grid, origin, e, [&](CellIndex c) { grid->updateMissInside(c); });
   }
   return stats;
 }

@@ -62,12 +62,6 @@ LogOddsGrid2D::LogOddsGrid2D(const Options& options) : options_(options) {
   }
 }
 
-CellIndex LogOddsGrid2D::cellAt(double x, double y) const {
-  // The same arithmetic as traverseRay(), so a ray ends exactly in the cell that holds its end.
-  const double inv_res = 1.0 / options_.resolution;
-  return {static_cast<int>(std::floor(x * inv_res)), static_cast<int>(std::floor(y * inv_res))};
-}
-
 Eigen::Vector2d LogOddsGrid2D::cellCorner(CellIndex c) const {
   return {c.x * options_.resolution, c.y * options_.resolution};
 }
@@ -106,15 +100,8 @@ void LogOddsGrid2D::growToContain(CellIndex lo, CellIndex hi) {
 
 bool LogOddsGrid2D::update(CellIndex c, float inverse_sensor_model) {
   if (!inWindow(c)) growToContain(c, c);
-  const std::size_t i = offset(c);
-  if (last_round_[i] == round_ && round_ != 0) return false;
-  last_round_[i] = round_;
-  const float previous = std::isnan(log_odds_[i]) ? kPriorLogOdds : log_odds_[i];
-  // Eq. (2), then the clamp.
-  log_odds_[i] =
-      std::clamp(previous + inverse_sensor_model - kPriorLogOdds, options_.l_min, options_.l_max);
-  known_min_ = {std::min(known_min_.x, c.x), std::min(known_min_.y, c.y)};
-  known_max_ = {std::max(known_max_.x, c.x), std::max(known_max_.y, c.y)};
+  if (!updateInside(offset(c), inverse_sensor_model)) return false;
+  markObserved(c, c);
   return true;
 }
 

@@ -30,6 +30,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -62,7 +64,11 @@ class LogOddsGrid2D {
   double resolution() const { return options_.resolution; }
 
   // The cell that holds the map-frame point (x, y).
-  CellIndex cellAt(double x, double y) const;
+  CellIndex cellAt(double x, double y) const {
+    // The same arithmetic as traverseRay(), so a ray ends exactly in the cell that holds its end.
+    const double inv_res = 1.0 / options_.resolution;
+    return {static_cast<int>(std::floor(x * inv_res)), static_cast<int>(std::floor(y * inv_res))};
+  }
   // The map-frame coordinates of a cell's lower-left corner.
   Eigen::Vector2d cellCorner(CellIndex c) const;
 
@@ -75,6 +81,19 @@ class LogOddsGrid2D {
 
   // Makes the storage window cover [lo, hi] (inclusive), growing if needed.
   void growToContain(CellIndex lo, CellIndex hi);
+
+  // The fast path of an inserter that knows a whole scan's cell rectangle [lo, hi] before it
+  // updates: growToContain(lo, hi), then markObserved(lo, hi) where the scan updates cells at
+  // the rectangle's extremes (a laser scan: its origin and every ray's end), then any number of
+  // updateHitInside / updateMissInside on cells of the rectangle. The same update as
+  // updateHit / updateMiss without the window check or the bookkeeping per cell (a UTM-30LX
+  // scan updates some 10^5 cells).
+  void markObserved(CellIndex lo, CellIndex hi) {
+    known_min_ = {std::min(known_min_.x, lo.x), std::min(known_min_.y, lo.y)};
+    known_max_ = {std::max(known_max_.x, hi.x), std::max(known_max_.y, hi.y)};
+  }
+  bool updateHitInside(CellIndex c) { return updateInside(offset(c), options_.l_occ); }
+  bool updateMissInside(CellIndex c) { return updateInside(offset(c), options_.l_free); }
 
   bool known(CellIndex c) const;
   // Log-odds of c; kPriorLogOdds for a cell never observed.
@@ -104,6 +123,15 @@ class LogOddsGrid2D {
 
  private:
   bool update(CellIndex c, float inverse_sensor_model);
+  bool updateInside(std::size_t i, float inverse_sensor_model) {
+    if (last_round_[i] == round_ && round_ != 0) return false;
+    last_round_[i] = round_;
+    const float previous = std::isnan(log_odds_[i]) ? kPriorLogOdds : log_odds_[i];
+    // Eq. (2), then the clamp.
+    log_odds_[i] =
+        std::clamp(previous + inverse_sensor_model - kPriorLogOdds, options_.l_min, options_.l_max);
+    return true;
+  }
   bool inWindow(CellIndex c) const {
     return c.x >= origin_.x && c.y >= origin_.y && c.x < origin_.x + width_ &&
            c.y < origin_.y + height_;

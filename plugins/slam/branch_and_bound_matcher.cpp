@@ -78,11 +78,22 @@ struct Search {
   long best_sum = 0;  // sum of bytes of the best leaf
   long visited = 0;
 
-  long sum(int angle, int h, int u, int v) {
+  // The bound of node (angle, h, u, v): the points' sum at level h. Exact where it can beat
+  // `floor`; once the points still to add could not lift it above floor even at 255 each, the
+  // partial sum (<= floor) is returned instead. The node is pruned either way (the best only
+  // rises, and a node is entered only while its bound beats the best), so the search still
+  // finds the exact optimum and visits the same nodes; most searches end without a closure, and
+  // on them this skips about a third of the lookups.
+  long sum(int angle, int h, int u, int v, long floor) {
     ++visited;
+    const std::vector<Eigen::Vector2i>& c = cells[static_cast<std::size_t>(angle)];
+    const std::size_t n = c.size();
+    constexpr std::size_t kChunk = 32;
     long s = 0;
-    for (const Eigen::Vector2i& c : cells[static_cast<std::size_t>(angle)]) {
-      s += stack.at(h, c.x() + u, c.y() + v);
+    for (std::size_t i = 0; i < n;) {
+      const std::size_t end = std::min(n, i + kChunk);
+      for (; i < end; ++i) s += stack.at(h, c[i].x() + u, c[i].y() + v);
+      if (s + 255L * static_cast<long>(n - i) <= floor) return s;
     }
     return s;
   }
@@ -104,7 +115,7 @@ struct Search {
       for (int du = 0; du < 2; ++du) {
         const int cu = u + du * half, cv = v + dv * half;
         if (cu > limit || cv > limit) continue;
-        children[n++] = {sum(angle, h - 1, cu, cv), cu, cv};
+        children[n++] = {sum(angle, h - 1, cu, cv, best_sum), cu, cv};
       }
     }
     std::sort(children, children + n, [](const Child& a, const Child& b) {
@@ -126,23 +137,27 @@ struct Search {
 
 }  // namespace
 
+double branchAndBoundAngularStep(const Points2d& points, double resolution) {
+  if (points.empty()) return 0.0;
+  // A point at the scan's 90th-percentile range moves by about one cell (Hess et al. 2016,
+  // eq. (7), take the farthest point; a few far returns would multiply the rotations searched,
+  // and the refinement that follows recovers the sub-step part).
+  std::vector<double> ranges;
+  ranges.reserve(points.size());
+  for (const auto& p : points) ranges.push_back(p.norm());
+  const std::size_t k90 = (ranges.size() * 9) / 10;
+  std::nth_element(ranges.begin(), ranges.begin() + static_cast<std::ptrdiff_t>(k90), ranges.end());
+  const double d_max = std::max(ranges[k90], resolution);
+  return std::acos(std::clamp(1.0 - resolution * resolution / (2.0 * d_max * d_max), -1.0, 1.0));
+}
+
 std::optional<BranchAndBoundResult> branchAndBoundMatch(const Points2d& points,
                                                         const Pose2d& initial,
                                                         const PrecomputationStack& stack,
                                                         const BranchAndBoundOptions& options) {
   if (points.empty()) return std::nullopt;
   const double res = stack.resolution();
-  // Angular step: a point at the scan's 90th-percentile range moves by about one cell (Hess et
-  // al. 2016, eq. (7), take the farthest point; a few far returns would multiply the rotations
-  // searched, and the refinement that follows recovers the sub-step part).
-  std::vector<double> ranges;
-  ranges.reserve(points.size());
-  for (const auto& p : points) ranges.push_back(p.norm());
-  const std::size_t k90 = (ranges.size() * 9) / 10;
-  std::nth_element(ranges.begin(), ranges.begin() + static_cast<std::ptrdiff_t>(k90), ranges.end());
-  const double d_max = std::max(ranges[k90], res);
-  const double step =
-      std::acos(std::clamp(1.0 - res * res / (2.0 * d_max * d_max), -1.0, 1.0));
+  const double step = branchAndBoundAngularStep(points, res);
   const int n_angles = static_cast<int>(std::ceil(options.angular_window / step));
   const int limit = static_cast<int>(std::ceil(options.linear_window / res));
   std::vector<double> angles;
@@ -173,7 +188,7 @@ std::optional<BranchAndBoundResult> branchAndBoundMatch(const Points2d& points,
   for (int a = 0; a < static_cast<int>(angles.size()); ++a) {
     for (int u = -limit; u <= limit; u += width) {
       for (int v = -limit; v <= limit; v += width) {
-        roots.push_back({s.sum(a, top, u, v), a, u, v});
+        roots.push_back({s.sum(a, top, u, v, s.best_sum), a, u, v});
       }
     }
   }

@@ -89,6 +89,9 @@ struct BranchAndBoundResult {
   long nodes_visited = 0;  // bounds and scores evaluated (for benchmarks)
 };
 
+// The search's angular step for these points (base frame) at a grid resolution (metres).
+double branchAndBoundAngularStep(const Points2d& points, double resolution);
+
 // points: the scan in the base frame. initial: the pose guess in the submap's frame.
 std::optional<BranchAndBoundResult> branchAndBoundMatch(const Points2d& points,
                                                         const Pose2d& initial,

@@ -118,13 +118,17 @@ MatchResult CorrelativeMatcher::search(const Points2d& points, const MotionPrior
       }
     }
   }
-  std::sort(blocks.begin(), blocks.end(),
-            [](const Block& l, const Block& r) { return l.bound > r.bound; });
+  // Visited in decreasing order of bound, popped from a heap: the search usually ends after a
+  // few of the thousands of blocks, which a full sort would order for nothing.
+  const auto lower = [](const Block& l, const Block& r) { return l.bound < r.bound; };
+  std::make_heap(blocks.begin(), blocks.end(), lower);
 
   // 3. Branch and bound over the blocks.
   double best = -1.0, best_likelihood = 0.0;
   int best_a = n_half, best_u = 0, best_v = 0;
-  for (const Block& b : blocks) {
+  for (auto end = blocks.end(); end != blocks.begin(); --end) {
+    std::pop_heap(blocks.begin(), end, lower);
+    const Block& b = *(end - 1);
     if (b.bound <= best) break;
     const int* c = &cells[static_cast<std::size_t>(b.angle) * n * 2];
     const double angle_cost = (b.angle - n_half) * step * (b.angle - n_half) * step * inv_2st;

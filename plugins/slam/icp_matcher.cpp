@@ -7,7 +7,15 @@
 namespace strata::slam {
 
 MatchResult IcpMatcher::match(const Points2d& points, const MotionPrior& prior,
-                              const PointGrid2D& grid, const Points2d& map_normals) const {
+                              const PointGrid2D& grid, const Points2d& map_normals,
+                              double beam_spacing) const {
+  std::vector<double> floors;
+  if (beam_spacing > 0.0) {
+    floors.reserve(points.size());
+    for (const auto& p : points) {
+      floors.push_back(std::max(options_.min_correspondence_distance, p.norm() * beam_spacing));
+    }
+  }
   // ICP from the prediction turned by +-restart_angle, ... +-count x restart_angle under
   // `under`; an accepted result with more inliers than `best` replaces it.
   auto tryTurns = [&](int count, const MotionPrior& under, MatchResult& best) {
@@ -15,12 +23,12 @@ MatchResult IcpMatcher::match(const Points2d& points, const MotionPrior& prior,
       for (const double sign : {1.0, -1.0}) {
         Pose2d start = prior.prediction;
         start.theta = normalizeAngle(start.theta + sign * i * options_.restart_angle);
-        MatchResult m = matchFrom(points, under, start, grid, map_normals);
+        MatchResult m = matchFrom(points, under, start, grid, map_normals, floors);
         if (m.ok && (!best.ok || m.score > best.score)) best = std::move(m);
       }
     }
   };
-  MatchResult best = matchFrom(points, prior, prior.prediction, grid, map_normals);
+  MatchResult best = matchFrom(points, prior, prior.prediction, grid, map_normals, floors);
   // The starts span the prior's rotation: one sigma of it each way (at least start_angles, at
   // most restarts), so that a scan after a long turn (a sparse log) starts near its basin.
   const int starts = std::max(
@@ -38,7 +46,8 @@ MatchResult IcpMatcher::match(const Points2d& points, const MotionPrior& prior,
 
 MatchResult IcpMatcher::matchFrom(const Points2d& points, const MotionPrior& prior,
                                   const Pose2d& start, const PointGrid2D& grid,
-                                  const Points2d& map_normals) const {
+                                  const Points2d& map_normals,
+                                  const std::vector<double>& floors) const {
   MatchResult result;
   result.pose = prior.prediction;
   if (points.empty() || grid.empty()) {
@@ -61,9 +70,10 @@ MatchResult IcpMatcher::matchFrom(const Points2d& points, const MotionPrior& pri
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     const double c = std::cos(pose.theta), s = std::sin(pose.theta);
     int pairs = 0;
-    for (const auto& p : points) {
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector2d& p = points[i];
       const Eigen::Vector2d tp = pose * p;
-      const int q = grid.nearest(tp, gate);
+      const int q = grid.nearest(tp, floors.empty() ? gate : std::max(gate, floors[i]));
       if (q < 0) continue;
       const Eigen::Vector2d& nq = map_normals[q];
       const double r = nq.dot(tp - map[q]);
@@ -95,9 +105,10 @@ MatchResult IcpMatcher::matchFrom(const Points2d& points, const MotionPrior& pri
   // Acceptance under the final gate.
   int inliers = 0;
   double sum_r2 = 0.0;
-  for (const auto& p : points) {
-    const Eigen::Vector2d tp = pose * p;
-    const int q = grid.nearest(tp, options_.min_correspondence_distance);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d tp = pose * points[i];
+    const int q =
+        grid.nearest(tp, floors.empty() ? options_.min_correspondence_distance : floors[i]);
     if (q < 0) continue;
     const double r = map_normals[q].dot(tp - map[q]);
     if (std::abs(r) <= options_.inlier_distance) {

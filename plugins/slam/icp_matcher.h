@@ -13,7 +13,12 @@
 //      max_correspondence_distance (or two sigma of the prior's translation, if farther: at most
 //      1.5 m) and shrinks geometrically (factor gate_shrink) to
 //      min_correspondence_distance, so early iterations can pull in a poor prediction and
-//      late ones ignore points that have no counterpart in the map (outlier policy 1).
+//      late ones ignore points that have no counterpart in the map (outlier policy 1). A
+//      point's gate never shrinks below range x beam_spacing, the spacing of the map's points
+//      where the same laser saw the same wall (up to 60 degrees of incidence): a point on a
+//      wall lies at most half a spacing along it from the nearest map point. At Intel's 180
+//      beams that is 0.15 m at 8.6 m; at 45 beams (4 degrees) 0.35 m at 5 m, where a fixed
+//      0.15 m gate found no counterpart for most points and rejected the match.
 //   3. Residual r_i = n_q . (T p_i - q), n_q the map point's normal (from a line fit to its
 //      scan neighbours). Huber weights (threshold huber_delta) bound the pull of points that
 //      still fit badly (outlier policy 2).
@@ -70,14 +75,18 @@ class IcpMatcher {
   explicit IcpMatcher(IcpOptions options = {}) : options_(options) {}
 
   // points: the scan's points in the base frame; map_normals: one per map point of `grid`.
+  // beam_spacing: the angle between the laser's beams (radians; 0: unknown), which sets each
+  // point's smallest correspondence gate (see step 2).
   MatchResult match(const Points2d& points, const MotionPrior& prior, const PointGrid2D& grid,
-                    const Points2d& map_normals) const;
+                    const Points2d& map_normals, double beam_spacing = 0.0) const;
 
   const IcpOptions& options() const { return options_; }
 
  private:
+  // floors: per point, the smallest gate (empty: min_correspondence_distance for all).
   MatchResult matchFrom(const Points2d& points, const MotionPrior& prior, const Pose2d& start,
-                        const PointGrid2D& grid, const Points2d& map_normals) const;
+                        const PointGrid2D& grid, const Points2d& map_normals,
+                        const std::vector<double>& floors) const;
 
   IcpOptions options_;
 };

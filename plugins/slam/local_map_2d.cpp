@@ -5,7 +5,14 @@
 #include <cstdint>
 #include <unordered_set>
 
+#include "scan_points.h"
+
 namespace strata::slam {
+namespace {
+// The radius within which a map point without a normal of its own looks for the line it lies
+// on (metres): a 45-beam scan's points are 0.35 m apart at 5 m.
+constexpr double kFillRadius = 0.5;
+}  // namespace
 
 bool LocalMap2D::accepts(const Pose2d& pose) const {
   if (keyframes_.empty()) return true;
@@ -99,6 +106,48 @@ const PointGrid2D& LocalMap2D::pointGrid() {
         }
         all.push_back(p);
         map_normals_.emplace_back(c * n.x() - s * n.y(), s * n.x() + c * n.y());
+      }
+    }
+    // Points whose own scan gave them no normal (too few neighbours among its beams: a sparse
+    // scan, a wall at a grazing angle) take one from the map's points around them, where other
+    // keyframes' points fill in between the beams; a point that is not on a line there either
+    // stays out.
+    {
+      std::vector<Eigen::Vector2d> bare;
+      for (auto k = keyframes_.rbegin(); k != keyframes_.rend(); ++k) {
+        for (std::size_t i = 0; i < k->points.size(); ++i) {
+          if (!k->normals[i].isZero()) continue;
+          const Eigen::Vector2d p = k->pose * k->points[i];
+          if (inv_cell > 0.0) {
+            const auto ix =
+                static_cast<std::uint32_t>(static_cast<std::int64_t>(std::floor(p.x() * inv_cell)));
+            const auto iy =
+                static_cast<std::uint32_t>(static_cast<std::int64_t>(std::floor(p.y() * inv_cell)));
+            if (!taken.insert((static_cast<std::uint64_t>(ix) << 32) | iy).second) continue;
+          }
+          bare.push_back(p);
+        }
+      }
+      if (!bare.empty()) {
+        std::vector<Eigen::Vector2d> every = all;
+        every.insert(every.end(), bare.begin(), bare.end());
+        PointGrid2D around;
+        around.build(every, kFillRadius);
+        for (const Eigen::Vector2d& p : bare) {
+          Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+          Eigen::Matrix2d outer = Eigen::Matrix2d::Zero();
+          int count = 0;
+          around.forEachWithin(p, kFillRadius, [&](int j) {
+            sum += every[static_cast<std::size_t>(j)];
+            outer +=
+                every[static_cast<std::size_t>(j)] * every[static_cast<std::size_t>(j)].transpose();
+            ++count;
+          });
+          const Eigen::Vector2d n = lineNormal(sum, outer, count);
+          if (n.isZero()) continue;
+          all.push_back(p);
+          map_normals_.push_back(n);
+        }
       }
     }
     grid_.build(all, options_.neighbor_cell);

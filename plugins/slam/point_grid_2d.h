@@ -14,6 +14,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -23,6 +24,27 @@ class PointGrid2D {
  public:
   void build(const std::vector<Eigen::Vector2d>& points, double cell);
   int nearest(const Eigen::Vector2d& q, double max_distance) const;
+  // Calls visit(index) for every point closer to q than radius, in no particular order.
+  template <class Visit>
+  void forEachWithin(const Eigen::Vector2d& q, double radius, Visit&& visit) const {
+    if (points_.empty()) return;
+    const int x0 =
+        std::max(0, static_cast<int>(std::floor((q.x() - radius - origin_.x()) * inv_cell_)));
+    const int y0 =
+        std::max(0, static_cast<int>(std::floor((q.y() - radius - origin_.y()) * inv_cell_)));
+    const int x1 = std::min(
+        width_ - 1, static_cast<int>(std::floor((q.x() + radius - origin_.x()) * inv_cell_)));
+    const int y1 = std::min(
+        height_ - 1, static_cast<int>(std::floor((q.y() + radius - origin_.y()) * inv_cell_)));
+    for (int by = y0; by <= y1; ++by) {
+      for (int bx = x0; bx <= x1; ++bx) {
+        const int b = by * width_ + bx;
+        for (int k = start_[b]; k < start_[b + 1]; ++k) {
+          if ((points_[order_[k]] - q).squaredNorm() < radius * radius) visit(order_[k]);
+        }
+      }
+    }
+  }
   bool empty() const { return points_.empty(); }
   double cell() const { return cell_; }
   const std::vector<Eigen::Vector2d>& points() const { return points_; }

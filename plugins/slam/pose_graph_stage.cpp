@@ -73,7 +73,7 @@ PoseGraphOptions poseGraphOptions(const Params& p) {
   o.submap_nodes = p.get<int>("submap_nodes");
   o.resolution = p.get<double>("resolution");
   o.likelihood_sigma = p.get<double>("likelihood_sigma");
-  o.closure_node_stride = p.get<int>("closure_node_stride");
+  o.closure_spacing = p.get<double>("closure_spacing");
   o.max_constraint_distance = p.get<double>("max_constraint_distance");
   o.search.linear_window = p.get<double>("linear_window");
   o.search.angular_window = p.get<double>("angular_window");
@@ -214,7 +214,11 @@ void PoseGraphStage::processPair(const msg::LaserScan& scan, const msg::Pose2D& 
     nodes_.push_back(std::move(n));
     const bool enough = static_cast<int>(nodes_.back().points.size()) >= options_.min_points;
     if (enough) addToSubmap(id);
-    if (enough && id % options_.closure_node_stride == 0) tryClosures(id);
+    if (enough &&
+        (!last_seek_path_ || nodes_.back().path - *last_seek_path_ >= options_.closure_spacing)) {
+      last_seek_path_ = nodes_.back().path;
+      tryClosures(id);
+    }
     ++nodes_since_optimization_;
     if (closure_since_optimization_ && nodes_since_optimization_ >= options_.optimize_every) {
       optimize(options_.max_iterations);
@@ -272,6 +276,15 @@ const LikelihoodField2D& PoseGraphStage::refineField(std::size_t si) {
   return field;
 }
 
+namespace {
+// How far the refinement after branch and bound may move a pose (configure(): its window of
+// two cells and 0.02 rad, then the Gauss-Newton polish of at most two cells and the larger of
+// two angle steps and 0.02 rad), with a cell and an angle step to spare. The refiner's angle
+// step is at most the search's (it floors the range at two cells, the search at one).
+constexpr double kRefineReachCells = 5.0;
+double refineReachRadians(double step) { return 0.02 + std::max(2.0 * step, 0.02) + step; }
+}  // namespace
+
 void PoseGraphStage::tryClosures(int id) {
   const Node& n = nodes_[static_cast<std::size_t>(id)];
   const Pose2d estimate = graph_.node(id);
@@ -286,11 +299,37 @@ void PoseGraphStage::tryClosures(int id) {
     }
     candidates_->add();
     const Pose2d guess = anchor.inverse() * estimate;  // the node in the submap's frame
+    const double path = std::abs(n.path - nodes_[static_cast<std::size_t>(s.anchor)].path);
+    const double sxy = options_.drift_sigma_xy[0] + options_.drift_sigma_xy[1] * path;
+    const double sth = options_.drift_sigma_theta[0] + options_.drift_sigma_theta[1] * path;
+    // The search runs first over the poses whose correction the gate below could accept, with
+    // the refinement's reach (kRefineReach) around them. Where none scores min_score, no
+    // closure could pass (most candidates on Intel: the search proves it over a window of a
+    // tenth of the area). Where one does, the whole window is searched for a strictly better
+    // pose, which would lie beyond the gate, as the one search over the whole window would
+    // have found and rejected it: the closures accepted are the same.
+    BranchAndBoundOptions near = options_.search;
+    near.linear_window = std::min(
+        near.linear_window, options_.gate_sigmas * sxy + kRefineReachCells * options_.resolution);
+    near.angular_window =
+        std::min(near.angular_window,
+                 options_.gate_sigmas * sth +
+                     refineReachRadians(branchAndBoundAngularStep(n.points, options_.resolution)));
     const std::optional<BranchAndBoundResult> found =
-        branchAndBoundMatch(n.points, guess, *s.stack, options_.search);
+        branchAndBoundMatch(n.points, guess, *s.stack, near);
     if (!found) {
       rejected_score_->add();
       continue;
+    }
+    if (near.linear_window < options_.search.linear_window ||
+        near.angular_window < options_.search.angular_window) {
+      BranchAndBoundOptions wide = options_.search;
+      // Half a count above the best sum: only a strictly better pose answers.
+      wide.min_score = found->score + 0.5 / (255.0 * static_cast<double>(n.points.size()));
+      if (branchAndBoundMatch(n.points, guess, *s.stack, wide)) {
+        rejected_verification_->add();
+        continue;
+      }
     }
     MotionPrior prior;
     prior.prediction = found->pose;
@@ -301,9 +340,6 @@ void PoseGraphStage::tryClosures(int id) {
     // one the front end's drift since the anchor can explain.
     bool ok = refined.ok && refined.score >= options_.search.min_score;
     if (ok) {
-      const double path = std::abs(n.path - nodes_[static_cast<std::size_t>(s.anchor)].path);
-      const double sxy = options_.drift_sigma_xy[0] + options_.drift_sigma_xy[1] * path;
-      const double sth = options_.drift_sigma_theta[0] + options_.drift_sigma_theta[1] * path;
       const Pose2d correction = guess.inverse() * refined.pose;
       const double m = (correction.x * correction.x + correction.y * correction.y) / (sxy * sxy) +
                        correction.theta * correction.theta / (sth * sth);

@@ -25,7 +25,8 @@
 //   points and the branch-and-bound stack (bytes, cropped to what it knows), not its field: the
 //   refinement rebuilds that from the points (the last few cached). Intel's peak memory fell
 //   from 773 MB to the README's figure with it.
-// - Loop closure (every closure_node_stride-th node with enough points): each finished submap
+// - Loop closure (a node with enough points, once the path since the last node that sought is
+//   closure_spacing or more: the first node of a run seeks too): each finished submap
 //   whose nodes' mean position is within max_constraint_distance of the node's current
 //   estimate is a candidate (counter "closure_candidates"). Branch and bound
 //   (BranchAndBoundMatcher) searches +-linear_window, +-angular_window around the node's
@@ -42,6 +43,14 @@
 //   that drift, and by the optimisation otherwise. Accepted closures (counter
 //   "closures_accepted") join the anchor and the node, sigma = closure_sigma_xy and
 //   closure_sigma_theta (at least the refined match's own), with a Huber loss.
+//   The search runs in two steps with the same outcome as the one search over the whole
+//   window: first over the poses the gate could accept, widened by how far the refinement can
+//   move a pose (five cells; 0.02 rad plus three angle steps); nothing there scoring min_score
+//   is a rejection by score (most candidates: no pose near the node's estimate fits), and a
+//   pose there is kept only if the whole window holds none strictly better (else the best lies
+//   beyond the gate, a rejection by verification). Branch and bound stops adding up a bound
+//   once the points still to add could not lift it above the best (the same nodes are
+//   visited).
 // - Optimisation (PoseGraph2D::optimize): after optimize_every new nodes if a closure was added
 //   since the last one, and once at finish() (max_iterations_final). A closure whose residual
 //   exceeds rejection_chi2 afterwards is dropped (counter "closures_rejected_optimization").
@@ -88,7 +97,7 @@ struct PoseGraphOptions {
   int submap_nodes = 30;
   double resolution = 0.05;
   double likelihood_sigma = 0.05;
-  int closure_node_stride = 3;
+  double closure_spacing = 0.6;  // metres of path between nodes that seek closures
   double max_constraint_distance = 8.0;
   BranchAndBoundOptions search;
   int branch_and_bound_depth = 6;
@@ -184,6 +193,7 @@ class PoseGraphStage : public Stage {
   std::deque<std::pair<std::size_t, LikelihoodField2D>> refine_fields_;
   std::vector<ScanRef> scans_;
   int nodes_since_optimization_ = 0;
+  std::optional<double> last_seek_path_;  // path of the last node that sought closures
   bool closure_since_optimization_ = false;
   std::uint64_t revision_ = 0;
 

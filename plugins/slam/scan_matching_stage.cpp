@@ -83,6 +83,7 @@ ScanMatchingOptions scanMatchingOptions(const Params& p) {
   readPair(p, "motion_sigma_xy", o.motion_sigma_xy);
   readPair(p, "motion_sigma_theta", o.motion_sigma_theta);
   o.motion_sigma_theta_per_metre = p.get<double>("motion_sigma_theta_per_metre");
+  o.motion_sigma_interval = p.get<double>("motion_sigma_interval");
   if (o.motion_sigma_xy[0] <= 0.0 || o.motion_sigma_theta[0] <= 0.0) {
     throw InputError("params 'motion_sigma_xy' and 'motion_sigma_theta': the base must be > 0");
   }
@@ -469,6 +470,7 @@ const char* const kPredictionNames[] = {"odometry", "velocity", "previous pose"}
 void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optional<Pose2d>& odom,
                                     bool jittered, bool clamped) {
   scans_->add();
+  beam_spacing_ = std::abs(static_cast<double>(scan.angle_increment));
   const Points2d points = scanToPoints(scan, options_.scan);
   const Points2d filtered = adaptiveVoxelFilter(points, options_.voxel_size,
                                                 options_.adaptive_max_voxel,
@@ -507,12 +509,16 @@ void ScanMatchingStage::processScan(const msg::LaserScan& scan, const std::optio
   // The predictions (see the contract), in the order in which they win ties.
   std::vector<std::pair<Prediction, MotionPrior>> predictions;
   if (last_pose_) {
+    // The bases as a random walk over the time between scans (see the contract).
+    const double interval = std::max(interval_ema_, dt);
+    const double base_scale =
+        interval > 0.0 ? std::sqrt(std::min(1.0, interval / options_.motion_sigma_interval)) : 1.0;
     const auto motionPrior = [&](const Pose2d& prediction, const Pose2d& motion) {
       MotionPrior p;
       p.prediction = prediction;
-      p.sigma_xy = options_.motion_sigma_xy[0] +
+      p.sigma_xy = base_scale * options_.motion_sigma_xy[0] +
                    options_.motion_sigma_xy[1] * std::hypot(motion.x, motion.y);
-      p.sigma_theta = options_.motion_sigma_theta[0] +
+      p.sigma_theta = base_scale * options_.motion_sigma_theta[0] +
                       options_.motion_sigma_theta[1] * std::abs(motion.theta) +
                       options_.motion_sigma_theta_per_metre * std::hypot(motion.x, motion.y);
       if (jittered) {
@@ -763,7 +769,7 @@ void IcpStage::configureMatcher(const Params& params, LocalMapOptions& map) {
 
 MatchResult IcpStage::match(const Points2d& points, const MotionPrior& prior, LocalMap2D& map) {
   const PointGrid2D& grid = map.pointGrid();
-  MatchResult icp = matcher_.match(points, prior, grid, map.mapNormals());
+  MatchResult icp = matcher_.match(points, prior, grid, map.mapNormals(), beamSpacing());
   const bool wide = prior.sigma_xy > kSeedSigmaXy;
   if (icp.ok && !wide) return icp;
   // ICP's basin is narrower than the prior, or ICP failed: an exhaustive correlative search
@@ -774,7 +780,7 @@ MatchResult IcpStage::match(const Points2d& points, const MotionPrior& prior, Lo
   tight.prediction = seed.pose;
   tight.sigma_xy = std::min(prior.sigma_xy, kSeedSigmaXy / 2.0);
   tight.sigma_theta = std::min(prior.sigma_theta, kSeedSigmaTheta);
-  MatchResult seeded = matcher_.match(points, tight, grid, map.mapNormals());
+  MatchResult seeded = matcher_.match(points, tight, grid, map.mapNormals(), beamSpacing());
   if (!seeded.ok) return icp;
   return !icp.ok || seeded.score > icp.score ? seeded : icp;
 }

@@ -120,7 +120,12 @@
 //   sigma_theta = motion_sigma_theta[0] + motion_sigma_theta[1] * |rotation| +
 //   motion_sigma_theta_per_metre * distance travelled (wheel odometry's heading drifts as it
 //   drives: on MIT CSAIL 0.25 rad over 1.7 m at the 90th percentile), from the
-//   odometry delta since the previous scan.
+//   odometry delta since the previous scan. The bases are scaled by
+//   sqrt(min(1, interval / motion_sigma_interval)), interval the larger of the scans' running
+//   mean interval and the time since the previous scan: the error a base stands for (the last
+//   match's, odometry's between readings) grows with the time between scans as a random walk's,
+//   so a 40 Hz scanner (25 ms) searches 0.41 of the window a 5 Hz log does, and a 5 Hz log
+//   (0.2 s, above 0.15 s) keeps the bases as they were set on it.
 // - slam.icp's seed search: where the motion prior is wider than ICP's basin (sigma_xy above
 //   0.2 m or sigma_theta above 0.25 rad: scans far apart, a fast turn) or ICP rejected the
 //   match, the correlative matcher (its defaults, over the prior's window, on the local map's
@@ -171,6 +176,7 @@ struct ScanMatchingOptions {
   double motion_sigma_xy[2] = {};     // metres, metres per metre
   double motion_sigma_theta[2] = {};  // radians, radians per radian
   double motion_sigma_theta_per_metre = 0.0;  // radians per metre travelled
+  double motion_sigma_interval = 0.15;        // seconds between scans at which the bases apply
   LocalMapOptions map;                // map_keyframes, keyframe_distance, keyframe_angle
   int max_pending_scans = 0;
   Time max_scan_lead = 0;  // see the contract: jittered stamps
@@ -224,6 +230,8 @@ class ScanMatchingStage : public Stage {
   // Reads the matcher's params (and may adjust the map options it needs).
   virtual void configureMatcher(const Params& params, LocalMapOptions& map) = 0;
   virtual MatchResult match(const Points2d& points, const MotionPrior& prior, LocalMap2D& map) = 0;
+  // The angle between the beams of the scan being matched (radians, > 0; 0 before the first).
+  double beamSpacing() const { return beam_spacing_; }
 
  private:
   void drain(bool force);
@@ -291,6 +299,7 @@ class ScanMatchingStage : public Stage {
   Counter* resets_ = nullptr;
   Counter* jitter_ = nullptr;
   int consecutive_rejections_ = 0;
+  double beam_spacing_ = 0.0;  // see beamSpacing()
   Counter* odom_out_of_order_ = nullptr;
   Counter* stale_ = nullptr;
   Counter* jumps_ = nullptr;

@@ -68,23 +68,27 @@ Points2d estimateNormals(const Points2d& points, double max_neighbor_distance, i
       outer += points[j] * points[j].transpose();
       ++count;
     }
-    if (count < 3) continue;
-    const Eigen::Vector2d mean = sum / count;
-    const Eigen::Matrix2d cov = outer / count - mean * mean.transpose();
-    // Closed-form eigen decomposition of a symmetric 2x2 matrix.
-    const double a = cov(0, 0), b = cov(0, 1), c = cov(1, 1);
-    const double half_trace = 0.5 * (a + c);
-    const double disc = std::sqrt(std::max(0.0, 0.25 * (a - c) * (a - c) + b * b));
-    const double l_small = half_trace - disc, l_big = half_trace + disc;
-    if (l_big <= 0.0 || l_small > 0.1 * l_big) continue;
-    // Eigenvector of l_small: (b, l_small - a) or (l_small - c, b), whichever is better
-    // conditioned.
-    Eigen::Vector2d v(b, l_small - a);
-    if (v.squaredNorm() < 1e-20) v = Eigen::Vector2d(l_small - c, b);
-    if (v.squaredNorm() < 1e-20) v = a <= c ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1);
-    normals[i] = v.normalized();
+    normals[i] = lineNormal(sum, outer, count);
   }
   return normals;
+}
+
+Eigen::Vector2d lineNormal(const Eigen::Vector2d& sum, const Eigen::Matrix2d& outer, int count) {
+  if (count < 3) return Eigen::Vector2d::Zero();
+  const Eigen::Vector2d mean = sum / count;
+  const Eigen::Matrix2d cov = outer / count - mean * mean.transpose();
+  // Closed-form eigen decomposition of a symmetric 2x2 matrix.
+  const double a = cov(0, 0), b = cov(0, 1), c = cov(1, 1);
+  const double half_trace = 0.5 * (a + c);
+  const double disc = std::sqrt(std::max(0.0, 0.25 * (a - c) * (a - c) + b * b));
+  const double l_small = half_trace - disc, l_big = half_trace + disc;
+  if (l_big <= 0.0 || l_small > 0.1 * l_big) return Eigen::Vector2d::Zero();
+  // Eigenvector of l_small: (b, l_small - a) or (l_small - c, b), whichever is better
+  // conditioned.
+  Eigen::Vector2d v(b, l_small - a);
+  if (v.squaredNorm() < 1e-20) v = Eigen::Vector2d(l_small - c, b);
+  if (v.squaredNorm() < 1e-20) v = a <= c ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1);
+  return v.normalized();
 }
 
 Points2d voxelFilter(const Points2d& points, double cell) {
@@ -124,20 +128,26 @@ double adaptiveSide(double cell, double max_cell, std::size_t min_points, Count 
 }
 
 // Indices of the first point (in the given order) of each square cell of side `cell`, sorted.
+// A hash set of the cells seen, not a sort: the adaptive filters call this some eight times per
+// scan, and a UTM-30LX scan has a thousand points.
 std::vector<int> firstPerCell(const Points2d& points, double cell) {
-  std::vector<std::pair<std::uint64_t, int>> keyed;
-  keyed.reserve(points.size());
+  std::size_t size = 64;
+  while (size < 2 * points.size()) size *= 2;
+  constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  // no cell key: ix, iy < 2^31 each
+  std::vector<std::uint64_t> table(size, kEmpty);
+  std::vector<int> out;
   for (int i = 0; i < static_cast<int>(points.size()); ++i) {
     const auto ix = static_cast<std::int64_t>(std::floor(points[i].x() / cell)) + (1 << 30);
     const auto iy = static_cast<std::int64_t>(std::floor(points[i].y() / cell)) + (1 << 30);
-    keyed.emplace_back((static_cast<std::uint64_t>(ix) << 32) | static_cast<std::uint64_t>(iy), i);
+    const std::uint64_t key =
+        (static_cast<std::uint64_t>(ix) << 32) | static_cast<std::uint64_t>(iy);
+    // Fibonacci hashing, linear probing.
+    std::size_t slot = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & (size - 1);
+    while (table[slot] != kEmpty && table[slot] != key) slot = (slot + 1) & (size - 1);
+    if (table[slot] == key) continue;
+    table[slot] = key;
+    out.push_back(i);
   }
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<int> out;
-  for (std::size_t b = 0; b < keyed.size(); ++b) {
-    if (b == 0 || keyed[b].first != keyed[b - 1].first) out.push_back(keyed[b].second);
-  }
-  std::sort(out.begin(), out.end());
   return out;
 }
 

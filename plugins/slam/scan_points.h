@@ -57,6 +57,10 @@ inline double neighborGate(double base, double range, double spacing, int beams)
 
 // max_neighbor_distance is widened by neighborGate() from the points' own beamSpacing().
 Points2d estimateNormals(const Points2d& points, double max_neighbor_distance, int half_window);
+// The unit normal of the line through `count` points given their sum and the sum of their outer
+// products, or zero where they are fewer than 3 or not on a line (the smaller spread above a
+// tenth of the larger).
+Eigen::Vector2d lineNormal(const Eigen::Vector2d& sum, const Eigen::Matrix2d& outer, int count);
 
 Points2d voxelFilter(const Points2d& points, double cell);
 

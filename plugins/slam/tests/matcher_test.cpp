@@ -2,6 +2,8 @@
 // perturbed odometry seed, to 1 cm and 0.5 deg; and says when a scan does not fit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "correlative_matcher.h"
 #include "icp_matcher.h"
 #include "local_map_2d.h"
@@ -118,6 +120,51 @@ TEST(IcpMatcher, RejectsAMatchOutsideTheMotionPrior) {
   EXPECT_FALSE(gated.ok);
   EXPECT_EQ(gated.failure, "pose outside the motion prior");
   EXPECT_DOUBLE_EQ(gated.pose.x, prior.prediction.x);
+}
+
+// A sparse laser (45 beams over 180 deg: Intel's beams one in four) in a room twice the size
+// of the others (20 m x 14 m): the points are 0.2-0.6 m apart on the walls. The scan is taken
+// turned by half a beam spacing from the map's keyframe, so that every beam lands between two
+// of the map's: each point's final correspondence gate must span the beam spacing at its range
+// (beam_spacing): under the fixed 0.15 m gate too few points find their counterpart, and ICP
+// settles 0.2 m off.
+// Points without a normal of their own (too few neighbours among their beams) take one from the
+// map's points around them.
+TEST(IcpMatcher, MatchesASparseScan) {
+  std::vector<Segment> world = roomWorld();
+  for (auto& w : world) {
+    w.a *= 2.0;
+    w.b *= 2.0;
+  }
+  constexpr int kBeams = 45;
+  const double spacing = M_PI / (kBeams - 1);
+  LocalMapOptions o;
+  o.margin = 1.0;
+  LocalMap2D map(o);
+  const Pose2d key{0.0, -1.0, 0.0};
+  const Points2d key_points = scanToPoints(castScan(world, key, kBeams, M_PI, 30.0, 0.005, 10), {});
+  const Points2d normals = estimateNormals(key_points, 0.3, 3);
+  const auto own = std::count_if(normals.begin(), normals.end(),
+                                 [](const Eigen::Vector2d& n) { return !n.isZero(); });
+  map.insert(key, key_points, normals);
+  const PointGrid2D& grid = map.pointGrid();
+  EXPECT_GT(static_cast<long>(grid.points().size()), own);
+  const Pose2d truth{0.05, -0.97, 0.5 * spacing};
+  const Points2d pts =
+      voxelFilter(scanToPoints(castScan(world, truth, kBeams, M_PI, 30.0, 0.005, 99), {}), 0.05);
+  const MotionPrior prior{truth * Pose2d{0.04, -0.03, 1 * kDeg}, 0.3, 0.3};
+  const MatchResult m = IcpMatcher().match(pts, prior, grid, map.mapNormals(), spacing);
+  ASSERT_TRUE(m.ok) << m.failure;
+  EXPECT_NEAR(m.pose.x, truth.x, 0.02);
+  EXPECT_NEAR(m.pose.y, truth.y, 0.02);
+  EXPECT_NEAR(normalizeAngle(m.pose.theta - truth.theta), 0.0, 0.5 * kDeg);
+  // The fixed gate: rejected, or (here) 0.2 m off.
+  const MatchResult fixed_gate = IcpMatcher().match(pts, prior, grid, map.mapNormals());
+  EXPECT_TRUE(!fixed_gate.ok ||
+              std::hypot(fixed_gate.pose.x - truth.x, fixed_gate.pose.y - truth.y) > 0.05)
+      << fixed_gate.pose.x << " " << fixed_gate.pose.y;
+  std::printf("45 beams: %zu points, %ld with their own normal, %zu in the map\n",
+              key_points.size(), static_cast<long>(own), grid.points().size());
 }
 
 }  // namespace
