@@ -124,8 +124,8 @@
 //   sqrt(min(1, interval / motion_sigma_interval)), interval the larger of the scans' running
 //   mean interval and the time since the previous scan: the error a base stands for (the last
 //   match's, odometry's between readings) grows with the time between scans as a random walk's,
-//   so a 40 Hz scanner (25 ms) searches 0.41 of the window a 5 Hz log does, and a 5 Hz log
-//   (0.2 s, above 0.15 s) keeps the bases as they were set on it.
+//   so a 40 Hz scanner (25 ms) searches half the window a 10 Hz one does; the bases were set
+//   and checked at 5 Hz (the benchmark logs) and 10 Hz (the simulated rooms), which keep them.
 // - slam.icp's seed search: where the motion prior is wider than ICP's basin (sigma_xy above
 //   0.2 m or sigma_theta above 0.25 rad: scans far apart, a fast turn) or ICP rejected the
 //   match, the correlative matcher (its defaults, over the prior's window, on the local map's
