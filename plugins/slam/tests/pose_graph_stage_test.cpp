@@ -167,6 +167,32 @@ TEST(PoseGraphStage, ClosesTheLoopOfADriftingDrive) {
   EXPECT_LT(graph, 0.03);
 }
 
+// Closures are sought per metre of path (closure_spacing), not per node: twice the spacing
+// halves the searches (candidates), and both still close the loop.
+TEST(PoseGraphStage, ClosuresAreSoughtPerMetreOfPath) {
+  const Drive& d = twoLaps();
+  StageRunner front = StageRunner::of<CorrelativeStage>();
+  const auto frontend = runStage(front, d.deliveries);
+  const double front_error = maxError(frontend, d.truth);
+  std::map<double, std::int64_t> candidates;
+  for (const double spacing : {0.6, 1.2}) {
+    StageRunner graph = StageRunner::of<PoseGraphStage>({{"closure_spacing", spacing}});
+    const auto trajectory = runBackEnd(graph, d.deliveries, frontend);
+    candidates[spacing] = graph.counter("closure_candidates");
+    const double error = maxError(trajectory, d.truth);
+    std::printf(
+        "closure_spacing %.1f m: %lld candidates, %lld accepted, worst error %.4f m "
+        "(front end %.4f m)\n",
+        spacing, static_cast<long long>(candidates[spacing]),
+        static_cast<long long>(graph.counter("closures_accepted")), error, front_error);
+    EXPECT_GT(graph.counter("closures_accepted"), 0) << spacing;
+    EXPECT_LT(error, front_error) << spacing;
+  }
+  const double ratio = static_cast<double>(candidates[1.2]) / static_cast<double>(candidates[0.6]);
+  EXPECT_GT(ratio, 0.35);
+  EXPECT_LT(ratio, 0.65);
+}
+
 TEST(PoseGraphStage, AScanWithEveryBeamInvalidRunsToTheEnd) {
   Drive d = loopDrive(2);
   // Scans 100..104 (on the first lap's far straight) have every beam NaN; scan 250 sees
