@@ -4,7 +4,7 @@
 # a scan was dropped, its pose is interpolated between the poses around it (interpolate_gap 3 s),
 # which adds the chord's error on turns (the clean run's trajectory, thinned and scored alike,
 # is the reference: docs/slam_robustness.md). 16 variants x 2 front ends
-# x 2 logs = 64 runs, about 25 minutes on 2 cores.
+# x 2 logs = 64 runs, about 15 minutes on 2 cores.
 #
 #   build/bin/strata sweep sweeps/slam_battery.yaml --out out/slam_battery -j 2
 #   python3 tools/battery_table.py out/slam_battery
