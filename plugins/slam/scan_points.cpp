@@ -27,17 +27,41 @@ void readPair(const Params& p, const std::string& key, double out[2]) {
   out[1] = v[1];
 }
 
+namespace {
+
+// cos and sin of every beam's angle for the last scan geometry seen on this thread: the scans
+// of one laser share one, and the front end and the pose graph each turn every scan into points
+// (at 40 Hz and 1081 beams the cosines and sines were a twentieth of the run).
+const std::vector<Eigen::Vector2d>& beamDirections(const msg::LaserScan& scan) {
+  thread_local float angle_min = 0.f, increment = 0.f;
+  thread_local std::vector<Eigen::Vector2d> directions;
+  if (directions.size() != scan.ranges.size() || angle_min != scan.angle_min ||
+      increment != scan.angle_increment) {
+    angle_min = scan.angle_min;
+    increment = scan.angle_increment;
+    directions.resize(scan.ranges.size());
+    for (std::size_t i = 0; i < directions.size(); ++i) {
+      // Angles in double: a float angle_min + i * increment loses ~1e-5 rad over 360 beams.
+      const double a = static_cast<double>(scan.angle_min) +
+                       static_cast<double>(i) * static_cast<double>(scan.angle_increment);
+      directions[i] = {std::cos(a), std::sin(a)};
+    }
+  }
+  return directions;
+}
+
+}  // namespace
+
 Points2d scanToPoints(const msg::LaserScan& scan, const ScanPointsOptions& options) {
   Points2d out;
   out.reserve(scan.ranges.size());
+  const std::vector<Eigen::Vector2d>& directions = beamDirections(scan);
   for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
     if (!scan.valid(i)) continue;
     const double r = scan.ranges[i];
     if (r < options.min_range || r > options.max_range) continue;
-    // Angles in double: a float angle_min + i * increment loses ~1e-5 rad over 360 beams.
-    const double a = static_cast<double>(scan.angle_min) +
-                     static_cast<double>(i) * static_cast<double>(scan.angle_increment);
-    out.push_back(options.laser_pose * Eigen::Vector2d(r * std::cos(a), r * std::sin(a)));
+    out.push_back(options.laser_pose *
+                  Eigen::Vector2d(r * directions[i].x(), r * directions[i].y()));
   }
   return out;
 }
