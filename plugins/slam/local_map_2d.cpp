@@ -93,17 +93,22 @@ const PointGrid2D& LocalMap2D::pointGrid() {
     // points, not 200, and the nearest-neighbour search stays cheap.
     std::unordered_set<std::uint64_t> taken;
     const double inv_cell = options_.thin_cell > 0.0 ? 1.0 / options_.thin_cell : 0.0;
+    // Whether p's thin_cell is still free (and now taken); always with no thinning.
+    const auto take = [&](const Eigen::Vector2d& p) {
+      if (inv_cell <= 0.0) return true;
+      const auto ix =
+          static_cast<std::uint32_t>(static_cast<std::int64_t>(std::floor(p.x() * inv_cell)));
+      const auto iy =
+          static_cast<std::uint32_t>(static_cast<std::int64_t>(std::floor(p.y() * inv_cell)));
+      return taken.insert((static_cast<std::uint64_t>(ix) << 32) | iy).second;
+    };
     for (auto k = keyframes_.rbegin(); k != keyframes_.rend(); ++k) {
       const double c = std::cos(k->pose.theta), s = std::sin(k->pose.theta);
       for (std::size_t i = 0; i < k->points.size(); ++i) {
         const Eigen::Vector2d& n = k->normals[i];
         if (n.isZero()) continue;
         const Eigen::Vector2d p = k->pose * k->points[i];
-        if (inv_cell > 0.0) {
-          const auto ix = static_cast<std::uint32_t>(static_cast<std::int64_t>(std::floor(p.x() * inv_cell)));
-          const auto iy = static_cast<std::uint32_t>(static_cast<std::int64_t>(std::floor(p.y() * inv_cell)));
-          if (!taken.insert((static_cast<std::uint64_t>(ix) << 32) | iy).second) continue;
-        }
+        if (!take(p)) continue;
         all.push_back(p);
         map_normals_.emplace_back(c * n.x() - s * n.y(), s * n.x() + c * n.y());
       }
@@ -118,14 +123,7 @@ const PointGrid2D& LocalMap2D::pointGrid() {
         for (std::size_t i = 0; i < k->points.size(); ++i) {
           if (!k->normals[i].isZero()) continue;
           const Eigen::Vector2d p = k->pose * k->points[i];
-          if (inv_cell > 0.0) {
-            const auto ix =
-                static_cast<std::uint32_t>(static_cast<std::int64_t>(std::floor(p.x() * inv_cell)));
-            const auto iy =
-                static_cast<std::uint32_t>(static_cast<std::int64_t>(std::floor(p.y() * inv_cell)));
-            if (!taken.insert((static_cast<std::uint64_t>(ix) << 32) | iy).second) continue;
-          }
-          bare.push_back(p);
+          if (take(p)) bare.push_back(p);
         }
       }
       if (!bare.empty()) {

@@ -288,6 +288,9 @@ double refineReachRadians(double step) { return 0.02 + std::max(2.0 * step, 0.02
 void PoseGraphStage::tryClosures(int id) {
   const Node& n = nodes_[static_cast<std::size_t>(id)];
   const Pose2d estimate = graph_.node(id);
+  // The search's angle step depends on the node's points only: once for every candidate.
+  const double reach_radians =
+      refineReachRadians(branchAndBoundAngularStep(n.points, options_.resolution));
   for (std::size_t si = 0; si < submaps_.size(); ++si) {
     Submap& s = submaps_[si];
     if (!s.finished || s.anchor == id) continue;
@@ -303,18 +306,16 @@ void PoseGraphStage::tryClosures(int id) {
     const double sxy = options_.drift_sigma_xy[0] + options_.drift_sigma_xy[1] * path;
     const double sth = options_.drift_sigma_theta[0] + options_.drift_sigma_theta[1] * path;
     // The search runs first over the poses whose correction the gate below could accept, with
-    // the refinement's reach (kRefineReach) around them. Where none scores min_score, no
-    // closure could pass (most candidates on Intel: the search proves it over a window of a
-    // tenth of the area). Where one does, the whole window is searched for a strictly better
-    // pose, which would lie beyond the gate, as the one search over the whole window would
-    // have found and rejected it: the closures accepted are the same.
+    // the refinement's reach (kRefineReachCells, reach_radians) around them. Where none scores
+    // min_score, no closure could pass (most candidates on Intel; the gate's window averages
+    // 3.35 m of the full 4 m there, as the drift allowed grows with the path). Where one does, the
+    // whole window is searched for a strictly better pose, which would lie beyond the gate, as the
+    // one search over the whole window would have found and rejected it: the closures accepted are
+    // the same.
     BranchAndBoundOptions near = options_.search;
     near.linear_window = std::min(
         near.linear_window, options_.gate_sigmas * sxy + kRefineReachCells * options_.resolution);
-    near.angular_window =
-        std::min(near.angular_window,
-                 options_.gate_sigmas * sth +
-                     refineReachRadians(branchAndBoundAngularStep(n.points, options_.resolution)));
+    near.angular_window = std::min(near.angular_window, options_.gate_sigmas * sth + reach_radians);
     const std::optional<BranchAndBoundResult> found =
         branchAndBoundMatch(n.points, guess, *s.stack, near);
     if (!found) {
