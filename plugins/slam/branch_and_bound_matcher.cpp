@@ -82,8 +82,8 @@ struct Search {
   // `floor`; once the points still to add could not lift it above floor even at 255 each, the
   // partial sum (<= floor) is returned instead. The node is pruned either way (the best only
   // rises, and a node is entered only while its bound beats the best), so the search still
-  // finds the exact optimum and visits the same nodes; most searches end without a closure, and
-  // on them this skips about a third of the lookups.
+  // finds the exact optimum and visits the same nodes. (On Intel alone it made no measurable
+  // difference to the run's time; it is kept as it cannot cost more than one compare per chunk.)
   long sum(int angle, int h, int u, int v, long floor) {
     ++visited;
     const std::vector<Eigen::Vector2i>& c = cells[static_cast<std::size_t>(angle)];
